@@ -1,0 +1,108 @@
+"""The `insitu` command: serve, staff."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import getpass
+import sys
+from collections.abc import Sequence
+
+from app import migrate
+from app.auth import service as staff
+from app.auth.models import Role
+from app.db import create_engine, create_sessionmaker, transaction
+from app.seeding import Seeded, seed_empty
+from app.settings import Settings, get_settings
+
+
+async def _seed(settings: Settings) -> Seeded | None:
+    engine = create_engine(settings.database_url)
+    try:
+        async with transaction(create_sessionmaker(engine)) as session:
+            demo = settings.seed_demo_data and settings.environment == "development"
+            return await seed_empty(session, demo=demo)
+    finally:
+        await engine.dispose()
+
+
+def serve(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from app.main import create_app
+
+    settings = get_settings()
+    host = args.host or settings.host
+    port = args.port or settings.port
+    migrate.upgrade(settings.database_url)
+    seeded = asyncio.run(_seed(settings))
+    if seeded is not None:
+        print(
+            f"seeded an empty database: {seeded.runs} programme runs, "
+            f"{seeded.participants} demo participants, {seeded.staff} demo staff"
+        )
+    shown = "localhost" if host in ("0.0.0.0", "127.0.0.1", "::") else host
+    base = f"http://{shown}:{port}"
+    print(
+        "\ninsitu is starting\n"
+        f"  health     {base}/healthz\n"
+        f"  programme  {base}/api/programme\n"
+        f"  API docs   {base}/docs\n",
+        flush=True,
+    )
+    uvicorn.run(create_app(settings), host=host, port=port, log_level="info")
+    return 0
+
+
+async def _add_staff(settings: Settings, *, email: str, password: str, role: Role) -> int:
+    engine = create_engine(settings.database_url)
+    try:
+        async with transaction(create_sessionmaker(engine)) as session:
+            account = await staff.create_staff(session, email=email, password=password, role=role)
+            print(f"created {account.role} {account.email} (id {account.id})")
+    finally:
+        await engine.dispose()
+    return 0
+
+
+def staff_add(args: argparse.Namespace) -> int:
+    settings = get_settings()
+    migrate.upgrade(settings.database_url)
+    password = args.password if args.password is not None else getpass.getpass("password: ")
+    try:
+        return asyncio.run(
+            _add_staff(settings, email=args.email, password=password, role=Role(args.role))
+        )
+    except staff.StaffError as error:
+        print(f"insitu staff add: {error}", file=sys.stderr)
+        return 2
+
+
+def parser() -> argparse.ArgumentParser:
+    root = argparse.ArgumentParser(prog="insitu", description=__doc__)
+    commands = root.add_subparsers(dest="command", required=True)
+
+    p = commands.add_parser("serve", help="migrate, seed an empty database, and start the server")
+    p.add_argument("--host", help="address to listen on (default: APP_HOST or 127.0.0.1)")
+    p.add_argument("--port", type=int, help="port to listen on (default: APP_PORT or 8000)")
+    p.set_defaults(run=serve)
+
+    staff_cmd = commands.add_parser("staff", help="manage staff accounts")
+    staff_sub = staff_cmd.add_subparsers(dest="staff_command", required=True)
+    p = staff_sub.add_parser("add", help="create a staff account")
+    p.add_argument("--role", required=True, choices=[r.value for r in Role])
+    p.add_argument("--email", required=True)
+    p.add_argument("--password", help="omit to be asked for it without echo")
+    p.set_defaults(run=staff_add)
+
+    return root
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    code: int = args.run(args)
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""Generic learners: adapted KNN, MLP, dual learner. Pure, no I/O, nothing of treadmills."""

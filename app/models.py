@@ -1,0 +1,19 @@
+"""Every package's tables, imported so that Alembic's metadata sees them all."""
+
+from app.auth.models import StaffAccount
+from app.db import Base
+from app.learning.models import TrainingInstance
+from app.participants.models import Participant
+from app.programme.models import ProgrammeRun, ProgrammeSegment
+from app.sessions.models import Session, SessionEvent
+
+__all__ = [
+    "Base",
+    "Participant",
+    "ProgrammeRun",
+    "ProgrammeSegment",
+    "Session",
+    "SessionEvent",
+    "StaffAccount",
+    "TrainingInstance",
+]

@@ -1,0 +1,1 @@
+"""Participants and their user record (paper 000, Section II.D, "User Record")."""

@@ -1,0 +1,79 @@
+"""The participant and user record as the API reads and writes them."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Annotated
+
+from pydantic import BaseModel, ConfigDict, Field, StringConstraints, field_validator
+
+Unit = Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False)]
+Code = Annotated[str, StringConstraints(strip_whitespace=True, pattern=r"^[A-Za-z0-9_-]{1,32}$")]
+DisplayName = Annotated[str, StringConstraints(strip_whitespace=True, min_length=1, max_length=64)]
+Icon = Annotated[str, StringConstraints(pattern=r"^[a-z0-9-]{1,32}$")]
+# Resting heart rates of healthy adults lie well inside this; outside it is a typing error.
+RestingHeartRate = Annotated[int, Field(ge=25, le=150)]
+
+
+class StaticRecord(BaseModel):
+    """Table III's static features, collected before the programme."""
+
+    extroversion: Unit
+    agreeableness: Unit
+    conscientiousness: Unit
+    emotional_stability: Unit
+    openness: Unit
+    activity_level: Unit
+    elaboration_self: Unit
+    elaboration_expert: Unit
+    resting_heart_rate: RestingHeartRate
+
+
+class ParticipantCreate(StaticRecord):
+    model_config = ConfigDict(extra="forbid")
+
+    code: Code
+    display_name: DisplayName
+    icon: Icon
+
+
+class ParticipantUpdate(BaseModel):
+    """A partial update; every field optional, none nullable."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    code: Code | None = None
+    display_name: DisplayName | None = None
+    icon: Icon | None = None
+    extroversion: Unit | None = None
+    agreeableness: Unit | None = None
+    conscientiousness: Unit | None = None
+    emotional_stability: Unit | None = None
+    openness: Unit | None = None
+    activity_level: Unit | None = None
+    elaboration_self: Unit | None = None
+    elaboration_expert: Unit | None = None
+    resting_heart_rate: RestingHeartRate | None = None
+
+    @field_validator("*")
+    @classmethod
+    def _not_null(cls, value: object) -> object:
+        # Runs only for fields that were sent: leaving one out keeps it, sending null is an error.
+        if value is None:
+            raise ValueError("may be left out but not set to null")
+        return value
+
+
+class ParticipantOut(StaticRecord):
+    model_config = ConfigDict(from_attributes=True)
+
+    id: int
+    code: str
+    display_name: str
+    icon: str
+    time_on_programme_s: float
+    average_speed_kmh: float | None
+    best_speed_kmh: float | None
+    runs_completed: int
+    created_at: datetime
+    updated_at: datetime

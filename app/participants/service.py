@@ -1,0 +1,104 @@
+"""Participants: list, create, read, update, delete, and the dynamic record after a run."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from sqlalchemy import select
+from sqlalchemy.ext.asyncio import AsyncSession
+
+from app.participants.models import Participant
+from app.participants.record import DynamicRecord, after_run
+from app.participants.schemas import ParticipantCreate, ParticipantUpdate
+from app.sessions import models as sessions
+
+
+class DuplicateCode(ValueError):
+    """Another participant already has this code."""
+
+
+class HasSessions(ValueError):
+    """The participant has sessions on record; their log must not lose its subject."""
+
+
+async def list_participants(session: AsyncSession) -> Sequence[Participant]:
+    """Every participant, by code."""
+    return (await session.scalars(select(Participant).order_by(Participant.code))).all()
+
+
+async def get(session: AsyncSession, participant_id: int) -> Participant | None:
+    """One participant, or None."""
+    return await session.get(Participant, participant_id)
+
+
+async def _code_taken(session: AsyncSession, *, code: str, other_than: int | None = None) -> bool:
+    query = select(Participant.id).where(Participant.code == code)
+    if other_than is not None:
+        query = query.where(Participant.id != other_than)
+    return (await session.scalar(query)) is not None
+
+
+async def create(session: AsyncSession, *, data: ParticipantCreate) -> Participant:
+    """A new participant with an empty dynamic record; refuses a taken code."""
+    if await _code_taken(session, code=data.code):
+        raise DuplicateCode(data.code)
+    participant = Participant(**data.model_dump(), time_on_programme_s=0.0, runs_completed=0)
+    session.add(participant)
+    await session.flush()
+    return participant
+
+
+async def update(
+    session: AsyncSession, *, participant: Participant, data: ParticipantUpdate
+) -> Participant:
+    """Apply the fields that were sent; refuses a code another participant has."""
+    changes = data.model_dump(exclude_unset=True)
+    if changes.get("code") is not None and await _code_taken(
+        session, code=changes["code"], other_than=participant.id
+    ):
+        raise DuplicateCode(changes["code"])
+    for field, value in changes.items():
+        setattr(participant, field, value)
+    await session.flush()
+    return participant
+
+
+async def delete(session: AsyncSession, *, participant: Participant) -> None:
+    """Remove a participant who has no sessions."""
+    has_sessions = await session.scalar(
+        select(sessions.Session.id)
+        .where(sessions.Session.participant_id == participant.id)
+        .limit(1)
+    )
+    if has_sessions is not None:
+        raise HasSessions(participant.code)
+    await session.delete(participant)
+    await session.flush()
+
+
+async def record_run(
+    session: AsyncSession,
+    *,
+    participant: Participant,
+    seconds: float,
+    mean_speed_kmh: float,
+    top_speed_kmh: float,
+) -> Participant:
+    """Fold a finished run into the participant's dynamic record."""
+    updated = after_run(
+        DynamicRecord(
+            participant.time_on_programme_s,
+            participant.average_speed_kmh,
+            participant.best_speed_kmh,
+            participant.runs_completed,
+        ),
+        seconds=seconds,
+        mean_speed_kmh=mean_speed_kmh,
+        top_speed_kmh=top_speed_kmh,
+    )
+    participant.time_on_programme_s = updated.time_on_programme_s
+    participant.average_speed_kmh = updated.average_speed_kmh
+    participant.best_speed_kmh = updated.best_speed_kmh
+    participant.runs_completed = updated.runs_completed
+    await session.flush()
+    return participant

@@ -1,0 +1,1 @@
+"""Exercise sessions and their append-only event log."""

@@ -1,0 +1,57 @@
+"""One place for configuration: environment variables with the `APP_` prefix."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, Field, model_validator
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+ROOT = Path(__file__).resolve().parent.parent
+
+# Refused outside development: a study's tokens must not be signed with a key from the repository.
+DEFAULT_SECRET_KEY = "insitu-development-secret-change-me"
+
+
+class ProgrammeSettings(BaseModel):
+    # The NHS plan ends every run with a 5-minute cool-down walk, but it is optional.
+    include_cooldown: bool = True
+
+
+class AuthSettings(BaseModel):
+    secret_key: str = DEFAULT_SECRET_KEY
+    # A gym session lasts under an hour; a shift is about eight.
+    token_minutes: int = Field(default=8 * 60, ge=1)
+
+
+class Settings(BaseSettings):
+    model_config = SettingsConfigDict(
+        env_prefix="APP_", env_nested_delimiter="__", env_file=".env", extra="ignore"
+    )
+
+    environment: Literal["development", "test", "production"] = "development"
+    database_url: str = f"sqlite+aiosqlite:///{ROOT / 'var' / 'insitu.db'}"
+    host: str = "127.0.0.1"
+    port: int = Field(default=8000, ge=1, le=65535)
+    seed_demo_data: bool = True
+    auth: AuthSettings = AuthSettings()
+    programme: ProgrammeSettings = ProgrammeSettings()
+
+    @model_validator(mode="after")
+    def _refuse_default_secrets(self) -> Settings:
+        if self.environment != "development" and self.auth.secret_key == DEFAULT_SECRET_KEY:
+            raise ValueError(
+                "APP_AUTH__SECRET_KEY is the repository default; set a secret of your own "
+                f"outside development (APP_ENVIRONMENT={self.environment})"
+            )
+        if self.environment != "development" and len(self.auth.secret_key) < 32:
+            raise ValueError("APP_AUTH__SECRET_KEY must be at least 32 characters")
+        return self
+
+
+@lru_cache
+def get_settings() -> Settings:
+    """The process-wide settings, read once from the environment."""
+    return Settings()

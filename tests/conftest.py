@@ -1,0 +1,165 @@
+"""Shared fixtures: a migrated database on SQLite and on PostgreSQL, the app, an HTTP client."""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import shutil
+import uuid
+from collections.abc import AsyncIterator, Awaitable, Iterator
+from pathlib import Path
+
+import asyncpg
+import httpx
+import pytest
+from fastapi import FastAPI
+
+from app import migrate
+from app.auth import service as staff_service
+from app.auth.models import Role
+from app.db import create_engine, create_sessionmaker, transaction
+from app.main import create_app
+from app.seeding import seed_empty
+from app.settings import AuthSettings, Settings
+
+POSTGRES_ADMIN_DSN = os.environ.get(
+    "APP_TEST_POSTGRES_DSN", "postgresql://postgres@127.0.0.1:5432/postgres"
+)
+TEST_SECRET = "test-secret-that-is-long-enough-for-hs256-0123456789"
+IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+
+
+def _admin_connect() -> Awaitable[asyncpg.Connection]:
+    return asyncpg.connect(POSTGRES_ADMIN_DSN, timeout=5)
+
+
+def _postgres_url(name: str) -> str:
+    base = POSTGRES_ADMIN_DSN.rsplit("/", 1)[0].replace("postgresql://", "postgresql+asyncpg://")
+    return f"{base}/{name}"
+
+
+async def _create_postgres_database(*, template: str | None = None) -> str:
+    """A new PostgreSQL database (empty, or a copy of `template`); its name."""
+    name = f"insitu_test_{uuid.uuid4().hex[:12]}"
+    try:
+        admin = await _admin_connect()
+    except (OSError, asyncpg.PostgresError) as error:
+        if IN_CI:
+            pytest.fail(f"CI must run the database tests on PostgreSQL: {error}")
+        pytest.skip(f"no PostgreSQL at {POSTGRES_ADMIN_DSN}: {error}")
+    suffix = f' TEMPLATE "{template}"' if template else ""
+    await admin.execute(f'CREATE DATABASE "{name}"{suffix}')
+    await admin.close()
+    return name
+
+
+async def _drop_postgres_database(name: str) -> None:
+    admin = await _admin_connect()
+    await admin.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+    await admin.close()
+
+
+@pytest.fixture(params=["sqlite", "postgres"])
+def backend(request: pytest.FixtureRequest) -> str:
+    """Each database test runs on SQLite and on PostgreSQL."""
+    return str(request.param)
+
+
+@pytest.fixture
+async def empty_database_url(backend: str, tmp_path: Path) -> AsyncIterator[str]:
+    """The URL of an empty database."""
+    if backend == "sqlite":
+        yield f"sqlite+aiosqlite:///{tmp_path / 'insitu.db'}"
+        return
+    name = await _create_postgres_database()
+    try:
+        yield _postgres_url(name)
+    finally:
+        await _drop_postgres_database(name)
+
+
+STAFF = {
+    Role.INSTRUCTOR: ("instructor@test.lab", "instructor-pass"),
+    Role.RESEARCHER: ("researcher@test.lab", "researcher-pass"),
+    Role.ADMIN: ("admin@test.lab", "admin-pass-123"),
+}
+
+
+async def _fill_template(url: str) -> None:
+    await asyncio.to_thread(migrate.upgrade, url)
+    engine = create_engine(url)
+    async with transaction(create_sessionmaker(engine)) as session:
+        await seed_empty(session, demo=False)
+        for role, (email, password) in STAFF.items():
+            await staff_service.create_staff(session, email=email, password=password, role=role)
+    await engine.dispose()
+
+
+@pytest.fixture(scope="session")
+def templates(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]]:
+    """Migrated, seeded databases made once per run; each test gets a copy.
+
+    Migrating and hashing three passwords per test would cost most of the suite's time.
+    """
+    made: dict[str, str] = {}
+    sqlite_file = tmp_path_factory.mktemp("template") / "template.db"
+    asyncio.run(_fill_template(f"sqlite+aiosqlite:///{sqlite_file}"))
+    made["sqlite"] = str(sqlite_file)
+    yield made
+    if "postgres" in made:
+        asyncio.run(_drop_postgres_database(made["postgres"]))
+
+
+@pytest.fixture
+async def database_url(
+    backend: str, templates: dict[str, str], tmp_path: Path
+) -> AsyncIterator[str]:
+    """A migrated database holding the programme and one staff account per role."""
+    if backend == "sqlite":
+        copy = tmp_path / "insitu.db"
+        shutil.copyfile(templates["sqlite"], copy)
+        yield f"sqlite+aiosqlite:///{copy}"
+        return
+    if "postgres" not in templates:
+        name = await _create_postgres_database()
+        await _fill_template(_postgres_url(name))
+        templates["postgres"] = name
+    name = await _create_postgres_database(template=templates["postgres"])
+    try:
+        yield _postgres_url(name)
+    finally:
+        await _drop_postgres_database(name)
+
+
+def make_settings(database_url: str, **overrides: object) -> Settings:
+    """Test settings: the test environment with a secret of its own."""
+    values: dict[str, object] = {
+        "environment": "test",
+        "database_url": database_url,
+        "auth": AuthSettings(secret_key=TEST_SECRET),
+    }
+    values.update(overrides)
+    return Settings.model_validate(values)
+
+
+@pytest.fixture
+async def app(database_url: str) -> AsyncIterator[FastAPI]:
+    """The app on that database."""
+    application = create_app(make_settings(database_url))
+    yield application
+    await application.state.engine.dispose()
+
+
+@pytest.fixture
+async def client(app: FastAPI) -> AsyncIterator[httpx.AsyncClient]:
+    transport = httpx.ASGITransport(app=app)
+    async with httpx.AsyncClient(transport=transport, base_url="http://insitu.test") as http:
+        yield http
+
+
+async def sign_in(client: httpx.AsyncClient, role: Role) -> dict[str, str]:
+    """Authorization headers for the test account of `role`."""
+    email, password = STAFF[role]
+    answer = await client.post("/api/auth/login", data={"username": email, "password": password})
+    assert answer.status_code == 200, answer.text
+    return {"Authorization": f"Bearer {answer.json()['access_token']}"}

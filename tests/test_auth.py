@@ -1,0 +1,69 @@
+"""Staff sign-in with the OAuth2 password flow, bearer tokens, and role checks."""
+
+from __future__ import annotations
+
+import httpx
+
+from app.auth import tokens
+from app.auth.models import Role
+from tests.conftest import STAFF, TEST_SECRET, sign_in
+
+
+class TestLogin:
+    async def test_login_answers_a_bearer_token(self, client: httpx.AsyncClient):
+        email, password = STAFF[Role.INSTRUCTOR]
+        answer = await client.post(
+            "/api/auth/login", data={"username": email, "password": password}
+        )
+        assert answer.status_code == 200
+        body = answer.json()
+        assert body["token_type"] == "bearer"
+        me = await client.get(
+            "/api/auth/me", headers={"Authorization": f"Bearer {body['access_token']}"}
+        )
+        assert me.json() == {"id": me.json()["id"], "email": email, "role": "instructor"}
+
+    async def test_email_is_matched_without_case(self, client: httpx.AsyncClient):
+        email, password = STAFF[Role.ADMIN]
+        answer = await client.post(
+            "/api/auth/login", data={"username": email.upper(), "password": password}
+        )
+        assert answer.status_code == 200
+
+    async def test_wrong_password_is_401(self, client: httpx.AsyncClient):
+        email, _ = STAFF[Role.INSTRUCTOR]
+        answer = await client.post("/api/auth/login", data={"username": email, "password": "nope"})
+        assert answer.status_code == 401
+        assert answer.headers["www-authenticate"] == "Bearer"
+
+    async def test_unknown_email_is_401(self, client: httpx.AsyncClient):
+        answer = await client.post(
+            "/api/auth/login", data={"username": "ghost@test.lab", "password": "whatever1"}
+        )
+        assert answer.status_code == 401
+
+    async def test_login_without_the_form_fields_is_422(self, client: httpx.AsyncClient):
+        answer = await client.post("/api/auth/login", data={"username": "x@y.z"})
+        assert answer.status_code == 422
+        assert ["body", "password"] in [e["loc"] for e in answer.json()["detail"]]
+
+
+class TestTokens:
+    async def test_no_token_is_401(self, client: httpx.AsyncClient):
+        assert (await client.get("/api/auth/me")).status_code == 401
+
+    async def test_an_expired_token_is_401(self, client: httpx.AsyncClient):
+        headers = await sign_in(client, Role.ADMIN)
+        staff_id = (await client.get("/api/auth/me", headers=headers)).json()["id"]
+        expired = tokens.issue(staff_id=staff_id, role="admin", secret=TEST_SECRET, minutes=-1)
+        answer = await client.get("/api/auth/me", headers={"Authorization": f"Bearer {expired}"})
+        assert answer.status_code == 401
+
+    async def test_a_token_signed_with_another_secret_is_401(self, client: httpx.AsyncClient):
+        forged = tokens.issue(staff_id=1, role="admin", secret="x" * 40, minutes=5)
+        answer = await client.get("/api/auth/me", headers={"Authorization": f"Bearer {forged}"})
+        assert answer.status_code == 401
+
+    async def test_garbage_in_the_header_is_401(self, client: httpx.AsyncClient):
+        answer = await client.get("/api/auth/me", headers={"Authorization": "Bearer not.a.jwt"})
+        assert answer.status_code == 401

@@ -1,0 +1,128 @@
+"""The `insitu` command as a real process: serve migrates, seeds once and answers; staff add."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import httpx
+
+from tests.conftest import TEST_SECRET
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _env(database_url: str) -> dict[str, str]:
+    return {
+        **os.environ,
+        "APP_DATABASE_URL": database_url,
+        "APP_ENVIRONMENT": "development",
+        "APP_AUTH__SECRET_KEY": TEST_SECRET,
+    }
+
+
+def insitu(*args: str, database_url: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "app.cli", *args],
+        env=_env(database_url),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+
+
+@contextmanager
+def serving(database_url: str) -> Iterator[tuple[str, list[str]]]:
+    """`insitu serve` on a free port until the block ends; yields its URL and its output."""
+    port = _free_port()
+    process = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "serve", "--port", str(port)],
+        env=_env(database_url),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    base = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 30
+        while True:
+            try:
+                if httpx.get(f"{base}/healthz", timeout=1).status_code == 200:
+                    break
+            except httpx.TransportError:
+                pass
+            if process.poll() is not None or time.monotonic() > deadline:
+                raise AssertionError(f"insitu serve did not come up:\n{process.communicate()[0]}")
+            time.sleep(0.2)
+        lines: list[str] = []
+        yield base, lines
+    finally:
+        process.send_signal(signal.SIGINT)
+        output, _ = process.communicate(timeout=20)
+        lines.extend(output.splitlines())
+
+
+class TestServe:
+    def test_serve_migrates_seeds_once_and_serves_health_and_programme(
+        self, empty_database_url: str
+    ):
+        with serving(empty_database_url) as (base, output):
+            health = httpx.get(f"{base}/healthz").json()
+            programme = httpx.get(f"{base}/api/programme").json()
+        assert health["status"] == "ok"
+        assert len(programme) == 27
+        assert any("seeded an empty database: 27 programme runs" in line for line in output)
+        assert any(f"{base.replace('127.0.0.1', 'localhost')}/healthz" in line for line in output)
+
+        with serving(empty_database_url) as (base, output):
+            assert len(httpx.get(f"{base}/api/programme").json()) == 27
+        assert not any("seeded" in line for line in output)
+
+
+class TestStaffAdd:
+    def test_staff_add_creates_an_account_that_can_sign_in(self, empty_database_url: str):
+        made = insitu(
+            "staff", "add", "--role", "researcher", "--email", "R@Lab.org", "--password",
+            "a-long-password", database_url=empty_database_url,
+        )  # fmt: skip
+        assert made.returncode == 0, made.stderr
+        assert "created researcher r@lab.org" in made.stdout
+
+        again = insitu(
+            "staff", "add", "--role", "admin", "--email", "r@lab.org", "--password",
+            "another-password", database_url=empty_database_url,
+        )  # fmt: skip
+        assert again.returncode == 2
+        assert "already exists" in again.stderr
+
+        with serving(empty_database_url) as (base, _):
+            answer = httpx.post(
+                f"{base}/api/auth/login",
+                data={"username": "r@lab.org", "password": "a-long-password"},
+            )
+        assert answer.status_code == 200
+        assert answer.json()["token_type"] == "bearer"
+
+    def test_a_short_password_or_bad_role_is_refused(self, empty_database_url: str):
+        short = insitu(
+            "staff", "add", "--role", "admin", "--email", "a@b.c", "--password", "short",
+            database_url=empty_database_url,
+        )  # fmt: skip
+        assert short.returncode == 2
+        assert "at least 8 characters" in short.stderr
+        role = insitu(
+            "staff", "add", "--role", "janitor", "--email", "a@b.c", "--password", "longenough",
+            database_url=empty_database_url,
+        )  # fmt: skip
+        assert role.returncode == 2
+        assert "invalid choice" in role.stderr

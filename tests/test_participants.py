@@ -1,0 +1,201 @@
+"""Participant CRUD: staff only, invalid input named, duplicates refused, nothing half-written."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import httpx
+import pytest
+from fastapi import FastAPI
+
+from app.auth.models import Role
+from app.sessions.models import Condition, Session
+from tests.conftest import sign_in
+
+
+def participant(**overrides: Any) -> dict[str, Any]:
+    data: dict[str, Any] = {
+        "code": "T01",
+        "display_name": "Robin",
+        "icon": "fox",
+        "extroversion": 0.6,
+        "agreeableness": 0.7,
+        "conscientiousness": 0.5,
+        "emotional_stability": 0.4,
+        "openness": 0.8,
+        "activity_level": 0.3,
+        "elaboration_self": 0.5,
+        "elaboration_expert": 0.6,
+        "resting_heart_rate": 65,
+    }
+    data.update(overrides)
+    return data
+
+
+def error_fields(answer: httpx.Response) -> list[str]:
+    return [str(e["loc"][-1]) for e in answer.json()["detail"]]
+
+
+@pytest.fixture
+async def instructor(client: httpx.AsyncClient) -> dict[str, str]:
+    return await sign_in(client, Role.INSTRUCTOR)
+
+
+class TestCrud:
+    async def test_create_read_list_update_delete(self, client: httpx.AsyncClient):
+        instructor = await sign_in(client, Role.INSTRUCTOR)
+        created = await client.post("/api/participants", json=participant(), headers=instructor)
+        assert created.status_code == 201
+        body = created.json()
+        assert body["code"] == "T01"
+        assert body["runs_completed"] == 0
+        assert body["time_on_programme_s"] == 0
+        assert body["average_speed_kmh"] is None
+
+        pid = body["id"]
+        read = await client.get(f"/api/participants/{pid}", headers=instructor)
+        assert read.json()["openness"] == 0.8
+
+        listed = await client.get("/api/participants", headers=instructor)
+        assert [p["code"] for p in listed.json()] == ["T01"]
+
+        patched = await client.patch(
+            f"/api/participants/{pid}",
+            json={"display_name": "Robin B.", "resting_heart_rate": 61},
+            headers=instructor,
+        )
+        assert patched.status_code == 200
+        assert patched.json()["display_name"] == "Robin B."
+        assert patched.json()["resting_heart_rate"] == 61
+        assert patched.json()["openness"] == 0.8  # untouched fields stay
+
+        admin = await sign_in(client, Role.ADMIN)
+        deleted = await client.delete(f"/api/participants/{pid}", headers=admin)
+        assert deleted.status_code == 204
+        gone = await client.get(f"/api/participants/{pid}", headers=instructor)
+        assert gone.status_code == 404
+
+    async def test_unknown_participant_is_404(self, client, instructor):
+        assert (await client.get("/api/participants/999", headers=instructor)).status_code == 404
+
+
+class TestRoles:
+    async def test_anonymous_requests_get_401(self, client: httpx.AsyncClient):
+        assert (await client.get("/api/participants")).status_code == 401
+        assert (await client.post("/api/participants", json=participant())).status_code == 401
+        assert (await client.get("/api/participants/1")).status_code == 401
+
+    async def test_a_researcher_reads_but_cannot_create(self, client: httpx.AsyncClient):
+        researcher = await sign_in(client, Role.RESEARCHER)
+        assert (await client.get("/api/participants", headers=researcher)).status_code == 200
+        answer = await client.post("/api/participants", json=participant(), headers=researcher)
+        assert answer.status_code == 403
+
+    async def test_only_an_admin_deletes(self, client, instructor):
+        pid = (
+            await client.post("/api/participants", json=participant(), headers=instructor)
+        ).json()["id"]
+        refused = await client.delete(f"/api/participants/{pid}", headers=instructor)
+        assert refused.status_code == 403
+        assert (await client.get(f"/api/participants/{pid}", headers=instructor)).status_code == 200
+
+
+class TestBadInput:
+    @pytest.mark.parametrize(
+        ("field", "value"),
+        [
+            ("extroversion", 1.2),
+            ("openness", -0.1),
+            ("activity_level", "lots"),
+            ("resting_heart_rate", 300),
+            ("resting_heart_rate", 10),
+            ("code", "has spaces"),
+            ("code", ""),
+            ("display_name", ""),
+            ("icon", "<script>"),
+        ],
+    )
+    async def test_an_invalid_field_is_422_naming_it(self, client, instructor, field, value):
+        answer = await client.post(
+            "/api/participants", json=participant(**{field: value}), headers=instructor
+        )
+        assert answer.status_code == 422
+        assert error_fields(answer) == [field]
+
+    async def test_a_missing_field_is_422_naming_it(self, client, instructor):
+        data = participant()
+        del data["agreeableness"]
+        answer = await client.post("/api/participants", json=data, headers=instructor)
+        assert answer.status_code == 422
+        assert error_fields(answer) == ["agreeableness"]
+
+    async def test_an_unknown_field_is_422(self, client, instructor):
+        answer = await client.post(
+            "/api/participants", json=participant(runs_completed=12), headers=instructor
+        )
+        assert answer.status_code == 422
+        assert error_fields(answer) == ["runs_completed"]
+
+    async def test_malformed_json_is_422(self, client, instructor):
+        answer = await client.post(
+            "/api/participants",
+            content=b'{"code": "T01",',
+            headers={**instructor, "Content-Type": "application/json"},
+        )
+        assert answer.status_code == 422
+
+    async def test_setting_a_field_to_null_is_422_and_changes_nothing(self, client, instructor):
+        pid = (
+            await client.post("/api/participants", json=participant(), headers=instructor)
+        ).json()["id"]
+        answer = await client.patch(
+            f"/api/participants/{pid}",
+            json={"display_name": "New", "openness": None},
+            headers=instructor,
+        )
+        assert answer.status_code == 422
+        assert error_fields(answer) == ["openness"]
+        kept = (await client.get(f"/api/participants/{pid}", headers=instructor)).json()
+        assert kept["display_name"] == "Robin"
+        assert kept["openness"] == 0.8
+
+
+class TestConflicts:
+    async def test_a_duplicate_code_is_409_and_nothing_is_written(self, client, instructor):
+        assert (
+            await client.post("/api/participants", json=participant(), headers=instructor)
+        ).status_code == 201
+        again = await client.post(
+            "/api/participants", json=participant(display_name="Other"), headers=instructor
+        )
+        assert again.status_code == 409
+        assert "T01" in again.json()["detail"]
+        listed = (await client.get("/api/participants", headers=instructor)).json()
+        assert [(p["code"], p["display_name"]) for p in listed] == [("T01", "Robin")]
+
+    async def test_renaming_to_a_taken_code_is_409_and_leaves_the_record(self, client, instructor):
+        await client.post("/api/participants", json=participant(code="A1"), headers=instructor)
+        second = await client.post(
+            "/api/participants", json=participant(code="B2"), headers=instructor
+        )
+        pid = second.json()["id"]
+        answer = await client.patch(
+            f"/api/participants/{pid}",
+            json={"display_name": "Changed", "code": "A1"},
+            headers=instructor,
+        )
+        assert answer.status_code == 409
+        kept = (await client.get(f"/api/participants/{pid}", headers=instructor)).json()
+        assert (kept["code"], kept["display_name"]) == ("B2", "Robin")
+
+    async def test_a_participant_with_sessions_cannot_be_deleted(self, app: FastAPI, client):
+        instructor = await sign_in(client, Role.INSTRUCTOR)
+        pid = (
+            await client.post("/api/participants", json=participant(), headers=instructor)
+        ).json()["id"]
+        async with app.state.sessionmaker() as db, db.begin():
+            db.add(Session(participant_id=pid, programme_run_id=1, condition=Condition.SUPERVISED))
+        admin = await sign_in(client, Role.ADMIN)
+        answer = await client.delete(f"/api/participants/{pid}", headers=admin)
+        assert answer.status_code == 409
+        assert (await client.get(f"/api/participants/{pid}", headers=admin)).status_code == 200
