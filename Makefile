@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: run test lint format chromium clean
+.PHONY: run test lint format bench chromium clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -40,6 +40,9 @@ format: $(VENV)/.test-installed
 
 test: $(VENV)/.test-installed chromium lint
 	$(BIN)/pytest
+
+bench: $(VENV)/.run-installed
+	$(BIN)/insitu bench learner
 
 clean:
 	rm -rf $(VENV) var .pytest_cache .mypy_cache .ruff_cache

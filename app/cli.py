@@ -1,10 +1,11 @@
-"""The `insitu` command: serve, staff."""
+"""The `insitu` command: serve, staff, bench."""
 
 from __future__ import annotations
 
 import argparse
 import asyncio
 import getpass
+import os
 import sys
 from collections.abc import Sequence
 
@@ -78,6 +79,17 @@ def staff_add(args: argparse.Namespace) -> int:
         return 2
 
 
+def bench(args: argparse.Namespace) -> int:
+    # One core, as the targets are stated: BLAS must not spread a decision over both.
+    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(name, "1")
+    from app.learning import bench as learner_bench
+
+    sizes = [int(n) for n in args.sizes.split(",")]
+    learner_bench.main(sizes=sizes, queries=args.queries, seed=args.seed)
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     root = argparse.ArgumentParser(prog="insitu", description=__doc__)
     commands = root.add_subparsers(dest="command", required=True)
@@ -95,6 +107,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--password", help="omit to be asked for it without echo")
     p.set_defaults(run=staff_add)
 
+    p = commands.add_parser("bench", help="benchmarks that print figures")
+    p.add_argument("target", choices=["learner"])
+    p.add_argument("--sizes", default="1000,10000,100000,1000000")
+    p.add_argument("--queries", type=int, default=200, help="timed calls per figure")
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(run=bench)
     return root
 
 

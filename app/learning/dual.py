@@ -1,0 +1,156 @@
+"""The dual learner (paper 000, Section II.C, Algorithm 2): a style and an action-type learner.
+
+Both see the same state. The style learner's suggestion sets the low-level style (eye colour) and
+the style of task actions; a social-support suggestion needs both learners to agree on a pairing
+that exists in the action space, else there is none.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.learning.actions import Action, ActionSpace
+from app.learning.features import FeatureSchema
+from app.learning.knn import AdaptedKNN, Explanation
+from app.learning.registry import Classifier, make_classifier
+from app.learning.rewards import ACTION_TYPE, STYLE, TrainingExample, Validation, training_examples
+
+
+@dataclass(frozen=True, slots=True)
+class StoredInstance:
+    """A training instance as persisted: the full state in its schema's layout."""
+
+    learner: str
+    label: str
+    reward: int
+    state: Sequence[float | None]
+    feature_schema_version: int
+
+
+@dataclass(frozen=True, slots=True)
+class Decision:
+    style: str | None  # the suggested style, if the style learner is confident
+    action_type: str | None  # the suggested social-support action type, if confident
+    action: Action | None  # the composed suggestion, when both agree on an existing pairing
+    reason: str
+    style_why: Explanation
+    action_why: Explanation
+
+
+def _describe(kind: str, why: Explanation) -> str:
+    if why.best is None:
+        return f"{kind}: no examples yet"
+    score = why.scores[why.best]
+    verdict = ">" if score > why.threshold else "<="
+    text = f"{kind}: {why.best} scores {score:.2f} {verdict} threshold {why.threshold:.2f}"
+    closest = next((e for e in why.evidence if e.label == why.best), None)
+    if closest is not None:
+        text += f" (closest example #{closest.instance}: similarity {closest.similarity:.2f}, "
+        text += f"reward {closest.reward:+.0f})"
+    return text
+
+
+class DualLearner:
+    def __init__(
+        self,
+        space: ActionSpace,
+        schema: FeatureSchema,
+        *,
+        classifier: str = "knn",
+        seed: int = 0,
+    ) -> None:
+        self.space = space
+        self.schema = schema
+        self.classifier = classifier
+        n = len(schema.active)
+        self.style: Classifier = make_classifier(classifier, n_features=n, seed=seed)
+        self.action_type: Classifier = make_classifier(classifier, n_features=n, seed=seed + 1)
+        self._rng = random.Random(seed)
+
+    def _learner(self, name: str) -> Classifier:
+        if name == STYLE:
+            return self.style
+        if name == ACTION_TYPE:
+            return self.action_type
+        raise ValueError(f"unknown learner {name!r}; known: {STYLE}, {ACTION_TYPE}")
+
+    def decide(
+        self, state: Sequence[float | None], *, rng: random.Random | None = None
+    ) -> Decision:
+        """Algorithm 2: a style, an action type and their composition for a full state."""
+        x = self.schema.project(state)
+        style_why = self.style.explain(x)
+        action_why = self.action_type.explain(x)
+        style, action_type = style_why.suggestion, action_why.suggestion
+        action = None
+        if style is not None and action_type is not None and not self.space.is_task(action_type):
+            action = self.space.resolve(action_type, style, rng or self._rng)
+        reason = "; ".join([_describe("style", style_why), _describe("action", action_why)])
+        if style is not None and action_type is not None and action is None:
+            reason += f"; no {{{action_type}, {style}}} pairing, so no suggestion"
+        return Decision(style, action_type, action, reason, style_why, action_why)
+
+    def task_style(self, state: Sequence[float | None], *, default: str) -> str:
+        """The style to give a task action: the style learner's suggestion, else `default`."""
+        suggested = self.style.suggest(self.schema.project(state))
+        return default if suggested is None else suggested
+
+    def learn(
+        self,
+        *,
+        action_type: str,
+        style: str,
+        state: Sequence[float | None],
+        validation: Validation,
+    ) -> list[TrainingExample]:
+        """Algorithm 1: train both learners on a validated action; returns what was added."""
+        full = tuple(float("nan") if v is None else float(v) for v in state)
+        examples = training_examples(
+            self.space, action_type=action_type, style=style, state=full, validation=validation
+        )
+        for example in examples:
+            self._learner(example.learner).add(
+                self.schema.project(example.state), example.label, example.reward
+            )
+        return examples
+
+    @classmethod
+    def rebuild(
+        cls,
+        space: ActionSpace,
+        schema: FeatureSchema,
+        instances: Iterable[StoredInstance],
+        *,
+        classifier: str = "knn",
+        seed: int = 0,
+    ) -> DualLearner:
+        """The learner that these stored instances, in order, make (threshold included)."""
+        learner = cls(space, schema, classifier=classifier, seed=seed)
+        pending: dict[str, tuple[list[Sequence[float]], list[str], list[float]]] = {
+            STYLE: ([], [], []),
+            ACTION_TYPE: ([], [], []),
+        }
+        for instance in instances:
+            if instance.feature_schema_version != schema.version:
+                raise ValueError(
+                    f"instance of feature schema v{instance.feature_schema_version} cannot "
+                    f"rebuild a v{schema.version} learner"
+                )
+            states, labels, rewards = pending[instance.learner]
+            states.append(list(schema.project(instance.state)))
+            labels.append(instance.label)
+            rewards.append(instance.reward)
+        for name, (states, labels, rewards) in pending.items():
+            target = learner._learner(name)
+            if isinstance(target, AdaptedKNN):
+                target.extend(
+                    np.array(states).reshape(len(states), len(schema.active)), labels, rewards
+                )
+            else:
+                for x, label, r in zip(states, labels, rewards, strict=True):
+                    target.add(x, label, r)
+        return learner

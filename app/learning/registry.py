@@ -1,0 +1,58 @@
+"""Classifiers by name, so a session picks its learner from a setting."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from app.learning.knn import AdaptedKNN, Explanation
+from app.learning.mlp import OnlineMLP
+
+
+class Classifier(Protocol):
+    """What the dual learner needs of each of its two learners."""
+
+    name: str
+
+    @property
+    def threshold(self) -> float: ...
+
+    @property
+    def labels(self) -> list[str]: ...
+
+    def __len__(self) -> int: ...
+
+    def add(
+        self, state: Sequence[float] | NDArray[np.float64], label: str, reward: float
+    ) -> None: ...
+
+    def expected_rewards(
+        self, state: Sequence[float] | NDArray[np.float64]
+    ) -> dict[str, float]: ...
+
+    def explain(self, state: Sequence[float] | NDArray[np.float64]) -> Explanation: ...
+
+    def suggest(self, state: Sequence[float] | NDArray[np.float64]) -> str | None: ...
+
+
+def _knn(n_features: int, seed: int) -> Classifier:
+    return AdaptedKNN(n_features)  # deterministic: needs no seed
+
+
+def _mlp(n_features: int, seed: int) -> Classifier:
+    return OnlineMLP(n_features, seed=seed)
+
+
+CLASSIFIERS: dict[str, Callable[[int, int], Classifier]] = {"knn": _knn, "mlp": _mlp}
+
+
+def make_classifier(name: str, *, n_features: int, seed: int = 0) -> Classifier:
+    """A new, empty classifier of the named kind."""
+    try:
+        factory = CLASSIFIERS[name]
+    except KeyError:
+        raise ValueError(f"unknown classifier {name!r}; known: {', '.join(CLASSIFIERS)}") from None
+    return factory(n_features, seed)

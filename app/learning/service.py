@@ -1,0 +1,76 @@
+"""Persisting training instances, and rebuilding a dual learner from them alone."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from sqlalchemy import select
+from sqlalchemy.ext.asyncio import AsyncSession
+
+from app.learning.actions import ActionSpace
+from app.learning.dual import DualLearner, StoredInstance
+from app.learning.features import FeatureSchema
+from app.learning.models import TrainingInstance
+from app.learning.rewards import TrainingExample
+
+
+def _json_state(state: Sequence[float]) -> list[float | None]:
+    # JSON has no NaN: a missing feature is stored as null.
+    return [None if v != v else float(v) for v in state]
+
+
+async def store_examples(
+    session: AsyncSession,
+    *,
+    examples: Sequence[TrainingExample],
+    feature_schema_version: int,
+    session_id: int | None = None,
+    event_id: int | None = None,
+) -> list[TrainingInstance]:
+    """Store the examples a validated action gave, in order."""
+    rows = [
+        TrainingInstance(
+            session_id=session_id,
+            event_id=event_id,
+            learner=example.learner,
+            label=example.label,
+            reward=example.reward,
+            state=_json_state(example.state),
+            feature_schema_version=feature_schema_version,
+        )
+        for example in examples
+    ]
+    session.add_all(rows)
+    await session.flush()
+    return rows
+
+
+async def load_instances(
+    session: AsyncSession, *, feature_schema_version: int
+) -> list[StoredInstance]:
+    """Every stored instance of that schema version, in the order it was stored."""
+    rows = await session.execute(
+        select(
+            TrainingInstance.learner,
+            TrainingInstance.label,
+            TrainingInstance.reward,
+            TrainingInstance.state,
+            TrainingInstance.feature_schema_version,
+        )
+        .where(TrainingInstance.feature_schema_version == feature_schema_version)
+        .order_by(TrainingInstance.id)
+    )
+    return [StoredInstance(*row) for row in rows]
+
+
+async def rebuild(
+    session: AsyncSession,
+    *,
+    space: ActionSpace,
+    schema: FeatureSchema,
+    classifier: str = "knn",
+    seed: int = 0,
+) -> DualLearner:
+    """The dual learner the stored instances make, with the schema's features switched off."""
+    instances = await load_instances(session, feature_schema_version=schema.version)
+    return DualLearner.rebuild(space, schema, instances, classifier=classifier, seed=seed)

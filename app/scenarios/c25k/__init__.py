@@ -1,0 +1,1 @@
+"""The Couch-to-5K robot coach of paper 000."""
