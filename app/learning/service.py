@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from datetime import datetime
+from typing import Any
 
 from sqlalchemy import select
 from sqlalchemy.ext.asyncio import AsyncSession
@@ -17,6 +19,30 @@ from app.learning.rewards import TrainingExample
 def _json_state(state: Sequence[float]) -> list[float | None]:
     # JSON has no NaN: a missing feature is stored as null.
     return [None if v != v else float(v) for v in state]
+
+
+def instance_rows(
+    examples: Sequence[TrainingExample],
+    *,
+    feature_schema_version: int,
+    session_id: int | None,
+    event_id: int | None,
+    at: datetime,
+) -> list[dict[str, Any]]:
+    """The examples as `training_instance` rows, for a Core insert."""
+    return [
+        {
+            "session_id": session_id,
+            "event_id": event_id,
+            "learner": example.learner,
+            "label": example.label,
+            "reward": example.reward,
+            "state": _json_state(example.state),
+            "feature_schema_version": feature_schema_version,
+            "created_at": at,
+        }
+        for example in examples
+    ]
 
 
 async def store_examples(

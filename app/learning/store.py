@@ -34,8 +34,9 @@ def rounded(x: FloatArray) -> FloatArray:
     return x.astype(DTYPE).astype(np.float64)
 
 
-def exact_similarity(row: NDArray[np.floating], row_mask: Mask | None, query: FloatArray,
-                     query_mask: Mask) -> float:  # fmt: skip
+def exact_similarity(
+    row: NDArray[np.floating], row_mask: Mask | None, query: FloatArray, query_mask: Mask
+) -> float:
     """Δ by the formula, exactly rounded; -inf when the two share no present feature."""
     if row_mask is None and query_mask.all():
         diff = row.astype(np.float64) - query
@@ -102,8 +103,9 @@ class LabelBlock:
         if self._mask is not None:
             self._mask = grown(self._mask)  # type: ignore[assignment]
 
-    def append(self, rows: FloatArray, masks: Mask, rewards: FloatArray,
-               order: NDArray[np.integer]) -> None:  # fmt: skip
+    def append(
+        self, rows: FloatArray, masks: Mask, rewards: FloatArray, order: NDArray[np.integer]
+    ) -> None:
         """Store rows (missing features already zeroed) with their masks, rewards and order."""
         k = len(rows)
         self._grow(self.size + k)
@@ -121,8 +123,9 @@ class LabelBlock:
         self.n_partial += int(partial.sum())
         self.size = end
 
-    def screen(self, queries: FloatArray, query_masks: Mask, start: int = 0,
-               stop: int | None = None) -> NDArray[np.floating]:  # fmt: skip
+    def screen(
+        self, queries: FloatArray, query_masks: Mask, start: int = 0, stop: int | None = None
+    ) -> NDArray[np.floating]:
         """Approximate Δ, queries × rows start..stop; -inf where nothing is comparable."""
         stop = self.size if stop is None else stop
         x = self._x[start:stop]

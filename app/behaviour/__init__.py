@@ -1,0 +1,1 @@
+"""The behaviour manager (paper 000, Section II.D.6): validated actions into robot commands."""

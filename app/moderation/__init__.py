@@ -1,0 +1,1 @@
+"""The action moderator (paper 000, Section II.D.4)."""

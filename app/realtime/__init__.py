@@ -1,0 +1,1 @@
+"""Realtime transport: channels, connections and the websocket envelope. Knows no domain."""

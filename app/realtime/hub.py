@@ -1,0 +1,40 @@
+"""Channels (`session:<id>`) and their subscribers, in memory.
+
+The domain publishes after its transaction commits; a subscriber is anything with a
+non-blocking `push`. A connection that cannot keep up drops itself; the hub never waits.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from typing import Any, Protocol
+
+
+class Subscriber(Protocol):
+    def push(self, channel: str, message: dict[str, Any]) -> None: ...
+
+
+class Hub:
+    def __init__(self) -> None:
+        self._subscribers: defaultdict[str, set[Subscriber]] = defaultdict(set)
+
+    def subscribe(self, channel: str, subscriber: Subscriber) -> None:
+        self._subscribers[channel].add(subscriber)
+
+    def unsubscribe(self, channel: str, subscriber: Subscriber) -> None:
+        subscribers = self._subscribers.get(channel)
+        if subscribers is not None:
+            subscribers.discard(subscriber)
+            if not subscribers:
+                del self._subscribers[channel]
+
+    def unsubscribe_all(self, subscriber: Subscriber) -> None:
+        for channel in list(self._subscribers):
+            self.unsubscribe(channel, subscriber)
+
+    def publish(self, channel: str, message: dict[str, Any]) -> None:
+        for subscriber in list(self._subscribers.get(channel, ())):
+            subscriber.push(channel, message)
+
+    def subscriber_count(self, channel: str) -> int:
+        return len(self._subscribers.get(channel, ()))

@@ -1,0 +1,1 @@
+"""Robot adapters behind one async interface: mock, virtual (browser page), Pepper/NAO, espeak."""

@@ -1,0 +1,40 @@
+"""The robot interface, and calling it so that a failing robot never stops a session."""
+
+from __future__ import annotations
+
+import asyncio
+from typing import Protocol
+
+SAY, ANIMATE, LEAN, EYE_COLOUR = "say", "animate", "lean", "eye_colour"
+ALL_CAPABILITIES = frozenset({SAY, ANIMATE, LEAN, EYE_COLOUR})
+# Speech is started, not waited for; no command should take longer than this to be accepted.
+DEFAULT_TIMEOUT_S = 3.0
+
+
+class Robot(Protocol):
+    name: str
+    capabilities: frozenset[str]
+
+    async def say(self, text: str) -> None: ...
+
+    async def animate(self, name: str) -> None: ...
+
+    async def lean(self, direction: str) -> None:
+        """`forward` (get closer) or `back` (back off)."""
+
+    async def eye_colour(self, colour: str) -> None: ...
+
+
+async def command(
+    robot: Robot, name: str, argument: str, *, timeout_s: float = DEFAULT_TIMEOUT_S
+) -> str | None:
+    """Send one command; None if it went through or is not supported, else what went wrong."""
+    if name not in robot.capabilities:
+        return None
+    try:
+        await asyncio.wait_for(getattr(robot, name)(argument), timeout_s)
+    except TimeoutError:
+        return f"{robot.name}: {name} timed out after {timeout_s:g} s"
+    except Exception as error:  # a robot may fail in any way; the session must go on
+        return f"{robot.name}: {name} failed: {error}"
+    return None

@@ -1,0 +1,41 @@
+"""The virtual robot: a browser page (`/robot`) that speaks, leans and shows eye colour.
+
+Commands go out on the hub channel `robot:<session id>`; the page subscribes over the
+websocket and acts them out with the Web Speech API. It is the robot when no physical one is
+connected; if no page is open, commands are logged and nothing waits.
+"""
+
+from __future__ import annotations
+
+from app.realtime.hub import Hub
+from app.robot.base import ALL_CAPABILITIES
+
+
+def channel(session_id: int) -> str:
+    return f"robot:{session_id}"
+
+
+class VirtualRobot:
+    name = "virtual"
+    capabilities = ALL_CAPABILITIES
+
+    def __init__(self, hub: Hub, session_id: int) -> None:
+        self._hub = hub
+        self._channel = channel(session_id)
+
+    def _send(self, command: str, argument: str) -> None:
+        self._hub.publish(
+            self._channel, {"type": "robot", "command": command, "argument": argument}
+        )
+
+    async def say(self, text: str) -> None:
+        self._send("say", text)
+
+    async def animate(self, name: str) -> None:
+        self._send("animate", name)
+
+    async def lean(self, direction: str) -> None:
+        self._send("lean", direction)
+
+    async def eye_colour(self, colour: str) -> None:
+        self._send("eye_colour", colour)

@@ -1,0 +1,1 @@
+"""Sensor readings: heart rate, treadmill speed, facial action units."""

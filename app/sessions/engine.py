@@ -1,0 +1,48 @@
+"""What every live session shares: database, hub, clock, learner, robots, settings."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
+
+from app.behaviour.manager import BehaviourManager
+from app.kit.clock import Clock
+from app.learning.dual import DualLearner
+from app.realtime.hub import Hub
+from app.robot.base import Robot
+
+if TYPE_CHECKING:
+    from app.sessions.runner import SessionRunner
+
+
+@dataclass(frozen=True)
+class EngineSettings:
+    tick_s: float = 0.5  # 2 Hz: the paper's state analyser rate
+    min_interval_s: float = 10.0  # the paper's safety limit between suggestions (later 30 s)
+    timeout_s: float = 6.0  # an unanswered suggestion is passively accepted after this
+    lead_s: float = 15.0  # a run or walk is announced this long before it starts
+    heuristic_interval_s: float = 30.0
+    learn_when_autonomous: bool = False  # ML-A freezes the learner, as in the paper
+    robot_timeout_s: float = 3.0
+    simulated_sensors: bool = True
+    seed: int = 0
+    # Ticks a state-only batch may wait when nobody watches (1: commit every tick, as live).
+    flush_every: int = 1
+
+
+@dataclass
+class Engine:
+    database: AsyncEngine
+    sessionmaker: async_sessionmaker[AsyncSession]
+    hub: Hub
+    clock: Clock
+    learner: DualLearner
+    behaviour: BehaviourManager
+    robot_for: Callable[[int], Robot]
+    settings: EngineSettings = field(default_factory=EngineSettings)
+    include_cooldown: bool = True
+    programme_duration_s: float = 0.0  # the whole programme, for Table III's programme progress
+    live: dict[int, SessionRunner] = field(default_factory=dict)

@@ -1,0 +1,139 @@
+"""Starting live sessions and building the engine they share."""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import Callable
+
+from sqlalchemy import select
+from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
+from sqlalchemy.orm import selectinload
+
+from app.behaviour.dialogues import Dialogues
+from app.behaviour.manager import BehaviourManager
+from app.kit.clock import Clock
+from app.learning import service as learning
+from app.participants.models import Participant
+from app.programme.models import ProgrammeRun
+from app.programme.plan import Segment
+from app.realtime.hub import Hub
+from app.robot.base import Robot
+from app.scenarios.c25k.actions import C25K_ACTIONS
+from app.scenarios.c25k.state import C25K_SCHEMA
+from app.sessions import control, service
+from app.sessions.engine import Engine, EngineSettings
+from app.sessions.models import Condition, Status
+from app.sessions.runner import SessionRunner
+
+
+class SessionError(ValueError):
+    def __init__(self, code: str, message: str) -> None:
+        super().__init__(message)
+        self.code = code
+
+
+async def build_engine(
+    sessionmaker: async_sessionmaker[AsyncSession],
+    *,
+    hub: Hub,
+    clock: Clock,
+    robot_for: Callable[[int], Robot],
+    settings: EngineSettings | None = None,
+    classifier: str = "knn",
+    disabled_features: frozenset[str] = frozenset(),
+    include_cooldown: bool = True,
+) -> Engine:
+    """The engine, with the learner rebuilt from every stored training instance."""
+    schema = C25K_SCHEMA.without(disabled_features)
+    async with sessionmaker() as db:
+        learner = await learning.rebuild(
+            db, space=C25K_ACTIONS, schema=schema, classifier=classifier
+        )
+        runs = await db.scalars(select(ProgrammeRun).options(selectinload(ProgrammeRun.segments)))
+        total = sum(
+            s.seconds
+            for run in runs
+            for s in run.segments
+            if include_cooldown or s.kind != "cooldown"
+        )
+    bind = sessionmaker.kw["bind"]
+    return Engine(
+        database=bind,
+        sessionmaker=sessionmaker,
+        hub=hub,
+        clock=clock,
+        learner=learner,
+        behaviour=BehaviourManager(C25K_ACTIONS, Dialogues()),
+        robot_for=robot_for,
+        settings=settings or EngineSettings(),
+        include_cooldown=include_cooldown,
+        programme_duration_s=float(total),
+    )
+
+
+async def start(
+    engine: Engine,
+    *,
+    participant_id: int,
+    condition: Condition,
+    week: int | None = None,
+    run: int | None = None,
+) -> SessionRunner:
+    """Start a session on the participant's next run (or the one chosen) and its loop."""
+    if any(r.participant_id == participant_id for r in engine.live.values()):
+        raise SessionError("already_running", f"participant {participant_id} is in a session now")
+    async with engine.sessionmaker() as db, db.begin():
+        participant = await db.get(Participant, participant_id)
+        if participant is None:
+            raise SessionError("unknown_participant", f"no participant {participant_id}")
+        if week is None or run is None:
+            chosen = await service.next_run(db, runs_completed=participant.runs_completed)
+        else:
+            found = await db.scalar(
+                select(ProgrammeRun).where(ProgrammeRun.week == week, ProgrammeRun.run == run)
+            )
+            if found is None:
+                raise SessionError("unknown_run", f"no run {run} in week {week}")
+            chosen = found
+        programme_run = await db.scalar(
+            select(ProgrammeRun)
+            .options(selectinload(ProgrammeRun.segments))
+            .where(ProgrammeRun.id == chosen.id)
+        )
+        assert programme_run is not None
+        segments = [
+            Segment(s.kind, s.seconds)
+            for s in programme_run.segments
+            if engine.include_cooldown or s.kind != "cooldown"
+        ]
+        session = await service.create(
+            db,
+            participant_id=participant.id,
+            programme_run_id=programme_run.id,
+            condition=condition,
+        )
+        session.status = Status.RUNNING.value
+        session.started_at = engine.clock.wall()
+        heard = await service.last_utterances(db, participant_id=participant.id)
+        week, run = programme_run.week, programme_run.run
+    runner = SessionRunner(
+        engine,
+        session=session,
+        participant=participant,
+        week=week,
+        run=run,
+        segments=segments,
+        heard=heard,
+    )
+    engine.live[session.id] = runner
+    runner.task = asyncio.create_task(runner.run_loop(), name=f"session-{session.id}")
+    engine.clock.watch(runner.task)
+    return runner
+
+
+async def stop_all(engine: Engine, *, reason: str) -> None:
+    """Close every live session with a recorded reason (the server is going down)."""
+    for runner in list(engine.live.values()):
+        await control.stop(runner, reason)
+        if runner.task is not None:
+            runner.task.cancel()

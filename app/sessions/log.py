@@ -1,0 +1,109 @@
+"""A live session's event log: one transaction per batch of events, published after commit.
+
+Core inserts rather than ORM objects: the 2 Hz loop writes a state event every tick, and the
+unit of work would cost more than the tick itself. A live server commits every tick. A headless
+run with nobody subscribed may let state-only ticks wait for up to `flush_every` ticks: nothing
+is published before it is committed either way, and a commit costs ~2 ms against a simulated
+tick's budget of well under one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import insert
+from sqlalchemy.ext.asyncio import AsyncEngine
+
+from app.learning.models import TrainingInstance
+from app.learning.rewards import TrainingExample
+from app.learning.service import instance_rows
+from app.realtime.hub import Hub
+from app.sessions.models import SessionEvent
+
+
+def channel(session_id: int) -> str:
+    return f"session:{session_id}"
+
+
+def wire(
+    *, session_id: int, seq: int, at: datetime, type: str, payload: dict[str, Any]
+) -> dict[str, Any]:
+    """An event as the websocket pushes it."""
+    return {
+        "type": "event",
+        "seq": seq,
+        "event": {"session_id": session_id, "type": type, "at": at.isoformat(), **payload},
+    }
+
+
+class EventLog:
+    def __init__(
+        self, database: AsyncEngine, hub: Hub, session_id: int, *, seq: int, flush_every: int = 1
+    ) -> None:
+        self.database = database
+        self.hub = hub
+        self.session_id = session_id
+        self.seq = seq
+        self.flush_every = flush_every
+        self._held: list[tuple[str, dict[str, Any], Sequence[TrainingExample]]] = []
+        self._held_ticks = 0
+
+    async def commit(
+        self,
+        events: Sequence[tuple[str, dict[str, Any], Sequence[TrainingExample]]],
+        *,
+        at: datetime,
+        feature_schema_version: int,
+    ) -> None:
+        """Log the events (and the training instances each gave), then publish them."""
+        self._held.extend(events)
+        self._held_ticks += 1
+        only_state = all(kind == "state" for kind, _, _ in events)
+        watched = self.hub.subscriber_count(channel(self.session_id)) > 0
+        if only_state and not watched and self._held_ticks < self.flush_every:
+            return
+        await self.flush(at=at, feature_schema_version=feature_schema_version)
+
+    async def flush(self, *, at: datetime, feature_schema_version: int) -> None:
+        """Commit everything held, then publish it."""
+        events, self._held, self._held_ticks = self._held, [], 0
+        if not events:
+            return
+        rows: list[dict[str, Any]] = []
+        seq = self.seq
+        async with self.database.begin() as connection:
+            for kind, payload, examples in events:
+                seq += 1
+                row: dict[str, Any] = {
+                    "session_id": self.session_id,
+                    "seq": seq,
+                    "at": at,
+                    "type": kind,
+                    "payload": payload,
+                }
+                rows.append(row)
+                if not examples:
+                    continue
+                event_id = (
+                    await connection.execute(insert(SessionEvent).returning(SessionEvent.id), row)
+                ).scalar_one()
+                row["_stored"] = True
+                await connection.execute(
+                    insert(TrainingInstance),
+                    instance_rows(
+                        examples,
+                        feature_schema_version=feature_schema_version,
+                        session_id=self.session_id,
+                        event_id=event_id,
+                        at=at,
+                    ),
+                )
+            plain = [r for r in rows if not r.get("_stored")]
+            if plain:
+                await connection.execute(insert(SessionEvent), plain)
+        self.seq = seq
+        for row in rows:
+            row.pop("_stored", None)
+            self.hub.publish(channel(self.session_id), wire(**row))

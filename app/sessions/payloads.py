@@ -1,0 +1,61 @@
+"""What the session's events say: built from the runner's state, nothing stored here."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from app.moderation.moderator import Origin, Pending
+from app.programme.manager import Position
+from app.scenarios.c25k.state import missing
+
+KMH_PER_MPH = 1.609344
+
+
+def state(
+    *,
+    features: tuple[float | None, ...],
+    position: Position,
+    heart_rate: float | None,
+    speed_kmh: float | None,
+    pre: str | None,
+    mode: str,
+    pending: Pending | None,
+    robot_online: bool,
+    speaking: bool,
+) -> dict[str, Any]:
+    """The 2 Hz state: Table III features, and the raw readings the tablet shows."""
+    return {
+        "features": list(features),
+        "missing": list(missing(features)),
+        "heart_rate_bpm": heart_rate,
+        "speed_kmh": speed_kmh,
+        "speed_mph": None if speed_kmh is None else round(speed_kmh / KMH_PER_MPH, 2),
+        "pre": pre,
+        "segment": {
+            "index": position.index,
+            "kind": position.segment.kind,
+            "seconds": position.segment.seconds,
+            "remaining_s": round(position.segment.seconds - position.elapsed_in_segment, 1),
+        },
+        "elapsed_s": round(position.session_elapsed, 1),
+        "mode": mode,
+        "pending": None if pending is None else pending.id,
+        "robot": {"online": robot_online, "speaking": speaking},
+    }
+
+
+def suggestion(pending: Pending, *, utterance: str | None, started_at: float) -> dict[str, Any]:
+    """A suggestion card: what, in which style, what the robot will say, why, until when."""
+    c = pending.candidate
+    return {
+        "id": pending.id,
+        "action_type": c.action_type,
+        "style": c.style,
+        "action": c.action,
+        "origin": c.origin.value,
+        "task": c.origin is Origin.PROGRAMME,
+        "utterance": utterance,
+        "why": c.why,
+        "expires_in_s": round(pending.expires_at - pending.created_at, 1),
+        "expires_at_elapsed_s": round(pending.expires_at - started_at, 1),
+    }

@@ -1,0 +1,478 @@
+"""One live C25K session (paper 000, Section II.D): the 2 Hz loop.
+
+Each tick: the programme manager's position and cues, a sensor reading, the Table III state,
+the learner's (or the heuristic's) candidate, the moderator's timeouts and releases. Every
+change is an event; a tick's events commit in one transaction, and only then are they
+published and the robot told. The instructor's and kiosk's commands are in `commands.py`.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import random
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from app.learning.rewards import TrainingExample, Validation, reward
+from app.moderation.moderator import ActionModerator, Candidate, Origin, Pending, Resolution
+from app.participants import service as participants
+from app.participants.models import Participant
+from app.programme.manager import Position, ProgrammeManager
+from app.programme.plan import Segment
+from app.robot import base as robot
+from app.scenarios.c25k.actions import NEUTRAL
+from app.scenarios.c25k.heuristic import HeuristicController, Moment
+from app.scenarios.c25k.state import C25K_SCHEMA, Inputs, UserRecord, build_state
+from app.sensors.simulated import SimulatedSensors
+from app.sessions import payloads, service
+from app.sessions.engine import Engine
+from app.sessions.log import EventLog, wire
+from app.sessions.models import Condition, Session, Status
+
+PRE_ANSWERS = ("good", "ok", "not_great")
+HEART_RATE, RELATIVE_SPEED = 8, 6  # Table III positions the heuristic reads
+
+
+@dataclass
+class Stats:
+    suggestions: int = 0
+    outcomes: dict[str, int] = field(default_factory=dict)
+    executed: int = 0
+    robot_errors: int = 0
+    instances: int = 0
+
+
+@dataclass
+class Batch:
+    """Events to log together, and the robot commands to send once they are committed."""
+
+    events: list[tuple[str, dict[str, Any], Sequence[TrainingExample]]] = field(
+        default_factory=list
+    )
+    commands: list[tuple[str, str]] = field(default_factory=list)
+
+    def add(
+        self, kind: str, payload: dict[str, Any], examples: Sequence[TrainingExample] = ()
+    ) -> None:
+        self.events.append((kind, payload, examples))
+
+
+def user_record(p: Participant) -> UserRecord:
+    return UserRecord(
+        resting_heart_rate=p.resting_heart_rate,
+        average_speed_kmh=p.average_speed_kmh,
+        best_speed_kmh=p.best_speed_kmh,
+        elaboration_self=p.elaboration_self,
+        elaboration_expert=p.elaboration_expert,
+        activity_level=p.activity_level,
+        extroversion=p.extroversion,
+        agreeableness=p.agreeableness,
+        conscientiousness=p.conscientiousness,
+        emotional_stability=p.emotional_stability,
+        openness=p.openness,
+    )
+
+
+class SessionRunner:
+    def __init__(
+        self,
+        engine: Engine,
+        *,
+        session: Session,
+        participant: Participant,
+        week: int,
+        run: int,
+        segments: list[Segment],
+        heard: dict[tuple[str, str], int],
+    ) -> None:
+        settings = engine.settings
+        self.engine = engine
+        self.id = session.id
+        self.condition = Condition(session.condition)
+        self.participant_id = participant.id
+        self.name = participant.display_name
+        self.week, self.run = week, run
+        self.record = user_record(participant)
+        self.programme_before_s = participant.time_on_programme_s
+        self.programme = ProgrammeManager(segments, lead_s=settings.lead_s)
+        heuristic = self.condition is Condition.HEURISTIC
+        self.moderator = ActionModerator(
+            min_interval_s=settings.heuristic_interval_s if heuristic else settings.min_interval_s,
+            timeout_s=settings.timeout_s,
+            autonomous=self.condition is not Condition.SUPERVISED,
+            prefix=f"{session.id}-",
+        )
+        self.heuristic = HeuristicController() if heuristic else None
+        seed = settings.seed * 1_000_003 + session.id
+        self.rng = random.Random(seed)
+        self.sensors = (
+            SimulatedSensors(resting_heart_rate=participant.resting_heart_rate, seed=seed)
+            if settings.simulated_sensors
+            else None
+        )
+        self.robot = engine.robot_for(session.id)
+        self.robot_online = True
+        self.heard = heard
+        self.log = EventLog(
+            engine.database, engine.hub, session.id, seq=0, flush_every=settings.flush_every
+        )
+        self.lock = asyncio.Lock()
+        self.started_at = engine.clock.now()
+        self.segment_index = -1
+        self.last_action_at: float | None = None
+        self.speaking_until = 0.0
+        self.heart_rate: float | None = None
+        self.speed_kmh: float | None = None
+        self.pre: str | None = None
+        self.run_speeds: list[float] = []
+        self.state: tuple[float | None, ...] = ()
+        self.stats = Stats()
+        self.done = asyncio.Event()
+        self.task: asyncio.Task[None] | None = None
+        self._performing: set[asyncio.Task[None]] = set()
+
+    @property
+    def elapsed(self) -> float:
+        return self.engine.clock.now() - self.started_at
+
+    @property
+    def mode(self) -> str:
+        if self.condition is Condition.HEURISTIC:
+            return "heuristic"
+        return "autonomous" if self.moderator.autonomous else "supervised"
+
+    # -- the loop ----------------------------------------------------------------------------
+
+    async def run_loop(self) -> None:
+        """Run the session to its end on the engine's clock."""
+        async with self.lock:
+            intro = Batch()
+            intro.add("session_started", self._intro())
+            await self.commit(intro)
+        while not self.done.is_set():
+            await self.engine.clock.sleep(self.engine.settings.tick_s)
+            async with self.lock:
+                if self.done.is_set():
+                    break
+                if self.programme.finished(self.elapsed):
+                    await self.finish(Status.COMPLETED, "programme run completed")
+                    break
+                await self.commit(self._tick())
+        if self._performing:
+            await asyncio.gather(*self._performing, return_exceptions=True)
+
+    def _intro(self) -> dict[str, Any]:
+        return {
+            "participant_id": self.participant_id,
+            "display_name": self.name,
+            "week": self.week,
+            "run": self.run,
+            "condition": self.condition.value,
+            "segments": [{"kind": s.kind, "seconds": s.seconds} for s in self.programme.segments],
+            "duration_s": self.programme.duration,
+        }
+
+    def _tick(self) -> Batch:
+        now = self.engine.clock.now()
+        position = self.programme.position(self.elapsed)
+        batch = Batch()
+        if position.index != self.segment_index:
+            self.segment_index = position.index
+            s = position.segment
+            batch.add(
+                "segment_started", {"index": position.index, "kind": s.kind, "seconds": s.seconds}
+            )
+        self._read_sensors(now, position)
+        self.state = self._build_state(position)
+        batch.add(
+            "state",
+            payloads.state(
+                features=self.state,
+                position=position,
+                heart_rate=self.heart_rate,
+                speed_kmh=self.speed_kmh,
+                pre=self.pre,
+                mode=self.mode,
+                pending=self.moderator.pending,
+                robot_online=self.robot_online,
+                speaking=now < self.speaking_until,
+            ),
+        )
+        for cue in self.programme.due(self.elapsed):
+            task = Candidate(
+                cue.action_type,
+                self._task_style(),
+                cue.action_type,
+                Origin.PROGRAMME,
+                self.state,
+                "programme schedule",
+                cue.index,
+            )
+            self.moderator.offer(task, now)
+        candidate = self._policy(position)
+        if candidate is not None:
+            self.moderator.offer(candidate, now)
+        expired = self.moderator.expire(now)
+        if expired is not None:
+            self.resolve(expired, batch)
+        for item in self.moderator.release(now, speaking=now < self.speaking_until):
+            if isinstance(item, Pending):
+                self._suggest(item, batch)
+            else:
+                self.resolve(item, batch)
+        return batch
+
+    def _read_sensors(self, now: float, position: Position) -> None:
+        if self.sensors is None:
+            return
+        reading = self.sensors.read(
+            now, kind=position.segment.kind, elapsed_in_segment=position.elapsed_in_segment
+        )
+        self.heart_rate, self.speed_kmh = reading.heart_rate_bpm, reading.speed_kmh
+        if position.segment.kind == "run":
+            self.run_speeds.append(reading.speed_kmh)
+
+    def _build_state(self, position: Position) -> tuple[float | None, ...]:
+        now = self.engine.clock.now()
+        since = self.elapsed if self.last_action_at is None else now - self.last_action_at
+        inputs = Inputs(
+            segment_kind=position.segment.kind,
+            session_elapsed_s=self.elapsed,
+            session_duration_s=self.programme.duration,
+            programme_elapsed_s=self.programme_before_s + self.elapsed,
+            programme_duration_s=self.engine.programme_duration_s,
+            segment_elapsed_s=position.elapsed_in_segment,
+            segment_duration_s=position.segment.seconds,
+            since_last_action_s=since,
+            speed_kmh=self.speed_kmh,
+            heart_rate_bpm=self.heart_rate,
+            pre=self.pre,
+        )
+        return build_state(inputs, self.record)
+
+    def _task_style(self) -> str:
+        if self.heuristic is not None:
+            return NEUTRAL
+        return self.engine.learner.task_style(self.state, default=NEUTRAL)
+
+    def _policy(self, position: Position) -> Candidate | None:
+        space = self.engine.learner.space
+        if self.heuristic is not None:
+            moment = Moment(
+                position.segment.kind,
+                position.segment.seconds,
+                position.elapsed_in_segment,
+                self.elapsed,
+                self.state[HEART_RATE],
+                self.state[RELATIVE_SPEED],
+            )
+            chosen = self.heuristic.decide(moment, position.index)
+            action = None if chosen is None else space.resolve(*chosen, self.rng)
+            if action is None:
+                return None
+            return Candidate(
+                action.action_type,
+                action.style,
+                action.name,
+                Origin.HEURISTIC,
+                self.state,
+                "heuristic rule",
+            )
+        decision = self.engine.learner.decide(self.state, rng=self.rng)
+        if decision.action is None:
+            return None
+        a = decision.action
+        return Candidate(
+            a.action_type, a.style, a.name, Origin.LEARNER, self.state, decision.reason
+        )
+
+    # -- suggestions, decisions, execution -----------------------------------------------------
+
+    def _plan(self, c: Candidate) -> Any:
+        position = self.programme.position(self.elapsed)
+        duration = None if c.segment is None else self.programme.segments[c.segment].seconds
+        return self.engine.behaviour.plan(
+            action=c.action,
+            style=c.style,
+            last_index=self.heard.get((c.action, c.style)),
+            name=self.name,
+            duration_s=duration,
+            remaining_s=position.segment.seconds - position.elapsed_in_segment,
+        )
+
+    def _suggest(self, pending: Pending, batch: Batch) -> None:
+        if pending.candidate.origin is Origin.LEARNER:
+            self.stats.suggestions += 1
+        plan = self._plan(pending.candidate)
+        text = None if plan.utterance is None else plan.utterance.text
+        batch.add(
+            "suggestion", payloads.suggestion(pending, utterance=text, started_at=self.started_at)
+        )
+
+    def _learning(self) -> bool:
+        if self.mode == "supervised":
+            return True
+        return self.mode == "autonomous" and self.engine.settings.learn_when_autonomous
+
+    def resolve(self, resolution: Resolution, batch: Batch) -> None:
+        """Log a decision, train on it (Algorithm 1) and execute it if it runs."""
+        c = resolution.candidate
+        outcomes = self.stats.outcomes
+        outcomes[resolution.outcome] = outcomes.get(resolution.outcome, 0) + 1
+        validation = resolution.validation
+        if validation is None and self.mode == "autonomous" and resolution.execute:
+            # ML-A: the learner's own choice runs; learning from it, if at all, as passive.
+            validation = Validation.PASSIVE_ACCEPTED if self._learning() else None
+        examples: list[TrainingExample] = []
+        if validation is not None and self._learning():
+            examples = self.engine.learner.learn(
+                action_type=c.action_type, style=c.style, state=c.state, validation=validation
+            )
+        self.stats.instances += len(examples)
+        batch.add(
+            "decision",
+            {
+                "id": resolution.pending_id,
+                "action_type": c.action_type,
+                "style": c.style,
+                "action": c.action,
+                "origin": c.origin.value,
+                "outcome": resolution.outcome,
+                "validation": None if validation is None else validation.value,
+                "reward": None if validation is None else reward(validation),
+                "trained": bool(examples),
+            },
+            examples,
+        )
+        if resolution.execute:
+            self._execute(c, validation, batch)
+
+    def _execute(self, c: Candidate, validation: Validation | None, batch: Batch) -> None:
+        plan = self._plan(c)
+        now = self.engine.clock.now()
+        self.last_action_at = now
+        self.speaking_until = now + plan.speaking_s
+        self.stats.executed += 1
+        text = None if plan.utterance is None else plan.utterance.text
+        if plan.utterance is not None:
+            self.heard[(c.action, c.style)] = plan.utterance.index
+        batch.add(
+            "action_executed",
+            {
+                "action_type": c.action_type,
+                "style": c.style,
+                "action": c.action,
+                "origin": c.origin.value,
+                "validation": None if validation is None else validation.value,
+                "utterance": text,
+                "utterance_index": None if plan.utterance is None else plan.utterance.index,
+                "eye_colour": self.engine.learner.space.eye_colour(c.style),
+                "commands": [list(command) for command in plan.commands],
+            },
+        )
+        batch.commands += plan.commands
+        if text is not None:
+            batch.add("subtitle", {"text": text, "style": c.style})
+        if c.action == "check_pre":
+            batch.add("pre_prompt", {"question": text, "answers": list(PRE_ANSWERS)})
+
+    # -- commit, then tell the robot -----------------------------------------------------------
+
+    async def commit(self, batch: Batch) -> None:
+        """Log the batch in one transaction; after it commits, publish it and tell the robot."""
+        await self.log.commit(
+            batch.events, at=self.engine.clock.wall(), feature_schema_version=C25K_SCHEMA.version
+        )
+        if batch.commands:
+            task = asyncio.create_task(self._perform(list(batch.commands)))
+            self.engine.clock.watch(task)
+            self._performing.add(task)
+            task.add_done_callback(self._performing.discard)
+
+    async def _perform(self, commands: list[tuple[str, str]]) -> None:
+        timeout = self.engine.settings.robot_timeout_s
+        for name, argument in commands:
+            error = await robot.command(self.robot, name, argument, timeout_s=timeout)
+            if error is not None:
+                async with self.lock:
+                    self.robot_online = False
+                    self.stats.robot_errors += 1
+                    failed = Batch()
+                    failed.add("robot_error", {"message": error, "command": name})
+                    await self.commit(failed)
+                return  # the rest of this action would fail the same way
+        if not self.robot_online:
+            async with self.lock:
+                self.robot_online = True
+                back = Batch()
+                back.add("robot_online", {"robot": self.robot.name})
+                await self.commit(back)
+
+    # -- the end -------------------------------------------------------------------------------
+
+    async def finish(self, status: Status, reason: str) -> None:
+        """Close the session, fold the run into the user record, log its summary."""
+        await self.log.flush(
+            at=self.engine.clock.wall(), feature_schema_version=C25K_SCHEMA.version
+        )
+        summary = self.summary()
+        async with self.engine.sessionmaker() as db, db.begin():
+            session = await db.get(Session, self.id)
+            participant = await db.get(Participant, self.participant_id)
+            assert session is not None and participant is not None
+            if status is Status.COMPLETED and self.run_speeds:
+                await participants.record_run(
+                    db,
+                    participant=participant,
+                    seconds=self.elapsed,
+                    mean_speed_kmh=sum(self.run_speeds) / len(self.run_speeds),
+                    top_speed_kmh=max(self.run_speeds),
+                )
+                summary["user_record"] = {
+                    "time_on_programme_s": participant.time_on_programme_s,
+                    "average_speed_kmh": participant.average_speed_kmh,
+                    "best_speed_kmh": participant.best_speed_kmh,
+                    "runs_completed": participant.runs_completed,
+                }
+            session.status = status.value
+            session.ended_at = self.engine.clock.wall()
+            session.end_reason = reason
+            session.summary = summary
+            self.log.seq += 1
+            ended = {"status": status.value, "reason": reason, "summary": summary}
+            await service.append(
+                db,
+                session_id=self.id,
+                seq=self.log.seq,
+                at=self.engine.clock.wall(),
+                type="session_ended",
+                payload=ended,
+            )
+        self.done.set()
+        self.engine.live.pop(self.id, None)
+        self.engine.hub.publish(
+            f"session:{self.id}",
+            wire(
+                session_id=self.id,
+                seq=self.log.seq,
+                at=self.engine.clock.wall(),
+                type="session_ended",
+                payload=ended,
+            ),
+        )
+
+    def summary(self) -> dict[str, Any]:
+        learner = self.engine.learner
+        return {
+            "elapsed_s": round(self.elapsed, 1),
+            "suggestions": self.stats.suggestions,
+            "outcomes": dict(sorted(self.stats.outcomes.items())),
+            "executed": self.stats.executed,
+            "robot_errors": self.stats.robot_errors,
+            "instances_added": self.stats.instances,
+            "threshold": {
+                "style": learner.style.threshold,
+                "action_type": learner.action_type.threshold,
+            },
+        }

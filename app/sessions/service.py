@@ -1,0 +1,89 @@
+"""Sessions and their event log: create, append (per-session seq), read back."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import func, select
+from sqlalchemy.ext.asyncio import AsyncSession
+
+from app.programme.models import ProgrammeRun
+from app.sessions.models import Condition, Session, SessionEvent, Status
+
+LAST_POSITION = 27
+
+
+async def create(
+    db: AsyncSession, *, participant_id: int, programme_run_id: int, condition: Condition
+) -> Session:
+    """A new pending session."""
+    session = Session(
+        participant_id=participant_id,
+        programme_run_id=programme_run_id,
+        condition=condition.value,
+        status=Status.PENDING.value,
+    )
+    db.add(session)
+    await db.flush()
+    return session
+
+
+async def next_run(db: AsyncSession, *, runs_completed: int) -> ProgrammeRun:
+    """The programme run after the ones completed (the last one again once all are done)."""
+    position = min(runs_completed + 1, LAST_POSITION)
+    run = await db.scalar(select(ProgrammeRun).where(ProgrammeRun.position == position))
+    if run is None:
+        raise LookupError(f"the programme has no run at position {position}; is it seeded?")
+    return run
+
+
+async def append(
+    db: AsyncSession,
+    *,
+    session_id: int,
+    seq: int,
+    at: datetime,
+    type: str,
+    payload: dict[str, Any],
+) -> SessionEvent:
+    """Add one event to the log (the caller owns the seq counter and commits)."""
+    event = SessionEvent(session_id=session_id, seq=seq, at=at, type=type, payload=payload)
+    db.add(event)
+    return event
+
+
+async def last_seq(db: AsyncSession, *, session_id: int) -> int:
+    """The highest seq logged for the session, 0 if none."""
+    found = await db.scalar(
+        select(func.max(SessionEvent.seq)).where(SessionEvent.session_id == session_id)
+    )
+    return int(found or 0)
+
+
+async def events_after(
+    db: AsyncSession, *, session_id: int, after_seq: int, types: Sequence[str] | None = None
+) -> Sequence[SessionEvent]:
+    """The session's events with seq above `after_seq`, in order."""
+    query = select(SessionEvent).where(
+        SessionEvent.session_id == session_id, SessionEvent.seq > after_seq
+    )
+    if types is not None:
+        query = query.where(SessionEvent.type.in_(types))
+    return (await db.scalars(query.order_by(SessionEvent.seq))).all()
+
+
+async def last_utterances(db: AsyncSession, *, participant_id: int) -> dict[tuple[str, str], int]:
+    """Per {action, style}: the index of the utterance this participant heard last."""
+    rows = await db.execute(
+        select(SessionEvent.payload)
+        .join(Session, Session.id == SessionEvent.session_id)
+        .where(Session.participant_id == participant_id, SessionEvent.type == "action_executed")
+        .order_by(SessionEvent.session_id, SessionEvent.seq)
+    )
+    last: dict[tuple[str, str], int] = {}
+    for (payload,) in rows:
+        if payload.get("utterance_index") is not None:
+            last[(payload["action"], payload["style"])] = int(payload["utterance_index"])
+    return last
