@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
@@ -12,32 +12,76 @@ from app import __version__
 from app.auth.endpoints import router as auth_router
 from app.db import create_engine, create_sessionmaker
 from app.deps import DbDep
+from app.kit.clock import Clock, RealClock
 from app.participants.endpoints import router as participants_router
 from app.programme.endpoints import router as programme_router
+from app.realtime.endpoints import router as realtime_router
+from app.realtime.hub import Hub
+from app.robot.base import Robot
+from app.robot.endpoints import router as robot_page_router
+from app.robot.factory import robot_factory
+from app.sessions import commands as _commands  # noqa: F401  (registers the websocket commands)
+from app.sessions.engine import EngineSettings
+from app.sessions.live import build_engine, stop_all
 from app.settings import Settings, get_settings
 
 
-def create_app(settings: Settings | None = None) -> FastAPI:
-    """The app with its engine; the engine is disposed of when the app shuts down."""
+def engine_settings(settings: Settings, *, seed: int = 0) -> EngineSettings:
+    s = settings.session
+    return EngineSettings(
+        min_interval_s=s.min_interval_s,
+        timeout_s=s.timeout_s,
+        lead_s=s.lead_s,
+        learn_when_autonomous=s.learn_when_autonomous,
+        robot_timeout_s=settings.robot.timeout_s,
+        simulated_sensors=s.simulated_sensors,
+        seed=seed,
+    )
+
+
+def create_app(
+    settings: Settings | None = None,
+    *,
+    clock: Clock | None = None,
+    robot_for: Callable[[int], Robot] | None = None,
+) -> FastAPI:
+    """The app; its session engine starts with the app's lifespan and stops every live session."""
     settings = settings or get_settings()
-    engine = create_engine(settings.database_url)
+    database = create_engine(settings.database_url)
+    hub = Hub()
 
     @asynccontextmanager
-    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
-        yield
-        await engine.dispose()
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        app.state.engine = await build_engine(
+            app.state.sessionmaker,
+            hub=hub,
+            clock=clock or RealClock(),
+            robot_for=robot_for or robot_factory(settings.robot, hub),
+            settings=engine_settings(settings),
+            classifier=settings.session.classifier,
+            disabled_features=frozenset(settings.session.disabled_features),
+            include_cooldown=settings.programme.include_cooldown,
+        )
+        try:
+            yield
+        finally:
+            await stop_all(app.state.engine, reason="the server shut down")
+            await database.dispose()
 
     app = FastAPI(title="insitu", version=__version__, lifespan=lifespan)
     app.state.settings = settings
-    app.state.engine = engine
-    app.state.sessionmaker = create_sessionmaker(engine)
+    app.state.database = database
+    app.state.hub = hub
+    app.state.sessionmaker = create_sessionmaker(database)
 
     @app.get("/healthz", tags=["health"])
     async def healthz(db: DbDep) -> dict[str, str]:
         await db.execute(text("SELECT 1"))
-        return {"status": "ok", "database": engine.dialect.name, "version": __version__}
+        return {"status": "ok", "database": database.dialect.name, "version": __version__}
 
     app.include_router(auth_router)
     app.include_router(programme_router)
     app.include_router(participants_router)
+    app.include_router(realtime_router)
+    app.include_router(robot_page_router)
     return app

@@ -26,6 +26,23 @@ class AuthSettings(BaseModel):
     token_minutes: int = Field(default=8 * 60, ge=1)
 
 
+class SessionSettings(BaseModel):
+    # The paper's safety limit was 10 s between suggestions; its phase 3 used 30 s.
+    min_interval_s: float = Field(default=10.0, ge=0)
+    timeout_s: float = Field(default=6.0, gt=0)  # then the suggestion is passively accepted
+    lead_s: float = Field(default=15.0, ge=0)  # runs and walks are announced this early
+    learn_when_autonomous: bool = False
+    classifier: Literal["knn", "mlp"] = "knn"
+    disabled_features: list[str] = []  # e.g. ["lip_pull", "mouth_open"]
+    simulated_sensors: bool = True
+
+
+class RobotSettings(BaseModel):
+    kind: Literal["virtual", "mock", "espeak", "pepper"] = "virtual"
+    url: str = "tcp://pepper.local:9559"  # for pepper: the NAOqi address
+    timeout_s: float = Field(default=3.0, gt=0)
+
+
 class Settings(BaseSettings):
     model_config = SettingsConfigDict(
         env_prefix="APP_", env_nested_delimiter="__", env_file=".env", extra="ignore"
@@ -38,6 +55,8 @@ class Settings(BaseSettings):
     seed_demo_data: bool = True
     auth: AuthSettings = AuthSettings()
     programme: ProgrammeSettings = ProgrammeSettings()
+    session: SessionSettings = SessionSettings()
+    robot: RobotSettings = RobotSettings()
 
     @model_validator(mode="after")
     def _refuse_default_secrets(self) -> Settings:

@@ -147,7 +147,7 @@ async def app(database_url: str) -> AsyncIterator[FastAPI]:
     """The app on that database."""
     application = create_app(make_settings(database_url))
     yield application
-    await application.state.engine.dispose()
+    await application.state.database.dispose()
 
 
 @pytest.fixture

@@ -98,7 +98,7 @@ class TestProgrammeApi:
         transport = httpx.ASGITransport(app=without)
         async with httpx.AsyncClient(transport=transport, base_url="http://insitu.test") as http:
             runs = (await http.get("/api/programme")).json()
-        await without.state.engine.dispose()
+        await without.state.database.dispose()
         assert runs[0]["segments"] == expected(1, 1, cooldown=False)
         assert runs[0]["total_seconds"] == 25 * 60
         assert all(s["kind"] != "cooldown" for r in runs for s in r["segments"])

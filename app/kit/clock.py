@@ -68,12 +68,18 @@ class SimulatedClock:
             self._rest(task)
         await future
         if task is not None:
-            self._awake.add(task)
+            self._track(task)
 
     def watch(self, task: asyncio.Task[object]) -> None:
         """Count `task` as running until it first sleeps on this clock or ends."""
         if not task.done():
-            self._awake.add(task)
+            self._track(task)
+
+    def _track(self, task: asyncio.Task[object]) -> None:
+        self._awake.add(task)
+        if task not in self._watched:
+            self._watched.add(task)
+            task.add_done_callback(self._finished)
 
     def _rest(self, task: asyncio.Task[object]) -> None:
         self._awake.discard(task)
@@ -100,9 +106,6 @@ class SimulatedClock:
     async def _settle(self) -> None:
         # Let the woken task start, then wait until every awake task sleeps again or ends.
         await asyncio.sleep(0)
-        for task in self._awake - self._watched:
-            self._watched.add(task)
-            task.add_done_callback(self._finished)
         while self._awake:
             self._settled = asyncio.Event()
             await self._settled.wait()

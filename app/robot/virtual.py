@@ -10,6 +10,8 @@ from __future__ import annotations
 from app.realtime.hub import Hub
 from app.robot.base import ALL_CAPABILITIES
 
+ALL = "robot:all"
+
 
 def channel(session_id: int) -> str:
     return f"robot:{session_id}"
@@ -22,11 +24,12 @@ class VirtualRobot:
     def __init__(self, hub: Hub, session_id: int) -> None:
         self._hub = hub
         self._channel = channel(session_id)
+        self._session_id = session_id
 
     def _send(self, command: str, argument: str) -> None:
-        self._hub.publish(
-            self._channel, {"type": "robot", "command": command, "argument": argument}
-        )
+        message = {"type": "robot", "command": command, "argument": argument}
+        self._hub.publish(self._channel, {**message, "session_id": self._session_id})
+        self._hub.publish(ALL, {**message, "session_id": self._session_id})
 
     async def say(self, text: str) -> None:
         self._send("say", text)

@@ -10,7 +10,7 @@ tick's budget of well under one.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from datetime import datetime
+from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy import insert
@@ -30,7 +30,9 @@ def channel(session_id: int) -> str:
 def wire(
     *, session_id: int, seq: int, at: datetime, type: str, payload: dict[str, Any]
 ) -> dict[str, Any]:
-    """An event as the websocket pushes it."""
+    """An event as the websocket pushes it; times in UTC (SQLite hands them back naive)."""
+    if at.tzinfo is None:
+        at = at.replace(tzinfo=UTC)
     return {
         "type": "event",
         "seq": seq,

@@ -1,0 +1,96 @@
+"""One websocket client: a bounded outgoing queue and one writer task.
+
+Events carry a per-channel `seq`; a connection never sends the same or an older one twice, so a
+replay from the log and live events can overlap safely. A client whose queue fills up (it
+cannot keep up) is dropped rather than allowed to stall anyone.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+from collections.abc import Callable
+from typing import Any
+
+from starlette.websockets import WebSocket
+
+QUEUE_SIZE = 2048
+SLOW_CLIENT_CLOSE = 1013  # "try again later"
+
+
+class Connection:
+    def __init__(self, websocket: WebSocket, *, queue_size: int = QUEUE_SIZE) -> None:
+        self.websocket = websocket
+        self.queue: asyncio.Queue[dict[str, Any] | None] = asyncio.Queue(queue_size)
+        self.role: str | None = None
+        self.staff_id: int | None = None
+        self.dropped = False
+        self._last_seq: dict[str, int] = {}
+        self._holding: dict[str, list[dict[str, Any]]] = {}
+        self._filters: dict[str, Callable[[dict[str, Any]], bool]] = {}
+
+    # -- from the hub (never blocks) --------------------------------------------------------
+
+    def push(self, channel: str, message: dict[str, Any]) -> None:
+        held = self._holding.get(channel)
+        if held is not None:
+            held.append(message)
+            return
+        if self._fresh(channel, message):
+            self.send(message)
+
+    def _fresh(self, channel: str, message: dict[str, Any]) -> bool:
+        seq = message.get("seq")
+        if isinstance(seq, int):
+            if seq <= self._last_seq.get(channel, 0):
+                return False
+            self._last_seq[channel] = seq
+        keep = self._filters.get(channel)
+        return keep is None or keep(message)
+
+    def send(self, message: dict[str, Any]) -> None:
+        """Queue a message; a full queue drops the client."""
+        if self.dropped:
+            return
+        try:
+            self.queue.put_nowait(message)
+        except asyncio.QueueFull:
+            self.dropped = True
+            while not self.queue.empty():
+                self.queue.get_nowait()
+            self.queue.put_nowait(None)  # tells the writer to close
+
+    # -- subscribing with replay ------------------------------------------------------------
+
+    def hold(
+        self, channel: str, *, after_seq: int, keep: Callable[[dict[str, Any]], bool] | None
+    ) -> None:
+        """Start buffering a channel's live events while its history is replayed."""
+        self._holding[channel] = []
+        self._last_seq[channel] = after_seq
+        if keep is not None:
+            self._filters[channel] = keep
+
+    async def replay(self, channel: str, messages: list[dict[str, Any]]) -> None:
+        """Send logged events (waiting for room: a replay may be long), then the held live ones."""
+        for message in messages:
+            if self._fresh(channel, message):
+                await self.queue.put(message)
+        for message in self._holding.pop(channel, []):
+            if self._fresh(channel, message):
+                self.send(message)
+
+    def forget(self, channel: str) -> None:
+        self._holding.pop(channel, None)
+        self._filters.pop(channel, None)
+        self._last_seq.pop(channel, None)
+
+    # -- the writer -------------------------------------------------------------------------
+
+    async def writer(self) -> None:
+        while True:
+            message = await self.queue.get()
+            if message is None:
+                await self.websocket.close(SLOW_CLIENT_CLOSE, "too slow: dropped")
+                return
+            await self.websocket.send_text(json.dumps(message, separators=(",", ":")))

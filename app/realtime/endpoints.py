@@ -1,0 +1,51 @@
+"""The websocket route: one reader loop and one writer task per client."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+
+from fastapi import APIRouter, WebSocket, WebSocketDisconnect
+
+from app.realtime.connection import Connection
+from app.realtime.protocol import Context, Registry
+
+registry = Registry()
+router = APIRouter()
+
+
+@router.websocket("/ws")
+async def websocket(websocket: WebSocket) -> None:
+    await websocket.accept()
+    connection = Connection(websocket)
+    writer = asyncio.create_task(connection.writer())
+    context = Context(connection, websocket.app)
+    hub = websocket.app.state.hub
+    try:
+        while not writer.done():
+            received = asyncio.ensure_future(websocket.receive())
+            done, _ = await asyncio.wait({received, writer}, return_when=asyncio.FIRST_COMPLETED)
+            if received not in done:
+                received.cancel()
+                break
+            message = received.result()
+            if message["type"] == "websocket.disconnect":
+                break
+            text = message.get("text")
+            if text is None:
+                connection.send(
+                    {
+                        "id": None,
+                        "type": "error",
+                        "error": {"code": "invalid_format", "message": "send JSON as text frames"},
+                    }
+                )
+                continue
+            await registry.dispatch(context, text)
+    except WebSocketDisconnect:
+        pass
+    finally:
+        hub.unsubscribe_all(connection)
+        writer.cancel()
+        with contextlib.suppress(asyncio.CancelledError, Exception):
+            await writer

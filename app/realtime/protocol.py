@@ -1,0 +1,129 @@
+"""The websocket envelope (after Home Assistant's websocket API) and the command registry.
+
+Client: `{"id": n, "type": "...", ...}`. Server: `{"id": n, "type": "result", "success": true,
+"result": ...}` or `{"id": n, "type": "error", "error": {"code": ..., "message": ...}}`; and
+pushes `{"type": "event", "seq": k, "event": {...}}`.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Awaitable, Callable
+from dataclasses import dataclass
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from app.realtime.connection import Connection
+
+MAX_MESSAGE_BYTES = 64 * 1024
+MAX_DEPTH = 16
+
+
+class Command(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    id: int
+    type: str
+
+
+class CommandError(Exception):
+    """A command refused with a code the client can act on."""
+
+    def __init__(self, code: str, message: str) -> None:
+        super().__init__(message)
+        self.code = code
+
+
+@dataclass
+class Context:
+    connection: Connection
+    app: Any  # the FastAPI app; handlers read what they need from app.state
+
+
+Handler = Callable[[Context, Any], Awaitable[Any]]
+
+
+@dataclass(frozen=True)
+class Registered:
+    handler: Handler
+    schema: type[Command]
+    roles: frozenset[str] | None  # None: anyone, even before auth
+
+
+class Registry:
+    def __init__(self) -> None:
+        self._commands: dict[str, Registered] = {}
+
+    def command(
+        self, type_: str, schema: type[Command], *, roles: set[str] | None
+    ) -> Callable[[Handler], Handler]:
+        def register(handler: Handler) -> Handler:
+            self._commands[type_] = Registered(
+                handler, schema, None if roles is None else frozenset(roles)
+            )
+            return handler
+
+        return register
+
+    async def dispatch(self, context: Context, raw: str) -> None:
+        """Parse, check and run one client message; answer with a result or an error."""
+        connection = context.connection
+        message_id: Any = None
+        try:
+            data = _parse(raw)
+            message_id = data.get("id")
+            if not isinstance(message_id, int) or isinstance(message_id, bool):
+                raise CommandError("invalid_format", "every command needs an integer 'id'")
+            registered = self._commands.get(str(data.get("type")))
+            if registered is None:
+                raise CommandError("unknown_command", f"unknown command type {data.get('type')!r}")
+            if registered.roles is not None:
+                if connection.role is None:
+                    raise CommandError("unauthorized", "authenticate first: send an 'auth' command")
+                if connection.role not in registered.roles:
+                    raise CommandError(
+                        "forbidden", f"{data['type']} is not for the {connection.role} role"
+                    )
+            try:
+                command = registered.schema.model_validate(data)
+            except ValidationError as error:
+                first = error.errors()[0]
+                where = ".".join(str(p) for p in first["loc"])
+                raise CommandError("invalid_format", f"{where}: {first['msg']}") from error
+            result = await registered.handler(context, command)
+        except CommandError as error:
+            connection.send(_error(message_id, error.code, str(error)))
+            return
+        connection.send({"id": message_id, "type": "result", "success": True, "result": result})
+
+
+def _depth(value: Any, level: int = 0) -> int:
+    if level > MAX_DEPTH:
+        return level
+    if isinstance(value, dict):
+        return max((_depth(v, level + 1) for v in value.values()), default=level + 1)
+    if isinstance(value, list):
+        return max((_depth(v, level + 1) for v in value), default=level + 1)
+    return level
+
+
+def _parse(raw: str) -> dict[str, Any]:
+    if len(raw.encode()) > MAX_MESSAGE_BYTES:
+        raise CommandError("too_large", f"messages are limited to {MAX_MESSAGE_BYTES} bytes")
+    try:
+        data = json.loads(raw)
+    except (json.JSONDecodeError, RecursionError) as error:
+        raise CommandError("invalid_json", f"not JSON: {error}") from error
+    if not isinstance(data, dict):
+        raise CommandError("invalid_format", "a command is a JSON object")
+    if _depth(data) > MAX_DEPTH:
+        raise CommandError("invalid_format", f"nested deeper than {MAX_DEPTH} levels")
+    return data
+
+
+def _error(message_id: Any, code: str, message: str) -> dict[str, Any]:
+    safe_id = (
+        message_id if isinstance(message_id, int) and not isinstance(message_id, bool) else None
+    )
+    return {"id": safe_id, "type": "error", "error": {"code": code, "message": message}}

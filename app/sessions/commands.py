@@ -1,0 +1,258 @@
+"""Websocket commands for live sessions: the tablet's, the kiosk's and the virtual robot's."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import Field
+from sqlalchemy import select
+
+from app.auth import tokens
+from app.auth.models import StaffAccount
+from app.learning.actions import UnknownAction
+from app.moderation.moderator import Answer, ModerationError
+from app.participants.models import Participant
+from app.realtime.endpoints import registry
+from app.realtime.protocol import Command, CommandError, Context
+from app.robot import virtual
+from app.sessions import control, live, service
+from app.sessions.engine import Engine
+from app.sessions.log import channel, wire
+from app.sessions.models import Condition
+from app.sessions.runner import SessionRunner
+
+STAFF = {"instructor", "researcher", "admin"}
+TEACHERS = {"instructor", "admin"}
+KIOSK = {"kiosk"}
+# What the kiosk may read: what the robot says and where the run is, nothing of anyone's data.
+KIOSK_EVENTS = frozenset(
+    {
+        "session_started",
+        "segment_started",
+        "subtitle",
+        "pre_prompt",
+        "pre_answered",
+        "session_ended",
+    }
+)
+
+
+def _engine(context: Context) -> Engine:
+    engine: Engine = context.app.state.engine
+    return engine
+
+
+def _runner(context: Context, session_id: int) -> SessionRunner:
+    runner = _engine(context).live.get(session_id)
+    if runner is None:
+        raise CommandError("not_found", f"no live session {session_id}")
+    return runner
+
+
+async def _domain(call: Any) -> None:
+    try:
+        await call
+    except (ModerationError, live.SessionError) as error:
+        raise CommandError(error.code, str(error)) from error
+    except UnknownAction as error:
+        raise CommandError("unknown_action", str(error)) from error
+
+
+class Auth(Command):
+    token: str | None = None
+    kiosk: bool = False
+    robot: bool = False
+
+
+@registry.command("auth", Auth, roles=None)
+async def auth(context: Context, command: Auth) -> dict[str, Any]:
+    connection = context.connection
+    if command.token is not None:
+        claims = tokens.read(command.token, secret=context.app.state.settings.auth.secret_key)
+        account = None
+        if claims is not None:
+            async with context.app.state.sessionmaker() as db:
+                account = await db.get(StaffAccount, claims.staff_id)
+        if account is None:
+            raise CommandError("unauthorized", "the token is invalid or expired: sign in again")
+        connection.role, connection.staff_id = account.role, account.id
+    elif command.kiosk:
+        connection.role = "kiosk"
+    elif command.robot:
+        connection.role = "robot"
+    else:
+        raise CommandError("invalid_format", "auth needs a staff 'token', or kiosk or robot: true")
+    return {"role": connection.role}
+
+
+class Ping(Command):
+    pass
+
+
+@registry.command("ping", Ping, roles=None)
+async def ping(context: Context, command: Ping) -> dict[str, Any]:
+    return {"pong": True}
+
+
+class ListSessions(Command):
+    pass
+
+
+@registry.command("sessions.list", ListSessions, roles=STAFF | KIOSK)
+async def list_sessions(context: Context, command: ListSessions) -> list[dict[str, Any]]:
+    return [
+        {
+            "session_id": r.id,
+            "participant_id": r.participant_id,
+            "display_name": r.name,
+            "week": r.week,
+            "run": r.run,
+            "condition": r.condition.value,
+            "mode": r.mode,
+            "elapsed_s": round(r.elapsed, 1),
+            "last_seq": r.log.seq,
+        }
+        for r in _engine(context).live.values()
+    ]
+
+
+class ListParticipants(Command):
+    pass
+
+
+@registry.command("participants.list", ListParticipants, roles=STAFF | KIOSK)
+async def list_participants(context: Context, command: ListParticipants) -> list[dict[str, Any]]:
+    async with context.app.state.sessionmaker() as db:
+        rows = await db.execute(
+            select(Participant.id, Participant.display_name, Participant.icon).order_by(
+                Participant.display_name
+            )
+        )
+        return [{"id": i, "display_name": name, "icon": icon} for i, name, icon in rows]
+
+
+class Subscribe(Command):
+    session_id: int
+    after_seq: int = Field(default=0, ge=0)
+
+
+@registry.command("session.subscribe", Subscribe, roles=STAFF | KIOSK)
+async def subscribe(context: Context, command: Subscribe) -> dict[str, Any]:
+    """Live events of a session, after replaying those logged since `after_seq`."""
+    connection, app = context.connection, context.app
+    name = channel(command.session_id)
+    keep = (lambda m: m["event"]["type"] in KIOSK_EVENTS) if connection.role == "kiosk" else None
+    async with app.state.sessionmaker() as db:
+        # Hold live events before reading the log: nothing falls between the two.
+        connection.hold(name, after_seq=command.after_seq, keep=keep)
+        app.state.hub.subscribe(name, connection)
+        events = await service.events_after(
+            db, session_id=command.session_id, after_seq=command.after_seq
+        )
+    messages = [
+        wire(session_id=e.session_id, seq=e.seq, at=e.at, type=e.type, payload=e.payload)
+        for e in events
+    ]
+    await connection.replay(name, messages)
+    return {"session_id": command.session_id, "replayed": len(messages)}
+
+
+class Unsubscribe(Command):
+    session_id: int
+
+
+@registry.command("session.unsubscribe", Unsubscribe, roles=STAFF | KIOSK)
+async def unsubscribe(context: Context, command: Unsubscribe) -> None:
+    name = channel(command.session_id)
+    context.app.state.hub.unsubscribe(name, context.connection)
+    context.connection.forget(name)
+
+
+class Start(Command):
+    participant_id: int
+    condition: Condition = Condition.SUPERVISED
+    week: int | None = Field(default=None, ge=1, le=9)
+    run: int | None = Field(default=None, ge=1, le=3)
+
+
+@registry.command("session.start", Start, roles=TEACHERS | KIOSK)
+async def start(context: Context, command: Start) -> dict[str, Any]:
+    try:
+        runner = await live.start(
+            _engine(context),
+            participant_id=command.participant_id,
+            condition=command.condition,
+            week=command.week,
+            run=command.run,
+        )
+    except live.SessionError as error:
+        raise CommandError(error.code, str(error)) from error
+    return {"session_id": runner.id, "week": runner.week, "run": runner.run}
+
+
+class AnswerSuggestion(Command):
+    session_id: int
+    suggestion_id: str
+    answer: Answer
+    style: str | None = None  # for a run or walk: accept it in this style instead
+
+
+@registry.command("suggestion.answer", AnswerSuggestion, roles=TEACHERS)
+async def answer(context: Context, command: AnswerSuggestion) -> None:
+    runner = _runner(context, command.session_id)
+    await _domain(
+        control.answer(runner, command.suggestion_id, command.answer, style=command.style)
+    )
+
+
+class Initiate(Command):
+    session_id: int
+    action_type: str
+    style: str
+
+
+@registry.command("action.initiate", Initiate, roles=TEACHERS)
+async def initiate(context: Context, command: Initiate) -> None:
+    runner = _runner(context, command.session_id)
+    await _domain(control.initiate(runner, command.action_type, command.style))
+
+
+class Mode(Command):
+    session_id: int
+    mode: Literal["supervised", "autonomous"]
+
+
+@registry.command("session.mode", Mode, roles=TEACHERS)
+async def mode(context: Context, command: Mode) -> None:
+    await _domain(control.switch_mode(_runner(context, command.session_id), command.mode))
+
+
+class Stop(Command):
+    session_id: int
+    reason: str = Field(default="stopped by the instructor", max_length=200)
+
+
+@registry.command("session.stop", Stop, roles=TEACHERS)
+async def stop(context: Context, command: Stop) -> None:
+    await _domain(control.stop(_runner(context, command.session_id), command.reason))
+
+
+class PreAnswer(Command):
+    session_id: int
+    answer: Literal["good", "ok", "not_great"]
+
+
+@registry.command("pre.answer", PreAnswer, roles=KIOSK | TEACHERS)
+async def pre_answer(context: Context, command: PreAnswer) -> None:
+    await _domain(control.answer_pre(_runner(context, command.session_id), command.answer))
+
+
+class RobotSubscribe(Command):
+    session_id: int | None = None  # None: act out every session's commands
+
+
+@registry.command("robot.subscribe", RobotSubscribe, roles={"robot"})
+async def robot_subscribe(context: Context, command: RobotSubscribe) -> dict[str, Any]:
+    name = virtual.ALL if command.session_id is None else virtual.channel(command.session_id)
+    context.app.state.hub.subscribe(name, context.connection)
+    return {"channel": name}
