@@ -138,7 +138,12 @@ async def running_server(database_url: str, **settings: Any) -> AsyncIterator[Se
     port = _free_port()
     server = uvicorn.Server(
         uvicorn.Config(
-            app, host="127.0.0.1", port=port, log_level="warning", lifespan="on", ws="websockets-sansio"
+            app,
+            host="127.0.0.1",
+            port=port,
+            log_level="warning",
+            lifespan="on",
+            ws="websockets-sansio",
         )
     )
     serving = asyncio.create_task(server.serve())

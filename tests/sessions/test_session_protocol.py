@@ -61,37 +61,45 @@ async def test_a_week_one_session_end_to_end(database_url: str):
             assert (warmup["action_type"], warmup["style"]) == ("walk", "neutral")
             assert warmup["utterance"].startswith("Next is a walk for 5 minutes")
             assert warmup["expires_in_s"] == 6.0
-            await tablet.call("suggestion.answer", session_id=sid, suggestion_id=warmup["id"],
-                              answer="accept")
+            await tablet.call(
+                "suggestion.answer", session_id=sid, suggestion_id=warmup["id"], answer="accept"
+            )
             assert (await decision(tablet, warmup["id"]))["reward"] == 1
             await kiosk.wait(lambda: kiosk.of("subtitle"))
             assert kiosk.of("subtitle")[0]["text"] == warmup["utterance"]
 
             # An expert exemplar, then the learner offers the same in a similar state.
             await server.advance(20)
-            await tablet.call("action.initiate", session_id=sid, action_type="time", style="positive")
-            initiated = await tablet.wait(lambda: [d for d in tablet.of("decision")
-                                                   if d["outcome"] == "initiated"])
+            await tablet.call(
+                "action.initiate", session_id=sid, action_type="time", style="positive"
+            )
+            initiated = await tablet.wait(
+                lambda: [d for d in tablet.of("decision") if d["outcome"] == "initiated"]
+            )
             assert initiated[0]["reward"] == 1
 
             seen = len(tablet.of("suggestion"))
             refused = await pending_suggestion(server, tablet, task=False, after=seen)
             assert (refused["action_type"], refused["style"]) == ("time", "positive")
             assert "threshold" in refused["why"]
-            await tablet.call("suggestion.answer", session_id=sid, suggestion_id=refused["id"],
-                              answer="refuse")
+            await tablet.call(
+                "suggestion.answer", session_id=sid, suggestion_id=refused["id"], answer="refuse"
+            )
             assert (await decision(tablet, refused["id"]))["reward"] == -1
 
             seen = len(tablet.of("suggestion"))
             later = await pending_suggestion(server, tablet, task=False, after=seen)
-            await tablet.call("suggestion.answer", session_id=sid, suggestion_id=later["id"],
-                              answer="not_now")
+            await tablet.call(
+                "suggestion.answer", session_id=sid, suggestion_id=later["id"], answer="not_now"
+            )
             assert (await decision(tablet, later["id"]))["outcome"] == "not_now"
 
             # Another exemplar; nobody answers the suggestion it leads to: after 6 s it is
             # passively accepted, and it runs.
             seen = len(tablet.of("suggestion"))
-            await tablet.call("action.initiate", session_id=sid, action_type="reward", style="positive")
+            await tablet.call(
+                "action.initiate", session_id=sid, action_type="reward", style="positive"
+            )
             ignored = await pending_suggestion(server, tablet, task=False, after=seen)
             subtitles_before = len(kiosk.of("subtitle"))
             await server.advance(7)
@@ -100,22 +108,28 @@ async def test_a_week_one_session_end_to_end(database_url: str):
             await kiosk.wait(lambda: len(kiosk.of("subtitle")) > subtitles_before)
 
             # A PRE check reaches the kiosk; the answer reaches the tablet and the state.
-            await tablet.call("action.initiate", session_id=sid, action_type="check_user",
-                              style="sympathetic")
+            await tablet.call(
+                "action.initiate", session_id=sid, action_type="check_user", style="sympathetic"
+            )
             prompt = await kiosk.wait(lambda: kiosk.of("pre_prompt"))
             assert prompt[0]["answers"] == ["good", "ok", "not_great"]
             await kiosk.call("pre.answer", session_id=sid, answer="good")
             await tablet.wait(lambda: tablet.of("pre_answered"))
             await server.advance(1)
-            last_state = await tablet.wait(lambda: tablet.of("state")[-1]["pre"] == "good"
-                                           and tablet.of("state")[-1])
+            last_state = await tablet.wait(
+                lambda: tablet.of("state")[-1]["pre"] == "good" and tablet.of("state")[-1]
+            )
             assert last_state["features"][9] == 1.0  # motivation: good
             assert last_state["heart_rate_bpm"] > 40
             assert last_state["speed_mph"] == round(last_state["speed_kmh"] / 1.609344, 2)
 
             # The kiosk sees what the participant may see, nothing of their data.
             assert {e["event"]["type"] for e in kiosk.events} <= {
-                "session_started", "segment_started", "subtitle", "pre_prompt", "pre_answered",
+                "session_started",
+                "segment_started",
+                "subtitle",
+                "pre_prompt",
+                "pre_answered",
             }
 
             # Switch to autonomous and let it run to the end of the programme run.
@@ -145,8 +159,12 @@ async def test_a_week_one_session_end_to_end(database_url: str):
             assert seqs == list(range(1, len(seqs) + 1))  # every event once, in order
 
         async with server.app.state.sessionmaker() as db:
-            instances = (await db.scalars(select(TrainingInstance).order_by(TrainingInstance.id))).all()
-            logged = (await db.scalars(select(SessionEvent).where(SessionEvent.session_id == sid))).all()
+            instances = (
+                await db.scalars(select(TrainingInstance).order_by(TrainingInstance.id))
+            ).all()
+            logged = (
+                await db.scalars(select(SessionEvent).where(SessionEvent.session_id == sid))
+            ).all()
         rewards = {(i.learner, i.label, i.reward) for i in instances}
         assert ("style", "neutral", 1) in rewards  # the accepted warm-up walk's style
         assert ("action_type", "time", 1) in rewards  # initiated
@@ -167,19 +185,58 @@ async def test_bad_commands_get_clear_errors_and_the_session_carries_on(database
             sid = (await tablet.call("session.start", participant_id=pid))["session_id"]
             await tablet.call("session.subscribe", session_id=sid)
             await tablet.send_raw("{not json")
-            await tablet.wait(lambda: any(r["type"] == "error" and r["id"] is None
-                                          for r in tablet.results.values()) or tablet.other)
+            await tablet.wait(
+                lambda: (
+                    any(r["type"] == "error" and r["id"] is None for r in tablet.results.values())
+                    or tablet.other
+                )
+            )
             for body, code in [
-                ({"type": "action.initiate", "session_id": sid, "action_type": "dance",
-                  "style": "positive"}, "unknown_action"),
-                ({"type": "action.initiate", "session_id": sid, "action_type": "social",
-                  "style": "neutral"}, "unknown_action"),
-                ({"type": "action.initiate", "session_id": sid, "action_type": "run",
-                  "style": "positive"}, "task_keeps_time"),
-                ({"type": "suggestion.answer", "session_id": sid, "suggestion_id": "nope",
-                  "answer": "accept"}, "unknown_suggestion"),
-                ({"type": "suggestion.answer", "session_id": sid, "suggestion_id": "x",
-                  "answer": "maybe"}, "invalid_format"),
+                (
+                    {
+                        "type": "action.initiate",
+                        "session_id": sid,
+                        "action_type": "dance",
+                        "style": "positive",
+                    },
+                    "unknown_action",
+                ),
+                (
+                    {
+                        "type": "action.initiate",
+                        "session_id": sid,
+                        "action_type": "social",
+                        "style": "neutral",
+                    },
+                    "unknown_action",
+                ),
+                (
+                    {
+                        "type": "action.initiate",
+                        "session_id": sid,
+                        "action_type": "run",
+                        "style": "positive",
+                    },
+                    "task_keeps_time",
+                ),
+                (
+                    {
+                        "type": "suggestion.answer",
+                        "session_id": sid,
+                        "suggestion_id": "nope",
+                        "answer": "accept",
+                    },
+                    "unknown_suggestion",
+                ),
+                (
+                    {
+                        "type": "suggestion.answer",
+                        "session_id": sid,
+                        "suggestion_id": "x",
+                        "answer": "maybe",
+                    },
+                    "invalid_format",
+                ),
                 ({"type": "session.fly"}, "unknown_command"),
                 ({"type": "pre.answer", "session_id": 999, "answer": "good"}, "not_found"),
             ]:
@@ -195,7 +252,9 @@ async def test_bad_commands_get_clear_errors_and_the_session_carries_on(database
             await tablet.wait(lambda: len(tablet.of("state")) >= before + 10)
         async with server.client(kiosk=True) as kiosk:
             try:
-                await kiosk.call("action.initiate", session_id=sid, action_type="time", style="positive")
+                await kiosk.call(
+                    "action.initiate", session_id=sid, action_type="time", style="positive"
+                )
             except CommandFailed as error:
                 assert error.code == "forbidden"
             else:
