@@ -67,9 +67,9 @@ class Client:
             raise CommandFailed(answer["error"])
         return answer["result"]
 
-    async def wait(self, found: Callable[[], Any], timeout: float = 5.0) -> Any:
+    async def wait(self, found: Callable[[], Any], limit_s: float = 5.0) -> Any:
         """Wait (real time) until `found()` is truthy; return it."""
-        async with asyncio.timeout(timeout):
+        async with asyncio.timeout(limit_s):
             while True:
                 value = found()
                 if value:
