@@ -1,4 +1,4 @@
-"""The `insitu` command: serve, staff, bench."""
+"""The `insitu` command: serve, staff, simulate, bench."""
 
 from __future__ import annotations
 
@@ -90,6 +90,27 @@ def bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def simulate(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from app.sessions.models import Condition
+    from app.simulation.run import run as run_simulation
+
+    report = run_simulation(
+        participants_n=args.participants,
+        sessions=args.sessions,
+        condition=Condition(args.condition),
+        seed=args.seed,
+        out=Path(args.out),
+    )
+    print(
+        f"{len(report['sessions'])} sessions, {report['simulated_s']:.0f} s simulated in "
+        f"{report['wall_s']} s; {report['training_instances']} training instances; "
+        f"wrote {args.out}/summary.json and {report['database']}"
+    )
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     root = argparse.ArgumentParser(prog="insitu", description=__doc__)
     commands = root.add_subparsers(dest="command", required=True)
@@ -106,6 +127,16 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--email", required=True)
     p.add_argument("--password", help="omit to be asked for it without echo")
     p.set_defaults(run=staff_add)
+
+    p = commands.add_parser("simulate", help="whole sessions on the simulated clock, headless")
+    p.add_argument("--participants", type=int, default=3)
+    p.add_argument("--sessions", type=int, default=3, help="sessions per participant")
+    p.add_argument(
+        "--condition", choices=["supervised", "autonomous", "heuristic"], default="supervised"
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="var/simulation")
+    p.set_defaults(run=simulate)
 
     p = commands.add_parser("bench", help="benchmarks that print figures")
     p.add_argument("target", choices=["learner"])

@@ -136,7 +136,10 @@ class ActionModerator:
             if not task:
                 self.last_suggested_at = now
             if self.autonomous:
-                out.append(Resolution(candidate, None, True, None, "autonomous"))
+                outcome = {Origin.HEURISTIC: "heuristic", Origin.PROGRAMME: "scheduled"}.get(
+                    candidate.origin, "autonomous"
+                )
+                out.append(Resolution(candidate, None, True, None, outcome))
                 continue
             self.pending = Pending(
                 f"{self.prefix}{next(self._ids)}", candidate, now, now + self.timeout_s

@@ -129,6 +129,7 @@ class SessionRunner:
         self.state: tuple[float | None, ...] = ()
         self.stats = Stats()
         self.done = asyncio.Event()
+        self.final_summary: dict[str, Any] | None = None  # as logged when the session ended
         self.task: asyncio.Task[None] | None = None
         self._performing: set[asyncio.Task[None]] = set()
 
@@ -449,6 +450,7 @@ class SessionRunner:
                 type="session_ended",
                 payload=ended,
             )
+        self.final_summary = summary
         self.done.set()
         self.engine.live.pop(self.id, None)
         self.engine.hub.publish(

@@ -1,0 +1,1 @@
+"""Headless runs: whole sessions on the simulated clock with a scripted instructor."""
