@@ -27,7 +27,7 @@ SPOKEN = {
 class TestDialogues:
     def test_every_spoken_pairing_has_a_file_of_at_least_five_utterances(self):
         dialogues = Dialogues()
-        for (action_type, style), actions in C25K_ACTIONS.pairings.items():
+        for (_, style), actions in C25K_ACTIONS.pairings.items():
             for action in actions:
                 if action in SPOKEN:
                     assert len(dialogues.lines(action, style)) >= 5, (action, style)
