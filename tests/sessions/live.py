@@ -129,11 +129,16 @@ def _free_port() -> int:
 
 
 @asynccontextmanager
-async def running_server(database_url: str, **settings: Any) -> AsyncIterator[Server]:
+async def running_server(
+    database_url: str, *, virtual_robot: bool = False, **settings: Any
+) -> AsyncIterator[Server]:
+    """The server; its robot is a MockRobot, or the virtual robot page's channel."""
     clock = SimulatedClock()
     robot = MockRobot()
     app = create_app(
-        make_settings(database_url, **settings), clock=clock, robot_for=lambda _: robot
+        make_settings(database_url, **settings),
+        clock=clock,
+        robot_for=None if virtual_robot else (lambda _: robot),
     )
     port = _free_port()
     server = uvicorn.Server(
