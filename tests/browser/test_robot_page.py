@@ -27,8 +27,6 @@ pytestmark = pytest.mark.browser
 
 @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
 async def test_the_robot_page_acts_out_a_session(database_url: str):
-    if not Path(CHROMIUM).exists():
-        pytest.fail("Debian's chromium is missing: make test installs it")
     async with (
         running_server(database_url, virtual_robot=True) as server,
         async_playwright() as playwright,
@@ -63,9 +61,8 @@ async def test_the_robot_page_acts_out_a_session(database_url: str):
             await tablet.call(
                 "action.initiate", session_id=sid, action_type="time", style="positive"
             )
-            await page.wait_for_function(
-                "getComputedStyle(document.documentElement).getPropertyValue('--eye').trim() === '#38d96b'"
-            )
+            green = "getComputedStyle(document.documentElement).getPropertyValue('--eye').trim()"
+            await page.wait_for_function(f"{green} === '#38d96b'")
             await tablet.call(
                 "action.initiate", session_id=sid, action_type="get_closer", style="neutral"
             )
