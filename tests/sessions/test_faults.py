@@ -88,3 +88,36 @@ async def test_a_tablet_that_reconnects_gets_exactly_what_it_missed(database_url
             assert seqs == list(
                 range(last + 1, seqs[-1] + 1)
             )  # no gap, no repeat, live after replay
+
+
+async def test_two_sessions_run_side_by_side_in_one_server(database_url: str):
+    async with running_server(database_url) as server:
+        token = await server.token(Role.INSTRUCTOR)
+        first = await make_participant(server, token)
+        second = await make_participant(server, token, code="T02", display_name="Kim")
+        async with server.client(token=token) as tablet:
+            a = (await tablet.call("session.start", participant_id=first))["session_id"]
+            b = await tablet.call("session.start", participant_id=second, week=5, run=3)
+            listed = await tablet.call("sessions.list")
+            assert {(s["session_id"], s["week"], s["run"]) for s in listed} == {
+                (a, 1, 1),
+                (b["session_id"], 5, 3),
+            }
+            await tablet.call("session.subscribe", session_id=a)
+            await tablet.call("session.subscribe", session_id=b["session_id"])
+            await server.advance(10)
+            await tablet.wait(lambda: len(tablet.of("state")) >= 38)
+            by_session = {}
+            for message in tablet.events:
+                by_session.setdefault(message["event"]["session_id"], []).append(message["seq"])
+            for seqs in by_session.values():
+                assert seqs == list(range(1, len(seqs) + 1))  # each session has its own seq
+            await tablet.call("session.stop", session_id=a, reason="participant felt unwell")
+            ended = await tablet.wait(lambda: tablet.of("session_ended"))
+            assert (ended[0]["status"], ended[0]["reason"]) == (
+                "aborted",
+                "participant felt unwell",
+            )
+            assert [s["session_id"] for s in await tablet.call("sessions.list")] == [
+                b["session_id"]
+            ]

@@ -49,10 +49,12 @@ class HeuristicController:
         if remaining <= PRAISE_BEFORE_END_S and segment_index not in praised:
             praised.add(segment_index)
             return ("reward", "positive")
+        # Half-way, and not so late that praise is what is due.
         halfway = moment.elapsed_in_segment >= moment.segment_seconds / 2
         if (
             moment.segment_seconds >= MIN_RUN_FOR_REMINDER_S
             and halfway
+            and remaining > PRAISE_BEFORE_END_S
             and segment_index not in reminded
         ):
             reminded.add(segment_index)
