@@ -25,4 +25,6 @@ async def get_db(request: Request) -> AsyncIterator[AsyncSession]:
 
 
 SettingsDep = Annotated[Settings, Depends(get_settings)]
-DbDep = Annotated[AsyncSession, Depends(get_db)]
+# scope="function": the transaction commits before the response is sent, so a client that
+# hears 201 can read what it wrote (on the default scope FastAPI commits after sending).
+DbDep = Annotated[AsyncSession, Depends(get_db, scope="function")]

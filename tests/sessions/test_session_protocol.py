@@ -9,6 +9,7 @@ from sqlalchemy import select
 
 from app.auth.models import Role
 from app.learning.models import TrainingInstance
+from app.participants.models import Participant
 from app.sessions.models import SessionEvent
 from tests.sessions.live import CommandFailed, running_server
 from tests.test_participants import participant
@@ -24,7 +25,11 @@ async def make_participant(server, token: str, **overrides) -> int:
             headers={"Authorization": f"Bearer {token}"},
         )
     assert answer.status_code == 201, answer.text
-    return int(answer.json()["id"])
+    pid = int(answer.json()["id"])
+    # Committed before the 201 was sent: another connection sees it at once.
+    async with server.app.state.sessionmaker() as db:
+        assert await db.get(Participant, pid) is not None
+    return pid
 
 
 async def pending_suggestion(server, tablet, *, task: bool, after: int = 0, limit_s: float = 120):
