@@ -5,7 +5,8 @@ from __future__ import annotations
 from app.learning.actions import UnknownAction
 from app.moderation.moderator import Answer, Candidate, ModerationError, Origin, Resolution
 from app.sessions.models import Status
-from app.sessions.runner import PRE_ANSWERS, Batch, SessionRunner
+from app.sessions.records import Batch
+from app.sessions.runner import PRE_ANSWERS, SessionRunner
 
 
 def _supervised(runner: SessionRunner) -> None:

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import asyncio
 import random
-from collections.abc import Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
 from app.learning.rewards import TrainingExample, Validation, reward
@@ -23,55 +21,16 @@ from app.programme.plan import Segment
 from app.robot import base as robot
 from app.scenarios.c25k.actions import NEUTRAL
 from app.scenarios.c25k.heuristic import HeuristicController, Moment
-from app.scenarios.c25k.state import C25K_SCHEMA, Inputs, UserRecord, build_state
+from app.scenarios.c25k.state import C25K_SCHEMA, Inputs, build_state
 from app.sensors.simulated import SimulatedSensors
 from app.sessions import payloads, service
 from app.sessions.engine import Engine
 from app.sessions.log import EventLog, wire
 from app.sessions.models import Condition, Session, Status
+from app.sessions.records import Batch, Stats, user_record
 
 PRE_ANSWERS = ("good", "ok", "not_great")
 HEART_RATE, RELATIVE_SPEED = 8, 6  # Table III positions the heuristic reads
-
-
-@dataclass
-class Stats:
-    suggestions: int = 0
-    outcomes: dict[str, int] = field(default_factory=dict)
-    executed: int = 0
-    robot_errors: int = 0
-    instances: int = 0
-
-
-@dataclass
-class Batch:
-    """Events to log together, and the robot commands to send once they are committed."""
-
-    events: list[tuple[str, dict[str, Any], Sequence[TrainingExample]]] = field(
-        default_factory=list
-    )
-    commands: list[tuple[str, str]] = field(default_factory=list)
-
-    def add(
-        self, kind: str, payload: dict[str, Any], examples: Sequence[TrainingExample] = ()
-    ) -> None:
-        self.events.append((kind, payload, examples))
-
-
-def user_record(p: Participant) -> UserRecord:
-    return UserRecord(
-        resting_heart_rate=p.resting_heart_rate,
-        average_speed_kmh=p.average_speed_kmh,
-        best_speed_kmh=p.best_speed_kmh,
-        elaboration_self=p.elaboration_self,
-        elaboration_expert=p.elaboration_expert,
-        activity_level=p.activity_level,
-        extroversion=p.extroversion,
-        agreeableness=p.agreeableness,
-        conscientiousness=p.conscientiousness,
-        emotional_stability=p.emotional_stability,
-        openness=p.openness,
-    )
 
 
 class SessionRunner:

@@ -14,6 +14,7 @@ from app.db import create_engine, create_sessionmaker, transaction
 from app.kit.clock import SimulatedClock
 from app.moderation.moderator import ModerationError, Origin
 from app.participants import service as participants
+from app.participants.models import UNIT_FEATURES
 from app.participants.schemas import ParticipantCreate
 from app.realtime.hub import Hub
 from app.robot.mock import MockRobot
@@ -32,19 +33,7 @@ FLUSH_EVERY = 120
 async def _people(session: Any, *, count: int, rng: random.Random) -> list[int]:
     existing = [p.id for p in await participants.list_participants(session)]
     for n in range(len(existing), count):
-        data = {
-            f: round(rng.uniform(0.1, 0.9), 2)
-            for f in (
-                "extroversion",
-                "agreeableness",
-                "conscientiousness",
-                "emotional_stability",
-                "openness",
-                "activity_level",
-                "elaboration_self",
-                "elaboration_expert",
-            )
-        }
+        data = {f: round(rng.uniform(0.1, 0.9), 2) for f in UNIT_FEATURES}
         person = ParticipantCreate(
             code=f"S{n + 1:03d}",
             display_name=f"Runner {n + 1}",
