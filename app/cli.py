@@ -79,6 +79,29 @@ def staff_add(args: argparse.Namespace) -> int:
         return 2
 
 
+async def _add_device(settings: Settings, *, name: str) -> None:
+    from app.sensors import service as sensors
+
+    engine = create_engine(settings.database_url)
+    try:
+        async with transaction(create_sessionmaker(engine)) as session:
+            device, token = await sensors.add_device(session, name=name)
+        print(f"device {device.name} (id {device.id}); its token, shown only now:\n{token}")
+    finally:
+        await engine.dispose()
+
+
+def device_add(args: argparse.Namespace) -> int:
+    settings = get_settings()
+    migrate.upgrade(settings.database_url)
+    try:
+        asyncio.run(_add_device(settings, name=args.name))
+    except ValueError as error:
+        print(f"insitu device add: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
 def bench(args: argparse.Namespace) -> int:
     # One core, as the targets are stated: BLAS must not spread a decision over both.
     for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -127,6 +150,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--email", required=True)
     p.add_argument("--password", help="omit to be asked for it without echo")
     p.set_defaults(run=staff_add)
+
+    device_cmd = commands.add_parser("device", help="sensor devices and their tokens")
+    device_sub = device_cmd.add_subparsers(dest="device_command", required=True)
+    p = device_sub.add_parser("add", help="register a device and print its token")
+    p.add_argument("--name", required=True)
+    p.set_defaults(run=device_add)
 
     p = commands.add_parser("simulate", help="whole sessions on the simulated clock, headless")
     p.add_argument("--participants", type=int, default=3)

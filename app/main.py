@@ -6,12 +6,14 @@ from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
+from fastapi.exceptions import RequestValidationError
 from sqlalchemy import text
 
 from app import __version__
 from app.auth.endpoints import router as auth_router
 from app.db import create_engine, create_sessionmaker
 from app.deps import DbDep
+from app.errors import validation_error
 from app.kit.clock import Clock, RealClock
 from app.participants.endpoints import router as participants_router
 from app.programme.endpoints import router as programme_router
@@ -20,6 +22,7 @@ from app.realtime.hub import Hub
 from app.robot.base import Robot
 from app.robot.endpoints import router as robot_page_router
 from app.robot.factory import robot_factory
+from app.sensors.endpoints import router as readings_router
 from app.sessions import commands as _commands  # noqa: F401  (registers the websocket commands)
 from app.sessions.engine import EngineSettings
 from app.sessions.live import build_engine, stop_all
@@ -69,6 +72,7 @@ def create_app(
             await database.dispose()
 
     app = FastAPI(title="insitu", version=__version__, lifespan=lifespan)
+    app.add_exception_handler(RequestValidationError, validation_error)
     app.state.settings = settings
     app.state.database = database
     app.state.hub = hub
@@ -82,6 +86,7 @@ def create_app(
     app.include_router(auth_router)
     app.include_router(programme_router)
     app.include_router(participants_router)
+    app.include_router(readings_router)
     app.include_router(realtime_router)
     app.include_router(robot_page_router)
     return app

@@ -5,10 +5,12 @@ from app.db import Base
 from app.learning.models import TrainingInstance
 from app.participants.models import Participant
 from app.programme.models import ProgrammeRun, ProgrammeSegment
+from app.sensors.models import Device
 from app.sessions.models import Session, SessionEvent
 
 __all__ = [
     "Base",
+    "Device",
     "Participant",
     "ProgrammeRun",
     "ProgrammeSegment",

@@ -15,6 +15,8 @@ from app.participants.models import Participant
 from app.realtime.endpoints import registry
 from app.realtime.protocol import Command, CommandError, Context
 from app.robot import virtual
+from app.sensors import service as sensors
+from app.sensors.readings import ReadingIn, ReadingRejected
 from app.sessions import control, live, service
 from app.sessions.engine import Engine
 from app.sessions.log import channel, wire
@@ -60,6 +62,7 @@ async def _domain(call: Any) -> None:
 
 class Auth(Command):
     token: str | None = None
+    device_token: str | None = None
     kiosk: bool = False
     robot: bool = False
 
@@ -76,6 +79,12 @@ async def auth(context: Context, command: Auth) -> dict[str, Any]:
         if account is None:
             raise CommandError("unauthorized", "the token is invalid or expired: sign in again")
         connection.role, connection.staff_id = account.role, account.id
+    elif command.device_token is not None:
+        async with context.app.state.sessionmaker() as db:
+            device = await sensors.device_for(db, token=command.device_token)
+        if device is None:
+            raise CommandError("unauthorized", "unknown device token")
+        connection.role = "device"
     elif command.kiosk:
         connection.role = "kiosk"
     elif command.robot:
@@ -256,3 +265,19 @@ async def robot_subscribe(context: Context, command: RobotSubscribe) -> dict[str
     name = virtual.ALL if command.session_id is None else virtual.channel(command.session_id)
     context.app.state.hub.subscribe(name, context.connection)
     return {"channel": name}
+
+
+class SubmitReading(Command):
+    session_id: int
+    reading: ReadingIn
+
+
+@registry.command("reading.submit", SubmitReading, roles={"device"} | TEACHERS)
+async def submit_reading(context: Context, command: SubmitReading) -> dict[str, Any]:
+    """A device's reading, or one the instructor types in from the treadmill's display."""
+    runner = _runner(context, command.session_id)
+    try:
+        values = runner.submit(command.reading)
+    except ReadingRejected as error:
+        raise CommandError(error.code, str(error)) from error
+    return {"accepted": command.reading.kind, "values": values}

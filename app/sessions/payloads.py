@@ -22,6 +22,7 @@ def state(
     pending: Pending | None,
     robot_online: bool,
     speaking: bool,
+    sensors: dict[str, dict[str, object]],
 ) -> dict[str, Any]:
     """The 2 Hz state: Table III features, and the raw readings the tablet shows."""
     return {
@@ -41,6 +42,7 @@ def state(
         "mode": mode,
         "pending": None if pending is None else pending.id,
         "robot": {"online": robot_online, "speaking": speaking},
+        "sensors": sensors,
     }
 
 

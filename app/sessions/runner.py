@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import asyncio
 import random
+from dataclasses import replace
 from typing import Any
 
 from app.learning.rewards import TrainingExample, Validation, reward
@@ -21,7 +22,8 @@ from app.programme.plan import Segment
 from app.robot import base as robot
 from app.scenarios.c25k.actions import NEUTRAL
 from app.scenarios.c25k.heuristic import HeuristicController, Moment
-from app.scenarios.c25k.state import C25K_SCHEMA, Inputs, build_state
+from app.scenarios.c25k.state import C25K_SCHEMA, Inputs, UserRecord, build_state
+from app.sensors.readings import FaceIn, HeartRateIn, SensorHub, SpeedIn
 from app.sensors.simulated import SimulatedSensors
 from app.sessions import payloads, service
 from app.sessions.engine import Engine
@@ -81,6 +83,8 @@ class SessionRunner:
         self.segment_index = -1
         self.last_action_at: float | None = None
         self.speaking_until = 0.0
+        self.sensor_hub = SensorHub()
+        self.face: dict[str, float] | None = None
         self.heart_rate: float | None = None
         self.speed_kmh: float | None = None
         self.pre: str | None = None
@@ -157,6 +161,7 @@ class SessionRunner:
                 pending=self.moderator.pending,
                 robot_online=self.robot_online,
                 speaking=now < self.speaking_until,
+                sensors=self.sensor_hub.status(now),
             ),
         )
         for cue in self.programme.due(self.elapsed):
@@ -184,14 +189,47 @@ class SessionRunner:
         return batch
 
     def _read_sensors(self, now: float, position: Position) -> None:
-        if self.sensors is None:
-            return
-        reading = self.sensors.read(
-            now, kind=position.segment.kind, elapsed_in_segment=position.elapsed_in_segment
+        wall = self.engine.clock.wall()
+        if self.sensors is not None:
+            reading = self.sensors.read(
+                now, kind=position.segment.kind, elapsed_in_segment=position.elapsed_in_segment
+            )
+            # Simulated readings go through the same checks as a device's.
+            self.sensor_hub.submit(
+                HeartRateIn(kind="heart_rate", bpm=reading.heart_rate_bpm), now=now, wall=wall
+            )
+            self.sensor_hub.submit(
+                SpeedIn(kind="speed", value=reading.speed_kmh), now=now, wall=wall
+            )
+        heart = self.sensor_hub.fresh("heart_rate", now)
+        speed = self.sensor_hub.fresh("speed", now)
+        face = self.sensor_hub.fresh("face", now)
+        self.heart_rate = None if heart is None else heart["bpm"]
+        self.speed_kmh = None if speed is None else speed["kmh"]
+        self.face = face
+        if position.segment.kind == "run" and self.speed_kmh is not None:
+            self.run_speeds.append(self.speed_kmh)
+
+    def _live_record(self) -> UserRecord:
+        """The user record with this session's running folded in: best and, at first, average."""
+        if not self.run_speeds:
+            return self.record
+        best = max(self.run_speeds)
+        average = self.record.average_speed_kmh
+        if average is None:
+            average = sum(self.run_speeds) / len(self.run_speeds)
+        previous_best = self.record.best_speed_kmh
+        return replace(
+            self.record,
+            average_speed_kmh=average,
+            best_speed_kmh=best if previous_best is None else max(previous_best, best),
         )
-        self.heart_rate, self.speed_kmh = reading.heart_rate_bpm, reading.speed_kmh
-        if position.segment.kind == "run":
-            self.run_speeds.append(reading.speed_kmh)
+
+    def submit(self, reading: HeartRateIn | SpeedIn | FaceIn) -> dict[str, float]:
+        """A device's reading (validated; raises ReadingRejected); it counts from the next tick."""
+        return self.sensor_hub.submit(
+            reading, now=self.engine.clock.now(), wall=self.engine.clock.wall()
+        )
 
     def _build_state(self, position: Position) -> tuple[float | None, ...]:
         now = self.engine.clock.now()
@@ -208,8 +246,10 @@ class SessionRunner:
             speed_kmh=self.speed_kmh,
             heart_rate_bpm=self.heart_rate,
             pre=self.pre,
+            lip_pull_au=None if self.face is None else self.face["au12"],
+            mouth_open_au=None if self.face is None else self.face["mouth"],
         )
-        return build_state(inputs, self.record)
+        return build_state(inputs, self._live_record())
 
     def _task_style(self) -> str:
         if self.heuristic is not None:

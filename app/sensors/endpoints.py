@@ -1,0 +1,47 @@
+"""POST /api/sessions/{id}/readings: a device's reading for a live session."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Depends, Header, HTTPException, Request, status
+
+from app.deps import DbDep
+from app.sensors import service
+from app.sensors.models import Device
+from app.sensors.readings import ReadingIn, ReadingRejected
+
+router = APIRouter(prefix="/api/sessions", tags=["sensors"])
+
+
+async def current_device(
+    db: DbDep, x_device_token: Annotated[str | None, Header()] = None
+) -> Device:
+    """The device whose token is in `X-Device-Token`; 401 otherwise."""
+    device = None if x_device_token is None else await service.device_for(db, token=x_device_token)
+    if device is None:
+        raise HTTPException(
+            status.HTTP_401_UNAUTHORIZED,
+            detail="send the device's token in X-Device-Token (insitu device add)",
+        )
+    return device
+
+
+DeviceDep = Annotated[Device, Depends(current_device)]
+
+
+@router.post("/{session_id}/readings", status_code=status.HTTP_202_ACCEPTED)
+async def submit_reading(
+    session_id: int, reading: ReadingIn, device: DeviceDep, request: Request
+) -> dict[str, Any]:
+    runner = request.app.state.engine.live.get(session_id)
+    if runner is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no live session {session_id}")
+    try:
+        values = runner.submit(reading)
+    except ReadingRejected as error:
+        raise HTTPException(
+            status.HTTP_422_UNPROCESSABLE_CONTENT,
+            detail={"code": error.code, "kind": reading.kind, "message": str(error)},
+        ) from error
+    return {"accepted": reading.kind, "values": values, "device": device.name}

@@ -1,0 +1,157 @@
+"""Readings as devices send them, their validation, and the latest of each kind per session.
+
+A reading that cannot be physiology (heart rate outside 25-250 bpm, speed outside 0-30 km/h),
+is not a finite number, comes from the future or out of order, or is a face frame OpenFace
+itself did not trust, is rejected with a message that names it, counted, and never reaches
+the state. A kind that has been silent longer than its stale limit counts as missing.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from datetime import datetime, timedelta
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+KMH_PER_MPH = 1.609344
+HEART_RATE_RANGE = (25.0, 250.0)
+SPEED_RANGE_KMH = (0.0, 30.0)
+RR_RANGE_S = (0.2, 3.0)  # 20-300 bpm beat to beat
+AU_RANGE = (0.0, 5.0)  # OpenFace intensities
+FUTURE_SLACK = timedelta(seconds=5)  # clocks differ; more than this is a wrong clock
+MIN_FACE_CONFIDENCE = 0.8
+STALE_AFTER_S = {"heart_rate": 10.0, "speed": 10.0, "face": 5.0}
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+
+
+class HeartRateIn(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["heart_rate"]
+    bpm: Finite
+    rr_intervals: list[Finite] = Field(default_factory=list, max_length=16)
+    at: datetime | None = None
+
+
+class SpeedIn(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["speed"]
+    value: Finite
+    unit: Literal["kmh", "mph"] = "kmh"
+    at: datetime | None = None
+
+
+class FaceIn(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["face"]
+    au12: Finite  # lip corner puller
+    au25: Finite  # lips part
+    au26: Finite  # jaw drop
+    confidence: Finite
+    success: bool
+    at: datetime | None = None
+
+
+ReadingIn = Annotated[HeartRateIn | SpeedIn | FaceIn, Field(discriminator="kind")]
+
+
+class ReadingRejected(ValueError):
+    def __init__(self, code: str, message: str) -> None:
+        super().__init__(message)
+        self.code = code
+
+
+def _within(name: str, value: float, bounds: tuple[float, float], unit: str) -> None:
+    low, high = bounds
+    if not math.isfinite(value) or not low <= value <= high:
+        raise ReadingRejected(
+            "out_of_range", f"{name} {value:g} {unit} is outside {low:g}-{high:g} {unit}"
+        )
+
+
+def values_of(reading: HeartRateIn | SpeedIn | FaceIn) -> dict[str, float]:
+    """The checked values a reading gives, in the units the state uses (km/h, bpm, AU)."""
+    if isinstance(reading, HeartRateIn):
+        _within("heart rate", reading.bpm, HEART_RATE_RANGE, "bpm")
+        for rr in reading.rr_intervals:
+            _within("RR interval", rr, RR_RANGE_S, "s")
+        return {"bpm": reading.bpm}
+    if isinstance(reading, SpeedIn):
+        kmh = reading.value * (KMH_PER_MPH if reading.unit == "mph" else 1.0)
+        _within("speed", kmh, SPEED_RANGE_KMH, "km/h")
+        return {"kmh": round(kmh, 3)}
+    if not reading.success or reading.confidence < MIN_FACE_CONFIDENCE:
+        raise ReadingRejected(
+            "low_confidence",
+            f"face frame with success={reading.success} and confidence {reading.confidence:g} "
+            f"(needs success and {MIN_FACE_CONFIDENCE:g})",
+        )
+    for name in ("au12", "au25", "au26"):
+        _within(name.upper(), getattr(reading, name), AU_RANGE, "")
+    return {"au12": reading.au12, "mouth": max(reading.au25, reading.au26)}
+
+
+@dataclass
+class Latest:
+    values: dict[str, float]
+    at: datetime  # device time if sent, else arrival
+    received: float  # session clock
+
+
+@dataclass
+class SensorHub:
+    """The latest accepted reading of each kind, with counts, for one session."""
+
+    latest: dict[str, Latest] = field(default_factory=dict)
+    accepted: dict[str, int] = field(default_factory=dict)
+    rejected: dict[str, int] = field(default_factory=dict)
+
+    def submit(
+        self, reading: HeartRateIn | SpeedIn | FaceIn, *, now: float, wall: datetime
+    ) -> dict[str, float]:
+        """Check a reading and keep it; raises ReadingRejected (and counts it) if it is bad."""
+        try:
+            values = values_of(reading)
+            at = wall if reading.at is None else reading.at
+            if at.tzinfo is None:
+                raise ReadingRejected("bad_time", "a reading's time must carry a time zone")
+            if at > wall + FUTURE_SLACK:
+                raise ReadingRejected(
+                    "future", f"{reading.kind} reading from {at.isoformat()} is in the future"
+                )
+            previous = self.latest.get(reading.kind)
+            if previous is not None and at < previous.at:
+                raise ReadingRejected(
+                    "out_of_order",
+                    f"{reading.kind} reading from {at.isoformat()} is older than the last one "
+                    f"({previous.at.isoformat()})",
+                )
+        except ReadingRejected:
+            self.rejected[reading.kind] = self.rejected.get(reading.kind, 0) + 1
+            raise
+        self.latest[reading.kind] = Latest(values, at, now)
+        self.accepted[reading.kind] = self.accepted.get(reading.kind, 0) + 1
+        return values
+
+    def fresh(self, kind: str, now: float) -> dict[str, float] | None:
+        """The latest values of a kind, or None if none came or they are stale."""
+        latest = self.latest.get(kind)
+        if latest is None or now - latest.received > STALE_AFTER_S[kind]:
+            return None
+        return latest.values
+
+    def status(self, now: float) -> dict[str, dict[str, object]]:
+        """Per kind: age of the last reading, stale or not, counts (for the tablet)."""
+        out: dict[str, dict[str, object]] = {}
+        for kind, limit in STALE_AFTER_S.items():
+            latest = self.latest.get(kind)
+            age = None if latest is None else round(now - latest.received, 1)
+            out[kind] = {
+                "age_s": age,
+                "stale": age is None or age > limit,
+                "accepted": self.accepted.get(kind, 0),
+                "rejected": self.rejected.get(kind, 0),
+            }
+        return out
