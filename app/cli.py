@@ -1,13 +1,15 @@
-"""The `insitu` command: serve, staff, simulate, bench."""
+"""The `insitu` command: serve, staff, device, sensor, simulate, bench."""
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import getpass
 import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from app import migrate
 from app.auth import service as staff
@@ -102,6 +104,39 @@ def device_add(args: argparse.Namespace) -> int:
     return 0
 
 
+def sensor(args: argparse.Namespace) -> int:
+    import httpx
+
+    from app.sensors import devices
+
+    async def run() -> None:
+        poster = devices.Poster(args.url, args.session, args.token)
+        if args.kind in devices.CHARACTERISTICS:
+            characteristic, decode = devices.CHARACTERISTICS[args.kind]
+            await devices.bluetooth(args.address, characteristic, decode, poster.send)
+        elif args.kind == "openface":
+            await devices.follow_openface(Path(args.csv), poster.send)
+        else:
+            async with httpx.AsyncClient(base_url=args.url) as http:
+                answer = await http.get(f"/api/programme/{args.week}/{args.run}")
+                answer.raise_for_status()
+            segments = [(s["kind"], s["seconds"]) for s in answer.json()["segments"]]
+            await devices.simulated(
+                poster.send, segments=segments, resting_heart_rate=args.resting, seed=args.seed
+            )
+        print(f"sent {poster.sent} readings, {poster.refused} refused")
+
+    if args.kind in devices.CHARACTERISTICS and not args.address:
+        print("insitu sensor: --address is needed for a Bluetooth device", file=sys.stderr)
+        return 2
+    if args.kind == "openface" and not args.csv:
+        print("insitu sensor openface: --csv is needed", file=sys.stderr)
+        return 2
+    with contextlib.suppress(KeyboardInterrupt):  # Ctrl-C is how a device process stops
+        asyncio.run(run())
+    return 0
+
+
 def bench(args: argparse.Namespace) -> int:
     # One core, as the targets are stated: BLAS must not spread a decision over both.
     for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -156,6 +191,19 @@ def parser() -> argparse.ArgumentParser:
     p = device_sub.add_parser("add", help="register a device and print its token")
     p.add_argument("--name", required=True)
     p.set_defaults(run=device_add)
+
+    p = commands.add_parser("sensor", help="run a device process that posts readings")
+    p.add_argument("kind", choices=["heart-rate", "treadmill", "openface", "simulated"])
+    p.add_argument("--url", default="http://127.0.0.1:8000", help="the insitu server")
+    p.add_argument("--session", type=int, required=True, help="the live session's id")
+    p.add_argument("--token", required=True, help="the device token (insitu device add)")
+    p.add_argument("--address", help="Bluetooth address of the strap or treadmill")
+    p.add_argument("--csv", help="the CSV OpenFace is writing (FeatureExtraction -aus)")
+    p.add_argument("--week", type=int, default=1, help="simulated: the programme run to follow")
+    p.add_argument("--run", type=int, default=1)
+    p.add_argument("--resting", type=float, default=65, help="simulated: resting heart rate")
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(run=sensor)
 
     p = commands.add_parser("simulate", help="whole sessions on the simulated clock, headless")
     p.add_argument("--participants", type=int, default=3)

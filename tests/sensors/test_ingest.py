@@ -221,3 +221,23 @@ async def test_devices_and_the_instructor_send_readings_over_the_websocket(datab
                     "reading.submit", session_id=sid, reading={"kind": "speed", "value": 6.0}
                 )
             assert kiosk_refused.value.code == "forbidden"
+
+
+async def test_a_device_process_posts_to_the_server(database_url: str):
+    from app.sensors.devices import Poster
+
+    async with running_server(database_url, session={"simulated_sensors": False}) as server:
+        token = await server.token(Role.INSTRUCTOR)
+        pid = await make_participant(server, token)
+        device = await device_token(server)
+        async with server.client(token=token) as tablet:
+            sid = (await tablet.call("session.start", participant_id=pid))["session_id"]
+            async with httpx.AsyncClient() as http:
+                poster = Poster(server.url, sid, device, client=http, now=server.clock.wall)
+                assert await poster.send({"kind": "heart_rate", "bpm": 120})
+                assert not await poster.send({"kind": "heart_rate", "bpm": 400})
+            assert (poster.sent, poster.refused) == (1, 1)
+            await tablet.call("session.subscribe", session_id=sid)
+            await server.advance(1)
+            state = await tablet.wait(lambda: tablet.of("state") and tablet.of("state")[-1])
+            assert state["heart_rate_bpm"] == 120
