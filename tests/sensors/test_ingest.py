@@ -241,3 +241,30 @@ async def test_a_device_process_posts_to_the_server(database_url: str):
             await server.advance(1)
             state = await tablet.wait(lambda: tablet.of("state") and tablet.of("state")[-1])
             assert state["heart_rate_bpm"] == 120
+
+
+async def test_relative_speed_uses_the_best_and_average_as_they_grow(database_url: str):
+    async with running_server(database_url, session={"simulated_sensors": False}) as server:
+        token = await server.token(Role.INSTRUCTOR)
+        pid = await make_participant(server, token)  # a new participant: no average or best yet
+        device = await device_token(server)
+        async with server.client(token=token) as tablet:
+            sid = (await tablet.call("session.start", participant_id=pid))["session_id"]
+            await tablet.call("session.subscribe", session_id=sid)
+            await server.advance(301)  # past the 5-minute warm-up: the first run
+            body = {"kind": "speed", "value": 9.0, "at": server.clock.wall().isoformat()}
+            assert (await post(server, sid, device, body)).status_code == 202
+            await server.advance(1)
+            state = await tablet.wait(
+                lambda: tablet.of("state")[-1]["speed_kmh"] == 9.0 and tablet.of("state")[-1]
+            )
+            # Only 9 km/h so far: average and best are 9, so both ratios are 9 / 18.
+            assert state["features"][6] == 0.5 and state["features"][7] == 0.5
+            body = {"kind": "speed", "value": 12.0, "at": server.clock.wall().isoformat()}
+            assert (await post(server, sid, device, body)).status_code == 202
+            await server.advance(0.5)
+            state = await tablet.wait(
+                lambda: tablet.of("state")[-1]["speed_kmh"] == 12.0 and tablet.of("state")[-1]
+            )
+            assert state["features"][7] == 0.5  # a new best: 12 / (2 x 12)
+            assert state["features"][6] > 0.5  # faster than the average so far
