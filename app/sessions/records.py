@@ -49,3 +49,21 @@ def user_record(p: Participant) -> UserRecord:
         emotional_stability=p.emotional_stability,
         openness=p.openness,
     )
+
+
+@dataclass
+class RunningSpeed:
+    """Speed on this session's runs, one sample a tick: kept as sums, not a growing list."""
+
+    count: int = 0
+    total: float = 0.0
+    top: float = 0.0
+
+    def add(self, kmh: float) -> None:
+        self.count += 1
+        self.total += kmh
+        self.top = max(self.top, kmh)
+
+    @property
+    def mean(self) -> float:
+        return self.total / self.count

@@ -29,7 +29,7 @@ from app.sessions import payloads, service
 from app.sessions.engine import Engine
 from app.sessions.log import EventLog, wire
 from app.sessions.models import Condition, Session, Status
-from app.sessions.records import Batch, Stats, user_record
+from app.sessions.records import Batch, RunningSpeed, Stats, user_record
 
 PRE_ANSWERS = ("good", "ok", "not_great")
 HEART_RATE, RELATIVE_SPEED = 8, 6  # Table III positions the heuristic reads
@@ -88,7 +88,7 @@ class SessionRunner:
         self.heart_rate: float | None = None
         self.speed_kmh: float | None = None
         self.pre: str | None = None
-        self.run_speeds: list[float] = []
+        self.running = RunningSpeed()
         self.state: tuple[float | None, ...] = ()
         self.stats = Stats()
         self.done = asyncio.Event()
@@ -208,16 +208,16 @@ class SessionRunner:
         self.speed_kmh = None if speed is None else speed["kmh"]
         self.face = face
         if position.segment.kind == "run" and self.speed_kmh is not None:
-            self.run_speeds.append(self.speed_kmh)
+            self.running.add(self.speed_kmh)
 
     def _live_record(self) -> UserRecord:
         """The user record with this session's running folded in: best and, at first, average."""
-        if not self.run_speeds:
+        if not self.running.count:
             return self.record
-        best = max(self.run_speeds)
+        best = self.running.top
         average = self.record.average_speed_kmh
         if average is None:
-            average = sum(self.run_speeds) / len(self.run_speeds)
+            average = self.running.mean
         previous_best = self.record.best_speed_kmh
         return replace(
             self.record,
@@ -421,13 +421,13 @@ class SessionRunner:
             session = await db.get(Session, self.id)
             participant = await db.get(Participant, self.participant_id)
             assert session is not None and participant is not None
-            if status is Status.COMPLETED and self.run_speeds:
+            if status is Status.COMPLETED and self.running.count:
                 await participants.record_run(
                     db,
                     participant=participant,
                     seconds=self.elapsed,
-                    mean_speed_kmh=sum(self.run_speeds) / len(self.run_speeds),
-                    top_speed_kmh=max(self.run_speeds),
+                    mean_speed_kmh=self.running.mean,
+                    top_speed_kmh=self.running.top,
                 )
                 summary["user_record"] = {
                     "time_on_programme_s": participant.time_on_programme_s,
