@@ -7,6 +7,7 @@ from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
 from fastapi.exceptions import RequestValidationError
+from fastapi.staticfiles import StaticFiles
 from sqlalchemy import text
 
 from app import __version__
@@ -20,13 +21,15 @@ from app.programme.endpoints import router as programme_router
 from app.realtime.endpoints import router as realtime_router
 from app.realtime.hub import Hub
 from app.robot.base import Robot
-from app.robot.endpoints import router as robot_page_router
 from app.robot.factory import robot_factory
+from app.scenarios.c25k.endpoints import router as actions_router
 from app.sensors.endpoints import router as readings_router
 from app.sessions import commands as _commands  # noqa: F401  (registers the websocket commands)
 from app.sessions.engine import EngineSettings
 from app.sessions.live import build_engine, stop_all
 from app.settings import Settings, get_settings
+from app.web.pages import FRONTEND
+from app.web.pages import router as pages_router
 
 
 def engine_settings(settings: Settings, *, seed: int = 0) -> EngineSettings:
@@ -88,5 +91,7 @@ def create_app(
     app.include_router(participants_router)
     app.include_router(readings_router)
     app.include_router(realtime_router)
-    app.include_router(robot_page_router)
+    app.include_router(actions_router)
+    app.include_router(pages_router)
+    app.mount("/static", StaticFiles(directory=FRONTEND), name="static")
     return app

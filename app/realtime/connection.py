@@ -27,7 +27,7 @@ class Connection:
         self.dropped = False
         self._last_seq: dict[str, int] = {}
         self._holding: dict[str, list[dict[str, Any]]] = {}
-        self._filters: dict[str, Callable[[dict[str, Any]], bool]] = {}
+        self._shapes: dict[str, Callable[[dict[str, Any]], dict[str, Any] | None]] = {}
 
     # -- from the hub (never blocks) --------------------------------------------------------
 
@@ -36,17 +36,19 @@ class Connection:
         if held is not None:
             held.append(message)
             return
-        if self._fresh(channel, message):
-            self.send(message)
+        shaped = self._fresh(channel, message)
+        if shaped is not None:
+            self.send(shaped)
 
-    def _fresh(self, channel: str, message: dict[str, Any]) -> bool:
+    def _fresh(self, channel: str, message: dict[str, Any]) -> dict[str, Any] | None:
+        """The message as this client may see it, or None (already sent, or not for it)."""
         seq = message.get("seq")
         if isinstance(seq, int):
             if seq <= self._last_seq.get(channel, 0):
-                return False
+                return None
             self._last_seq[channel] = seq
-        keep = self._filters.get(channel)
-        return keep is None or keep(message)
+        shape = self._shapes.get(channel)
+        return message if shape is None else shape(message)
 
     def send(self, message: dict[str, Any]) -> None:
         """Queue a message; a full queue drops the client."""
@@ -63,26 +65,32 @@ class Connection:
     # -- subscribing with replay ------------------------------------------------------------
 
     def hold(
-        self, channel: str, *, after_seq: int, keep: Callable[[dict[str, Any]], bool] | None
+        self,
+        channel: str,
+        *,
+        after_seq: int,
+        shape: Callable[[dict[str, Any]], dict[str, Any] | None] | None = None,
     ) -> None:
         """Start buffering a channel's live events while its history is replayed."""
         self._holding[channel] = []
         self._last_seq[channel] = after_seq
-        if keep is not None:
-            self._filters[channel] = keep
+        if shape is not None:
+            self._shapes[channel] = shape
 
     async def replay(self, channel: str, messages: list[dict[str, Any]]) -> None:
         """Send logged events (waiting for room: a replay may be long), then the held live ones."""
         for message in messages:
-            if self._fresh(channel, message):
-                await self.queue.put(message)
+            shaped = self._fresh(channel, message)
+            if shaped is not None:
+                await self.queue.put(shaped)
         for message in self._holding.pop(channel, []):
-            if self._fresh(channel, message):
-                self.send(message)
+            shaped = self._fresh(channel, message)
+            if shaped is not None:
+                self.send(shaped)
 
     def forget(self, channel: str) -> None:
         self._holding.pop(channel, None)
-        self._filters.pop(channel, None)
+        self._shapes.pop(channel, None)
         self._last_seq.pop(channel, None)
 
     # -- the writer -------------------------------------------------------------------------

@@ -39,6 +39,17 @@ KIOSK_EVENTS = frozenset(
 )
 
 
+def kiosk_view(message: dict[str, Any]) -> dict[str, Any] | None:
+    """What the kiosk may show: the robot's words and where the run is; nobody's data."""
+    event = message["event"]
+    if event["type"] in KIOSK_EVENTS:
+        return message
+    if event["type"] == "state":
+        keep = {k: event[k] for k in ("session_id", "type", "at", "segment", "elapsed_s")}
+        return {**message, "event": keep}
+    return None
+
+
 def _engine(context: Context) -> Engine:
     engine: Engine = context.app.state.engine
     return engine
@@ -150,10 +161,10 @@ async def subscribe(context: Context, command: Subscribe) -> dict[str, Any]:
     """Live events of a session, after replaying those logged since `after_seq`."""
     connection, app = context.connection, context.app
     name = channel(command.session_id)
-    keep = (lambda m: m["event"]["type"] in KIOSK_EVENTS) if connection.role == "kiosk" else None
+    shape = kiosk_view if connection.role == "kiosk" else None
     async with app.state.sessionmaker() as db:
         # Hold live events before reading the log: nothing falls between the two.
-        connection.hold(name, after_seq=command.after_seq, keep=keep)
+        connection.hold(name, after_seq=command.after_seq, shape=shape)
         app.state.hub.subscribe(name, connection)
         events = await service.events_after(
             db, session_id=command.session_id, after_seq=command.after_seq

@@ -23,6 +23,7 @@ def state(
     robot_online: bool,
     speaking: bool,
     sensors: dict[str, dict[str, object]],
+    thresholds: dict[str, float],
 ) -> dict[str, Any]:
     """The 2 Hz state: Table III features, and the raw readings the tablet shows."""
     return {
@@ -43,6 +44,7 @@ def state(
         "pending": None if pending is None else pending.id,
         "robot": {"online": robot_online, "speaking": speaking},
         "sensors": sensors,
+        "thresholds": thresholds,
     }
 
 

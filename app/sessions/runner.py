@@ -162,6 +162,10 @@ class SessionRunner:
                 robot_online=self.robot_online,
                 speaking=now < self.speaking_until,
                 sensors=self.sensor_hub.status(now),
+                thresholds={
+                    "style": self.engine.learner.style.threshold,
+                    "action_type": self.engine.learner.action_type.threshold,
+                },
             ),
         )
         for cue in self.programme.due(self.elapsed):

@@ -135,7 +135,10 @@ async def test_a_week_one_session_end_to_end(database_url: str):
                 "subtitle",
                 "pre_prompt",
                 "pre_answered",
+                "state",
             }
+            for seen in kiosk.of("state"):  # where the run is, and nothing of the participant
+                assert set(seen) == {"session_id", "type", "at", "segment", "elapsed_s"}
 
             # Switch to autonomous and let it run to the end of the programme run.
             await tablet.call("session.mode", session_id=sid, mode="autonomous")

@@ -1,0 +1,35 @@
+"""GET /teach, /kiosk and /robot, and the vendored assets under /static (nothing external)."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter
+from fastapi.responses import FileResponse, RedirectResponse
+
+from app.settings import ROOT
+
+FRONTEND = ROOT / "frontend"
+router = APIRouter(include_in_schema=False)
+
+
+def _page(name: str) -> FileResponse:
+    return FileResponse(FRONTEND / f"{name}.html", media_type="text/html")
+
+
+@router.get("/")
+async def home() -> RedirectResponse:
+    return RedirectResponse("/teach")
+
+
+@router.get("/teach")
+async def teach() -> FileResponse:
+    return _page("teach")
+
+
+@router.get("/kiosk")
+async def kiosk() -> FileResponse:
+    return _page("kiosk")
+
+
+@router.get("/robot")
+async def robot() -> FileResponse:
+    return _page("robot")
