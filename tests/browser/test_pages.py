@@ -1,0 +1,125 @@
+"""The tablet, the kiosk and the robot page together in Chromium, on the simulated clock."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from playwright.async_api import Page, async_playwright, expect
+
+from app.auth.models import Role
+from tests.conftest import STAFF
+from tests.sessions.live import running_server
+from tests.sessions.test_session_protocol import make_participant
+
+CHROMIUM = "/usr/bin/chromium"
+SHOTS = Path(__file__).resolve().parent.parent / "artifacts"
+ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+
+pytestmark = pytest.mark.browser
+
+
+def local_only(page: Page, base: str, outside: list[str]) -> None:
+    host = base.split("//")[1]
+    page.on("request", lambda r: None if host in r.url.split("/")[2] else outside.append(r.url))
+
+
+@pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
+async def test_teaching_a_session_from_the_tablet_and_the_kiosk(database_url: str):
+    async with (
+        running_server(database_url, virtual_robot=True) as server,
+        async_playwright() as playwright,
+    ):
+        token = await server.token(Role.INSTRUCTOR)
+        await make_participant(server, token)
+        browser = await playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        outside: list[str] = []
+        tablet = await browser.new_page(viewport={"width": 1280, "height": 800})
+        kiosk = await browser.new_page(viewport={"width": 1280, "height": 800})
+        robot = await browser.new_page(viewport={"width": 1280, "height": 800})
+        for page in (tablet, kiosk, robot):
+            local_only(page, server.url, outside)
+        SHOTS.mkdir(exist_ok=True)
+
+        # Sign in on the tablet.
+        await tablet.goto(f"{server.url}/teach")
+        email, password = STAFF[Role.INSTRUCTOR]
+        await tablet.fill("#email", email)
+        await tablet.fill("#password", password)
+        await tablet.click("#login button")
+        await expect(tablet.locator("#empty")).to_be_visible()
+        await tablet.screenshot(path=SHOTS / "teach-empty-1280x800.png")
+
+        # Start a session from the kiosk.
+        await robot.goto(f"{server.url}/robot")
+        await kiosk.goto(f"{server.url}/kiosk")
+        await kiosk.click("#people button >> text=Robin")
+        await expect(kiosk.locator("#confirm-text")).to_have_text("Start your next run, Robin?")
+        await kiosk.screenshot(path=SHOTS / "kiosk-confirm-1280x800.png")
+        await kiosk.click("#go")
+        await expect(kiosk.locator("#subtitle")).to_contain_text("Week 1, run 1")
+
+        # The warm-up walk comes to the tablet for its style, with a countdown; accept it.
+        await server.advance(1)
+        await expect(tablet.locator("#who")).to_have_text("Robin")
+        await expect(tablet.locator("#card-what")).to_have_text("walk · neutral")
+        await expect(tablet.locator("#card-left")).to_have_text("6 s")
+        said = (await tablet.locator("#card-say").text_content()).strip("“”")
+        await tablet.screenshot(path=SHOTS / "teach-suggestion-1280x800.png")
+        await tablet.click("#accept")
+        await expect(kiosk.locator("#subtitle")).to_have_text(said)
+        await expect(robot.locator("#line")).to_have_text(said)
+        await expect(tablet.locator("#history div").first).to_have_text("accepted · walk (neutral)")
+
+        # Initiate from the grid; pairings Table II lacks are disabled.
+        await expect(tablet.locator('[data-action="social/neutral"]')).to_be_disabled()
+        await server.advance(20)
+        await tablet.click('[data-action="time/positive"]')
+        await expect(tablet.locator("#history div").first).to_have_text(
+            "initiated · time (positive)"
+        )
+
+        # The learner suggests the same in a similar state: refuse it.
+        for _ in range(60):
+            await server.advance(1)
+            if await tablet.locator("#card-body").is_visible():
+                break
+        await expect(tablet.locator("#card-what")).to_have_text("time · positive")
+        await tablet.click("#refuse")
+        await expect(tablet.locator("#history div").first).to_have_text("refused · time (positive)")
+
+        # Another exemplar; let what it leads to time out.
+        await tablet.click('[data-action="reward/positive"]')
+        for _ in range(60):
+            await server.advance(1)
+            if await tablet.locator("#card-body").is_visible():
+                break
+        await server.advance(7)
+        await expect(tablet.locator("#history div").first).to_contain_text("timed out, ran")
+
+        # A PRE check: the kiosk asks, the participant answers, the tablet shows it.
+        await tablet.click('[data-action="check_user/sympathetic"]')
+        await expect(kiosk.locator("#pre")).to_be_visible()
+        await kiosk.screenshot(path=SHOTS / "kiosk-pre-1280x800.png")
+        await kiosk.click('#pre [data-answer="good"]')
+        await server.advance(1)
+        await expect(tablet.locator("#pre")).to_have_text("good")
+        await tablet.screenshot(path=SHOTS / "teach-live-1280x800.png")
+
+        # Supervised to autonomous, with a confirmation.
+        await tablet.click("#switch")
+        await expect(tablet.locator("#switch")).to_have_text("Tap again: run on its own")
+        await tablet.click("#switch")
+        await server.advance(1)
+        await expect(tablet.locator("#mode-now")).to_have_text("autonomous")
+        await kiosk.screenshot(path=SHOTS / "kiosk-run-1280x800.png")
+        await robot.screenshot(path=SHOTS / "robot-session-1280x800.png")
+        await browser.close()
+        assert outside == []  # no page loads anything from outside the server
