@@ -3,6 +3,7 @@ import { Socket, clock, COLOURS, STYLE_COLOUR, LABEL } from "/static/socket.js";
 
 const $ = (id) => document.getElementById(id);
 const sessions = new Map(); // id -> what the tablet knows of it
+const UNDO_MS = 15000; // the server's undo window (the server has the last word)
 let current = null;
 let socket = null;
 let space = null;
@@ -82,7 +83,14 @@ function receive(event) {
     case "decision":
       s.decisions = [event, ...s.decisions].slice(0, 60);
       if (s.suggestion?.id === event.id) s.suggestion = null;
+      if (event.trained) s.undoUntil = performance.now() + UNDO_MS;
       break;
+    case "decision_undone": {
+      const last = s.decisions.find((d) => d.trained && !d.undone);
+      if (last) last.undone = true;
+      s.undoUntil = 0;
+      break;
+    }
     case "action_executed": s.style = event.style; break;
     case "mode_changed": s.mode = event.mode; break;
     case "session_ended": s.ended = true; s.suggestion = null; break;
@@ -198,10 +206,11 @@ function drawSide(s) {
   }));
   $("history").replaceChildren(...s.decisions.map((d) => {
     const div = document.createElement("div");
-    div.className = d.outcome;
-    div.textContent = `${LABEL(d.outcome)} · ${LABEL(d.action)} (${d.style})`;
+    div.className = d.undone ? `${d.outcome} undone` : d.outcome;
+    div.textContent = `${LABEL(d.outcome)} · ${LABEL(d.action)} (${d.style})${d.undone ? " · undone" : ""}`;
     return div;
   }));
+  $("undo").disabled = !(s.undoUntil > performance.now()) || s.mode !== "supervised";
 }
 
 function drawGrid() {
@@ -275,6 +284,11 @@ $("accept").onclick = () => answer("accept");
 $("refuse").onclick = () => answer("refuse");
 $("notnow").onclick = () => answer("not_now");
 $("switch").onclick = switchMode;
+$("undo").onclick = async () => {
+  try { await socket.call("decision.undo", { session_id: current }); }
+  catch (error) { flash(error.message); }
+};
+setInterval(() => { if (current !== null) drawSide(sessions.get(current)); }, 1000);
 document.addEventListener("keydown", (e) => {
   if (e.target.tagName === "INPUT") return;
   const key = e.key.toLowerCase();

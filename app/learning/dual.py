@@ -118,6 +118,14 @@ class DualLearner:
             )
         return examples
 
+    def forget(self, examples: Sequence[TrainingExample]) -> bool:
+        """Take back the newest examples (an undo), newest first; False if that cannot be done.
+
+        Only the newest instances of each learner can be taken back in place; when that fails,
+        whatever was already taken back stays taken back and the caller rebuilds from storage.
+        """
+        return all(self._learner(e.learner).forget_last(e.label) for e in reversed(examples))
+
     @classmethod
     def rebuild(
         cls,

@@ -13,6 +13,7 @@ Passive acceptance (r = 0) does not move it.
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -23,6 +24,7 @@ from app.learning.store import FloatArray, LabelBlock, rounded
 
 WAIT = "wait"  # the label that means: do nothing now
 INITIAL_THRESHOLD = 0.8
+RECENT = 256  # how many of the newest adds can be taken back
 
 
 @dataclass(frozen=True, slots=True)
@@ -85,6 +87,8 @@ class AdaptedKNN:
         self._threshold = threshold
         self._blocks: dict[str, LabelBlock] = {}  # in order of each label's first instance
         self._count = 0
+        # (label, threshold before) of recent adds, so the newest can be taken back (undo).
+        self._recent: deque[tuple[str, float]] = deque(maxlen=RECENT)
 
     @property
     def threshold(self) -> float:
@@ -106,6 +110,7 @@ class AdaptedKNN:
         """Store one {state, label, reward} instance and move the threshold."""
         x, present = as_state(state, self.n_features)
         reward = _checked_reward(reward)
+        before = self._threshold
         block = self._blocks.get(label)
         if block is None:
             block = self._blocks[label] = LabelBlock(self.n_features)
@@ -113,7 +118,18 @@ class AdaptedKNN:
             _, best = block.closest(x, present)
             self._threshold = move_threshold(self._threshold, best, reward)
         block.append(x[None, :], present[None, :], np.array([reward]), np.array([self._count]))
+        self._recent.append((label, before))
         self._count += 1
+
+    def forget_last(self, label: str) -> bool:
+        """Take back the newest instance if it is of `label`, threshold and all; else False."""
+        if not self._recent or self._recent[-1][0] != label:
+            return False
+        _, before = self._recent.pop()
+        self._blocks[label].drop_last()
+        self._threshold = before
+        self._count -= 1
+        return True
 
     def extend(self, states: FloatArray, labels: Sequence[str], rewards: Sequence[float]) -> None:
         """`add` for many instances in order, with the same result, computed blockwise."""
@@ -137,8 +153,10 @@ class AdaptedKNN:
             block.append(x[picked], present[picked], r[picked], self._count + picked)
             best[picked] = block.prior_best(start)
         for i in range(len(states)):
+            before = self._threshold
             if not math.isnan(best[i]):
                 self._threshold = move_threshold(self._threshold, float(best[i]), float(r[i]))
+            self._recent.append((labels[i], before))
         self._count += len(states)
 
     @classmethod

@@ -121,6 +121,10 @@ class OnlineMLP:
         self._w1 -= self.learning_rate * (x.T @ dh)
         self._b1 -= self.learning_rate * dh.sum(axis=0)
 
+    def forget_last(self, label: str) -> bool:
+        """A network cannot take back one SGD step: the caller rebuilds from storage."""
+        return False
+
     def expected_rewards(self, state: Sequence[float] | FloatArray) -> dict[str, float]:
         """Per label: the network's probability that it is the expert's choice here."""
         if not self._labels:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from datetime import datetime
 
-from sqlalchemy import JSON, CheckConstraint, DateTime, ForeignKey, Integer, String
+from sqlalchemy import JSON, Boolean, CheckConstraint, DateTime, ForeignKey, Integer, String, false
 from sqlalchemy.orm import Mapped, mapped_column
 
 from app.db import Base, utcnow
@@ -31,4 +31,6 @@ class TrainingInstance(Base):
     # The full state in the schema's order; None where the input was missing.
     state: Mapped[list[float | None]] = mapped_column(JSON)
     feature_schema_version: Mapped[int] = mapped_column(Integer)
+    # Undone by the instructor: kept in the log, left out of every rebuild.
+    revoked: Mapped[bool] = mapped_column(Boolean, default=False, server_default=false())
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)

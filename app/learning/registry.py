@@ -37,6 +37,8 @@ class Classifier(Protocol):
 
     def suggest(self, state: Sequence[float] | NDArray[np.float64]) -> str | None: ...
 
+    def forget_last(self, label: str) -> bool: ...
+
 
 def _knn(n_features: int, seed: int) -> Classifier:
     return AdaptedKNN(n_features)  # deterministic: needs no seed

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import select
+from sqlalchemy import func, select, update
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.learning.actions import ActionSpace
@@ -40,6 +40,7 @@ def instance_rows(
             "state": _json_state(example.state),
             "feature_schema_version": feature_schema_version,
             "created_at": at,
+            "revoked": False,
         }
         for example in examples
     ]
@@ -74,7 +75,7 @@ async def store_examples(
 async def load_instances(
     session: AsyncSession, *, feature_schema_version: int
 ) -> list[StoredInstance]:
-    """Every stored instance of that schema version, in the order it was stored."""
+    """Every stored instance of that schema version not undone, in the order it was stored."""
     rows = await session.execute(
         select(
             TrainingInstance.learner,
@@ -83,7 +84,10 @@ async def load_instances(
             TrainingInstance.state,
             TrainingInstance.feature_schema_version,
         )
-        .where(TrainingInstance.feature_schema_version == feature_schema_version)
+        .where(
+            TrainingInstance.feature_schema_version == feature_schema_version,
+            TrainingInstance.revoked.is_(False),
+        )
         .order_by(TrainingInstance.id)
     )
     return [StoredInstance(*row) for row in rows]
@@ -100,3 +104,23 @@ async def rebuild(
     """The dual learner the stored instances make, with the schema's features switched off."""
     instances = await load_instances(session, feature_schema_version=schema.version)
     return DualLearner.rebuild(space, schema, instances, classifier=classifier, seed=seed)
+
+
+async def revoke(session: AsyncSession, *, event_id: int) -> int:
+    """Mark the instances a decision gave as undone; how many there were."""
+    result = await session.execute(
+        update(TrainingInstance)
+        .where(TrainingInstance.event_id == event_id, TrainingInstance.revoked.is_(False))
+        .values(revoked=True)
+    )
+    return int(result.rowcount or 0)  # type: ignore[attr-defined]
+
+
+async def last_trained_event(session: AsyncSession, *, session_id: int) -> int | None:
+    """The event of the session's newest decision that still trains the learner."""
+    found = await session.scalar(
+        select(func.max(TrainingInstance.event_id)).where(
+            TrainingInstance.session_id == session_id, TrainingInstance.revoked.is_(False)
+        )
+    )
+    return None if found is None else int(found)

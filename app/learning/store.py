@@ -123,6 +123,16 @@ class LabelBlock:
         self.n_partial += int(partial.sum())
         self.size = end
 
+    def drop_last(self) -> None:
+        """Forget the newest row (an undone decision); its space is reused by the next."""
+        if self.size == 0:
+            raise IndexError("no instance to drop")
+        self.size -= 1
+        if self._mask is not None and not self._mask[self.size].all():
+            self.n_partial -= 1
+            self._mask[self.size] = True
+        self._x[self.size] = 0
+
     def screen(
         self, queries: FloatArray, query_masks: Mask, start: int = 0, stop: int | None = None
     ) -> NDArray[np.floating]:

@@ -237,6 +237,19 @@ async def initiate(context: Context, command: Initiate) -> None:
     await _domain(control.initiate(runner, command.action_type, command.style))
 
 
+class Undo(Command):
+    session_id: int
+
+
+@registry.command("decision.undo", Undo, roles=TEACHERS)
+async def undo(context: Context, command: Undo) -> dict[str, Any]:
+    runner = _runner(context, command.session_id)
+    try:
+        return await control.undo(runner)
+    except ModerationError as error:
+        raise CommandError(error.code, str(error)) from error
+
+
 class Mode(Command):
     session_id: int
     mode: Literal["supervised", "autonomous"]

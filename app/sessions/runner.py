@@ -91,6 +91,8 @@ class SessionRunner:
         self.running = RunningSpeed()
         self.state: tuple[float | None, ...] = ()
         self.stats = Stats()
+        # The newest decision that trained the learner, for undo: (outcome, examples, when).
+        self.last_trained: tuple[str, list[TrainingExample], float] | None = None
         self.done = asyncio.Event()
         self.final_summary: dict[str, Any] | None = None  # as logged when the session ended
         self.task: asyncio.Task[None] | None = None
@@ -334,6 +336,8 @@ class SessionRunner:
                 action_type=c.action_type, style=c.style, state=c.state, validation=validation
             )
         self.stats.instances += len(examples)
+        if examples:
+            self.last_trained = (resolution.outcome, examples, self.engine.clock.now())
         batch.add(
             "decision",
             {

@@ -230,3 +230,21 @@ class TestAgainstTheLiteralAlgorithm:
             assert list(got) == list(expected)
             assert got == pytest.approx(expected, abs=1e-12)
             assert fast.suggest(query) == literal.suggest(query)
+
+
+class TestForget:
+    def test_the_newest_instance_is_taken_back_with_its_threshold_move(self):
+        knn = AdaptedKNN(n_features=2)
+        knn.add([0.0, 0.0], "a", 1)
+        knn.add([1.0, 0.0], "a", 1)  # t: 0.8 -> 0.77
+        assert knn.forget_last("a") is True
+        assert knn.threshold == 0.8
+        assert len(knn) == 1
+        assert knn.expected_rewards([1.0, 0.0]) == {"a": pytest.approx(0.5)}  # only [0,0] left
+
+    def test_only_the_newest_can_be_taken_back(self):
+        knn = AdaptedKNN(n_features=2)
+        knn.add([0.0, 0.0], "a", 1)
+        knn.add([0.5, 0.5], "b", 1)
+        assert knn.forget_last("a") is False
+        assert len(knn) == 2
