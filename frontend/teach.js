@@ -7,6 +7,7 @@ const UNDO_MS = 15000; // the server's undo window (the server has the last word
 let current = null;
 let socket = null;
 let space = null;
+let overview = false; // all sessions side by side, or one in full
 
 function view(id) {
   if (!sessions.has(id)) {
@@ -106,12 +107,16 @@ function receive(event) {
 function render() {
   const live = [...sessions.values()].filter((s) => !s.ended || s.id === current);
   $("empty").classList.toggle("hidden", live.length > 0);
-  $("main").classList.toggle("hidden", live.length === 0);
+  $("main").classList.toggle("hidden", live.length === 0 || overview);
+  $("overview").classList.toggle("hidden", live.length === 0 || !overview);
+  $("overview-toggle").classList.toggle("hidden", live.length < 2);
+  $("overview-toggle").classList.toggle("active", overview);
+  if (overview) drawOverview(live);
   $("tabs").replaceChildren(...live.map((s) => {
     const b = document.createElement("button");
     b.textContent = `${s.info?.display_name ?? s.summary?.display_name ?? "…"} · W${s.info?.week ?? s.summary?.week}R${s.info?.run ?? s.summary?.run}`;
-    b.className = s.id === current ? "active" : "";
-    b.onclick = () => { current = s.id; render(); };
+    b.className = s.id === current && !overview ? "active" : "";
+    b.onclick = () => { current = s.id; overview = false; render(); };
     return b;
   }));
   const s = sessions.get(current);
@@ -119,6 +124,22 @@ function render() {
   drawLive(s);
   drawCard(s);
   drawSide(s);
+}
+
+function drawOverview(live) {
+  $("overview").replaceChildren(...live.map((s) => {
+    const b = document.createElement("button");
+    const st = s.state;
+    b.className = s.suggestion ? "waiting" : "";
+    b.dataset.session = s.id;
+    const segment = st ? `<span class="chip ${st.segment.kind}">${LABEL(st.segment.kind)}</span> <b>${clock(st.segment.remaining_s)}</b>` : "";
+    b.innerHTML = `<div class="row"><b style="font-size:24px">${s.info?.display_name ?? ""}</b><span class="muted">W${s.info?.week ?? ""}R${s.info?.run ?? ""} · ${s.mode}</span></div>
+      <div class="row">${segment}</div>
+      <div class="row"><span>${st?.heart_rate_bpm == null ? "–" : Math.round(st.heart_rate_bpm)} bpm</span><span>${st?.speed_mph == null ? "–" : st.speed_mph.toFixed(1)} mph</span></div>
+      <div class="muted">${s.suggestion ? `waiting: ${LABEL(s.suggestion.action)} · ${s.suggestion.style}` : "no suggestion"}</div>`;
+    b.onclick = () => { current = s.id; overview = false; render(); };
+    return b;
+  }));
 }
 
 function drawLive(s) {
@@ -284,6 +305,7 @@ $("accept").onclick = () => answer("accept");
 $("refuse").onclick = () => answer("refuse");
 $("notnow").onclick = () => answer("not_now");
 $("switch").onclick = switchMode;
+$("overview-toggle").onclick = () => { overview = !overview; render(); };
 $("undo").onclick = async () => {
   try { await socket.call("decision.undo", { session_id: current }); }
   catch (error) { flash(error.message); }

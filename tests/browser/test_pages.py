@@ -42,7 +42,7 @@ async def test_teaching_a_session_from_the_tablet_and_the_kiosk(database_url: st
         browser = await playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         outside: list[str] = []
         tablet = await browser.new_page(viewport={"width": 1280, "height": 800})
-        kiosk = await browser.new_page(viewport={"width": 1280, "height": 800})
+        kiosk = await browser.new_page(viewport={"width": 1024, "height": 600})  # a kiosk screen
         robot = await browser.new_page(viewport={"width": 1280, "height": 800})
         for page in (tablet, kiosk, robot):
             local_only(page, server.url, outside)
@@ -62,7 +62,7 @@ async def test_teaching_a_session_from_the_tablet_and_the_kiosk(database_url: st
         await kiosk.goto(f"{server.url}/kiosk")
         await kiosk.click("#people button >> text=Robin")
         await expect(kiosk.locator("#confirm-text")).to_have_text("Start your next run, Robin?")
-        await kiosk.screenshot(path=SHOTS / "kiosk-confirm-1280x800.png")
+        await kiosk.screenshot(path=SHOTS / "kiosk-confirm-1024x600.png")
         await kiosk.click("#go")
         await expect(kiosk.locator("#subtitle")).to_contain_text("Week 1, run 1")
 
@@ -107,7 +107,7 @@ async def test_teaching_a_session_from_the_tablet_and_the_kiosk(database_url: st
         # A PRE check: the kiosk asks, the participant answers, the tablet shows it.
         await tablet.click('[data-action="check_user/sympathetic"]')
         await expect(kiosk.locator("#pre")).to_be_visible()
-        await kiosk.screenshot(path=SHOTS / "kiosk-pre-1280x800.png")
+        await kiosk.screenshot(path=SHOTS / "kiosk-pre-1024x600.png")
         await kiosk.click('#pre [data-answer="good"]')
         await server.advance(1)
         await expect(tablet.locator("#pre")).to_have_text("good")
@@ -119,7 +119,37 @@ async def test_teaching_a_session_from_the_tablet_and_the_kiosk(database_url: st
         await tablet.click("#switch")
         await server.advance(1)
         await expect(tablet.locator("#mode-now")).to_have_text("autonomous")
-        await kiosk.screenshot(path=SHOTS / "kiosk-run-1280x800.png")
+        await kiosk.screenshot(path=SHOTS / "kiosk-run-1024x600.png")
         await robot.screenshot(path=SHOTS / "robot-session-1280x800.png")
         await browser.close()
         assert outside == []  # no page loads anything from outside the server
+
+
+@pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
+async def test_several_sessions_side_by_side(database_url: str):
+    async with running_server(database_url) as server, async_playwright() as playwright:
+        token = await server.token(Role.INSTRUCTOR)
+        first = await make_participant(server, token)
+        second = await make_participant(server, token, code="T02", display_name="Kim")
+        async with server.client(token=token) as control:
+            await control.call("session.start", participant_id=first)
+            await control.call("session.start", participant_id=second, week=5, run=3)
+        browser = await playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        tablet = await browser.new_page(viewport={"width": 1280, "height": 800})
+        await tablet.goto(f"{server.url}/teach")
+        email, password = STAFF[Role.INSTRUCTOR]
+        await tablet.fill("#email", email)
+        await tablet.fill("#password", password)
+        await tablet.click("#login button")
+        await server.advance(2)
+        await tablet.click("#overview-toggle")
+        cards = tablet.locator("#overview button")
+        await expect(cards).to_have_count(2)
+        await expect(tablet.locator("#overview")).to_contain_text("Robin")
+        await expect(tablet.locator("#overview")).to_contain_text("W5R3")
+        await expect(cards.first).to_have_class("waiting")  # the warm-up walk awaits its style
+        SHOTS.mkdir(exist_ok=True)
+        await tablet.screenshot(path=SHOTS / "teach-overview-1280x800.png")
+        await tablet.click("#overview button >> text=Kim")
+        await expect(tablet.locator("#who")).to_have_text("Kim")
+        await browser.close()
