@@ -44,10 +44,15 @@ def serve(args: argparse.Namespace) -> int:
             f"seeded an empty database: {seeded.runs} programme runs, "
             f"{seeded.participants} demo participants, {seeded.staff} demo staff"
         )
+    demo = settings.environment == "development" and settings.seed_demo_data
+    demo_hint = "   (demo: instructor@insitu.local / instructor-demo)" if demo else ""
     shown = "localhost" if host in ("0.0.0.0", "127.0.0.1", "::") else host
     base = f"http://{shown}:{port}"
     print(
         "\ninsitu is starting\n"
+        f"  tablet     {base}/teach{demo_hint}\n"
+        f"  kiosk      {base}/kiosk\n"
+        f"  robot      {base}/robot\n"
         f"  health     {base}/healthz\n"
         f"  programme  {base}/api/programme\n"
         f"  API docs   {base}/docs\n",
