@@ -4,6 +4,8 @@ COPY pyproject.toml README.md alembic.ini ./
 COPY app ./app
 COPY migrations ./migrations
 COPY seeds ./seeds
+COPY dialogues ./dialogues
+COPY frontend ./frontend
 RUN pip install --no-cache-dir -e .
 ENV APP_HOST=0.0.0.0 APP_PORT=8000
 EXPOSE 8000

@@ -67,6 +67,7 @@ function receive(event) {
     $("pre").classList.remove("hidden");
   } else if (event.type === "pre_answered") {
     $("pre").classList.add("hidden");
+    $("subtitle").textContent = "Thank you!";
   } else if (event.type === "session_ended") {
     $("subtitle").textContent = event.status === "completed" ? "Well done, that's the run complete!" : "The session has ended.";
     $("pre").classList.add("hidden");
