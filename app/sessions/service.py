@@ -6,7 +6,7 @@ from collections.abc import Sequence
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import func, select
+from sqlalchemy import select
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.programme.models import ProgrammeRun
@@ -52,14 +52,6 @@ async def append(
     event = SessionEvent(session_id=session_id, seq=seq, at=at, type=type, payload=payload)
     db.add(event)
     return event
-
-
-async def last_seq(db: AsyncSession, *, session_id: int) -> int:
-    """The highest seq logged for the session, 0 if none."""
-    found = await db.scalar(
-        select(func.max(SessionEvent.seq)).where(SessionEvent.session_id == session_id)
-    )
-    return int(found or 0)
 
 
 async def events_after(
