@@ -20,6 +20,7 @@ from app.participants.endpoints import router as participants_router
 from app.programme.endpoints import router as programme_router
 from app.realtime.endpoints import router as realtime_router
 from app.realtime.hub import Hub
+from app.research.endpoints import router as export_router
 from app.robot.base import Robot
 from app.robot.factory import robot_factory
 from app.scenarios.c25k.endpoints import router as actions_router
@@ -92,6 +93,7 @@ def create_app(
     app.include_router(readings_router)
     app.include_router(realtime_router)
     app.include_router(actions_router)
+    app.include_router(export_router)
     app.include_router(pages_router)
     app.mount("/static", StaticFiles(directory=FRONTEND), name="static")
     return app

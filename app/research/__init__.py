@@ -1,0 +1,1 @@
+"""Research: exports for the researchers' own tools (analyses and replay are still to come)."""

@@ -1,0 +1,246 @@
+"""The export datasets: stable columns, documented, streamed row by row.
+
+Participants appear by pseudonymous code only: no display names, no icons.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections.abc import AsyncIterator, Callable
+from dataclasses import dataclass
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import select, true
+from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
+
+from app.learning.models import TrainingInstance
+from app.participants.models import UNIT_FEATURES, Participant
+from app.programme.models import ProgrammeRun, ProgrammeSegment
+from app.sessions.models import Session, SessionEvent
+
+BATCH = 1000  # rows fetched per round trip: memory stays flat however long the export
+
+
+@dataclass(frozen=True)
+class Filters:
+    participant: str | None = None  # a participant code
+    condition: str | None = None
+    since: datetime | None = None
+    until: datetime | None = None
+
+
+@dataclass(frozen=True)
+class Dataset:
+    columns: dict[str, str]  # name -> meaning: the data dictionary
+    query: Callable[[Filters], Any]  # a Select with the columns in order, then hidden ones
+    scrub: Callable[[dict[str, Any], str], dict[str, Any]] | None = None
+
+
+NAME_MARK = "[name]"
+
+
+def _scrub_payload(record: dict[str, Any], display_name: str) -> dict[str, Any]:
+    """Events carry the display name (and the robot says it); the export replaces it."""
+    payload = json.loads(record["payload"])
+    payload.pop("display_name", None)
+    text = json.dumps(payload, separators=(",", ":"))
+    if display_name:
+        text = text.replace(json.dumps(display_name)[1:-1], NAME_MARK)
+    return {**record, "payload": text}
+
+
+def _sessions(f: Filters, query: Any) -> Any:
+    if f.participant is not None:
+        query = query.where(Participant.code == f.participant)
+    if f.condition is not None:
+        query = query.where(Session.condition == f.condition)
+    if f.since is not None:
+        query = query.where(Session.started_at >= f.since)
+    if f.until is not None:
+        query = query.where(Session.started_at < f.until)
+    return query
+
+
+DATASETS: dict[str, Dataset] = {
+    "sessions": Dataset(
+        {
+            "session_id": "the session",
+            "participant_code": "the participant's pseudonymous code",
+            "week": "C25K week of the programme run (1-9)",
+            "run": "run within the week (1-3)",
+            "condition": "supervised (ML-S), autonomous (ML-A) or heuristic (H)",
+            "status": "pending, running, completed or aborted",
+            "started_at": "start, UTC, ISO 8601",
+            "ended_at": "end, UTC, ISO 8601",
+            "end_reason": "why it ended",
+        },
+        lambda f: _sessions(
+            f,
+            select(
+                Session.id,
+                Participant.code,
+                ProgrammeRun.week,
+                ProgrammeRun.run,
+                Session.condition,
+                Session.status,
+                Session.started_at,
+                Session.ended_at,
+                Session.end_reason,
+            )
+            .join(Participant, Participant.id == Session.participant_id)
+            .join(ProgrammeRun, ProgrammeRun.id == Session.programme_run_id)
+            .order_by(Session.id),
+        ),
+    ),
+    "events": Dataset(
+        {
+            "session_id": "the session",
+            "participant_code": "the participant's pseudonymous code",
+            "seq": "order within the session, from 1",
+            "at": "when, UTC, ISO 8601",
+            "type": "event type (docs/protocol.md lists them with their payloads)",
+            "payload": f"the event's fields, as JSON; the participant's name reads {NAME_MARK}",
+        },
+        lambda f: _sessions(
+            f,
+            select(
+                SessionEvent.session_id,
+                Participant.code,
+                SessionEvent.seq,
+                SessionEvent.at,
+                SessionEvent.type,
+                SessionEvent.payload,
+                Participant.display_name,  # hidden: only to scrub it from the payload
+            )
+            .join(Session, Session.id == SessionEvent.session_id)
+            .join(Participant, Participant.id == Session.participant_id)
+            .order_by(SessionEvent.session_id, SessionEvent.seq),
+        ),
+        _scrub_payload,
+    ),
+    "instances": Dataset(
+        {
+            "instance_id": "the training instance, in the order it was stored",
+            "session_id": "the session it came from",
+            "participant_code": "the participant's pseudonymous code",
+            "event_id": "the decision event that gave it",
+            "learner": "style or action_type",
+            "label": "the style or action type (wait: do nothing)",
+            "reward": "Algorithm 1: +1 initiated or accepted, 0 passive, -1 refused",
+            "state": "the 20 Table III features as JSON (null: missing)",
+            "feature_schema_version": "layout of state",
+            "revoked": "true if the instructor undid the decision",
+            "created_at": "when, UTC, ISO 8601",
+        },
+        lambda f: _sessions(
+            f,
+            select(
+                TrainingInstance.id,
+                TrainingInstance.session_id,
+                Participant.code,
+                TrainingInstance.event_id,
+                TrainingInstance.learner,
+                TrainingInstance.label,
+                TrainingInstance.reward,
+                TrainingInstance.state,
+                TrainingInstance.feature_schema_version,
+                TrainingInstance.revoked,
+                TrainingInstance.created_at,
+            )
+            .join(Session, Session.id == TrainingInstance.session_id)
+            .join(Participant, Participant.id == Session.participant_id)
+            .order_by(TrainingInstance.id),
+        ),
+    ),
+    "participants": Dataset(
+        {
+            "participant_code": "pseudonymous code",
+            **{name: "Table III static feature, 0-1" for name in UNIT_FEATURES},
+            "resting_heart_rate": "bpm",
+            "time_on_programme_s": "seconds of sessions completed",
+            "average_speed_kmh": "time-weighted average running speed",
+            "best_speed_kmh": "personal best speed",
+            "runs_completed": "programme runs completed",
+        },
+        lambda f: (
+            select(
+                Participant.code,
+                *(getattr(Participant, n) for n in UNIT_FEATURES),
+                Participant.resting_heart_rate,
+                Participant.time_on_programme_s,
+                Participant.average_speed_kmh,
+                Participant.best_speed_kmh,
+                Participant.runs_completed,
+            )
+            .where(true() if f.participant is None else Participant.code == f.participant)
+            .order_by(Participant.code)
+        ),
+    ),
+    "programme": Dataset(
+        {
+            "week": "C25K week",
+            "run": "run within the week",
+            "position": "1-27",
+            "segment": "order within the run",
+            "kind": "warmup, walk, run or cooldown",
+            "seconds": "length",
+        },
+        lambda f: (
+            select(
+                ProgrammeRun.week,
+                ProgrammeRun.run,
+                ProgrammeRun.position,
+                ProgrammeSegment.position,
+                ProgrammeSegment.kind,
+                ProgrammeSegment.seconds,
+            )
+            .join(ProgrammeSegment, ProgrammeSegment.programme_run_id == ProgrammeRun.id)
+            .order_by(ProgrammeRun.position, ProgrammeSegment.position)
+        ),
+    ),
+}
+
+
+def _cell(value: Any) -> Any:
+    if isinstance(value, datetime):
+        return value.isoformat()
+    if isinstance(value, dict | list):
+        return json.dumps(value, separators=(",", ":"))
+    return value
+
+
+async def rows(
+    sessionmaker: async_sessionmaker[AsyncSession], dataset: Dataset, filters: Filters
+) -> AsyncIterator[dict[str, Any]]:
+    """The dataset's rows, a batch at a time, each with its own short database session."""
+    names = list(dataset.columns)
+    async with sessionmaker() as db:
+        result = await db.stream(dataset.query(filters).execution_options(yield_per=BATCH))
+        async for row in result:
+            record = {name: _cell(value) for name, value in zip(names, row, strict=False)}
+            if dataset.scrub is not None:
+                record = dataset.scrub(record, *row[len(names) :])
+            yield record
+
+
+async def csv_lines(
+    records: AsyncIterator[dict[str, Any]], columns: list[str]
+) -> AsyncIterator[str]:
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
+    writer.writeheader()
+    async for record in records:
+        writer.writerow(record)
+        if buffer.tell() > 64 * 1024:
+            yield buffer.getvalue()
+            buffer.seek(0)
+            buffer.truncate()
+    yield buffer.getvalue()
+
+
+async def jsonl_lines(records: AsyncIterator[dict[str, Any]]) -> AsyncIterator[str]:
+    async for record in records:
+        yield json.dumps(record, separators=(",", ":")) + "\n"
