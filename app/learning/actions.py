@@ -44,7 +44,12 @@ class ActionSpace:
             raise UnknownAction(
                 f"unknown action type {action_type!r}; known: {', '.join(self.action_types)}"
             )
-        if style is not None and style not in self.styles:
+        if style is not None:
+            self.check_style(style)
+
+    def check_style(self, style: str) -> None:
+        """Raise UnknownAction unless the style exists."""
+        if style not in self.styles:
             raise UnknownAction(f"unknown style {style!r}; known: {', '.join(self.styles)}")
 
     def is_task(self, action_type: str) -> bool:
@@ -76,5 +81,5 @@ class ActionSpace:
 
     def eye_colour(self, style: str) -> str:
         """The low-level behaviour a style sets."""
-        self.check(self.action_types[0], style)
+        self.check_style(style)
         return self.eye_colours[style]

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from collections.abc import Awaitable
+from typing import Any, Literal, TypeVar
 
 from pydantic import Field
 from sqlalchemy import select
@@ -22,6 +23,8 @@ from app.sessions.engine import Engine
 from app.sessions.log import channel, wire
 from app.sessions.models import Condition
 from app.sessions.runner import SessionRunner
+
+T = TypeVar("T")
 
 STAFF = {"instructor", "researcher", "admin"}
 TEACHERS = {"instructor", "admin"}
@@ -62,9 +65,10 @@ def _runner(context: Context, session_id: int) -> SessionRunner:
     return runner
 
 
-async def _domain(call: Any) -> None:
+async def _domain(call: Awaitable[T]) -> T:
+    """Run a domain call; its refusals become error envelopes with their codes."""
     try:
-        await call
+        return await call
     except (ModerationError, live.SessionError) as error:
         raise CommandError(error.code, str(error)) from error
     except UnknownAction as error:
@@ -197,16 +201,15 @@ class Start(Command):
 
 @registry.command("session.start", Start, roles=TEACHERS | KIOSK)
 async def start(context: Context, command: Start) -> dict[str, Any]:
-    try:
-        runner = await live.start(
+    runner = await _domain(
+        live.start(
             _engine(context),
             participant_id=command.participant_id,
             condition=command.condition,
             week=command.week,
             run=command.run,
         )
-    except live.SessionError as error:
-        raise CommandError(error.code, str(error)) from error
+    )
     return {"session_id": runner.id, "week": runner.week, "run": runner.run}
 
 
@@ -243,11 +246,7 @@ class Undo(Command):
 
 @registry.command("decision.undo", Undo, roles=TEACHERS)
 async def undo(context: Context, command: Undo) -> dict[str, Any]:
-    runner = _runner(context, command.session_id)
-    try:
-        return await control.undo(runner)
-    except ModerationError as error:
-        raise CommandError(error.code, str(error)) from error
+    return await _domain(control.undo(_runner(context, command.session_id)))
 
 
 class Mode(Command):

@@ -26,7 +26,7 @@ async def answer(
     async with runner.lock:
         _supervised(runner)
         if style is not None:
-            runner.engine.learner.space.check("run", style)
+            runner.engine.learner.space.check_style(style)
         resolution = runner.moderator.answer(
             pending_id, reply, runner.engine.clock.now(), style=style
         )

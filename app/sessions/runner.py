@@ -27,7 +27,7 @@ from app.sensors.readings import FaceIn, HeartRateIn, SensorHub, SpeedIn
 from app.sensors.simulated import SimulatedSensors
 from app.sessions import payloads, service
 from app.sessions.engine import Engine
-from app.sessions.log import EventLog, wire
+from app.sessions.log import EventLog, channel, wire
 from app.sessions.models import Condition, Session, Status
 from app.sessions.records import Batch, RunningSpeed, Stats, user_record
 
@@ -461,7 +461,7 @@ class SessionRunner:
         self.done.set()
         self.engine.live.pop(self.id, None)
         self.engine.hub.publish(
-            f"session:{self.id}",
+            channel(self.id),
             wire(
                 session_id=self.id,
                 seq=self.log.seq,

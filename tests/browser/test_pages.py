@@ -2,26 +2,14 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 from playwright.async_api import Page, async_playwright, expect
 
 from app.auth.models import Role
+from tests.browser.chromium import ARGS, CHROMIUM, SHOTS
 from tests.conftest import STAFF
 from tests.sessions.live import running_server
 from tests.sessions.test_session_protocol import make_participant
-
-CHROMIUM = "/usr/bin/chromium"
-SHOTS = Path(__file__).resolve().parent.parent / "artifacts"
-ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 
 pytestmark = pytest.mark.browser
 

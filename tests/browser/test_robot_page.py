@@ -2,25 +2,13 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 from playwright.async_api import async_playwright
 
 from app.auth.models import Role
+from tests.browser.chromium import ARGS, CHROMIUM, SHOTS
 from tests.sessions.live import running_server
 from tests.sessions.test_session_protocol import make_participant
-
-CHROMIUM = "/usr/bin/chromium"
-SHOTS = Path(__file__).resolve().parent.parent / "artifacts"
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 
 pytestmark = pytest.mark.browser
 
@@ -31,7 +19,7 @@ async def test_the_robot_page_acts_out_a_session(database_url: str):
         running_server(database_url, virtual_robot=True) as server,
         async_playwright() as playwright,
     ):
-        browser = await playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        browser = await playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         page = await browser.new_page(viewport={"width": 1280, "height": 800})
         outside: list[str] = []
         page.on(
