@@ -24,6 +24,8 @@ from app.research.endpoints import router as export_router
 from app.robot.base import Robot
 from app.robot.factory import robot_factory
 from app.scenarios.c25k.endpoints import router as actions_router
+from app.scenarios.nonogram import commands as _tutor_commands  # noqa: F401  (registers them)
+from app.scenarios.nonogram.live import TutorDesk
 from app.sensors.endpoints import router as readings_router
 from app.sessions import commands as _commands  # noqa: F401  (registers the websocket commands)
 from app.sessions.engine import EngineSettings
@@ -69,9 +71,11 @@ def create_app(
             disabled_features=frozenset(settings.session.disabled_features),
             include_cooldown=settings.programme.include_cooldown,
         )
+        app.state.tutors = TutorDesk(app.state.engine, settings.nonogram)
         try:
             yield
         finally:
+            await app.state.tutors.stop_all(reason="the server shut down")
             await stop_all(app.state.engine, reason="the server shut down")
             await database.dispose()
 

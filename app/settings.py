@@ -43,6 +43,20 @@ class RobotSettings(BaseModel):
     timeout_s: float = Field(default=3.0, gt=0)
 
 
+class NonogramSettings(BaseModel):
+    """The nonogram tutor (paper 001): the protocol's puzzles, the user model's thresholds, Exp3."""
+
+    pre_level: Literal["easy", "medium", "hard"] = "medium"
+    interaction: list[Literal["easy", "medium", "hard"]] = ["medium"] * 7
+    post_level: Literal["easy", "medium", "hard"] = "medium"
+    move_s: float = Field(default=20.0, gt=0)  # T: a move or pause longer than this is difficulty
+    set_n: int = Field(default=5, ge=1)  # N: moves in a set
+    set_s: float = Field(default=45.0, gt=0)  # a set slower than this is difficulty
+    calm_s: float = Field(default=20.0, ge=0)  # quiet time after the robot acts
+    gamma: float = Field(default=0.1, ge=0, le=1)
+    horizon: int = Field(default=200, ge=1)  # T of Algorithm 1: rounds Exp3 learns for
+
+
 class Settings(BaseSettings):
     model_config = SettingsConfigDict(
         env_prefix="APP_", env_nested_delimiter="__", env_file=".env", extra="ignore"
@@ -57,6 +71,7 @@ class Settings(BaseSettings):
     programme: ProgrammeSettings = ProgrammeSettings()
     session: SessionSettings = SessionSettings()
     robot: RobotSettings = RobotSettings()
+    nonogram: NonogramSettings = NonogramSettings()
 
     @model_validator(mode="after")
     def _refuse_default_secrets(self) -> Settings:

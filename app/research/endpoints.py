@@ -24,12 +24,13 @@ async def dictionary(_staff: ResearcherDep) -> dict[str, dict[str, str]]:
 
 @router.get("/{dataset}")
 async def export(
-    dataset: Literal["sessions", "events", "instances", "participants", "programme"],
+    dataset: Literal["sessions", "events", "instances", "participants", "programme", "puzzles"],
     request: Request,
     _staff: ResearcherDep,
     format: Literal["csv", "jsonl"] = "csv",
     participant: Annotated[str | None, Query(max_length=32)] = None,
-    condition: Literal["supervised", "autonomous", "heuristic"] | None = None,
+    condition: Literal["supervised", "autonomous", "heuristic", "personalised", "random"]
+    | None = None,
     since: datetime | None = None,
     until: datetime | None = None,
 ) -> StreamingResponse:

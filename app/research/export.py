@@ -21,6 +21,10 @@ from app.participants.models import UNIT_FEATURES, Participant
 from app.programme.models import ProgrammeRun, ProgrammeSegment
 from app.sessions.models import Session, SessionEvent
 
+PUZZLE_FIELDS = (
+    *("phase", "index", "puzzle_id", "level", "cells"),
+    *("seconds", "moves", "mistakes", "supports"),
+)
 BATCH = 1000  # rows fetched per round trip: memory stays flat however long the export
 
 
@@ -37,6 +41,8 @@ class Dataset:
     columns: dict[str, str]  # name -> meaning: the data dictionary
     query: Callable[[Filters], Any]  # a Select with the columns in order, then hidden ones
     scrub: Callable[[dict[str, Any], str], dict[str, Any]] | None = None
+    # Rows whose columns come out of an event's payload: the raw row in, the record out.
+    expand: Callable[[Any], dict[str, Any]] | None = None
 
 
 NAME_MARK = "[name]"
@@ -71,11 +77,13 @@ DATASETS: dict[str, Dataset] = {
             "participant_code": "the participant's pseudonymous code",
             "week": "C25K week of the programme run (1-9)",
             "run": "run within the week (1-3)",
-            "condition": "supervised (ML-S), autonomous (ML-A) or heuristic (H)",
+            "condition": "supervised (ML-S), autonomous (ML-A) or heuristic (H); for the "
+            "nonogram tutor, personalised (Exp3) or random",
             "status": "pending, running, completed or aborted",
             "started_at": "start, UTC, ISO 8601",
             "ended_at": "end, UTC, ISO 8601",
             "end_reason": "why it ended",
+            "scenario": "c25k (the exercise coach) or nonogram (the tutor of paper 001)",
         },
         lambda f: _sessions(
             f,
@@ -89,9 +97,10 @@ DATASETS: dict[str, Dataset] = {
                 Session.started_at,
                 Session.ended_at,
                 Session.end_reason,
+                Session.scenario,
             )
             .join(Participant, Participant.id == Session.participant_id)
-            .join(ProgrammeRun, ProgrammeRun.id == Session.programme_run_id)
+            .outerjoin(ProgrammeRun, ProgrammeRun.id == Session.programme_run_id)
             .order_by(Session.id),
         ),
     ),
@@ -201,6 +210,36 @@ DATASETS: dict[str, Dataset] = {
             .order_by(ProgrammeRun.position, ProgrammeSegment.position)
         ),
     ),
+    "puzzles": Dataset(
+        {
+            "session_id": "the nonogram session",
+            "participant_code": "the participant's pseudonymous code",
+            "condition": "personalised (Exp3) or random (paper 001, Section 4.2)",
+            "phase": "pre (alone, before), interaction (with the robot) or post (alone, after)",
+            "index": "the puzzle's place in the protocol, from 1",
+            "puzzle_id": "the puzzle of the shipped set (level-number)",
+            "level": "easy (5x5), medium (8x8) or hard (10x10)",
+            "cells": "cells in the grid",
+            "seconds": "time to solve: the paper's task performance",
+            "moves": "the user's moves (the robot's filled cells not counted)",
+            "mistakes": "moves that disagreed with the solution",
+            "supports": "supportive behaviours the robot gave during the puzzle",
+        },
+        lambda f: _sessions(
+            f,
+            select(Session.id, Participant.code, Session.condition, SessionEvent.payload)
+            .join(Session, Session.id == SessionEvent.session_id)
+            .join(Participant, Participant.id == Session.participant_id)
+            .where(SessionEvent.type == "puzzle_solved")
+            .order_by(SessionEvent.session_id, SessionEvent.seq),
+        ),
+        expand=lambda row: {
+            "session_id": row[0],
+            "participant_code": row[1],
+            "condition": row[2],
+            **{k: row[3].get(k) for k in PUZZLE_FIELDS},
+        },
+    ),
 }
 
 
@@ -220,6 +259,9 @@ async def rows(
     async with sessionmaker() as db:
         result = await db.stream(dataset.query(filters).execution_options(yield_per=BATCH))
         async for row in result:
+            if dataset.expand is not None:
+                yield dataset.expand(row)
+                continue
             record = {name: _cell(value) for name, value in zip(names, row, strict=False)}
             if dataset.scrub is not None:
                 record = dataset.scrub(record, *row[len(names) :])

@@ -38,14 +38,29 @@ KIOSK_EVENTS = frozenset(
         "pre_prompt",
         "pre_answered",
         "session_ended",
+        # the nonogram tutor's (paper 001): the puzzle and the board, never the solution
+        "puzzle_started",
+        "move",
+        "puzzle_solved",
+        "tutor_finished",
     }
 )
+# Fields the kiosk must not see: whether a move was right gives the solution away.
+KIOSK_HIDDEN = {
+    "move": ("correct",),
+    "session_ended": ("summary",),
+    "tutor_finished": ("probabilities",),
+}
 
 
 def kiosk_view(message: dict[str, Any]) -> dict[str, Any] | None:
     """What the kiosk may show: the robot's words and where the run is; nobody's data."""
     event = message["event"]
     if event["type"] in KIOSK_EVENTS:
+        hidden = KIOSK_HIDDEN.get(event["type"])
+        if hidden:
+            event = {k: v for k, v in event.items() if k not in hidden}
+            return {**message, "event": event}
         return message
     if event["type"] == "state":
         keep = {k: event[k] for k in ("session_id", "type", "at", "segment", "elapsed_s")}

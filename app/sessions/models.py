@@ -29,6 +29,17 @@ class Condition(enum.StrEnum):
     HEURISTIC = "heuristic"
 
 
+class Scenario(enum.StrEnum):
+    """Which of the platform's systems a session runs (DESIGN.md, "Three systems")."""
+
+    C25K = "c25k"
+    NONOGRAM = "nonogram"
+
+
+# Paper 001's groups: Exp3 personalisation against random selection.
+TUTOR_CONDITIONS = ("personalised", "random")
+
+
 class Status(enum.StrEnum):
     PENDING = "pending"
     RUNNING = "running"
@@ -36,22 +47,31 @@ class Status(enum.StrEnum):
     ABORTED = "aborted"
 
 
-def _one_of(column: str, values: type[enum.StrEnum]) -> str:
-    return f"{column} IN (" + ", ".join(f"'{v.value}'" for v in values) + ")"
+def _one_of(column: str, values: list[str]) -> str:
+    return f"{column} IN (" + ", ".join(f"'{v}'" for v in values) + ")"
 
 
 class Session(Base):
     __tablename__ = "session"
     __table_args__ = (
-        CheckConstraint(_one_of("condition", Condition), name="condition_known"),
-        CheckConstraint(_one_of("status", Status), name="status_known"),
+        CheckConstraint(
+            _one_of("condition", [*Condition, *TUTOR_CONDITIONS]), name="condition_known"
+        ),
+        CheckConstraint(_one_of("status", list(Status)), name="status_known"),
+        CheckConstraint(_one_of("scenario", list(Scenario)), name="scenario_known"),
     )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     participant_id: Mapped[int] = mapped_column(
         ForeignKey("participant.id", ondelete="RESTRICT"), index=True
     )
-    programme_run_id: Mapped[int] = mapped_column(ForeignKey("programme_run.id"))
+    scenario: Mapped[str] = mapped_column(
+        String(16), default=Scenario.C25K.value, server_default=Scenario.C25K.value
+    )
+    # A C25K session runs one programme run; a nonogram session has none.
+    programme_run_id: Mapped[int | None] = mapped_column(
+        ForeignKey("programme_run.id"), nullable=True
+    )
     condition: Mapped[str] = mapped_column(String(16))
     status: Mapped[str] = mapped_column(String(16), default=Status.PENDING.value)
     started_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)

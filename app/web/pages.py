@@ -33,3 +33,9 @@ async def kiosk() -> FileResponse:
 @router.get("/robot")
 async def robot() -> FileResponse:
     return _page("robot")
+
+
+@router.get("/nonogram")
+async def nonogram() -> FileResponse:
+    """The nonogram tutor's kiosk (paper 001)."""
+    return _page("nonogram")

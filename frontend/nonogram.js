@@ -1,0 +1,172 @@
+// The nonogram kiosk (paper 001): pick yourself, then solve the puzzles, with the robot's words.
+// The board follows the server's move events: one source of truth for the user's and the robot's cells.
+import { Socket } from "/static/socket.js";
+
+const $ = (id) => document.getElementById(id);
+const HUES = ["#7dd3fc", "#fca5a5", "#86efac", "#fcd34d", "#c4b5fd", "#f9a8d4", "#a5b4fc"];
+const MARK = { 0: "clear", 1: "fill", 2: "empty" };
+const PHASE = { pre: "On your own", interaction: "With the robot", post: "On your own" };
+let sessionId = Number(sessionStorage.getItem("nonogram")) || null;
+let tool = "fill";
+let board = [];
+
+const socket = new Socket({ kiosk: true }, {
+  onEvent: receive,
+  onStatus: async (status) => {
+    $("offline").classList.toggle("hidden", status !== "offline");
+    if (status !== "online") return;
+    if (sessionId) await resume();
+    else showPeople();
+  },
+});
+
+async function showPeople() {
+  const people = await socket.call("participants.list");
+  $("people").replaceChildren(...people.map((p, i) => {
+    const b = document.createElement("button");
+    b.innerHTML = `<span class="avatar" style="background:${HUES[i % HUES.length]}">${p.display_name[0]}</span>`;
+    b.append(p.display_name);
+    b.onclick = () => begin(p);
+    return b;
+  }));
+}
+
+async function begin(person) {
+  try {
+    const view = await socket.call("nonogram.start", { participant_id: person.id });
+    sessionId = view.session_id;
+    sessionStorage.setItem("nonogram", sessionId);
+    socket.subscribed.set(sessionId, view.last_seq);
+    await socket.subscribe(sessionId);
+    show(view);
+    $("subtitle").textContent = `Hello ${person.display_name}! The first puzzle is yours alone.`;
+  } catch (error) {
+    $("pick").querySelector("h1").textContent = error.message;
+  }
+}
+
+async function resume() {
+  try {
+    const view = await socket.call("nonogram.view", { session_id: sessionId });
+    socket.subscribed.set(sessionId, view.last_seq);
+    await socket.subscribe(sessionId);
+    show(view);
+  } catch {
+    sessionStorage.removeItem("nonogram");
+    sessionId = null;
+    showPeople();
+  }
+}
+
+function show(view) {
+  if (view.finished) return finish();
+  $("pick").classList.add("hidden");
+  $("play").classList.remove("hidden");
+  render(view);
+}
+
+function render(view) {
+  const { puzzle } = view;
+  board = view.board.map((row) => row.slice());
+  const grid = $("grid");
+  const longest = Math.max(...puzzle.rows.map((c) => c.length), 1);
+  const tallest = Math.max(...puzzle.columns.map((c) => c.length), 1);
+  // Fit the grid and its clues into the left of the screen, cells at least 40 px for a finger.
+  const across = puzzle.width + longest * 0.55, down = puzzle.height + tallest * 0.55;
+  const cell = Math.max(40, Math.min((innerWidth * 0.58) / across, (innerHeight * 0.86) / down));
+  grid.style.setProperty("--cell", `${cell}px`);
+  grid.style.setProperty("--clue", `${Math.round(cell * 0.42)}px`);
+  grid.style.gridTemplateColumns = `auto repeat(${puzzle.width}, ${cell}px)`;
+  const parts = [document.createElement("div")];
+  puzzle.columns.forEach((clue, c) => {
+    const d = document.createElement("div");
+    d.className = `clue col ${view.columns_state[c]}`;
+    d.id = `col-${c}`;
+    d.innerHTML = (clue.length ? clue : [0]).map((n) => `<span>${n}</span>`).join("");
+    parts.push(d);
+  });
+  puzzle.rows.forEach((clue, r) => {
+    const d = document.createElement("div");
+    d.className = `clue ${view.rows_state[r]}`;
+    d.id = `row-${r}`;
+    d.innerHTML = (clue.length ? clue : [0]).map((n) => `<span>${n}</span>`).join("");
+    parts.push(d);
+    for (let c = 0; c < puzzle.width; c++) {
+      const b = document.createElement("div");
+      b.className = "cell";
+      if (c % 5 === 4 && c < puzzle.width - 1) b.classList.add("b5");
+      if (r % 5 === 4 && r < puzzle.height - 1) b.classList.add("r5");
+      b.id = `cell-${r}-${c}`;
+      b.dataset.row = r; b.dataset.column = c;
+      b.setAttribute("role", "gridcell");
+      b.onclick = () => tap(r, c);
+      parts.push(b);
+    }
+  });
+  grid.replaceChildren(...parts);
+  for (let r = 0; r < puzzle.height; r++) for (let c = 0; c < puzzle.width; c++) paint(r, c, board[r][c]);
+  $("where").innerHTML = `Puzzle ${view.index} of ${view.of}<span class="chip">${PHASE[view.phase]}</span>`;
+}
+
+function paint(r, c, value, byRobot = false) {
+  const b = $(`cell-${r}-${c}`);
+  if (!b) return;
+  b.classList.toggle("filled", value === 1);
+  b.classList.toggle("empty", value === 2);
+  b.classList.toggle("by-robot", byRobot && value === 1);
+  b.setAttribute("aria-label", `row ${r + 1}, column ${c + 1}: ${MARK[value]}`);
+}
+
+async function tap(r, c) {
+  const current = MARK[board[r][c]];
+  const mark = current === tool ? "clear" : tool;
+  try {
+    await socket.call("nonogram.move", { session_id: sessionId, row: r, column: c, mark });
+  } catch (error) {
+    $("subtitle").classList.remove("robot");
+    $("subtitle").textContent = error.message;
+  }
+}
+
+function receive(event) {
+  if (event.session_id !== sessionId) return;
+  if (event.type === "puzzle_started") {
+    render(event);
+    if (event.phase === "interaction" && event.index === 2) say("Now we solve puzzles together. I am watching.");
+    if (event.phase === "post") say("This last puzzle is yours alone again.");
+  } else if (event.type === "move") {
+    const value = { clear: 0, fill: 1, empty: 2 }[event.mark];
+    board[event.row][event.column] = value;
+    paint(event.row, event.column, value, event.by === "robot");
+    $(`row-${event.row}`).className = `clue ${event.row_state}`;
+    $(`col-${event.column}`).className = `clue col ${event.column_state}`;
+  } else if (event.type === "subtitle") {
+    say(event.text);
+  } else if (event.type === "puzzle_solved") {
+    say(`Solved in ${Math.round(event.seconds)} seconds!`);
+  } else if (event.type === "tutor_finished" || event.type === "session_ended") {
+    finish();
+  }
+}
+
+function say(text) {
+  $("subtitle").classList.add("robot");
+  $("subtitle").textContent = text;
+}
+
+function finish() {
+  $("pick").classList.add("hidden");
+  $("play").classList.add("hidden");
+  $("finished").classList.remove("hidden");
+  sessionStorage.removeItem("nonogram");
+  setTimeout(() => location.reload(), 20000);
+}
+
+function choose(name) {
+  tool = name;
+  $("tool-fill").setAttribute("aria-pressed", name === "fill");
+  $("tool-empty").setAttribute("aria-pressed", name === "empty");
+}
+$("tool-fill").onclick = () => choose("fill");
+$("tool-empty").onclick = () => choose("empty");
+$("undo").onclick = () => socket.call("nonogram.undo", { session_id: sessionId }).catch((e) => say(e.message));
