@@ -1,4 +1,4 @@
-"""The `insitu` command: serve, staff, device, sensor, simulate, bench."""
+"""The `insitu` command: serve, staff, device, sensor, simulate, tutor, bench."""
 
 from __future__ import annotations
 
@@ -174,6 +174,27 @@ def simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def tutor_simulate(args: argparse.Namespace) -> int:
+    import json
+
+    from app.scenarios.nonogram.simulation import compare
+    from app.scenarios.nonogram.tutor import TutorSettings
+
+    settings = TutorSettings(interaction=(args.level,) * args.puzzles, gamma=args.gamma)
+
+    def progress(done: int, total: int) -> None:
+        if done % max(total // 20, 1) == 0:
+            print(f"\r  simulated people {done}/{total}", end="", file=sys.stderr, flush=True)
+
+    report = compare(seeds=args.seeds, settings=settings, progress=progress)
+    print(file=sys.stderr)
+    text = json.dumps(report, indent=2)
+    if args.json:
+        Path(args.json).write_text(text + "\n")
+    print(text)
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     root = argparse.ArgumentParser(prog="insitu", description=__doc__)
     commands = root.add_subparsers(dest="command", required=True)
@@ -219,6 +240,18 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="var/simulation")
     p.set_defaults(run=simulate)
+
+    tutor_cmd = commands.add_parser("tutor", help="the nonogram tutor of paper 001")
+    tutor_sub = tutor_cmd.add_subparsers(dest="tutor_command", required=True)
+    p = tutor_sub.add_parser(
+        "simulate", help="Exp3 against random selection over simulated solvers, one per seed"
+    )
+    p.add_argument("--seeds", type=int, default=200, help="simulated people (one seed each)")
+    p.add_argument("--puzzles", type=int, default=7, help="interaction puzzles per person")
+    p.add_argument("--level", choices=["easy", "medium", "hard"], default="medium")
+    p.add_argument("--gamma", type=float, default=0.1)
+    p.add_argument("--json", help="also write the report to this file")
+    p.set_defaults(run=tutor_simulate)
 
     p = commands.add_parser("bench", help="benchmarks that print figures")
     p.add_argument("target", choices=["learner"])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import socket
@@ -126,3 +127,22 @@ class TestStaffAdd:
         )  # fmt: skip
         assert role.returncode == 2
         assert "invalid choice" in role.stderr
+
+
+def test_tutor_simulate_writes_its_report(tmp_path) -> None:
+    out = tmp_path / "tutor.json"
+    command = ["tutor", "simulate", "--seeds", "4", "--puzzles", "3", "--level", "easy"]
+    done = subprocess.run(
+        [sys.executable, "-m", "app.cli", *command, "--json", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
+    report = json.loads(out.read_text())
+    assert json.loads(done.stdout) == report
+    assert report["seeds"] == 4 and report["interaction_puzzles"] == 3
+    assert report["random"]["exp3_rounds"] == 0
+    assert report["personalised"]["exp3_rounds"] > 0
+    assert len(report["personalised"]["p_best_by_puzzle"]) == 3
+    assert "simulated people" in done.stderr

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import random
 import statistics
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -105,6 +106,8 @@ def run_protocol(
     now = 0.0
     tutor.start(now)
     given: list[str] = []
+    best = support.CATEGORIES.index(solver.best)
+    curve: list[float] = []  # Exp3's probability of this person's best category, puzzle by puzzle
     due = now + solver.gap()
     while not tutor.done:
         now += STEP_S
@@ -117,6 +120,8 @@ def run_protocol(
             due = now + solver.gap()
         _apply(events, solver)
         given += [p["category"] for k, p in events if k == "support_given"]
+        if any(k == "puzzle_solved" and p["phase"] == "interaction" for k, p in events):
+            curve.append(tutor.learner.probabilities()[best])
     summary = tutor.summary()
     interaction = [p["seconds"] for p in summary["puzzles"] if p["phase"] == "interaction"]
     return {
@@ -125,15 +130,23 @@ def run_protocol(
         "best": solver.best,
         "given": given,
         "interaction_s": sum(interaction),
-        "p_best": summary["probabilities"][support.CATEGORIES.index(solver.best)],
+        "p_best": summary["probabilities"][best],
+        "p_best_by_puzzle": curve,
         **summary,
     }
 
 
-def compare(*, seeds: int, settings: TutorSettings | None = None) -> dict[str, Any]:
+def compare(
+    *,
+    seeds: int,
+    settings: TutorSettings | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict[str, Any]:
     """Both conditions over the same simulated people: convergence, regret, improvement."""
     people: list[dict[str, Any]] = []
     for seed in range(seeds):
+        if progress is not None:
+            progress(seed, seeds)
         personalised = run_protocol(
             condition=TutorCondition.PERSONALISED, seed=seed, settings=settings
         )
@@ -144,7 +157,10 @@ def compare(*, seeds: int, settings: TutorSettings | None = None) -> dict[str, A
         tail = run["given"][-last:]
         return None if not tail else sum(c == run["best"] for c in tail) / len(tail)
 
-    report: dict[str, Any] = {"seeds": seeds}
+    report: dict[str, Any] = {
+        "seeds": seeds,
+        "interaction_puzzles": len(people[0]["personalised"]["puzzles"]) - 2,
+    }
     for name in ("personalised", "random"):
         runs = [p[name] for p in people]
         shares = [s for s in (best_share(r, 10) for r in runs) if s is not None]
@@ -155,6 +171,10 @@ def compare(*, seeds: int, settings: TutorSettings | None = None) -> dict[str, A
             "best_share_last_10": statistics.fmean(shares) if shares else math.nan,
             "interaction_s": statistics.fmean(r["interaction_s"] for r in runs),
             "improvement_s": statistics.fmean(r["improvement_s"] for r in runs),
+            "p_best_by_puzzle": [
+                round(statistics.fmean(values), 4)
+                for values in zip(*(r["p_best_by_puzzle"] for r in runs), strict=True)
+            ],
         }
     saved = [p["random"]["interaction_s"] - p["personalised"]["interaction_s"] for p in people]
     report["time_saved_vs_random_s"] = {
