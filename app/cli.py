@@ -52,6 +52,7 @@ def serve(args: argparse.Namespace) -> int:
         "\ninsitu is starting\n"
         f"  tablet     {base}/teach{demo_hint}\n"
         f"  kiosk      {base}/kiosk\n"
+        f"  puzzles    {base}/nonogram   (the nonogram tutor)\n"
         f"  robot      {base}/robot\n"
         f"  health     {base}/healthz\n"
         f"  programme  {base}/api/programme\n"
