@@ -1,4 +1,4 @@
-"""The `insitu` command: serve, staff, device, sensor, simulate, tutor, bench."""
+"""The `insitu` command: serve, staff, device, sensor, simulate, tutor, companion, bench."""
 
 from __future__ import annotations
 
@@ -53,6 +53,7 @@ def serve(args: argparse.Namespace) -> int:
         f"  tablet     {base}/teach{demo_hint}\n"
         f"  kiosk      {base}/kiosk\n"
         f"  puzzles    {base}/nonogram   (the nonogram tutor)\n"
+        f"  companion  {base}/companion  (photos, videos and music)\n"
         f"  robot      {base}/robot\n"
         f"  health     {base}/healthz\n"
         f"  programme  {base}/api/programme\n"
@@ -196,6 +197,23 @@ def tutor_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def companion_simulate(args: argparse.Namespace) -> int:
+    import json
+
+    from app.scenarios.companion.simulation import compare
+
+    def progress(done: int, total: int) -> None:
+        print(f"\r  simulated users {done}/{total}", end="", file=sys.stderr, flush=True)
+
+    report = compare(users=args.users, sessions=args.sessions, seed=args.seed, progress=progress)
+    print(file=sys.stderr)
+    text = json.dumps(report, indent=2)
+    if args.json:
+        Path(args.json).write_text(text + "\n")
+    print(text)
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     root = argparse.ArgumentParser(prog="insitu", description=__doc__)
     commands = root.add_subparsers(dest="command", required=True)
@@ -253,6 +271,17 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--gamma", type=float, default=0.1)
     p.add_argument("--json", help="also write the report to this file")
     p.set_defaults(run=tutor_simulate)
+
+    companion_cmd = commands.add_parser("companion", help="the activity companion of paper 002")
+    companion_sub = companion_cmd.add_subparsers(dest="companion_command", required=True)
+    p = companion_sub.add_parser(
+        "simulate", help="C1, C2 and C3 over simulated users: RMSE and Spearman against the survey"
+    )
+    p.add_argument("--users", type=int, default=8, help="simulated users per condition")
+    p.add_argument("--sessions", type=int, default=5, help="20-minute sessions per user")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", help="also write the report to this file")
+    p.set_defaults(run=companion_simulate)
 
     p = commands.add_parser("bench", help="benchmarks that print figures")
     p.add_argument("target", choices=["learner"])

@@ -24,6 +24,9 @@ from app.research.endpoints import router as export_router
 from app.robot.base import Robot
 from app.robot.factory import robot_factory
 from app.scenarios.c25k.endpoints import router as actions_router
+from app.scenarios.companion import commands as _companion_commands  # noqa: F401  (registers)
+from app.scenarios.companion.endpoints import router as companion_router
+from app.scenarios.companion.live import CompanionDesk
 from app.scenarios.nonogram import commands as _tutor_commands  # noqa: F401  (registers them)
 from app.scenarios.nonogram.live import TutorDesk
 from app.sensors.endpoints import router as readings_router
@@ -72,9 +75,12 @@ def create_app(
             include_cooldown=settings.programme.include_cooldown,
         )
         app.state.tutors = TutorDesk(app.state.engine, settings.nonogram)
+        app.state.companions = CompanionDesk(app.state.engine, settings.companion)
+        app.state.tutors.companions_busy = app.state.companions.busy
         try:
             yield
         finally:
+            await app.state.companions.stop_all(reason="the server shut down")
             await app.state.tutors.stop_all(reason="the server shut down")
             await stop_all(app.state.engine, reason="the server shut down")
             await database.dispose()
@@ -98,6 +104,7 @@ def create_app(
     app.include_router(realtime_router)
     app.include_router(actions_router)
     app.include_router(export_router)
+    app.include_router(companion_router)
     app.include_router(pages_router)
     app.mount("/static", StaticFiles(directory=FRONTEND), name="static")
     return app

@@ -5,6 +5,7 @@ from app.db import Base
 from app.learning.models import TrainingInstance
 from app.participants.models import Participant
 from app.programme.models import ProgrammeRun, ProgrammeSegment
+from app.scenarios.companion.models import SurveyRating
 from app.sensors.models import Device
 from app.sessions.models import Session, SessionEvent
 
@@ -17,5 +18,6 @@ __all__ = [
     "Session",
     "SessionEvent",
     "StaffAccount",
+    "SurveyRating",
     "TrainingInstance",
 ]

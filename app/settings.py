@@ -57,6 +57,21 @@ class NonogramSettings(BaseModel):
     horizon: int = Field(default=200, ge=1)  # T of Algorithm 1: rounds Exp3 learns for
 
 
+class CompanionSettings(BaseModel):
+    """The activity companion (paper 002): session length, who picks, when to ask, Boltzmann."""
+
+    session_s: float = Field(default=1200.0, gt=0)  # at least 20 minutes (Section 4.3)
+    user_picks: float = Field(default=0.5, ge=0, le=1)  # the user chooses half the turns
+    ask_combined: float = Field(default=0.5, ge=0, le=1)  # C3 asks for a rating half the time
+    temperature: float = Field(default=5.0, gt=0)
+    bonus: float = Field(default=1.0, ge=0)  # the less-visited bonus; 0 turns it off
+    alpha: float = Field(default=0.5, gt=0, le=1)
+    menu_s: float = Field(default=60.0, gt=0)
+    confirm_s: float = Field(default=30.0, gt=0)
+    rating_s: float = Field(default=60.0, gt=0)
+    time_scale: float = Field(default=1.0, gt=0, le=1)  # shorter activities, for demonstrations
+
+
 class Settings(BaseSettings):
     model_config = SettingsConfigDict(
         env_prefix="APP_", env_nested_delimiter="__", env_file=".env", extra="ignore"
@@ -72,6 +87,7 @@ class Settings(BaseSettings):
     session: SessionSettings = SessionSettings()
     robot: RobotSettings = RobotSettings()
     nonogram: NonogramSettings = NonogramSettings()
+    companion: CompanionSettings = CompanionSettings()
 
     @model_validator(mode="after")
     def _refuse_default_secrets(self) -> Settings:

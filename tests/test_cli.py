@@ -146,3 +146,32 @@ def test_tutor_simulate_writes_its_report(tmp_path) -> None:
     assert report["personalised"]["exp3_rounds"] > 0
     assert len(report["personalised"]["p_best_by_puzzle"]) == 3
     assert "simulated people" in done.stderr
+
+
+def test_companion_simulate_writes_its_report(tmp_path) -> None:
+    out = tmp_path / "companion.json"
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "app.cli",
+            "companion",
+            "simulate",
+            "--users",
+            "3",
+            "--sessions",
+            "2",
+        ]
+        + ["--json", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
+    report = json.loads(out.read_text())
+    assert json.loads(done.stdout) == report
+    assert set(report["conditions"]) == {"explicit", "implicit", "combined"}
+    for condition in report["conditions"].values():
+        assert condition["users"] == 3
+        assert 0 <= condition["all"]["rmse"] <= 5
+        assert -1 <= condition["all"]["spearman"] <= 1

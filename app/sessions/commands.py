@@ -43,6 +43,16 @@ KIOSK_EVENTS = frozenset(
         "move",
         "puzzle_solved",
         "tutor_finished",
+        # the activity companion's (paper 002): what runs and what is asked, not the Q-values
+        "menu_opened",
+        "activity_announced",
+        "activity_started",
+        "item_shown",
+        "activity_paused",
+        "activity_resumed",
+        "activity_finished",
+        "rating_requested",
+        "companion_finished",
     }
 )
 # Fields the kiosk must not see: whether a move was right gives the solution away.
@@ -50,6 +60,8 @@ KIOSK_HIDDEN = {
     "move": ("correct",),
     "session_ended": ("summary",),
     "tutor_finished": ("probabilities",),
+    "activity_announced": ("probability", "probabilities"),
+    "companion_finished": ("q", "updates"),
 }
 
 

@@ -34,10 +34,13 @@ class Scenario(enum.StrEnum):
 
     C25K = "c25k"
     NONOGRAM = "nonogram"
+    COMPANION = "companion"
 
 
-# Paper 001's groups: Exp3 personalisation against random selection.
+# Paper 001's groups (Exp3 against random selection) and paper 002's (C1 explicit, C2 implicit,
+# C3 combined feedback).
 TUTOR_CONDITIONS = ("personalised", "random")
+COMPANION_CONDITIONS = ("explicit", "implicit", "combined")
 
 
 class Status(enum.StrEnum):
@@ -55,7 +58,8 @@ class Session(Base):
     __tablename__ = "session"
     __table_args__ = (
         CheckConstraint(
-            _one_of("condition", [*Condition, *TUTOR_CONDITIONS]), name="condition_known"
+            _one_of("condition", [*Condition, *TUTOR_CONDITIONS, *COMPANION_CONDITIONS]),
+            name="condition_known",
         ),
         CheckConstraint(_one_of("status", list(Status)), name="status_known"),
         CheckConstraint(_one_of("scenario", list(Scenario)), name="scenario_known"),

@@ -39,3 +39,9 @@ async def robot() -> FileResponse:
 async def nonogram() -> FileResponse:
     """The nonogram tutor's kiosk (paper 001)."""
     return _page("nonogram")
+
+
+@router.get("/companion")
+async def companion() -> FileResponse:
+    """The activity companion's kiosk (paper 002)."""
+    return _page("companion")

@@ -9,6 +9,7 @@ rewards, in order, so nothing but the log holds its state.
 from __future__ import annotations
 
 import asyncio
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -158,6 +159,7 @@ class TutorDesk:
     async def start(self, *, participant_id: int, condition: TutorCondition) -> TutorRunner:
         busy = {r.participant_id for r in self.engine.live.values()}
         busy |= {r.participant_id for r in self.live.values()}
+        busy |= set(self.companions_busy())
         if participant_id in busy:
             raise TutorError("already_running", f"participant {participant_id} is in a session now")
         settings = tutor_settings(self.settings)
@@ -185,6 +187,8 @@ class TutorDesk:
         runner.task = asyncio.create_task(runner.run_loop(), name=f"tutor-{session.id}")
         self.engine.clock.watch(runner.task)
         return runner
+
+    companions_busy: Callable[[], set[int]] = set  # participants in a companion session
 
     def get(self, session_id: int) -> TutorRunner:
         runner = self.live.get(session_id)

@@ -1,0 +1,135 @@
+// The activity companion's kiosk (paper 002): the menu, photos, videos and music, stop, rating.
+// Every item is generated here from its activity and number: nothing is fetched from outside.
+import { Socket } from "/static/socket.js";
+import { render, stopMedia } from "/static/media.js";
+
+const $ = (id) => document.getElementById(id);
+const HUES = ["#7dd3fc", "#fca5a5", "#86efac", "#fcd34d", "#c4b5fd", "#f9a8d4", "#a5b4fc"];
+const condition = new URLSearchParams(location.search).get("condition") || "combined";
+let sessionId = Number(sessionStorage.getItem("companion")) || null;
+let running = null;
+
+const socket = new Socket({ kiosk: true }, {
+  onEvent: receive,
+  onStatus: async (status) => {
+    $("offline").classList.toggle("hidden", status !== "offline");
+    if (status !== "online") return;
+    if (sessionId) await resume();
+    else showPeople();
+  },
+});
+
+function only(id) {
+  for (const s of ["pick", "choose", "show", "done"]) $(s).classList.toggle("hidden", s !== id);
+}
+
+async function showPeople() {
+  only("pick");
+  const people = await socket.call("participants.list");
+  $("people").replaceChildren(...people.map((p, i) => {
+    const b = document.createElement("button");
+    b.innerHTML = `<span class="avatar" style="background:${HUES[i % HUES.length]}">${p.display_name[0]}</span>`;
+    b.append(p.display_name);
+    b.onclick = () => begin(p);
+    return b;
+  }));
+}
+
+async function begin(person) {
+  try {
+    const view = await socket.call("companion.start", { participant_id: person.id, condition });
+    sessionId = view.session_id;
+    sessionStorage.setItem("companion", sessionId);
+    socket.subscribed.set(sessionId, 0);
+    await socket.subscribe(sessionId);
+  } catch (error) {
+    $("pick").querySelector("h1").textContent = error.message;
+  }
+}
+
+async function resume() {
+  try {
+    await socket.call("companion.view", { session_id: sessionId });
+    await socket.subscribe(sessionId);
+  } catch {
+    sessionStorage.removeItem("companion");
+    sessionId = null;
+    showPeople();
+  }
+}
+
+function menu(categories) {
+  only("choose");
+  $("menu").replaceChildren(...Object.entries(categories).map(([category, list]) => {
+    const column = document.createElement("div");
+    column.innerHTML = `<h2>${category}</h2>`;
+    const buttons = document.createElement("div");
+    buttons.className = "list";
+    for (const a of list) {
+      const b = document.createElement("button");
+      b.textContent = a.label[0].toUpperCase() + a.label.slice(1);
+      b.dataset.activity = a.name;
+      b.onclick = () => socket.call("companion.pick", { session_id: sessionId, activity: a.name }).catch((e) => say(e.message));
+      buttons.append(b);
+    }
+    column.append(buttons);
+    return column;
+  }));
+}
+
+function receive(event, seq) {
+  if (event.session_id !== sessionId) return;
+  switch (event.type) {
+    case "menu_opened": menu(event.categories); break;
+    case "activity_started":
+      running = event;
+      only("show");
+      $("what").textContent = event.label[0].toUpperCase() + event.label.slice(1);
+      $("progress").firstElementChild.style.width = "0";
+      break;
+    case "item_shown":
+      if (!running) break;
+      render($("stage"), running.category, event.activity, event.number, running.item_s);
+      $("progress").firstElementChild.style.width = `${((event.index + 1) / running.items.length) * 100}%`;
+      break;
+    case "activity_paused":
+      $("confirm-text").textContent = event.text;
+      $("confirm").classList.remove("hidden");
+      break;
+    case "activity_resumed": $("confirm").classList.add("hidden"); break;
+    case "activity_finished":
+      $("confirm").classList.add("hidden");
+      stopMedia();
+      running = null;
+      break;
+    case "rating_requested":
+      $("rating-text").textContent = event.text;
+      $("rating").classList.remove("hidden");
+      break;
+    case "q_updated": $("rating").classList.add("hidden"); break;
+    case "subtitle": say(event.text); break;
+    case "companion_finished":
+    case "session_ended":
+      stopMedia();
+      $("rating").classList.add("hidden");
+      $("confirm").classList.add("hidden");
+      only("done");
+      sessionStorage.removeItem("companion");
+      setTimeout(() => location.reload(), 20000);
+      break;
+  }
+}
+
+function say(text) { $("subtitle").textContent = text; }
+
+$("stop").onclick = () => socket.call("companion.stop_activity", { session_id: sessionId }).catch((e) => say(e.message));
+$("confirm-yes").onclick = () => socket.call("companion.confirm", { session_id: sessionId, stop: true });
+$("confirm-no").onclick = () => socket.call("companion.confirm", { session_id: sessionId, stop: false });
+$("stars").replaceChildren(...[0, 1, 2, 3, 4, 5].map((n) => {
+  const b = document.createElement("button");
+  b.dataset.rating = n;
+  b.setAttribute("aria-label", `${n} out of 5`);
+  b.textContent = n === 0 ? "0" : "★".repeat(n);
+  b.onclick = () => socket.call("companion.rate", { session_id: sessionId, rating: n }).catch((e) => say(e.message));
+  return b;
+}));
