@@ -150,19 +150,9 @@ def test_tutor_simulate_writes_its_report(tmp_path) -> None:
 
 def test_companion_simulate_writes_its_report(tmp_path) -> None:
     out = tmp_path / "companion.json"
+    command = ["companion", "simulate", "--users", "3", "--sessions", "2"]
     done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "app.cli",
-            "companion",
-            "simulate",
-            "--users",
-            "3",
-            "--sessions",
-            "2",
-        ]
-        + ["--json", str(out)],
+        [sys.executable, "-m", "app.cli", *command, "--json", str(out)],
         capture_output=True,
         text=True,
         timeout=120,
