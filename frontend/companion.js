@@ -79,18 +79,19 @@ function menu(categories) {
 
 function receive(event, seq) {
   if (event.session_id !== sessionId) return;
+  if (event.type === "menu_opened" || event.type === "activity_announced") $("rating").classList.add("hidden");
   switch (event.type) {
     case "menu_opened": menu(event.categories); break;
     case "activity_started":
       running = event;
       only("show");
       $("what").textContent = event.label[0].toUpperCase() + event.label.slice(1);
-      $("progress").firstElementChild.style.width = "0";
+      progress(0, 0, 0);
       break;
     case "item_shown":
       if (!running) break;
       render($("stage"), running.category, event.activity, event.number, running.item_s);
-      $("progress").firstElementChild.style.width = `${((event.index + 1) / running.items.length) * 100}%`;
+      progress(event.index / running.items.length, (event.index + 1) / running.items.length, running.item_s);
       break;
     case "activity_paused":
       $("confirm-text").textContent = event.text;
@@ -106,7 +107,6 @@ function receive(event, seq) {
       $("rating-text").textContent = event.text;
       $("rating").classList.remove("hidden");
       break;
-    case "q_updated": $("rating").classList.add("hidden"); break;
     case "subtitle": say(event.text); break;
     case "companion_finished":
     case "session_ended":
@@ -122,6 +122,17 @@ function receive(event, seq) {
 
 function say(text) { $("subtitle").textContent = text; }
 
+// The bar fills over the item's own time: a song's three minutes move it from empty to full.
+function progress(from, to, seconds) {
+  const bar = $("progress").firstElementChild;
+  bar.style.transition = "none";
+  bar.style.width = `${from * 100}%`;
+  requestAnimationFrame(() => {
+    bar.style.transition = `width ${seconds}s linear`;
+    bar.style.width = `${to * 100}%`;
+  });
+}
+
 $("stop").onclick = () => socket.call("companion.stop_activity", { session_id: sessionId }).catch((e) => say(e.message));
 $("confirm-yes").onclick = () => socket.call("companion.confirm", { session_id: sessionId, stop: true });
 $("confirm-no").onclick = () => socket.call("companion.confirm", { session_id: sessionId, stop: false });
@@ -130,6 +141,8 @@ $("stars").replaceChildren(...[0, 1, 2, 3, 4, 5].map((n) => {
   b.dataset.rating = n;
   b.setAttribute("aria-label", `${n} out of 5`);
   b.textContent = n === 0 ? "0" : "★".repeat(n);
-  b.onclick = () => socket.call("companion.rate", { session_id: sessionId, rating: n }).catch((e) => say(e.message));
+  b.onclick = () => socket.call("companion.rate", { session_id: sessionId, rating: n })
+    .then(() => $("rating").classList.add("hidden"))
+    .catch((e) => say(e.message));
   return b;
 }));

@@ -1,0 +1,89 @@
+"""The companion's kiosk in Chromium: the menu, photos, a song, stopping, rating, the end."""
+
+from __future__ import annotations
+
+import pytest
+from playwright.async_api import TimeoutError as PlaywrightTimeout
+from playwright.async_api import async_playwright, expect
+
+from app.auth.models import Role
+from tests.browser.chromium import ARGS, CHROMIUM, SHOTS
+from tests.browser.test_pages import local_only
+from tests.sessions.live import running_server
+from tests.sessions.test_session_protocol import make_participant
+
+pytestmark = pytest.mark.browser
+
+# Every turn the user's; activities a tenth of their length; a 4-minute session.
+SHORT = {"session_s": 240.0, "time_scale": 0.1, "user_picks": 1.0}
+
+
+@pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
+async def test_a_session_on_the_kiosk(database_url: str) -> None:
+    async with (
+        running_server(database_url, virtual_robot=True, companion=SHORT) as server,
+        async_playwright() as playwright,
+    ):
+        token = await server.token(Role.INSTRUCTOR)
+        await make_participant(server, token)
+        browser = await playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        kiosk = await browser.new_page(viewport={"width": 1280, "height": 800})
+        robot = await browser.new_page(viewport={"width": 1280, "height": 800})
+        outside: list[str] = []
+        for page in (kiosk, robot):
+            local_only(page, server.url, outside)
+        SHOTS.mkdir(exist_ok=True)
+        await robot.goto(f"{server.url}/robot")
+        await kiosk.goto(f"{server.url}/companion?condition=explicit")
+        await kiosk.click("#people button >> text=Robin")
+
+        # The menu, by category; choose photos of animals: eight generated photos.
+        await expect(kiosk.locator("#choose")).to_be_visible()
+        await expect(kiosk.locator("#menu h2")).to_have_text(["photos", "videos", "music"])
+        await kiosk.screenshot(path=SHOTS / "companion-menu-1280x800.png")
+        await kiosk.click('[data-activity="animals"]')
+        await expect(kiosk.locator("#what")).to_have_text("Photos of animals")
+        await expect(kiosk.locator("#subtitle")).to_have_text("Good choice: photos of animals.")
+        await expect(robot.locator("#line")).to_have_text("Good choice: photos of animals.")
+        await server.advance(1.0)
+        await expect(kiosk.locator("#stage svg")).to_be_visible()
+        await kiosk.screenshot(path=SHOTS / "companion-photo-1280x800.png")
+        await server.advance(4.0)  # 8 photos x 5 s x 0.1
+
+        # C1: asked after every activity; rate it 4.
+        await expect(kiosk.locator("#rating")).to_be_visible()
+        await expect(kiosk.locator("#rating-text")).to_have_text(
+            "How much did you like to watch photos of animals?"
+        )
+        await kiosk.screenshot(path=SHOTS / "companion-rating-1280x800.png")
+        await kiosk.click('[data-rating="4"]')
+        await expect(kiosk.locator("#rating")).to_be_hidden()
+
+        # A song, stopped part way and confirmed.
+        await expect(kiosk.locator("#choose")).to_be_visible()
+        await kiosk.click('[data-activity="noise"]')
+        await server.advance(2.0)
+        await expect(kiosk.locator("#stage canvas")).to_be_visible()
+        await kiosk.screenshot(path=SHOTS / "companion-music-1280x800.png")
+        await kiosk.click("#stop")
+        await expect(kiosk.locator("#confirm-text")).to_have_text("Stop noise?")
+        await kiosk.click("#confirm-yes")
+        await expect(kiosk.locator("#rating")).to_be_visible()
+        await kiosk.click('[data-rating="0"]')
+
+        # Run out the session: every menu gets cooking, every rating 3.
+        for _ in range(400):
+            if await kiosk.locator("#done").is_visible():
+                break
+            try:  # what shows can change between looking and tapping: then look again
+                if await kiosk.locator("#rating").is_visible():
+                    await kiosk.click('[data-rating="3"]', timeout=1000)
+                elif await kiosk.locator("#choose").is_visible():
+                    await kiosk.click('[data-activity="cooking"]', timeout=1000)
+            except PlaywrightTimeout:
+                continue
+            await server.advance(2.0)
+        await expect(kiosk.locator("#done")).to_be_visible()
+        await kiosk.screenshot(path=SHOTS / "companion-done-1280x800.png")
+        await browser.close()
+        assert outside == []
