@@ -148,6 +148,19 @@ def bench(args: argparse.Namespace) -> int:
     # One core, as the targets are stated: BLAS must not spread a decision over both.
     for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(name, "1")
+    if args.target == "server":
+        import json
+
+        from app.simulation import load
+
+        report = load.run(
+            sessions=args.sessions,
+            seconds=args.seconds,
+            seed=args.seed,
+            json_path=Path(args.json) if args.json else None,
+        )
+        print(json.dumps(report, indent=2))
+        return 0
     from app.learning import bench as learner_bench
 
     sizes = [int(n) for n in args.sizes.split(",")]
@@ -284,9 +297,18 @@ def parser() -> argparse.ArgumentParser:
     p.set_defaults(run=companion_simulate)
 
     p = commands.add_parser("bench", help="benchmarks that print figures")
-    p.add_argument("target", choices=["learner"])
-    p.add_argument("--sizes", default="1000,10000,100000,1000000")
-    p.add_argument("--queries", type=int, default=200, help="timed calls per figure")
+    p.add_argument(
+        "target",
+        nargs="?",
+        choices=["server", "learner"],
+        default="server",
+        help="server (default): sessions over websockets; learner: the KNN against Algorithm 3",
+    )
+    p.add_argument("--sessions", type=int, default=10, help="server: concurrent sessions")
+    p.add_argument("--seconds", type=float, default=60, help="server: how long they run")
+    p.add_argument("--json", help="server: also write the report to this file")
+    p.add_argument("--sizes", default="1000,10000,100000,1000000", help="learner: store sizes")
+    p.add_argument("--queries", type=int, default=200, help="learner: timed calls per figure")
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(run=bench)
     return root

@@ -165,3 +165,27 @@ def test_companion_simulate_writes_its_report(tmp_path) -> None:
         assert condition["users"] == 3
         assert 0 <= condition["all"]["rmse"] <= 5
         assert -1 <= condition["all"]["spearman"] <= 1
+
+
+def test_bench_server_measures_real_sessions_over_websockets(tmp_path) -> None:
+    out = tmp_path / "bench.json"
+    command = ["bench", "--sessions", "2", "--seconds", "4"]
+    done = subprocess.run(
+        [sys.executable, "-m", "app.cli", *command, "--json", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        check=True,
+    )
+    report = json.loads(out.read_text())
+    assert report["sessions"] == 2
+    for figure in ("sensor_to_tablet_ms", "suggestion_to_tablet_ms", "tick_to_tablet_ms"):
+        assert set(report[figure]) == {"p50", "p99", "count"}
+    # two sessions, 4 s at 2 Hz: each tablet saw states, and every reading's state arrived
+    assert report["tick_to_tablet_ms"]["count"] >= 2 * 6
+    assert report["sensor_to_tablet_ms"]["count"] >= 2 * 4
+    assert 0 <= report["sensor_to_tablet_ms"]["p50"] <= report["sensor_to_tablet_ms"]["p99"]
+    assert report["events_lost"] == 0 and report["events_received"] > 0
+    assert report["mb_per_session"] >= 0
+    assert report["learner"]["decision_ms"]["count"] == 200
+    assert json.loads(done.stdout) == report

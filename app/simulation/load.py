@@ -1,0 +1,399 @@
+"""`insitu bench server`: the real server under load, over real websockets on loopback.
+
+The server runs as its own process (`insitu serve`, SQLite in a temporary folder, a mock robot,
+no simulated sensors), so its CPU time and memory are its own. Each simulated session has a
+tablet (an instructor: it answers suggestions after a reaction time and initiates now and then),
+a kiosk and a sensor device posting heart rate and speed at 2 Hz. Measured:
+
+- `sensor_to_tablet_ms`: from a reading leaving the device to the first state carrying it
+  reaching the tablet. It includes waiting for the state analyser's next 2 Hz tick (0-500 ms,
+  the paper's rate), so it cannot fall below that wait; `tick_to_tablet_ms` is the server's own
+  part, from the tick's timestamp to the tablet.
+- `suggestion_to_tablet_ms`: from a suggestion's creation (its event's timestamp) to the tablet.
+- `events_lost`: events the log holds that a tablet never received (every `seq` from 1 to the
+  last must arrive once).
+- `mb_per_session`, `cpu_per_session`: the server's resident memory growth and CPU time over the
+  run, divided by the sessions.
+- the learner's decision time at the instance count the run reached.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+import os
+import random
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import httpx
+import websockets
+
+STAFF = ("instructor@insitu.local", "instructor-demo")  # the development demo account
+TICK_S = 0.5
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _rss_mb(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return 0.0
+
+
+def _cpu_s(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def percentiles(samples: list[float]) -> dict[str, float | int | None]:
+    if not samples:
+        return {"p50": None, "p99": None, "count": 0}
+    ordered = sorted(samples)
+    p99 = ordered[min(len(ordered) - 1, round(0.99 * (len(ordered) - 1)))]
+    return {
+        "p50": round(statistics.median(ordered), 2),
+        "p99": round(p99, 2),
+        "count": len(ordered),
+    }
+
+
+class Socket:
+    """One websocket: commands with answers, and every pushed event with its arrival time."""
+
+    def __init__(self, ws: Any) -> None:
+        self.ws = ws
+        self.next_id = 1
+        self.waiting: dict[int, asyncio.Future[dict[str, Any]]] = {}
+        self.events: list[tuple[float, dict[str, Any]]] = []
+        self.on_event: Any = None
+        self.ended = asyncio.Event()  # session_ended arrived
+        self.reader = asyncio.create_task(self._read())
+
+    async def _read(self) -> None:
+        try:
+            async for raw in self.ws:
+                arrived = time.time()
+                message = json.loads(raw)
+                if message.get("type") == "event":
+                    self.events.append((arrived, message))
+                    if message["event"]["type"] == "session_ended":
+                        self.ended.set()
+                    if self.on_event is not None:
+                        self.on_event(arrived, message)
+                elif message.get("id") in self.waiting:
+                    self.waiting.pop(message["id"]).set_result(message)
+        except websockets.ConnectionClosed:
+            pass
+
+    async def call(self, type_: str, **body: Any) -> Any:
+        message_id = self.next_id
+        self.next_id += 1
+        future: asyncio.Future[dict[str, Any]] = asyncio.get_running_loop().create_future()
+        self.waiting[message_id] = future
+        await self.ws.send(json.dumps({"id": message_id, "type": type_, **body}))
+        answer = await asyncio.wait_for(future, 30)
+        if answer["type"] == "error":
+            raise RuntimeError(f"{type_}: {answer['error']['code']}: {answer['error']['message']}")
+        return answer.get("result")
+
+    async def close(self) -> None:
+        await self.ws.close()
+        await self.reader
+
+
+@dataclass
+class Measured:
+    sensor_ms: list[float] = field(default_factory=list)
+    tick_ms: list[float] = field(default_factory=list)
+    suggestion_ms: list[float] = field(default_factory=list)
+    lost: int = 0
+    received: int = 0
+    suggestions: int = 0
+    errors: list[str] = field(default_factory=list)
+
+
+def _at(event: dict[str, Any]) -> float:
+    return datetime.fromisoformat(event["event"]["at"]).timestamp()
+
+
+async def _session(
+    url: str,
+    *,
+    token: str,
+    device_token: str,
+    participant_id: int,
+    seconds: float,
+    seed: int,
+    measured: Measured,
+    started: asyncio.Event,
+) -> None:
+    ws_url = url.replace("http", "ws") + "/ws"
+    rng = random.Random(seed)
+    tablet = Socket(await websockets.connect(ws_url, max_size=2**22))
+    kiosk = Socket(await websockets.connect(ws_url, max_size=2**22))
+    device = Socket(await websockets.connect(ws_url, max_size=2**22))
+    await tablet.call("auth", token=token)
+    await kiosk.call("auth", kiosk=True)
+    await device.call("auth", device_token=device_token)
+    await started.wait()
+    sid = (await tablet.call("session.start", participant_id=participant_id))["session_id"]
+    sent: dict[int, float] = {}  # bpm value -> when it left the device
+    answered: set[str] = set()
+    answers: list[asyncio.Task[Any]] = []
+
+    def seen(arrived: float, message: dict[str, Any]) -> None:
+        event = message["event"]
+        if event["type"] == "state":
+            measured.tick_ms.append((arrived - _at(message)) * 1e3)
+            bpm = event.get("heart_rate_bpm")
+            if bpm is not None and int(bpm) in sent:
+                measured.sensor_ms.append((arrived - sent.pop(int(bpm))) * 1e3)
+            pending = event.get("pending")
+            if pending and pending not in answered:
+                answered.add(pending)
+                answers.append(asyncio.create_task(_answer(tablet, sid, pending, rng)))
+        elif event["type"] == "suggestion":
+            measured.suggestion_ms.append((arrived - _at(message)) * 1e3)
+            measured.suggestions += 1
+
+    tablet.on_event = seen
+    await tablet.call("session.subscribe", session_id=sid, after_seq=0)
+    await kiosk.call("session.subscribe", session_id=sid, after_seq=0)
+    k = rng.randrange(90)
+    end = time.monotonic() + seconds
+    next_initiative = time.monotonic() + rng.uniform(15, 30)
+    while time.monotonic() < end:
+        bpm = 80 + k % 90  # a value no other reading in flight carries
+        k += 1
+        sent[bpm] = time.time()
+        try:
+            await device.call(
+                "reading.submit", session_id=sid, reading={"kind": "heart_rate", "bpm": bpm}
+            )
+            await device.call(
+                "reading.submit",
+                session_id=sid,
+                reading={"kind": "speed", "value": round(rng.uniform(5, 9), 2), "unit": "kmh"},
+            )
+        except RuntimeError as error:
+            measured.errors.append(str(error))
+        if time.monotonic() >= next_initiative:
+            next_initiative += rng.uniform(15, 30)
+            action = rng.choice(
+                [("time", "positive"), ("reward", "positive"), ("social", "challenging")]
+            )
+            try:
+                await tablet.call(
+                    "action.initiate", session_id=sid, action_type=action[0], style=action[1]
+                )
+            except RuntimeError as error:
+                measured.errors.append(str(error))
+        # 2 Hz on average, in no fixed phase with the server's tick, as a real strap or treadmill
+        await asyncio.sleep(rng.uniform(0.5 * TICK_S, 1.5 * TICK_S))
+    await asyncio.gather(*answers, return_exceptions=True)
+    await tablet.call("session.stop", session_id=sid, reason="bench finished")
+    with contextlib.suppress(TimeoutError):
+        await asyncio.wait_for(tablet.ended.wait(), 10)
+    seqs = [m["seq"] for _, m in tablet.events]
+    last = max(seqs, default=0)
+    measured.received += len(set(seqs))
+    measured.lost += last - len(set(seqs))
+    for s in (tablet, kiosk, device):
+        await s.close()
+
+
+async def _answer(tablet: Socket, sid: int, suggestion_id: str, rng: random.Random) -> None:
+    await asyncio.sleep(rng.uniform(0.8, 2.5))  # the instructor's reaction time
+    with contextlib.suppress(RuntimeError):  # it timed out first: passive acceptance
+        await tablet.call(
+            "suggestion.answer",
+            session_id=sid,
+            suggestion_id=suggestion_id,
+            answer=rng.choice(["accept", "accept", "refuse"]),
+        )
+
+
+def _participant(n: int, rng: random.Random) -> dict[str, Any]:
+    units = (
+        *("extroversion", "agreeableness", "conscientiousness", "emotional_stability"),
+        *("openness", "activity_level", "elaboration_self", "elaboration_expert"),
+    )
+    return {
+        "code": f"B{n:04d}",
+        "display_name": f"Bench {n}",
+        "icon": "hare",
+        "resting_heart_rate": rng.randint(55, 80),
+        **{u: round(rng.uniform(0.1, 0.9), 2) for u in units},
+    }
+
+
+def _decision_ms(database: Path) -> dict[str, Any]:
+    """The dual learner rebuilt from the run's instances, and one decision's time."""
+    from app.db import create_engine, create_sessionmaker
+    from app.learning.dual import DualLearner
+    from app.learning.service import load_instances
+    from app.scenarios.c25k.actions import C25K_ACTIONS
+    from app.scenarios.c25k.state import C25K_SCHEMA
+
+    async def load() -> Any:
+        engine = create_engine(f"sqlite+aiosqlite:///{database}")
+        async with create_sessionmaker(engine)() as db:
+            instances = await load_instances(db, feature_schema_version=C25K_SCHEMA.version)
+        await engine.dispose()
+        return instances
+
+    instances = asyncio.run(load())
+    learner = DualLearner.rebuild(C25K_ACTIONS, C25K_SCHEMA, instances)
+    rng = random.Random(0)
+    samples = []
+    for _ in range(200):
+        state = [rng.random() for _ in range(20)]
+        start = time.perf_counter()
+        learner.decide(state)
+        samples.append((time.perf_counter() - start) * 1e3)
+    return {"instances": len(instances), "decision_ms": percentiles(samples)}
+
+
+async def _drive(
+    url: str,
+    *,
+    token: str,
+    device_token: str,
+    people: list[int],
+    seconds: float,
+    seed: int,
+    pid: int,
+) -> dict[str, Any]:
+    measured = Measured()
+    started = asyncio.Event()
+    tasks = [
+        asyncio.create_task(
+            _session(
+                url,
+                token=token,
+                device_token=device_token,
+                participant_id=p,
+                seconds=seconds,
+                seed=seed * 7919 + n,
+                measured=measured,
+                started=started,
+            )
+        )
+        for n, p in enumerate(people)
+    ]
+    await asyncio.sleep(1.0)  # every socket open and signed in before the clock starts
+    rss_before, cpu_before, wall_before = _rss_mb(pid), _cpu_s(pid), time.monotonic()
+    started.set()
+    rss_peak = rss_before
+    while not all(t.done() for t in tasks):
+        await asyncio.sleep(1.0)
+        rss_peak = max(rss_peak, _rss_mb(pid))
+    for t in tasks:
+        t.result()
+    cpu = _cpu_s(pid) - cpu_before
+    wall = time.monotonic() - wall_before
+    n = len(people)
+    return {
+        "sessions": n,
+        "seconds": seconds,
+        "sensor_to_tablet_ms": percentiles(measured.sensor_ms),
+        "tick_to_tablet_ms": percentiles(measured.tick_ms),
+        "suggestion_to_tablet_ms": percentiles(measured.suggestion_ms),
+        "suggestions": measured.suggestions,
+        "events_received": measured.received,
+        "events_lost": measured.lost,
+        "command_errors": len(measured.errors),
+        "server_rss_mb": {"idle": round(rss_before, 1), "peak": round(rss_peak, 1)},
+        "mb_per_session": round((rss_peak - rss_before) / n, 3),
+        "cpu_per_session": round(cpu / wall / n, 5),  # fraction of one core
+        "server_cpu_s": round(cpu, 2),
+    }
+
+
+def run(
+    *, sessions: int, seconds: float, seed: int = 0, json_path: Path | None = None
+) -> dict[str, Any]:
+    folder = Path(tempfile.mkdtemp(prefix="insitu-bench-"))
+    database = folder / "bench.db"
+    port = _free_port()
+    env = {
+        **os.environ,
+        "APP_DATABASE_URL": f"sqlite+aiosqlite:///{database}",
+        "APP_ENVIRONMENT": "development",
+        "APP_SEED_DEMO_DATA": "true",
+        "APP_SESSION__SIMULATED_SENSORS": "false",
+        "APP_ROBOT__KIND": "mock",
+    }
+    made = subprocess.run(
+        [sys.executable, "-m", "app.cli", "device", "add", "--name", "bench"],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    device_token = made.stdout.strip().splitlines()[-1]
+    server = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "serve", "--port", str(port)],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    url = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                if httpx.get(f"{url}/healthz", timeout=1).status_code == 200:
+                    break
+            except httpx.HTTPError:
+                pass
+            if server.poll() is not None or time.monotonic() > deadline:
+                why = server.stderr.read().decode() if server.stderr else ""
+                raise RuntimeError(f"the server did not start: {why}")
+            time.sleep(0.2)
+        with httpx.Client(base_url=url) as http:
+            token = http.post(
+                "/api/auth/login", data={"username": STAFF[0], "password": STAFF[1]}
+            ).json()["access_token"]
+            auth = {"Authorization": f"Bearer {token}"}
+            rng = random.Random(seed)
+            people = []
+            for n in range(sessions):
+                answer = http.post("/api/participants", json=_participant(n, rng), headers=auth)
+                answer.raise_for_status()
+                people.append(int(answer.json()["id"]))
+        print(f"  {sessions} sessions for {seconds:g} s ...", file=sys.stderr, flush=True)
+        report = asyncio.run(
+            _drive(
+                url,
+                token=token,
+                device_token=device_token,
+                people=people,
+                seconds=seconds,
+                seed=seed,
+                pid=server.pid,
+            )
+        )
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+    report["learner"] = _decision_ms(database)
+    report["seed"] = seed
+    if json_path is not None:
+        json_path.write_text(json.dumps(report, indent=2) + "\n")
+    return report
