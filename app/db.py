@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import AsyncIterator
+import asyncio
+import weakref
+from collections.abc import AsyncIterator, Awaitable, Callable
 from contextlib import asynccontextmanager
 from datetime import UTC, datetime
 from pathlib import Path
@@ -11,6 +13,7 @@ from typing import Any
 from sqlalchemy import MetaData, event
 from sqlalchemy.engine import make_url
 from sqlalchemy.ext.asyncio import (
+    AsyncConnection,
     AsyncEngine,
     AsyncSession,
     async_sessionmaker,
@@ -72,3 +75,73 @@ async def transaction(
     """One session in one transaction: committed if the body returns, rolled back if it raises."""
     async with sessionmaker() as session, session.begin():
         yield session
+
+
+Work = Callable[[AsyncConnection], Awaitable[Any]]
+
+
+class GroupCommit:
+    """One writer per database: the event logs of every live session share its transactions.
+
+    A 2 Hz session commits every tick; a hundred of them committing on their own make two
+    hundred fsyncs a second and, on SQLite, queue on its single write lock. Here each piece of
+    work waits for the writer, which runs everything queued in one transaction and one fsync,
+    then answers each caller: an event is still committed before anyone is told of it. If the
+    group fails (one batch breaks a constraint), each piece runs again alone, so one session's
+    fault never costs another its events. Work must build its rows afresh when called.
+    The writer task ends when the queue is empty and starts again with the next piece.
+    """
+
+    def __init__(self, database: AsyncEngine) -> None:
+        self.database = database
+        self._queue: list[tuple[Work, asyncio.Future[Any]]] = []
+        self._task: asyncio.Task[None] | None = None
+        self.groups = 0  # transactions committed, for the benchmark's figures
+        self.pieces = 0
+
+    async def run(self, work: Work) -> Any:
+        future: asyncio.Future[Any] = asyncio.get_running_loop().create_future()
+        self._queue.append((work, future))
+        if self._task is None or self._task.done():
+            self._task = asyncio.create_task(self._write(), name="group-commit")
+        return await future
+
+    async def _write(self) -> None:
+        while self._queue:
+            group, self._queue = self._queue, []
+            try:
+                async with self.database.begin() as connection:
+                    results = [await work(connection) for work, _ in group]
+            except Exception:
+                for work, future in group:
+                    await self._alone(work, future)
+                continue
+            self.groups += 1
+            self.pieces += len(group)
+            for (_, future), result in zip(group, results, strict=True):
+                if not future.done():
+                    future.set_result(result)
+
+    async def _alone(self, work: Work, future: asyncio.Future[Any]) -> None:
+        try:
+            async with self.database.begin() as connection:
+                result = await work(connection)
+        except Exception as error:
+            if not future.done():
+                future.set_exception(error)
+            return
+        self.groups += 1
+        self.pieces += 1
+        if not future.done():
+            future.set_result(result)
+
+
+_WRITERS: weakref.WeakKeyDictionary[AsyncEngine, GroupCommit] = weakref.WeakKeyDictionary()
+
+
+def group_commit(database: AsyncEngine) -> GroupCommit:
+    """The shared writer of this database engine."""
+    writer = _WRITERS.get(database)
+    if writer is None:
+        writer = _WRITERS[database] = GroupCommit(database)
+    return writer

@@ -14,8 +14,9 @@ from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy import insert
-from sqlalchemy.ext.asyncio import AsyncEngine
+from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
 
+from app.db import group_commit
 from app.learning.models import TrainingInstance
 from app.learning.rewards import TrainingExample
 from app.learning.service import instance_rows
@@ -69,15 +70,16 @@ class EventLog:
         await self.flush(at=at, feature_schema_version=feature_schema_version)
 
     async def flush(self, *, at: datetime, feature_schema_version: int) -> None:
-        """Commit everything held, then publish it."""
+        """Commit everything held (in the database's shared group commit), then publish it."""
         events, self._held, self._held_ticks = self._held, [], 0
         if not events:
             return
-        rows: list[dict[str, Any]] = []
-        seq = self.seq
-        async with self.database.begin() as connection:
-            for kind, payload, examples in events:
-                seq += 1
+        first = self.seq + 1
+
+        async def write(connection: AsyncConnection) -> list[dict[str, Any]]:
+            rows: list[dict[str, Any]] = []
+            plain: list[dict[str, Any]] = []
+            for seq, (kind, payload, examples) in enumerate(events, start=first):
                 row: dict[str, Any] = {
                     "session_id": self.session_id,
                     "seq": seq,
@@ -87,11 +89,11 @@ class EventLog:
                 }
                 rows.append(row)
                 if not examples:
+                    plain.append(row)
                     continue
                 event_id = (
                     await connection.execute(insert(SessionEvent).returning(SessionEvent.id), row)
                 ).scalar_one()
-                row["_stored"] = True
                 await connection.execute(
                     insert(TrainingInstance),
                     instance_rows(
@@ -102,10 +104,11 @@ class EventLog:
                         at=at,
                     ),
                 )
-            plain = [r for r in rows if not r.get("_stored")]
             if plain:
                 await connection.execute(insert(SessionEvent), plain)
-        self.seq = seq
+            return rows
+
+        rows = await group_commit(self.database).run(write)
+        self.seq = first + len(events) - 1
         for row in rows:
-            row.pop("_stored", None)
             self.hub.publish(channel(self.session_id), wire(**row))

@@ -151,6 +151,8 @@ async def _session(
     await kiosk.call("auth", kiosk=True)
     await device.call("auth", device_token=device_token)
     await started.wait()
+    # People do not step on their treadmills in the same millisecond: starts spread over 2 s.
+    await asyncio.sleep(rng.uniform(0, 2.0))
     sid = (await tablet.call("session.start", participant_id=participant_id))["session_id"]
     sent: dict[int, float] = {}  # bpm value -> when it left the device
     answered: set[str] = set()
