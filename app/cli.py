@@ -169,23 +169,42 @@ def bench(args: argparse.Namespace) -> int:
 
 
 def simulate(args: argparse.Namespace) -> int:
-    from pathlib import Path
+    import json
 
     from app.sessions.models import Condition
+    from app.simulation import expert
     from app.simulation.run import run as run_simulation
 
+    if args.expert not in expert.available():
+        print(
+            f"insitu simulate: no expert {args.expert!r}; shipped: {', '.join(expert.available())}",
+            file=sys.stderr,
+        )
+        return 2
     report = run_simulation(
         participants_n=args.participants,
         sessions=args.sessions,
         condition=Condition(args.condition),
         seed=args.seed,
         out=Path(args.out),
+        autonomous=args.autonomous,
+        expert_name=args.expert,
+        classifier=args.learner,
+        min_interval_s=0.0 if args.no_rate_cap else args.min_interval,
+        plots=args.plots,
     )
     print(
         f"{len(report['sessions'])} sessions, {report['simulated_s']:.0f} s simulated in "
         f"{report['wall_s']} s; {report['training_instances']} training instances; "
         f"wrote {args.out}/summary.json and {report['database']}"
     )
+    for key in (
+        *("acceptance_by_session", "suggestions_per_minute", "expert_actions_per_minute"),
+        *("distribution_divergence", "personalisation_p", "timing"),
+    ):
+        print(f"  {key}: {json.dumps(report[key])}")
+    for plot in report.get("plots", []):
+        print(f"  plot: {plot}")
     return 0
 
 
@@ -265,10 +284,21 @@ def parser() -> argparse.ArgumentParser:
 
     p = commands.add_parser("simulate", help="whole sessions on the simulated clock, headless")
     p.add_argument("--participants", type=int, default=3)
-    p.add_argument("--sessions", type=int, default=3, help="sessions per participant")
+    p.add_argument("--sessions", type=int, default=3, help="supervised sessions per participant")
     p.add_argument(
-        "--condition", choices=["supervised", "autonomous", "heuristic"], default="supervised"
+        "--autonomous", type=int, default=0, help="then this many autonomous sessions each"
     )
+    p.add_argument(
+        "--condition",
+        choices=["supervised", "autonomous", "heuristic"],
+        default="supervised",
+        help="of the first sessions",
+    )
+    p.add_argument("--expert", default="coach", help="a policy in seeds/experts/ (coach, ...)")
+    p.add_argument("--learner", choices=["knn", "mlp"], default="knn")
+    p.add_argument("--min-interval", type=float, help="seconds between suggestions (default 10)")
+    p.add_argument("--no-rate-cap", action="store_true", help="no minimum interval at all")
+    p.add_argument("--plots", action="store_true", help="also write acceptance.png and more")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="var/simulation")
     p.set_defaults(run=simulate)

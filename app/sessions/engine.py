@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
 
@@ -13,6 +13,14 @@ from app.kit.clock import Clock
 from app.learning.dual import DualLearner
 from app.realtime.hub import Hub
 from app.robot.base import Robot
+from app.sensors.simulated import Reading
+
+
+class SensorSource(Protocol):
+    """What feeds a session its heart rate and speed when no device does."""
+
+    def read(self, now: float, *, kind: str, elapsed_in_segment: float) -> Reading: ...
+
 
 if TYPE_CHECKING:
     from app.sessions.runner import SessionRunner
@@ -46,3 +54,5 @@ class Engine:
     include_cooldown: bool = True
     programme_duration_s: float = 0.0  # the whole programme, for Table III's programme progress
     live: dict[int, SessionRunner] = field(default_factory=dict)
+    # Headless runs: a simulated person per participant id, in place of the simulated sensors.
+    sensors_for: Callable[[int], SensorSource] | None = None

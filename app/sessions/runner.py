@@ -26,7 +26,7 @@ from app.scenarios.c25k.state import C25K_SCHEMA, Inputs, UserRecord, build_stat
 from app.sensors.readings import FaceIn, HeartRateIn, SensorHub, SpeedIn
 from app.sensors.simulated import SimulatedSensors
 from app.sessions import payloads, service
-from app.sessions.engine import Engine
+from app.sessions.engine import Engine, SensorSource
 from app.sessions.log import EventLog, channel, wire
 from app.sessions.models import Condition, Session, Status
 from app.sessions.records import Batch, RunningSpeed, Stats, user_record
@@ -67,11 +67,13 @@ class SessionRunner:
         self.heuristic = HeuristicController() if heuristic else None
         seed = settings.seed * 1_000_003 + session.id
         self.rng = random.Random(seed)
-        self.sensors = (
-            SimulatedSensors(resting_heart_rate=participant.resting_heart_rate, seed=seed)
-            if settings.simulated_sensors
-            else None
-        )
+        self.sensors: SensorSource | None = None
+        if engine.sensors_for is not None:
+            self.sensors = engine.sensors_for(participant.id)
+        elif settings.simulated_sensors:
+            self.sensors = SimulatedSensors(
+                resting_heart_rate=participant.resting_heart_rate, seed=seed
+            )
         self.robot = engine.robot_for(session.id)
         self.robot_online = True
         self.heard = heard
@@ -359,6 +361,9 @@ class SessionRunner:
     def _execute(self, c: Candidate, validation: Validation | None, batch: Batch) -> None:
         plan = self._plan(c)
         now = self.engine.clock.now()
+        respond = getattr(self.sensors, "respond", None)
+        if respond is not None:  # a simulated person reacts to what the robot does
+            respond(c.action, c.style, now)
         self.last_action_at = now
         self.speaking_until = now + plan.speaking_s
         self.stats.executed += 1

@@ -1,72 +1,129 @@
-"""A scripted instructor: simple expert rules, a reaction time, and sometimes no answer.
+"""Simulated instructors, as data: `seeds/experts/<name>.json` holds a policy of rules.
 
-Enough to drive the supervised loop headlessly; rich simulated people are a later issue. The
-rules read the Table III state: what the participant is doing, their heart rate and speed,
-and who they are (extroverts are challenged, the less emotionally stable sympathised with).
+Each rule says when to act (state features of Table III by name, each within an inclusive
+range, or `null` for a feature that must be missing) and what to do (`[action type, style]`);
+the first rule that holds wins, and nothing is done within `min_gap_s` of the robot's last
+action. Rules that read personality features make the policy differ *for whom*. Around the
+policy: a reaction time drawn from `reaction_s`, a chance of `silence` (the suggestion times out)
+and of `mistakes` (the opposite answer). Add an expert by adding a file.
 """
 
 from __future__ import annotations
 
+import json
 import random
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from app.moderation.moderator import Answer
+from app.scenarios.c25k.state import C25K_SCHEMA
+from app.settings import ROOT
 
-# Table III positions
-TASK, SESSION, ACTION_PROGRESS, ACTION_DURATION, SINCE_LAST = 0, 1, 3, 4, 5
-SPEED_AVERAGE, HEART_RATE, MOTIVATION, EXTROVERSION, STABILITY = 6, 8, 9, 15, 18
-
-
-@dataclass(frozen=True, slots=True)
-class Move:
-    """What the instructor does now: answer the pending item, or initiate an action."""
-
-    answer: Answer | None = None
-    initiate: tuple[str, str] | None = None
+EXPERTS = ROOT / "seeds" / "experts"
+INDEX = {name: i for i, name in enumerate(C25K_SCHEMA.names)}
+SINCE_LAST = INDEX["time_since_last_action"]
 
 
-def _feature(state: tuple[float | None, ...], index: int, default: float = 0.5) -> float:
-    value = state[index]
-    return default if value is None else value
+@dataclass(frozen=True)
+class Rule:
+    when: dict[str, tuple[float, float] | None]
+    do: tuple[str, str]
+
+    def holds(self, state: Sequence[float | None]) -> bool:
+        for name, bounds in self.when.items():
+            value = state[INDEX[name]]
+            if bounds is None:
+                if value is not None:
+                    return False
+            elif value is None or not bounds[0] <= value <= bounds[1]:
+                return False
+        return True
+
+
+@dataclass(frozen=True)
+class ExpertPolicy:
+    name: str
+    description: str
+    rules: tuple[Rule, ...]
+    reaction_s: tuple[float, float]
+    silence: float
+    mistakes: float
+    min_gap_s: float
+
+    @classmethod
+    def from_data(cls, data: dict[str, Any]) -> ExpertPolicy:
+        rules = []
+        for rule in data["rules"]:
+            unknown = set(rule["when"]) - set(INDEX)
+            if unknown:
+                raise ValueError(f"expert {data['name']}: unknown features {sorted(unknown)}")
+            when = {
+                k: None if v is None else (float(v[0]), float(v[1]))
+                for k, v in rule["when"].items()
+            }
+            rules.append(Rule(when, (rule["do"][0], rule["do"][1])))
+        low, high = data["reaction_s"]
+        return cls(
+            name=data["name"],
+            description=data["description"],
+            rules=tuple(rules),
+            reaction_s=(float(low), float(high)),
+            silence=float(data["silence"]),
+            mistakes=float(data["mistakes"]),
+            min_gap_s=float(data["min_gap_s"]),
+        )
+
+    def wanted(self, state: Sequence[float | None]) -> tuple[str, str] | None:
+        """What this instructor would have the robot do in this state, if anything."""
+        if not state:
+            return None
+        since = state[SINCE_LAST]
+        if since is not None and since < self.min_gap_s / 60:
+            return None
+        return next((r.do for r in self.rules if r.holds(state)), None)
+
+
+def available() -> list[str]:
+    return sorted(p.stem for p in EXPERTS.glob("*.json"))
+
+
+def load(name: str) -> ExpertPolicy:
+    path = EXPERTS / f"{name}.json"
+    if not path.exists():
+        raise ValueError(f"no expert {name!r}; the shipped ones: {', '.join(available())}")
+    return ExpertPolicy.from_data(json.loads(path.read_text()))
 
 
 class ScriptedInstructor:
-    def __init__(self, *, seed: int, reaction_s: float = 1.5, silence: float = 0.1) -> None:
-        self._rng = random.Random(seed)
-        self.reaction_s = reaction_s
-        self.silence = silence  # chance of letting a suggestion time out
+    """An expert policy acting at the tablet: its reaction time, silences and mistakes."""
 
-    def wanted(self, state: tuple[float | None, ...]) -> tuple[str, str] | None:
-        """The {action type, style} this instructor would choose in this state, if any."""
-        if not state:
-            return None
-        running = _feature(state, TASK) == 1.0
-        progress = _feature(state, ACTION_PROGRESS)
-        if _feature(state, SINCE_LAST) < 0.5:
-            return None  # acted within the last 30 s: let them run
-        if running and _feature(state, HEART_RATE) >= 0.85:
-            return ("performance", "sympathetic")
-        if running and progress >= 0.85:
-            return ("reward", "positive")
-        if running and 0.45 <= progress <= 0.6:
-            if _feature(state, EXTROVERSION) >= 0.6:
-                return ("social", "challenging")
-            if _feature(state, STABILITY) < 0.45:
-                return ("social", "sympathetic")
-            return ("time", "positive")
-        if _feature(state, MOTIVATION, default=-1) < 0 and _feature(state, SESSION) > 0.1:
-            return ("check_user", "sympathetic")
-        return None
+    def __init__(self, policy: ExpertPolicy | None = None, *, seed: int) -> None:
+        self.policy = policy or load("coach")
+        self._rng = random.Random(seed)
+        self.reaction_s = self._draw()
+
+    def _draw(self) -> float:
+        return self._rng.uniform(*self.policy.reaction_s)
+
+    def wanted(self, state: Sequence[float | None]) -> tuple[str, str] | None:
+        return self.policy.wanted(state)
 
     def answer(
-        self, *, action_type: str, style: str, task: bool, state: tuple[float | None, ...]
+        self, *, action_type: str, style: str, task: bool, state: Sequence[float | None]
     ) -> Answer | None:
-        """Accept what it would have done, refuse the rest; None: no answer (timeout)."""
-        if self._rng.random() < self.silence:
+        """Accept what it would have done, refuse the rest, say "not now" when it would have
+        done nothing; None: no answer (the suggestion times out)."""
+        self.reaction_s = self._draw()
+        if self._rng.random() < self.policy.silence:
             return None
         if task:
             return Answer.ACCEPT
         wanted = self.wanted(state)
         if wanted == (action_type, style):
-            return Answer.ACCEPT
-        return Answer.NOT_NOW if wanted is None else Answer.REFUSE
+            answer = Answer.ACCEPT
+        else:
+            answer = Answer.NOT_NOW if wanted is None else Answer.REFUSE
+        if self._rng.random() < self.policy.mistakes:
+            answer = Answer.REFUSE if answer is Answer.ACCEPT else Answer.ACCEPT
+        return answer

@@ -1,64 +1,107 @@
-"""`insitu simulate`: whole sessions on the simulated clock, written to DIR/insitu.db."""
+"""`insitu simulate`: the paper's protocol headless, on the simulated clock, into DIR/insitu.db.
+
+Simulated people (`app.simulation.people`) run their programme runs: first `sessions`
+supervised sessions each, with a simulated expert (`seeds/experts/<name>.json`) at the tablet
+answering the learner and initiating its own choices, then `autonomous` sessions each with the
+learner alone (ML-A). The summary says how close the learner came to the expert: acceptance per
+supervised session, action rates, the divergence of the action distributions, whether two
+differently treated people got different actions, and timing.
+"""
 
 from __future__ import annotations
 
 import asyncio
 import json
-import random
+import sys
 import time
+from collections.abc import Callable
+from dataclasses import replace
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
+
+from sqlalchemy import select
 
 from app import migrate
 from app.db import create_engine, create_sessionmaker, transaction
 from app.kit.clock import SimulatedClock
 from app.moderation.moderator import ModerationError, Origin
 from app.participants import service as participants
-from app.participants.models import UNIT_FEATURES
 from app.participants.schemas import ParticipantCreate
 from app.realtime.hub import Hub
 from app.robot.mock import MockRobot
 from app.seeding import seed_empty
 from app.sessions import control, live
 from app.sessions.engine import EngineSettings
-from app.sessions.models import Condition
+from app.sessions.models import Condition, SessionEvent
 from app.sessions.runner import SessionRunner
+from app.simulation import expert as experts
 from app.simulation.expert import ScriptedInstructor
+from app.simulation.metrics import summarise
+from app.simulation.people import SimulatedPerson, make_person
 
 TICK_S = 0.5
 # Nobody watches a headless run: state-only ticks may share a commit for up to a minute.
 FLUSH_EVERY = 120
+PRE_DELAY_S = 4.0  # the participant reads the question and taps an answer
 
 
-async def _people(session: Any, *, count: int, rng: random.Random) -> list[int]:
-    existing = [p.id for p in await participants.list_participants(session)]
-    for n in range(len(existing), count):
-        data = {f: round(rng.uniform(0.1, 0.9), 2) for f in UNIT_FEATURES}
-        person = ParticipantCreate(
+async def _people(db: Any, *, count: int, seed: int) -> dict[int, SimulatedPerson]:
+    persons: dict[int, SimulatedPerson] = {}
+    for n in range(count):
+        person = make_person(n, seed=seed)
+        record = ParticipantCreate(
             code=f"S{n + 1:03d}",
             display_name=f"Runner {n + 1}",
             icon="hare",
-            resting_heart_rate=rng.randint(55, 80),
-            **data,
+            resting_heart_rate=person.resting_heart_rate,
+            **person.traits,
         )
-        existing.append((await participants.create(session, data=person)).id)
-    return existing[:count]
+        created = await participants.create(db, data=record)
+        persons[created.id] = person
+    return persons
 
 
-async def _drive(runner: SessionRunner, clock: SimulatedClock, expert: ScriptedInstructor) -> None:
-    """Advance time tick by tick, answering and initiating as the scripted instructor."""
-    decided: set[str] = set()  # one decision per suggestion: silence stays silence
-    while not runner.done.is_set():
-        await clock.advance(TICK_S)
-        if runner.done.is_set() or runner.mode != "supervised":
-            continue
+class Driver:
+    """Moves simulated time on, acting as the expert and the participant between ticks."""
+
+    def __init__(
+        self, runner: SessionRunner, clock: SimulatedClock, person: SimulatedPerson
+    ) -> None:
+        self.runner, self.clock, self.person = runner, clock, person
+        self.would_act: list[datetime] = []
+        self.decided: set[str] = set()  # one decision per suggestion: silence stays silence
+        self.pre_due: float | None = None
+
+    async def run(self, expert: ScriptedInstructor) -> None:
+        runner, clock = self.runner, self.clock
+        while not runner.done.is_set():
+            await clock.advance(TICK_S)
+            if runner.done.is_set():
+                break
+            await self._participant()
+            if runner.mode == "supervised":
+                await self._expert(expert)
+            elif expert.wanted(runner.state) is not None:
+                self.would_act.append(clock.wall())
+
+    async def _participant(self) -> None:
+        now = self.clock.now()
+        if self.person.asked_at is not None and self.pre_due is None:
+            self.pre_due = self.person.asked_at + PRE_DELAY_S
+        if self.pre_due is not None and now >= self.pre_due:
+            self.pre_due, self.person.asked_at = None, None
+            await control.answer_pre(self.runner, self.person.pre_answer())
+
+    async def _expert(self, expert: ScriptedInstructor) -> None:
+        runner = self.runner
         pending = runner.moderator.pending
-        now = clock.now()
+        now = self.clock.now()
         try:
             if pending is not None and now - pending.created_at >= expert.reaction_s:
-                if pending.id in decided:
-                    continue
-                decided.add(pending.id)
+                if pending.id in self.decided:
+                    return
+                self.decided.add(pending.id)
                 c = pending.candidate
                 reply = expert.answer(
                     action_type=c.action_type,
@@ -76,71 +119,129 @@ async def _drive(runner: SessionRunner, clock: SimulatedClock, expert: ScriptedI
             pass  # the item resolved between looking and answering (a timeout): carry on
 
 
+def _progress(done: int, total: int, started: float) -> None:
+    elapsed = time.perf_counter() - started
+    left = elapsed / done * (total - done) if done else 0.0
+    print(
+        f"\r  session {done}/{total}, {elapsed:.0f} s, about {left:.0f} s left ",
+        end="" if done < total else "\n",
+        file=sys.stderr,
+        flush=True,
+    )
+
+
 async def simulate(
-    *, participants_n: int, sessions: int, condition: Condition, seed: int, out: Path
+    *,
+    participants_n: int,
+    sessions: int,
+    condition: Condition,
+    seed: int,
+    out: Path,
+    autonomous: int = 0,
+    expert_name: str = "coach",
+    classifier: str = "knn",
+    min_interval_s: float | None = None,
+    progress: Callable[[int, int, float], None] | None = None,
 ) -> dict[str, Any]:
+    policy = experts.load(expert_name)
     path = out / "insitu.db"
     url = f"sqlite+aiosqlite:///{path}"
     await asyncio.to_thread(migrate.upgrade, url)
     database = create_engine(url)
     sessionmaker = create_sessionmaker(database)
-    rng = random.Random(seed)
     async with transaction(sessionmaker) as db:
-        await seed_empty(db, demo=True)
-        people = await _people(db, count=participants_n, rng=rng)
+        await seed_empty(db, demo=False)
+        persons = await _people(db, count=participants_n, seed=seed)
     clock = SimulatedClock()
     robots: dict[int, MockRobot] = {}
+    settings = EngineSettings(seed=seed, flush_every=FLUSH_EVERY)
+    if min_interval_s is not None:
+        settings = replace(settings, min_interval_s=min_interval_s)
     engine = await live.build_engine(
         sessionmaker,
         hub=Hub(),
         clock=clock,
         robot_for=lambda sid: robots.setdefault(sid, MockRobot()),
-        settings=EngineSettings(seed=seed, flush_every=FLUSH_EVERY),
+        settings=settings,
+        classifier=classifier,
     )
+    engine.sensors_for = lambda pid: persons[pid]
     started = time.perf_counter()
     results: list[dict[str, Any]] = []
-    for round_ in range(sessions):
-        for person in people:
-            expert = ScriptedInstructor(seed=seed * 7919 + round_ * 101 + person)
-            runner = await live.start(engine, participant_id=person, condition=condition)
-            await _drive(runner, clock, expert)
+    would_act: dict[int, list[datetime]] = {}
+    plan = [(r, condition) for r in range(sessions)]
+    plan += [(sessions + r, Condition.AUTONOMOUS) for r in range(autonomous)]
+    total = len(plan) * len(persons)
+    for round_, mode in plan:
+        for pid, person in persons.items():
+            expert = ScriptedInstructor(policy, seed=seed * 7919 + round_ * 101 + pid)
+            person.start_session(seed=round_)
+            runner = await live.start(engine, participant_id=pid, condition=mode)
+            driver = Driver(runner, clock, person)
+            await driver.run(expert)
             if runner.task is not None:
                 await runner.task
             summary = runner.final_summary or runner.summary()
-            outcomes = summary["outcomes"]
-            answered = sum(
-                outcomes.get(k, 0) for k in ("accepted", "refused", "not_now", "passive_accepted")
-            )
+            person.end_session(completed=summary.get("status", "completed") != "aborted")
+            would_act[runner.id] = driver.would_act
             results.append(
                 {
                     "session_id": runner.id,
-                    "participant_id": person,
+                    "participant_id": pid,
                     "round": round_ + 1,
                     "week": runner.week,
                     "run": runner.run,
-                    "condition": condition.value,
-                    "acceptance": None
-                    if not answered
-                    else round(
-                        (outcomes.get("accepted", 0) + outcomes.get("passive_accepted", 0))
-                        / answered,
-                        3,
-                    ),
+                    "condition": mode.value,
+                    "mode": "supervised" if mode is Condition.SUPERVISED else "autonomous",
                     "robot_commands": len(robots[runner.id].commands),
                     **summary,
                 }
             )
-            print(
-                f"session {runner.id}: participant {person}, week {runner.week} run {runner.run}, "
-                f"{summary['executed']} actions, outcomes {outcomes}",
-                flush=True,
+            if progress is not None:
+                progress(len(results), total, started)
+    events: dict[int, list[tuple[datetime, str, dict[str, Any]]]] = {}
+    async with sessionmaker() as db:
+        rows = await db.execute(
+            select(
+                SessionEvent.session_id, SessionEvent.at, SessionEvent.type, SessionEvent.payload
             )
+            .where(SessionEvent.type.in_(("decision", "action_executed")))
+            .order_by(SessionEvent.session_id, SessionEvent.seq)
+        )
+        for sid, at, kind, payload in rows:
+            at = at if at.tzinfo is not None else at.replace(tzinfo=UTC)  # SQLite: naive UTC
+            events.setdefault(sid, []).append((at, kind, payload))
     await database.dispose()
-    report = {
+    ids = list(persons)
+    pair = (ids[0], ids[1]) if len(ids) >= 2 else None  # traits alternate: these two differ
+    metrics = summarise(
+        [
+            {
+                "session_id": r["session_id"],
+                "participant_id": r["participant_id"],
+                "mode": "supervised"
+                if r["condition"] == Condition.SUPERVISED.value
+                else "autonomous",
+                "elapsed_s": r.get("elapsed_s", 0.0),
+            }
+            for r in results
+            if r["condition"] in (Condition.SUPERVISED.value, Condition.AUTONOMOUS.value)
+        ],
+        events,
+        would_act,
+        pair=pair,
+        seed=seed,
+    )
+    return {
         "seed": seed,
+        "expert": policy.name,
+        "learner": classifier,
         "condition": condition.value,
         "participants": participants_n,
         "sessions_per_participant": sessions,
+        "autonomous_per_participant": autonomous,
+        "min_interval_s": settings.min_interval_s,
+        **metrics,
         "simulated_s": round(clock.now(), 1),
         "wall_s": round(time.perf_counter() - started, 2),
         "threshold": {
@@ -148,14 +249,27 @@ async def simulate(
             "action_type": engine.learner.action_type.threshold,
         },
         "training_instances": len(engine.learner.style) + len(engine.learner.action_type),
+        "people": {
+            str(pid): {"traits": p.traits, "fitness": p.fitness} for pid, p in persons.items()
+        },
         "sessions": results,
         "database": str(path),
     }
-    return report
 
 
 def run(
-    *, participants_n: int, sessions: int, condition: Condition, seed: int, out: Path
+    *,
+    participants_n: int,
+    sessions: int,
+    condition: Condition,
+    seed: int,
+    out: Path,
+    autonomous: int = 0,
+    expert_name: str = "coach",
+    classifier: str = "knn",
+    min_interval_s: float | None = None,
+    plots: bool = False,
+    quiet: bool = False,
 ) -> dict[str, Any]:
     """Run the simulation into a fresh `out` folder: `insitu.db` and `summary.json`."""
     out.mkdir(parents=True, exist_ok=True)
@@ -168,7 +282,16 @@ def run(
             condition=condition,
             seed=seed,
             out=out,
+            autonomous=autonomous,
+            expert_name=expert_name,
+            classifier=classifier,
+            min_interval_s=min_interval_s,
+            progress=None if quiet else _progress,
         )
     )
     (out / "summary.json").write_text(json.dumps(report, indent=2))
+    if plots:
+        from app.simulation.plots import render
+
+        report["plots"] = [str(p) for p in render(report, out)]
     return report

@@ -1,0 +1,150 @@
+"""What `insitu simulate` reports: does the learner do what the expert would, when and for whom?
+
+Computed from the log the run wrote, as a researcher would (events of the sessions), plus the
+moments the simulated expert would have acted in the autonomous sessions, which only the
+simulation knows.
+"""
+
+from __future__ import annotations
+
+import bisect
+import statistics
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from datetime import datetime
+from typing import Any
+
+from app.research.analysis import compare_counts, distribution, jensen_shannon
+
+TASKS = ("run", "walk")
+OWN = ("initiated", "accepted")  # the expert's own choices: exemplars and what it accepted
+
+
+def label(payload: Mapping[str, Any]) -> str:
+    return f"{payload['action_type']}/{payload['style']}"
+
+
+def _minutes(seconds: float) -> float:
+    return max(seconds, 1e-9) / 60
+
+
+def summarise(
+    sessions: Sequence[Mapping[str, Any]],
+    events: Mapping[int, Sequence[tuple[datetime, str, Mapping[str, Any]]]],
+    would_act: Mapping[int, Sequence[datetime]],
+    *,
+    pair: tuple[int, int] | None,
+    seed: int,
+) -> dict[str, Any]:
+    """`sessions`: `{"session_id", "participant_id", "mode", "round", "elapsed_s"}` in order;
+    `events`: each session's `(at, type, payload)`; `would_act`: the expert's moments."""
+    acceptance: list[float | None] = []
+    supervised_s = autonomous_s = 0.0
+    learner_suggestions = expert_actions = autonomous_actions = 0
+    expert_counts: Counter[str] = Counter()
+    autonomous_counts: Counter[str] = Counter()
+    per_person: dict[int, Counter[str]] = {}
+    gaps: list[float] = []
+    caught = moments = 0
+    for s in sessions:
+        sid, log = s["session_id"], events.get(s["session_id"], ())
+        decisions = [
+            p for _, kind, p in log if kind == "decision" and p["action_type"] not in TASKS
+        ]
+        if s["mode"] == "supervised":
+            supervised_s += s["elapsed_s"]
+            answered = [d for d in decisions if d["origin"] == "learner"]
+            learner_suggestions += len(answered)
+            accepted = sum(d["outcome"] == "accepted" for d in answered)
+            acceptance.append(round(accepted / len(answered), 4) if answered else None)
+            own = [d for d in decisions if d["outcome"] in OWN]
+            expert_actions += len(own)
+            expert_counts.update(label(d) for d in own)
+            continue
+        autonomous_s += s["elapsed_s"]
+        acted = [
+            (at, p)
+            for at, kind, p in log
+            if kind == "action_executed"
+            and p["origin"] == "learner"
+            and p["action_type"] not in TASKS
+        ]
+        autonomous_actions += len(acted)
+        autonomous_counts.update(label(p) for _, p in acted)
+        per_person.setdefault(s["participant_id"], Counter()).update(label(p) for _, p in acted)
+        marks = sorted(m.timestamp() for m in would_act.get(sid, ()))
+        times = sorted(at.timestamp() for at, _ in acted)
+        for t in times:
+            i = bisect.bisect_left(marks, t)
+            near = [abs(t - marks[j]) for j in (i - 1, i) if 0 <= j < len(marks)]
+            if near:
+                gaps.append(min(near))
+        for m in _onsets(marks):
+            moments += 1
+            i = bisect.bisect_left(times, m - 10)
+            caught += i < len(times) and times[i] <= m + 10
+    report: dict[str, Any] = {
+        "acceptance_by_session": acceptance,
+        "suggestions_per_minute": round(
+            autonomous_actions / _minutes(autonomous_s)
+            if autonomous_s
+            else learner_suggestions / _minutes(supervised_s),
+            4,
+        ),
+        "expert_actions_per_minute": round(expert_actions / _minutes(supervised_s), 4)
+        if supervised_s
+        else None,
+        "rates": {
+            "supervised_learner_suggestions_per_minute": round(
+                learner_suggestions / _minutes(supervised_s), 4
+            )
+            if supervised_s
+            else None,
+            "autonomous_actions_per_minute": round(autonomous_actions / _minutes(autonomous_s), 4)
+            if autonomous_s
+            else None,
+            "supervised_minutes": round(supervised_s / 60, 2),
+            "autonomous_minutes": round(autonomous_s / 60, 2),
+        },
+        "expert_distribution": distribution(expert_counts),
+        "autonomous_distribution": distribution(autonomous_counts),
+    }
+    if expert_counts and autonomous_counts:
+        report["distribution_divergence"] = round(
+            jensen_shannon(distribution(expert_counts), distribution(autonomous_counts)), 4
+        )
+    else:
+        report["distribution_divergence"] = None
+    if pair is not None and all(p in per_person for p in pair):
+        result = compare_counts(per_person[pair[0]], per_person[pair[1]], seed=seed)
+        report["personalisation_p"] = result.p_value
+        report["personalisation"] = {
+            "participants": list(pair),
+            "method": result.method,
+            "columns": result.columns,
+            "table": result.table,
+        }
+    else:
+        report["personalisation_p"] = None
+    report["timing"] = {
+        "actions": len(gaps),
+        "median_s_to_expert_moment": round(statistics.median(gaps), 2) if gaps else None,
+        "p90_s_to_expert_moment": round(sorted(gaps)[int(0.9 * (len(gaps) - 1))], 2)
+        if gaps
+        else None,
+        "within_10_s": round(sum(g <= 10 for g in gaps) / len(gaps), 4) if gaps else None,
+        "expert_moments": moments,
+        "expert_moments_met_within_10_s": round(caught / moments, 4) if moments else None,
+    }
+    return report
+
+
+def _onsets(marks: Sequence[float], *, gap_s: float = 5.0) -> list[float]:
+    """The starts of runs of ticks where the expert wanted to act (one moment per run)."""
+    onsets: list[float] = []
+    last: float | None = None
+    for m in marks:
+        if last is None or m - last > gap_s:
+            onsets.append(m)
+        last = m
+    return onsets

@@ -1,0 +1,259 @@
+"""The simulation's parts: expert policies as data, simulated people, the summary's measures."""
+
+from __future__ import annotations
+
+import json
+from datetime import UTC, datetime, timedelta
+from pathlib import Path
+
+import pytest
+
+from app.moderation.moderator import Answer
+from app.research.analysis import compare_counts, distribution, jensen_shannon
+from app.scenarios.c25k.state import C25K_SCHEMA
+from app.simulation import expert as experts
+from app.simulation.metrics import summarise
+from app.simulation.people import make_person
+
+NAMES = C25K_SCHEMA.names
+
+
+def state(**values: float | None) -> tuple[float | None, ...]:
+    base: dict[str, float | None] = dict.fromkeys(NAMES, 0.5)
+    base["time_since_last_action"] = 1.0
+    base.update(values)
+    return tuple(base[n] for n in NAMES)
+
+
+class TestExperts:
+    def test_the_shipped_experts_load_and_differ(self) -> None:
+        assert {"coach", "cheerleader"} <= set(experts.available())
+        coach, cheer = experts.load("coach"), experts.load("cheerleader")
+        mid_run = state(task_action_type=1.0, action_progress=0.5, extroversion=0.8)
+        assert coach.wanted(mid_run) == ("social", "challenging")
+        assert cheer.wanted(mid_run) == ("performance", "positive") or cheer.wanted(
+            mid_run
+        ) != coach.wanted(mid_run)
+
+    def test_the_coach_treats_people_differently(self) -> None:
+        coach = experts.load("coach")
+        mid_run = {"task_action_type": 1.0, "action_progress": 0.5}
+        assert coach.wanted(state(**mid_run, extroversion=0.8)) == ("social", "challenging")
+        assert coach.wanted(state(**mid_run, extroversion=0.3, emotional_stability=0.3)) == (
+            "social",
+            "sympathetic",
+        )
+        assert coach.wanted(state(**mid_run, extroversion=0.3, emotional_stability=0.7)) == (
+            "time",
+            "positive",
+        )
+
+    def test_nothing_within_the_minimum_gap(self) -> None:
+        coach = experts.load("coach")  # 30 s: time_since_last_action below 0.5
+        assert (
+            coach.wanted(
+                state(task_action_type=1.0, action_progress=0.9, time_since_last_action=0.4)
+            )
+            is None
+        )
+        assert coach.wanted(state(task_action_type=1.0, action_progress=0.9)) == (
+            "reward",
+            "positive",
+        )
+
+    def test_a_missing_feature_can_be_a_condition(self) -> None:
+        coach = experts.load("coach")
+        assert coach.wanted(state(task_action_type=0.5, motivation=None, session_progress=0.3)) == (
+            "check_user",
+            "sympathetic",
+        )
+        assert (
+            coach.wanted(state(task_action_type=0.5, motivation=1.0, session_progress=0.3)) is None
+        )
+
+    def test_a_policy_naming_an_unknown_feature_is_refused(self) -> None:
+        data = json.loads((experts.EXPERTS / "coach.json").read_text())
+        data["rules"][0]["when"]["pulse"] = [0, 1]
+        with pytest.raises(ValueError, match="pulse"):
+            experts.ExpertPolicy.from_data(data)
+
+    def test_answers_follow_the_policy(self) -> None:
+        quiet = experts.ExpertPolicy.from_data(
+            {
+                **json.loads((experts.EXPERTS / "coach.json").read_text()),
+                "silence": 0,
+                "mistakes": 0,
+            }
+        )
+        instructor = experts.ScriptedInstructor(quiet, seed=1)
+        mid_run = state(task_action_type=1.0, action_progress=0.5, extroversion=0.8)
+        assert (
+            instructor.answer(action_type="social", style="challenging", task=False, state=mid_run)
+            is Answer.ACCEPT
+        )
+        assert (
+            instructor.answer(action_type="time", style="positive", task=False, state=mid_run)
+            is Answer.REFUSE
+        )
+        assert (
+            instructor.answer(action_type="time", style="positive", task=False, state=state())
+            is Answer.NOT_NOW
+        )
+        assert (
+            instructor.answer(action_type="run", style="neutral", task=True, state=state())
+            is Answer.ACCEPT
+        )
+        assert 1.0 <= instructor.reaction_s <= 3.0
+
+
+class TestPeople:
+    def test_heart_rate_rises_on_runs_and_recovers_on_walks(self) -> None:
+        person = make_person(0, seed=1)
+        person.start_session(seed=0)
+        for t in range(0, 240, 1):
+            run = person.read(float(t), kind="run", elapsed_in_segment=float(t))
+        for t in range(240, 480, 1):
+            walk = person.read(float(t), kind="walk", elapsed_in_segment=float(t - 240))
+        assert run.heart_rate_bpm > person.resting_heart_rate * 1.5
+        assert walk.heart_rate_bpm < run.heart_rate_bpm - 15
+        assert run.speed_kmh > walk.speed_kmh
+
+    def test_a_challenge_speeds_an_extrovert_and_slows_the_less_stable(self) -> None:
+        bold, shy = make_person(0, seed=2), make_person(1, seed=2)
+        assert bold.traits["extroversion"] > 0.6 and shy.traits["emotional_stability"] < 0.45
+        for person in (bold, shy):
+            person.start_session(seed=0)
+            person.respond("speed_up", "challenging", now=0.0)
+        assert sum(e.speed_kmh for e in bold.effects) > 0 > sum(e.speed_kmh for e in shy.effects)
+
+    def test_fitness_grows_with_completed_runs(self) -> None:
+        person = make_person(3, seed=0)
+        before = person.fitness
+        person.end_session(completed=True)
+        assert person.fitness == pytest.approx(min(1.0, before + 0.01))
+
+
+class TestAnalysis:
+    def test_jensen_shannon_by_hand(self) -> None:
+        # P = (1, 0), Q = (0, 1): disjoint, 1 bit. P = (.5, .5), Q = (1, 0): M = (.75, .25)
+        # KL(P||M) = .5 log2(.5/.75) + .5 log2(.5/.25) = -0.2925 + 0.5 = 0.2075
+        # KL(Q||M) = log2(1/.75) = 0.4150; JSD = (0.2075 + 0.4150) / 2 = 0.3113
+        assert jensen_shannon({"a": 1.0}, {"b": 1.0}) == pytest.approx(1.0)
+        assert jensen_shannon({"a": 0.5, "b": 0.5}, {"a": 1.0}) == pytest.approx(0.3113, abs=1e-4)
+        assert jensen_shannon({"a": 0.3, "b": 0.7}, {"a": 0.3, "b": 0.7}) == 0.0
+
+    def test_fisher_exact_on_the_tea_tasting_table(self) -> None:
+        # Fisher (1935): 3 of 4 cups right each way; two-sided p = 34/70 = 0.4857
+        result = compare_counts({"milk": 3, "tea": 1}, {"milk": 1, "tea": 3})
+        assert result.p_value == pytest.approx(34 / 70)
+        assert result.method == "Fisher's exact test (2x2)"
+
+    def test_freeman_halton_by_enumeration(self) -> None:
+        # 2 x 3 with row sums (2, 2) and column sums (2, 1, 1): four tables, first rows
+        # (2,0,0), (0,1,1), (1,1,0), (1,0,1), with P = (2! 2! 2! 1! 1!) / (4! prod cells!) =
+        # 1/6, 1/6, 1/3, 1/3. The observed first row (2,0,0) has P = 1/6; two tables are as
+        # extreme, so p = 1/6 + 1/6 = 1/3.
+        result = compare_counts({"a": 2, "b": 0, "c": 0}, {"a": 0, "b": 1, "c": 1})
+        assert result.p_value == pytest.approx(1 / 3)
+        assert result.method == "Fisher-Freeman-Halton exact test"
+
+    def test_large_tables_use_a_named_permutation_test(self) -> None:
+        a = {f"x{i}": 20 + 5 * i for i in range(8)}
+        b = {f"x{i}": 60 - 5 * i for i in range(8)}
+        result = compare_counts(a, b, seed=1)
+        assert "Monte Carlo" in result.method and result.p_value < 0.01
+        assert compare_counts(a, b, seed=1).p_value == result.p_value  # seeded
+
+    def test_distribution(self) -> None:
+        assert distribution({"a": 1, "b": 3}) == {"a": 0.25, "b": 0.75}
+
+
+class TestSummary:
+    def test_measures_from_a_known_log(self) -> None:
+        t0 = datetime(2026, 1, 5, 9, tzinfo=UTC)
+
+        def at(s: float) -> datetime:
+            return t0 + timedelta(seconds=s)
+
+        def decision(
+            origin: str, outcome: str, kind: str = "social", style: str = "positive"
+        ) -> dict:
+            return {"origin": origin, "outcome": outcome, "action_type": kind, "style": style}
+
+        def executed(kind: str, style: str) -> dict:
+            return {"origin": "learner", "action_type": kind, "style": style}
+
+        sessions = [
+            {"session_id": 1, "participant_id": 1, "mode": "supervised", "elapsed_s": 600.0},
+            {"session_id": 2, "participant_id": 1, "mode": "autonomous", "elapsed_s": 300.0},
+            {"session_id": 3, "participant_id": 2, "mode": "autonomous", "elapsed_s": 300.0},
+        ]
+        events = {
+            1: [
+                (at(10), "decision", decision("learner", "accepted")),
+                (at(20), "decision", decision("learner", "accepted")),
+                (at(30), "decision", decision("learner", "refused")),
+                (at(40), "decision", decision("learner", "not_now")),
+                (at(50), "decision", decision("instructor", "initiated", "reward", "positive")),
+                (at(60), "decision", decision("programme", "accepted", "run", "neutral")),
+            ],
+            2: [(at(100), "action_executed", executed("social", "positive"))] * 2
+            + [(at(200), "action_executed", executed("reward", "positive"))],
+            3: [(at(100), "action_executed", executed("time", "positive"))] * 3,
+        }
+        would_act = {2: [at(95), at(95.5), at(230)], 3: []}
+        report = summarise(sessions, events, would_act, pair=(1, 2), seed=0)
+        assert report["acceptance_by_session"] == [0.5]  # 2 of 4 learner suggestions
+        # the expert's own: 2 accepted + 1 initiated (the run is the programme's) in 10 minutes
+        assert report["expert_actions_per_minute"] == pytest.approx(0.3)
+        assert report["suggestions_per_minute"] == pytest.approx(6 / 10)  # 6 actions in 10 min
+        expert = {"social/positive": 2 / 3, "reward/positive": 1 / 3}
+        assert report["expert_distribution"] == pytest.approx(expert)
+        learner = {"social/positive": 2 / 6, "reward/positive": 1 / 6, "time/positive": 3 / 6}
+        assert report["autonomous_distribution"] == pytest.approx(learner)
+        assert report["distribution_divergence"] == pytest.approx(
+            jensen_shannon(expert, learner), abs=1e-4
+        )
+        # participant 1: social 2, reward 1; participant 2: time 3 -> Freeman-Halton on 2 x 3
+        assert report["personalisation"]["table"] == [[1, 2, 0], [0, 0, 3]]
+        assert 0 < report["personalisation_p"] < 0.2
+        timing = report["timing"]
+        assert timing["actions"] == 3  # session 3 had no expert moments to compare with
+        assert timing["median_s_to_expert_moment"] == 4.5  # 100 vs 95.5 twice, 200 vs 230
+        assert timing["expert_moments"] == 2 and timing["expert_moments_met_within_10_s"] == 0.5
+        assert timing["within_10_s"] == pytest.approx(2 / 3, abs=1e-4)
+
+
+def test_the_summary_file_names_every_measure(tmp_path: Path) -> None:
+    from app.sessions.models import Condition
+    from app.simulation.run import run
+
+    report = run(
+        participants_n=2,
+        sessions=1,
+        autonomous=1,
+        condition=Condition.SUPERVISED,
+        seed=2,
+        out=tmp_path,
+        expert_name="cheerleader",
+        min_interval_s=0.0,
+        plots=True,
+        quiet=True,
+    )
+    written = json.loads((tmp_path / "summary.json").read_text())
+    for key in (
+        "acceptance_by_session",
+        "suggestions_per_minute",
+        "expert_actions_per_minute",
+        "distribution_divergence",
+        "personalisation_p",
+        "timing",
+    ):
+        assert key in written
+    assert len(written["acceptance_by_session"]) == 2  # one supervised session each
+    assert written["expert"] == "cheerleader" and written["min_interval_s"] == 0.0
+    assert report["plots"] == [
+        str(tmp_path / "acceptance.png"),
+        str(tmp_path / "distributions.png"),
+    ]
+    assert (tmp_path / "acceptance.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
