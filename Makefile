@@ -43,6 +43,7 @@ test: $(VENV)/.test-installed chromium lint
 
 bench: $(VENV)/.run-installed
 	$(BIN)/insitu bench learner
+	$(BIN)/insitu bench --sessions 10 --seconds 30
 
 clean:
 	rm -rf $(VENV) var .pytest_cache .mypy_cache .ruff_cache
