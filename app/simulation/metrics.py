@@ -39,6 +39,7 @@ def summarise(
     """`sessions`: `{"session_id", "participant_id", "mode", "round", "elapsed_s"}` in order;
     `events`: each session's `(at, type, payload)`; `would_act`: the expert's moments."""
     acceptance: list[float | None] = []
+    by_round: dict[int, list[float]] = {}
     supervised_s = autonomous_s = 0.0
     learner_suggestions = expert_actions = autonomous_actions = 0
     expert_counts: Counter[str] = Counter()
@@ -57,6 +58,8 @@ def summarise(
             learner_suggestions += len(answered)
             accepted = sum(d["outcome"] == "accepted" for d in answered)
             acceptance.append(round(accepted / len(answered), 4) if answered else None)
+            if answered and "round" in s:
+                by_round.setdefault(s["round"], []).append(accepted / len(answered))
             own = [d for d in decisions if d["outcome"] in OWN]
             expert_actions += len(own)
             expert_counts.update(label(d) for d in own)
@@ -85,6 +88,7 @@ def summarise(
             caught += i < len(times) and times[i] <= m + 10
     report: dict[str, Any] = {
         "acceptance_by_session": acceptance,
+        "acceptance_by_round": [round(statistics.fmean(by_round[r]), 4) for r in sorted(by_round)],
         "suggestions_per_minute": round(
             autonomous_actions / _minutes(autonomous_s)
             if autonomous_s
