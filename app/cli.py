@@ -1,4 +1,4 @@
-"""The `insitu` command: serve, staff, device, sensor, simulate, tutor, companion, bench."""
+"""The `insitu` command: serve, staff, device, sensor, simulate, replay, tutor, companion, bench."""
 
 from __future__ import annotations
 
@@ -246,6 +246,44 @@ def companion_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def replay(args: argparse.Namespace) -> int:
+    import json
+
+    from app.research import replay as replays
+
+    url = args.database or get_settings().database_url
+    without = [f for f in (args.without or "").split(",") if f]
+
+    async def load() -> list[replays.Logged]:
+        engine = create_engine(url)
+        try:
+            async with create_sessionmaker(engine)() as db:
+                return await replays.logged_decisions(db, participant=args.participant)
+        finally:
+            await engine.dispose()
+
+    def progress(done: int, total: int) -> None:
+        width = 30
+        filled = width * done // max(total, 1)
+        bar = "#" * filled + "." * (width - filled)
+        print(f"\r  [{bar}] {done}/{total} decisions", end="", file=sys.stderr, flush=True)
+
+    decisions = asyncio.run(load())
+    try:
+        report = replays.replay(
+            decisions, classifier=args.learner, without=without, progress=progress
+        )
+    except ValueError as error:
+        print(f"\ninsitu replay: {error}", file=sys.stderr)
+        return 2
+    print(file=sys.stderr)
+    text = json.dumps(report, indent=2)
+    if args.json:
+        Path(args.json).write_text(text + "\n")
+    print(text)
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     root = argparse.ArgumentParser(prog="insitu", description=__doc__)
     commands = root.add_subparsers(dest="command", required=True)
@@ -325,6 +363,16 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", help="also write the report to this file")
     p.set_defaults(run=companion_simulate)
+
+    p = commands.add_parser(
+        "replay", help="another learner over the logged decisions, against the live one"
+    )
+    p.add_argument("--database", help="an SQLAlchemy URL (default: APP_DATABASE_URL)")
+    p.add_argument("--learner", choices=["knn", "mlp"], default="knn")
+    p.add_argument("--without", help="features to switch off, e.g. lip_pull,mouth_open")
+    p.add_argument("--participant", help="only this participant's sessions (a code)")
+    p.add_argument("--json", help="also write the report to this file")
+    p.set_defaults(run=replay)
 
     p = commands.add_parser("bench", help="benchmarks that print figures")
     p.add_argument(
