@@ -20,6 +20,7 @@ from app.participants.endpoints import router as participants_router
 from app.programme.endpoints import router as programme_router
 from app.realtime.endpoints import router as realtime_router
 from app.realtime.hub import Hub
+from app.research.analyses import router as research_router
 from app.research.endpoints import router as export_router
 from app.robot.base import Robot
 from app.robot.factory import robot_factory
@@ -104,6 +105,7 @@ def create_app(
     app.include_router(realtime_router)
     app.include_router(actions_router)
     app.include_router(export_router)
+    app.include_router(research_router)
     app.include_router(companion_router)
     app.include_router(pages_router)
     app.mount("/static", StaticFiles(directory=FRONTEND), name="static")

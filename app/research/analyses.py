@@ -1,0 +1,121 @@
+"""/api/research: the paper's figures and tests as JSON or CSV, and replay, for researchers."""
+
+from __future__ import annotations
+
+import asyncio
+import csv
+import io
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, Depends, HTTPException, Query, Response, status
+from pydantic import BaseModel, Field
+
+from app.auth.deps import require
+from app.auth.models import Role, StaffAccount
+from app.deps import DbDep
+from app.research import figures
+from app.research import replay as replays
+from app.research.analysis import compare_counts
+from app.scenarios.c25k.state import C25K_SCHEMA
+
+router = APIRouter(prefix="/api/research", tags=["research"])
+ResearcherDep = Annotated[StaffAccount, Depends(require(Role.RESEARCHER, Role.ADMIN))]
+Format = Literal["json", "csv"]
+
+
+def _csv(rows: list[dict[str, Any]], columns: list[str]) -> Response:
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n", extrasaction="ignore")
+    writer.writeheader()
+    writer.writerows(rows)
+    return Response(buffer.getvalue(), media_type="text/csv; charset=utf-8")
+
+
+@router.get("/distributions", response_model=None)
+async def distributions(
+    db: DbDep,
+    _staff: ResearcherDep,
+    by: Literal["condition", "participant"] = "condition",
+    format: Format = "json",
+) -> dict[str, Any] | Response:
+    """Normalised action distributions per condition (Fig. 4) or per participant (Fig. 5)."""
+    report = await figures.distributions(db, by=by)
+    if format == "json":
+        return report
+    rows = [
+        {
+            "group": name,
+            "action": label,
+            "count": g["counts"].get(label, 0),
+            "share": g["distribution"][label],
+        }
+        for name, g in report["groups"].items()
+        for label in report["labels"]
+    ]
+    return _csv(rows, ["group", "action", "count", "share"])
+
+
+@router.get("/compare")
+async def compare(
+    db: DbDep,
+    _staff: ResearcherDep,
+    a: Annotated[str, Query(max_length=32)],
+    b: Annotated[str, Query(max_length=32)],
+    by: Literal["participant", "condition"] = "participant",
+) -> dict[str, Any]:
+    """Do the action distributions of two participants (codes) or two conditions differ?"""
+    counts = await figures.action_counts(db, by=by)
+    missing = [x for x in (a, b) if x not in counts]
+    if missing:
+        raise HTTPException(
+            status.HTTP_404_NOT_FOUND, detail=f"no executed actions for {', '.join(missing)}"
+        )
+    result = compare_counts(counts[a], counts[b])
+    return {
+        "a": a,
+        "b": b,
+        "by": by,
+        "p_value": result.p_value,
+        "method": result.method,
+        "columns": result.columns,
+        "table": result.table,
+    }
+
+
+@router.get("/curves", response_model=None)
+async def curves(
+    db: DbDep,
+    _staff: ResearcherDep,
+    participant: Annotated[str | None, Query(max_length=32)] = None,
+    format: Format = "json",
+) -> list[dict[str, Any]] | Response:
+    """Learning curves: per session, suggestions per minute, answers and the thresholds."""
+    points = await figures.curves(db, participant=participant)
+    if format == "json":
+        return points
+    columns = [
+        *("session", "session_id", "participant_code", "condition", "started_at", "minutes"),
+        *("suggestions", "suggestions_per_minute", "accepted", "refused", "not_now", "timeouts"),
+        *("initiated", "autonomous", "acceptance", "threshold_style", "threshold_action_type"),
+    ]
+    return _csv(points, columns)
+
+
+class ReplayRequest(BaseModel):
+    learner: Literal["knn", "mlp"] = "knn"
+    without: list[str] = Field(default_factory=list, max_length=20)
+    participant: str | None = Field(default=None, max_length=32)
+
+
+@router.post("/replay")
+async def replay(body: ReplayRequest, db: DbDep, _staff: ResearcherDep) -> dict[str, Any]:
+    """Re-run a learner configuration over the logged decisions (see app.research.replay)."""
+    unknown = sorted(set(body.without) - set(C25K_SCHEMA.names))
+    if unknown:
+        raise HTTPException(
+            status.HTTP_422_UNPROCESSABLE_ENTITY, detail=f"unknown features: {', '.join(unknown)}"
+        )
+    decisions = await replays.logged_decisions(db, participant=body.participant)
+    return await asyncio.to_thread(
+        replays.replay, decisions, classifier=body.learner, without=body.without
+    )
