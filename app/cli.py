@@ -54,6 +54,7 @@ def serve(args: argparse.Namespace) -> int:
         f"  kiosk      {base}/kiosk\n"
         f"  puzzles    {base}/nonogram   (the nonogram tutor)\n"
         f"  companion  {base}/companion  (photos, videos and music)\n"
+        f"  research   {base}/research   (researcher@insitu.local in development)\n"
         f"  robot      {base}/robot\n"
         f"  health     {base}/healthz\n"
         f"  programme  {base}/api/programme\n"

@@ -2,11 +2,17 @@
 
 from __future__ import annotations
 
-from datetime import datetime
+import json
+import os
+import tempfile
+import zipfile
+from datetime import UTC, datetime
+from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, HTTPException, Query, Request, status
-from fastapi.responses import StreamingResponse
+from fastapi.responses import FileResponse, StreamingResponse
+from starlette.background import BackgroundTask
 
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
@@ -22,6 +28,65 @@ async def dictionary(_staff: ResearcherDep) -> dict[str, dict[str, str]]:
     return {name: dataset.columns for name, dataset in DATASETS.items()}
 
 
+ConditionFilter = Literal[
+    "supervised",
+    "autonomous",
+    "heuristic",
+    "personalised",
+    "random",
+    "explicit",
+    "implicit",
+    "combined",
+]
+
+
+@router.get("/bundle")
+async def bundle(
+    request: Request,
+    _staff: ResearcherDep,
+    participant: Annotated[str | None, Query(max_length=32)] = None,
+    condition: ConditionFilter | None = None,
+    since: datetime | None = None,
+    until: datetime | None = None,
+) -> FileResponse:
+    """Every dataset as CSV, the data dictionary (JSON and Markdown), in one zip.
+
+    Rows are written to a temporary file as they stream from the database, so memory stays
+    flat however large the study; the file goes when the response has been sent.
+    """
+    filters = Filters(participant, condition, since, until)
+    descriptor, name = tempfile.mkstemp(prefix="insitu-bundle-", suffix=".zip")
+    os.close(descriptor)
+    path = Path(name)
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for name, dataset in DATASETS.items():
+            with archive.open(f"{name}.csv", "w") as member:
+                records = rows(request.app.state.sessionmaker, dataset, filters)
+                async for chunk in csv_lines(records, list(dataset.columns)):
+                    member.write(chunk.encode())
+        dictionary = {name: d.columns for name, d in DATASETS.items()}
+        archive.writestr("dictionary.json", json.dumps(dictionary, indent=2))
+        archive.writestr("README.md", _readme(dictionary, filters))
+    stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
+    return FileResponse(
+        path,
+        media_type="application/zip",
+        filename=f"insitu-bundle-{stamp}.zip",
+        background=BackgroundTask(path.unlink, missing_ok=True),
+    )
+
+
+def _readme(dictionary: dict[str, dict[str, str]], filters: Filters) -> str:
+    lines = ["# insitu export", "", "Participants appear by code only; names are scrubbed.", ""]
+    chosen = {k: v for k, v in vars(filters).items() if v is not None}
+    lines += [f"Filters: {chosen or 'none'}", ""]
+    for name, columns in dictionary.items():
+        lines += [f"## {name}.csv", "", "| column | meaning |", "|---|---|"]
+        lines += [f"| `{column}` | {meaning} |" for column, meaning in columns.items()]
+        lines.append("")
+    return "\n".join(lines)
+
+
 @router.get("/{dataset}")
 async def export(
     dataset: Literal["sessions", "events", "instances", "participants", "programme", "puzzles"],
@@ -29,8 +94,7 @@ async def export(
     _staff: ResearcherDep,
     format: Literal["csv", "jsonl"] = "csv",
     participant: Annotated[str | None, Query(max_length=32)] = None,
-    condition: Literal["supervised", "autonomous", "heuristic", "personalised", "random"]
-    | None = None,
+    condition: ConditionFilter | None = None,
     since: datetime | None = None,
     until: datetime | None = None,
 ) -> StreamingResponse:

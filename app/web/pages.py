@@ -45,3 +45,9 @@ async def nonogram() -> FileResponse:
 async def companion() -> FileResponse:
     """The activity companion's kiosk (paper 002)."""
     return _page("companion")
+
+
+@router.get("/research")
+async def research() -> FileResponse:
+    """The researcher's page: figures, tests, learning curves, replay, exports."""
+    return _page("research")

@@ -99,3 +99,32 @@ async def test_exports_match_the_log_column_by_column(database_url: str):
         assert (await get(server, "/api/export/events", instructor)).status_code == 403
         assert (await get(server, "/api/export/events", None)).status_code == 401
         assert (await get(server, "/api/export/blood", researcher)).status_code == 422
+
+
+async def test_one_bundle_holds_every_dataset_and_the_dictionary(database_url: str):
+    import zipfile
+
+    async with running_server(database_url) as server:
+        instructor = await server.token(Role.INSTRUCTOR)
+        researcher = await server.token(Role.RESEARCHER)
+        pid = await make_participant(server, instructor)
+        async with server.client(token=instructor) as tablet:
+            sid = (await tablet.call("session.start", participant_id=pid))["session_id"]
+            await server.advance(5)
+            await tablet.call("session.stop", session_id=sid, reason="end of the test")
+        answer = await get(server, "/api/export/bundle", researcher)
+        assert answer.status_code == 200
+        assert answer.headers["content-type"] == "application/zip"
+        assert "insitu-bundle-" in answer.headers["content-disposition"]
+        archive = zipfile.ZipFile(io.BytesIO(answer.content))
+        dictionary = json.loads(archive.read("dictionary.json"))
+        names = set(archive.namelist())
+        assert {f"{d}.csv" for d in dictionary} | {"dictionary.json", "README.md"} == names
+        for dataset, columns in dictionary.items():
+            header = archive.read(f"{dataset}.csv").decode().splitlines()[0]
+            assert header == ",".join(columns)
+        events = list(csv.DictReader(io.StringIO(archive.read("events.csv").decode())))
+        single = await get(server, "/api/export/events", researcher, format="csv")
+        assert events == list(csv.DictReader(io.StringIO(single.text)))  # the same rows
+        assert "Robin" not in archive.read("events.csv").decode()  # codes only
+        assert (await get(server, "/api/export/bundle", instructor)).status_code == 403
