@@ -149,6 +149,11 @@ def bench(args: argparse.Namespace) -> int:
     # One core, as the targets are stated: BLAS must not spread a decision over both.
     for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(name, "1")
+    if args.target == "export":
+        from app.research import bench as export_bench
+
+        export_bench.main(events=args.events)
+        return 0
     if args.target == "server":
         import json
 
@@ -379,10 +384,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "target",
         nargs="?",
-        choices=["server", "learner"],
+        choices=["server", "learner", "export"],
         default="server",
-        help="server (default): sessions over websockets; learner: the KNN against Algorithm 3",
+        help="server (default): sessions over websockets; learner: the KNN against Algorithm 3;"
+        " export: memory while a million events stream out",
     )
+    p.add_argument("--events", type=int, default=1_000_000, help="export: events to export")
     p.add_argument("--sessions", type=int, default=10, help="server: concurrent sessions")
     p.add_argument("--seconds", type=float, default=60, help="server: how long they run")
     p.add_argument("--json", help="server: also write the report to this file")

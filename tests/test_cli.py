@@ -189,3 +189,17 @@ def test_bench_server_measures_real_sessions_over_websockets(tmp_path) -> None:
     assert report["mb_per_session"] >= 0
     assert report["learner"]["decision_ms"]["count"] == 200
     assert json.loads(done.stdout) == report
+
+
+def test_bench_export_streams_every_row_and_samples_memory() -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "app.cli", "bench", "export", "--events", "3000"],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        check=True,
+    )
+    report = json.loads(done.stdout)
+    for fmt in ("csv", "jsonl"):
+        assert report[fmt]["rows"] == 3000
+        assert report[fmt]["server_rss_mb_peak"] >= report[fmt]["server_rss_mb_before"] > 0
