@@ -35,6 +35,7 @@ from app.sessions import commands as _commands  # noqa: F401  (registers the web
 from app.sessions.engine import EngineSettings
 from app.sessions.live import build_engine, stop_all
 from app.settings import Settings, get_settings
+from app.studies.endpoints import router as studies_router
 from app.web.pages import FRONTEND
 from app.web.pages import router as pages_router
 
@@ -106,6 +107,7 @@ def create_app(
     app.include_router(actions_router)
     app.include_router(export_router)
     app.include_router(research_router)
+    app.include_router(studies_router)
     app.include_router(companion_router)
     app.include_router(pages_router)
     app.mount("/static", StaticFiles(directory=FRONTEND), name="static")

@@ -8,16 +8,19 @@ from app.programme.models import ProgrammeRun, ProgrammeSegment
 from app.scenarios.companion.models import SurveyRating
 from app.sensors.models import Device
 from app.sessions.models import Session, SessionEvent
+from app.studies.models import Enrolment, Study
 
 __all__ = [
     "Base",
     "Device",
+    "Enrolment",
     "Participant",
     "ProgrammeRun",
     "ProgrammeSegment",
     "Session",
     "SessionEvent",
     "StaffAccount",
+    "Study",
     "SurveyRating",
     "TrainingInstance",
 ]

@@ -103,7 +103,12 @@ def _stream(url: str, fmt: str) -> dict[str, Any]:
                 if httpx.get(f"{base}/healthz", timeout=1).status_code == 200:
                     break
             except httpx.HTTPError:
-                time.sleep(0.2)
+                pass
+            if server.poll() is not None:
+                raise RuntimeError("the server stopped before it answered")
+            time.sleep(0.2)
+        else:
+            raise RuntimeError("the server did not answer /healthz in 60 s")
         with httpx.Client(base_url=base, timeout=600) as http:
             token = http.post(
                 "/api/auth/login", data={"username": EMAIL, "password": PASSWORD}
@@ -119,6 +124,7 @@ def _stream(url: str, fmt: str) -> dict[str, Any]:
                 params={"format": fmt},
                 headers={"Authorization": f"Bearer {token}"},
             ) as answer:
+                answer.raise_for_status()
                 for chunk in answer.iter_bytes():
                     size += len(chunk)
                     lines += chunk.count(b"\n")

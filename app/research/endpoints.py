@@ -48,13 +48,14 @@ async def bundle(
     condition: ConditionFilter | None = None,
     since: datetime | None = None,
     until: datetime | None = None,
+    study: int | None = None,
 ) -> FileResponse:
     """Every dataset as CSV, the data dictionary (JSON and Markdown), in one zip.
 
     Rows are written to a temporary file as they stream from the database, so memory stays
     flat however large the study; the file goes when the response has been sent.
     """
-    filters = Filters(participant, condition, since, until)
+    filters = Filters(participant, condition, since, until, study)
     descriptor, name = tempfile.mkstemp(prefix="insitu-bundle-", suffix=".zip")
     os.close(descriptor)
     path = Path(name)
@@ -97,11 +98,12 @@ async def export(
     condition: ConditionFilter | None = None,
     since: datetime | None = None,
     until: datetime | None = None,
+    study: int | None = None,
 ) -> StreamingResponse:
     chosen = DATASETS.get(dataset)
     if chosen is None:
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no dataset {dataset}")
-    filters = Filters(participant, condition, since, until)
+    filters = Filters(participant, condition, since, until, study)
     records = rows(request.app.state.sessionmaker, chosen, filters)
     body: Any
     if format == "csv":

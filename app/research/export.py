@@ -34,6 +34,7 @@ class Filters:
     condition: str | None = None
     since: datetime | None = None
     until: datetime | None = None
+    study: int | None = None
 
 
 @dataclass(frozen=True)
@@ -67,6 +68,8 @@ def _sessions(f: Filters, query: Any) -> Any:
         query = query.where(Session.started_at >= f.since)
     if f.until is not None:
         query = query.where(Session.started_at < f.until)
+    if f.study is not None:
+        query = query.where(Session.study_id == f.study)
     return query
 
 
@@ -84,6 +87,7 @@ DATASETS: dict[str, Dataset] = {
             "ended_at": "end, UTC, ISO 8601",
             "end_reason": "why it ended",
             "scenario": "c25k (the exercise coach) or nonogram (the tutor of paper 001)",
+            "study_id": "the study the session belongs to, if any",
         },
         lambda f: _sessions(
             f,
@@ -98,6 +102,7 @@ DATASETS: dict[str, Dataset] = {
                 Session.ended_at,
                 Session.end_reason,
                 Session.scenario,
+                Session.study_id,
             )
             .join(Participant, Participant.id == Session.participant_id)
             .outerjoin(ProgrammeRun, ProgrammeRun.id == Session.programme_run_id)

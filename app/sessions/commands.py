@@ -221,7 +221,7 @@ async def unsubscribe(context: Context, command: Unsubscribe) -> None:
 
 class Start(Command):
     participant_id: int
-    condition: Condition = Condition.SUPERVISED
+    condition: Condition | None = None  # None: the participant's study schedule, else ML-S
     week: int | None = Field(default=None, ge=1, le=9)
     run: int | None = Field(default=None, ge=1, le=3)
 
@@ -237,7 +237,12 @@ async def start(context: Context, command: Start) -> dict[str, Any]:
             run=command.run,
         )
     )
-    return {"session_id": runner.id, "week": runner.week, "run": runner.run}
+    return {
+        "session_id": runner.id,
+        "week": runner.week,
+        "run": runner.run,
+        "condition": runner.condition.value,
+    }
 
 
 class AnswerSuggestion(Command):

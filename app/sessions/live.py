@@ -24,6 +24,7 @@ from app.sessions import control, service
 from app.sessions.engine import Engine, EngineSettings
 from app.sessions.models import Condition, Status
 from app.sessions.runner import SessionRunner
+from app.studies import service as studies
 
 
 class SessionError(ValueError):
@@ -75,17 +76,31 @@ async def start(
     engine: Engine,
     *,
     participant_id: int,
-    condition: Condition,
+    condition: Condition | None = None,
     week: int | None = None,
     run: int | None = None,
 ) -> SessionRunner:
-    """Start a session on the participant's next run (or the one chosen) and its loop."""
+    """Start a session on the participant's next run (or the one chosen) and its loop.
+
+    Without a condition, a participant enrolled in a study gets the one their schedule gives
+    their next session (the kiosk starts the right robot); anyone else, supervised.
+    """
     if any(r.participant_id == participant_id for r in engine.live.values()):
         raise SessionError("already_running", f"participant {participant_id} is in a session now")
     async with engine.sessionmaker() as db, db.begin():
         participant = await db.get(Participant, participant_id)
         if participant is None:
             raise SessionError("unknown_participant", f"no participant {participant_id}")
+        enrolment = await studies.current(db, participant_id=participant.id)
+        if condition is None:
+            condition = Condition.SUPERVISED
+            if enrolment is not None:
+                index = participant.runs_completed
+                if index >= len(enrolment.schedule):
+                    raise SessionError(
+                        "schedule_complete", f"participant {participant_id}'s schedule is done"
+                    )
+                condition = Condition(enrolment.schedule[index])
         if week is None or run is None:
             chosen = await service.next_run(db, runs_completed=participant.runs_completed)
         else:
@@ -112,6 +127,7 @@ async def start(
             programme_run_id=programme_run.id,
             condition=condition,
         )
+        session.study_id = None if enrolment is None else enrolment.study_id
         session.status = Status.RUNNING.value
         session.started_at = engine.clock.wall()
         heard = await service.last_utterances(db, participant_id=participant.id)

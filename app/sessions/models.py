@@ -77,6 +77,9 @@ class Session(Base):
         ForeignKey("programme_run.id"), nullable=True
     )
     condition: Mapped[str] = mapped_column(String(16))
+    study_id: Mapped[int | None] = mapped_column(
+        ForeignKey("study.id", ondelete="SET NULL"), nullable=True, index=True
+    )
     status: Mapped[str] = mapped_column(String(16), default=Status.PENDING.value)
     started_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
     ended_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)

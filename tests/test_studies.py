@@ -1,0 +1,122 @@
+"""Studies: paper 000's schedule (Table IV), enrolment, the kiosk starting the right condition."""
+
+from __future__ import annotations
+
+import csv
+import io
+
+import httpx
+import pytest
+
+from app.auth.models import Role
+from app.studies.schedule import paper_000
+from tests.sessions.live import CommandFailed, running_server
+from tests.sessions.test_session_protocol import make_participant
+
+H, S, A = "heuristic", "supervised", "autonomous"
+
+
+class TestSchedule:
+    def test_table_iv(self) -> None:
+        # Table IV: 1-8 H and IML-S alternating, 9-22 IML-S, 23-24 IML-A, 25 H, 26-27 IML-A
+        assert paper_000() == [H, S] * 4 + [S] * 14 + [A, A, H, A, A]
+
+    def test_counterbalanced(self) -> None:
+        assert paper_000(heuristic_first=False)[:8] == [S, H] * 4
+        assert paper_000(heuristic_first=False)[8:] == paper_000()[8:]
+
+    def test_shorter_studies_keep_every_phase(self) -> None:
+        short = paper_000(sessions=12, phase3=3)
+        assert short == [H, S] * 4 + [S] + [A, A, H]
+        with pytest.raises(ValueError):
+            paper_000(sessions=10)
+
+
+@pytest.mark.parametrize("backend", ["sqlite", "postgres"], indirect=True)
+async def test_the_kiosk_starts_each_participants_scheduled_condition(database_url: str) -> None:
+    async with running_server(database_url) as server:
+        instructor = await server.token(Role.INSTRUCTOR)
+        researcher = await server.token(Role.RESEARCHER)
+        first = await make_participant(server, instructor)
+        second = await make_participant(server, instructor, code="T02", display_name="Kim")
+        async with httpx.AsyncClient(
+            base_url=server.url, headers={"Authorization": f"Bearer {researcher}"}
+        ) as http:
+            made = await http.post("/api/studies", json={"name": "C25K 2027", "description": "x"})
+            assert made.status_code == 201
+            study = made.json()["id"]
+            assert (await http.post("/api/studies", json={"name": "C25K 2027"})).status_code == 409
+            one = await http.put(
+                f"/api/studies/{study}/participants/{first}", json={"label": "orange"}
+            )
+            two = await http.put(
+                f"/api/studies/{study}/participants/{second}",
+                json={"heuristic_first": False, "label": "purple"},
+            )
+            assert one.json()["next_condition"] == H and two.json()["next_condition"] == S
+            bad = await http.put(
+                f"/api/studies/{study}/participants/{first}", json={"schedule": ["dancing"]}
+            )
+            assert bad.status_code == 422
+        async with httpx.AsyncClient(
+            base_url=server.url, headers={"Authorization": f"Bearer {instructor}"}
+        ) as http:
+            refused = await http.post("/api/studies", json={"name": "mine"})
+            assert refused.status_code == 403  # researchers set studies up
+
+        async with server.client(kiosk=True) as kiosk:
+            started = await kiosk.call("session.start", participant_id=first)
+            assert started["condition"] == H
+            other = await kiosk.call("session.start", participant_id=second)
+            assert other["condition"] == S
+        runners = server.app.state.engine.live
+        assert runners[started["session_id"]].condition.value == H
+
+        async with httpx.AsyncClient(
+            base_url=server.url, headers={"Authorization": f"Bearer {researcher}"}
+        ) as http:
+            detail = (await http.get(f"/api/studies/{study}")).json()
+            assert [p["label"] for p in detail["participants"]] == ["orange", "purple"]
+            assert detail["participants"][0]["schedule"][:2] == [H, S]
+            exported = await http.get("/api/export/sessions", params={"study": study})
+            rows = list(csv.DictReader(io.StringIO(exported.text)))
+            assert sorted(r["condition"] for r in rows) == [H, S]
+            assert {r["study_id"] for r in rows} == {str(study)}
+            none = await http.get("/api/export/sessions", params={"study": study + 1})
+            assert len(none.text.strip().splitlines()) == 1  # the header alone
+
+
+async def test_a_finished_schedule_is_refused(database_url: str) -> None:
+    async with running_server(database_url) as server:
+        instructor = await server.token(Role.INSTRUCTOR)
+        researcher = await server.token(Role.RESEARCHER)
+        pid = await make_participant(server, instructor)
+        async with httpx.AsyncClient(
+            base_url=server.url, headers={"Authorization": f"Bearer {researcher}"}
+        ) as http:
+            study = (await http.post("/api/studies", json={"name": "one run"})).json()["id"]
+            empty = await http.put(
+                f"/api/studies/{study}/participants/{pid}", json={"schedule": []}
+            )
+            assert empty.status_code == 422
+            answer = await http.put(
+                f"/api/studies/{study}/participants/{pid}", json={"schedule": [A]}
+            )
+            assert answer.json()["next_condition"] == A
+        async with server.client(kiosk=True) as kiosk:
+            started = await kiosk.call("session.start", participant_id=pid)
+            assert started["condition"] == A
+            await server.advance(1)
+        runner = server.app.state.engine.live[started["session_id"]]
+        from app.sessions import control
+
+        await control.stop(runner, "done")
+        async with server.app.state.sessionmaker() as db, db.begin():
+            from app.participants.models import Participant
+
+            participant = await db.get(Participant, pid)
+            participant.runs_completed = 1
+        async with server.client(kiosk=True) as kiosk:
+            with pytest.raises(CommandFailed) as done:
+                await kiosk.call("session.start", participant_id=pid)
+            assert done.value.code == "schedule_complete"
