@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 
@@ -32,12 +33,15 @@ from app.scenarios.nonogram import commands as _tutor_commands  # noqa: F401  (r
 from app.scenarios.nonogram.live import TutorDesk
 from app.sensors.endpoints import router as readings_router
 from app.sessions import commands as _commands  # noqa: F401  (registers the websocket commands)
+from app.sessions import service as session_service
 from app.sessions.engine import EngineSettings
 from app.sessions.live import build_engine, stop_all
 from app.settings import Settings, get_settings
 from app.studies.endpoints import router as studies_router
 from app.web.pages import FRONTEND
 from app.web.pages import router as pages_router
+
+log = logging.getLogger("insitu")
 
 
 def engine_settings(settings: Settings, *, seed: int = 0) -> EngineSettings:
@@ -76,6 +80,10 @@ def create_app(
             disabled_features=frozenset(settings.session.disabled_features),
             include_cooldown=settings.programme.include_cooldown,
         )
+        async with app.state.sessionmaker() as db, db.begin():
+            closed = await session_service.close_interrupted(db, at=app.state.engine.clock.wall())
+        if closed:
+            log.warning("closed %d sessions a crash left running: %s", len(closed), closed)
         app.state.tutors = TutorDesk(app.state.engine, settings.nonogram)
         app.state.companions = CompanionDesk(app.state.engine, settings.companion)
         app.state.tutors.companions_busy = app.state.companions.busy

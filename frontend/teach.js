@@ -94,7 +94,7 @@ function receive(event) {
     }
     case "action_executed": s.style = event.style; break;
     case "mode_changed": s.mode = event.mode; break;
-    case "session_ended": s.ended = true; s.suggestion = null; break;
+    case "session_ended": s.ended = true; s.endReason = event.reason; s.suggestion = null; break;
   }
   if (event.session_id === current || current === null) {
     current = current ?? event.session_id;
@@ -208,7 +208,8 @@ function tickCard() {
 }
 
 function drawSide(s) {
-  $("mode-now").textContent = s.ended ? "ended" : s.mode;
+  // After a crash the restarted server closes the session and says so: the tablet shows why.
+  $("mode-now").textContent = s.ended ? `ended: ${s.endReason ?? "stopped"}` : s.mode;
   const sw = $("switch");
   sw.classList.toggle("hidden", s.mode === "heuristic" || s.ended);
   if (!sw.classList.contains("confirm")) {

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import select
+from sqlalchemy import func, select
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.programme.models import ProgrammeRun
@@ -79,3 +79,32 @@ async def last_utterances(db: AsyncSession, *, participant_id: int) -> dict[tupl
         if payload.get("utterance_index") is not None:
             last[(payload["action"], payload["style"])] = int(payload["utterance_index"])
     return last
+
+
+INTERRUPTED = "interrupted: the server stopped while the session ran"
+
+
+async def close_interrupted(db: AsyncSession, *, at: datetime) -> list[int]:
+    """Sessions a crash left running (no live loop can own them after a restart): each gets a
+    `session_ended` event after its last one and is closed as aborted, with the reason."""
+    stranded = (
+        await db.scalars(
+            select(Session).where(Session.status.in_((Status.RUNNING.value, Status.PENDING.value)))
+        )
+    ).all()
+    for session in stranded:
+        last = await db.scalar(
+            select(func.max(SessionEvent.seq)).where(SessionEvent.session_id == session.id)
+        )
+        db.add(
+            SessionEvent(
+                session_id=session.id,
+                seq=(last or 0) + 1,
+                at=at,
+                type="session_ended",
+                payload={"status": Status.ABORTED.value, "reason": INTERRUPTED, "summary": None},
+            )
+        )
+        session.status, session.end_reason, session.ended_at = Status.ABORTED.value, INTERRUPTED, at
+    await db.flush()
+    return [s.id for s in stranded]
