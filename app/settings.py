@@ -24,6 +24,11 @@ class AuthSettings(BaseModel):
     secret_key: str = DEFAULT_SECRET_KEY
     # A gym session lasts under an hour; a shift is about eight.
     token_minutes: int = Field(default=8 * 60, ge=1)
+    login_attempts: int = Field(default=5, ge=1)  # failed sign-ins per email in the window
+    login_window_s: float = Field(default=60.0, gt=0)
+    # Pages on other origins may not open the websocket (a browser sends Origin); add any
+    # front end served elsewhere here, e.g. ["https://tablet.gym.example"].
+    allowed_origins: list[str] = []
 
 
 class SessionSettings(BaseModel):

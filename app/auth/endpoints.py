@@ -2,30 +2,62 @@
 
 from __future__ import annotations
 
+import math
+import time
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, HTTPException, status
+from fastapi import APIRouter, Depends, HTTPException, Request, status
 from fastapi.security import OAuth2PasswordRequestForm
 
 from app.auth import service, tokens
 from app.auth.deps import StaffDep
+from app.auth.limits import LoginLimiter
 from app.auth.schemas import StaffOut, Token
 from app.deps import DbDep, SettingsDep
 
 router = APIRouter(prefix="/api/auth", tags=["auth"])
 
 
-@router.post("/login")
+def _limiter(request: Request) -> LoginLimiter:
+    limiter: LoginLimiter | None = getattr(request.app.state, "login_limiter", None)
+    if limiter is None:
+        auth = request.app.state.settings.auth
+        engine = getattr(request.app.state, "engine", None)
+        limiter = LoginLimiter(
+            per_email=auth.login_attempts,
+            per_address=auth.login_attempts * 4,
+            window_s=auth.login_window_s,
+            clock=time.monotonic if engine is None else engine.clock.now,  # the injected clock
+        )
+        request.app.state.login_limiter = limiter
+    return limiter
+
+
+@router.post("/login", responses={429: {"description": "too many failed sign-ins"}})
 async def login(
-    form: Annotated[OAuth2PasswordRequestForm, Depends()], db: DbDep, settings: SettingsDep
+    form: Annotated[OAuth2PasswordRequestForm, Depends()],
+    request: Request,
+    db: DbDep,
+    settings: SettingsDep,
 ) -> Token:
+    limiter = _limiter(request)
+    address = request.client.host if request.client else "unknown"
+    wait = limiter.retry_after(email=form.username, address=address)
+    if wait is not None:
+        raise HTTPException(
+            status.HTTP_429_TOO_MANY_REQUESTS,
+            detail="too many failed sign-ins: try again shortly",
+            headers={"Retry-After": str(max(1, math.ceil(wait)))},
+        )
     account = await service.authenticate(db, email=form.username, password=form.password)
     if account is None:
+        limiter.failed(email=form.username, address=address)
         raise HTTPException(
             status.HTTP_401_UNAUTHORIZED,
             detail="wrong email or password",
             headers={"WWW-Authenticate": "Bearer"},
         )
+    limiter.succeeded(email=form.username)
     token = tokens.issue(
         staff_id=account.id,
         role=account.role,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+from urllib.parse import urlsplit
 
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 
@@ -14,8 +15,25 @@ registry = Registry()
 router = APIRouter()
 
 
+def _same_origin(websocket: WebSocket) -> bool:
+    """A browser says where the page that opens the socket came from; only this server's own
+    pages (or origins the settings allow) may open it. Clients without an Origin header (device
+    processes, the robot adapter, tests) are not browsers and are judged by their auth alone."""
+    origin = websocket.headers.get("origin")
+    if origin is None:
+        return True
+    allowed = websocket.app.state.settings.auth.allowed_origins
+    if origin in allowed:
+        return True
+    host = websocket.headers.get("host", "")
+    return urlsplit(origin).netloc == host
+
+
 @router.websocket("/ws")
 async def websocket(websocket: WebSocket) -> None:
+    if not _same_origin(websocket):
+        await websocket.close(code=1008, reason="origin not allowed")
+        return
     await websocket.accept()
     connection = Connection(websocket)
     writer = asyncio.create_task(connection.writer())
