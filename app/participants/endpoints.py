@@ -8,6 +8,7 @@ from fastapi import APIRouter, Depends, HTTPException, Response, status
 
 from app.auth.deps import AdminDep, AnyStaffDep, InstructorDep
 from app.deps import DbDep
+from app.kit.ids import PathId
 from app.participants import service
 from app.participants.models import Participant
 from app.participants.schemas import ParticipantCreate, ParticipantOut, ParticipantUpdate
@@ -15,7 +16,7 @@ from app.participants.schemas import ParticipantCreate, ParticipantOut, Particip
 router = APIRouter(prefix="/api/participants", tags=["participants"])
 
 
-async def load_participant(participant_id: int, db: DbDep, _staff: AnyStaffDep) -> Participant:
+async def load_participant(participant_id: PathId, db: DbDep, _staff: AnyStaffDep) -> Participant:
     participant = await service.get(db, participant_id)
     if participant is None:
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no participant {participant_id}")

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, HTTPException, status
+from typing import Annotated
+
+from fastapi import APIRouter, HTTPException, Path, status
 
 from app.deps import DbDep, SettingsDep
+from app.kit.ids import MAX_ID
 from app.programme import service
 from app.programme.schemas import ProgrammeRunOut
 
@@ -17,7 +20,12 @@ async def list_runs(db: DbDep, settings: SettingsDep) -> list[ProgrammeRunOut]:
 
 
 @router.get("/{week}/{run}")
-async def read_run(week: int, run: int, db: DbDep, settings: SettingsDep) -> ProgrammeRunOut:
+async def read_run(
+    week: Annotated[int, Path(le=MAX_ID, ge=-MAX_ID)],
+    run: Annotated[int, Path(le=MAX_ID, ge=-MAX_ID)],
+    db: DbDep,
+    settings: SettingsDep,
+) -> ProgrammeRunOut:
     found = await service.get_run(
         db, week=week, run=run, include_cooldown=settings.programme.include_cooldown
     )

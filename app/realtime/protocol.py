@@ -8,6 +8,7 @@ pushes `{"type": "event", "seq": k, "event": {...}}`.
 from __future__ import annotations
 
 import json
+import logging
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass
 from typing import Any
@@ -16,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 
 from app.realtime.connection import Connection
 
+log = logging.getLogger("insitu.realtime")
 MAX_MESSAGE_BYTES = 64 * 1024
 MAX_DEPTH = 16
 
@@ -94,6 +96,10 @@ class Registry:
             result = await registered.handler(context, command)
         except CommandError as error:
             connection.send(_error(message_id, error.code, str(error)))
+            return
+        except Exception:  # a bug must cost one answer, never the connection or the session
+            log.exception("command %r failed", raw[:200])
+            connection.send(_error(message_id, "internal_error", "the server could not do this"))
             return
         connection.send({"id": message_id, "type": "result", "success": True, "result": result})
 

@@ -8,7 +8,7 @@ import io
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, HTTPException, Query, Response, status
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, Field, field_validator
 
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
@@ -106,15 +106,18 @@ class ReplayRequest(BaseModel):
     without: list[str] = Field(default_factory=list, max_length=20)
     participant: str | None = Field(default=None, max_length=32)
 
+    @field_validator("without")
+    @classmethod
+    def known_features(cls, names: list[str]) -> list[str]:
+        unknown = sorted(set(names) - set(C25K_SCHEMA.names))
+        if unknown:
+            raise ValueError(f"unknown features: {', '.join(unknown)}")
+        return names
+
 
 @router.post("/replay")
 async def replay(body: ReplayRequest, db: DbDep, _staff: ResearcherDep) -> dict[str, Any]:
     """Re-run a learner configuration over the logged decisions (see app.research.replay)."""
-    unknown = sorted(set(body.without) - set(C25K_SCHEMA.names))
-    if unknown:
-        raise HTTPException(
-            status.HTTP_422_UNPROCESSABLE_ENTITY, detail=f"unknown features: {', '.join(unknown)}"
-        )
     decisions = await replays.logged_decisions(db, participant=body.participant)
     return await asyncio.to_thread(
         replays.replay, decisions, classifier=body.learner, without=body.without

@@ -16,6 +16,7 @@ from starlette.background import BackgroundTask
 
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
+from app.kit.ids import QueryId
 from app.research.export import DATASETS, Filters, csv_lines, jsonl_lines, rows
 
 router = APIRouter(prefix="/api/export", tags=["research"])
@@ -48,7 +49,7 @@ async def bundle(
     condition: ConditionFilter | None = None,
     since: datetime | None = None,
     until: datetime | None = None,
-    study: int | None = None,
+    study: QueryId = None,
 ) -> FileResponse:
     """Every dataset as CSV, the data dictionary (JSON and Markdown), in one zip.
 
@@ -98,7 +99,7 @@ async def export(
     condition: ConditionFilter | None = None,
     since: datetime | None = None,
     until: datetime | None = None,
-    study: int | None = None,
+    study: QueryId = None,
 ) -> StreamingResponse:
     chosen = DATASETS.get(dataset)
     if chosen is None:

@@ -7,6 +7,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Depends, Header, HTTPException, Request, status
 
 from app.deps import DbDep
+from app.kit.ids import PathId
 from app.sensors import service
 from app.sensors.models import Device
 from app.sensors.readings import ReadingIn, ReadingRejected
@@ -32,7 +33,7 @@ DeviceDep = Annotated[Device, Depends(current_device)]
 
 @router.post("/{session_id}/readings", status_code=status.HTTP_202_ACCEPTED)
 async def submit_reading(
-    session_id: int, reading: ReadingIn, device: DeviceDep, request: Request
+    session_id: PathId, reading: ReadingIn, device: DeviceDep, request: Request
 ) -> dict[str, Any]:
     runner = request.app.state.engine.live.get(session_id)
     if runner is None:

@@ -10,6 +10,7 @@ from sqlalchemy import select
 
 from app.auth import tokens
 from app.auth.models import StaffAccount
+from app.kit.ids import Id
 from app.learning.actions import UnknownAction
 from app.moderation.moderator import Answer, ModerationError
 from app.participants.models import Participant
@@ -183,7 +184,7 @@ async def list_participants(context: Context, command: ListParticipants) -> list
 
 
 class Subscribe(Command):
-    session_id: int
+    session_id: Id
     after_seq: int = Field(default=0, ge=0)
 
 
@@ -209,7 +210,7 @@ async def subscribe(context: Context, command: Subscribe) -> dict[str, Any]:
 
 
 class Unsubscribe(Command):
-    session_id: int
+    session_id: Id
 
 
 @registry.command("session.unsubscribe", Unsubscribe, roles=STAFF | KIOSK)
@@ -220,7 +221,7 @@ async def unsubscribe(context: Context, command: Unsubscribe) -> None:
 
 
 class Start(Command):
-    participant_id: int
+    participant_id: Id
     condition: Condition | None = None  # None: the participant's study schedule, else ML-S
     week: int | None = Field(default=None, ge=1, le=9)
     run: int | None = Field(default=None, ge=1, le=3)
@@ -246,7 +247,7 @@ async def start(context: Context, command: Start) -> dict[str, Any]:
 
 
 class AnswerSuggestion(Command):
-    session_id: int
+    session_id: Id
     suggestion_id: str
     answer: Answer
     style: str | None = None  # for a run or walk: accept it in this style instead
@@ -261,7 +262,7 @@ async def answer(context: Context, command: AnswerSuggestion) -> None:
 
 
 class Initiate(Command):
-    session_id: int
+    session_id: Id
     action_type: str
     style: str
 
@@ -273,7 +274,7 @@ async def initiate(context: Context, command: Initiate) -> None:
 
 
 class Undo(Command):
-    session_id: int
+    session_id: Id
 
 
 @registry.command("decision.undo", Undo, roles=TEACHERS)
@@ -282,7 +283,7 @@ async def undo(context: Context, command: Undo) -> dict[str, Any]:
 
 
 class Mode(Command):
-    session_id: int
+    session_id: Id
     mode: Literal["supervised", "autonomous"]
 
 
@@ -292,7 +293,7 @@ async def mode(context: Context, command: Mode) -> None:
 
 
 class Stop(Command):
-    session_id: int
+    session_id: Id
     reason: str = Field(default="stopped by the instructor", max_length=200)
 
 
@@ -302,7 +303,7 @@ async def stop(context: Context, command: Stop) -> None:
 
 
 class PreAnswer(Command):
-    session_id: int
+    session_id: Id
     answer: Literal["good", "ok", "not_great"]
 
 
@@ -312,7 +313,7 @@ async def pre_answer(context: Context, command: PreAnswer) -> None:
 
 
 class RobotSubscribe(Command):
-    session_id: int | None = None  # None: act out every session's commands
+    session_id: Id | None = None  # None: act out every session's commands
 
 
 @registry.command("robot.subscribe", RobotSubscribe, roles={"robot"})
@@ -323,7 +324,7 @@ async def robot_subscribe(context: Context, command: RobotSubscribe) -> dict[str
 
 
 class SubmitReading(Command):
-    session_id: int
+    session_id: Id
     reading: ReadingIn
 
 

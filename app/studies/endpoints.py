@@ -11,6 +11,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from app.auth.deps import AnyStaffDep, require
 from app.auth.models import Role, StaffAccount
 from app.deps import DbDep
+from app.kit.ids import PathId
 from app.participants.models import Participant
 from app.studies import schedule as schedules
 from app.studies import service
@@ -93,7 +94,7 @@ async def list_studies(db: DbDep, _staff: AnyStaffDep) -> list[StudyOut]:
 
 
 @router.get("/{study_id}")
-async def get_study(study_id: int, db: DbDep, _staff: AnyStaffDep) -> StudyDetail:
+async def get_study(study_id: PathId, db: DbDep, _staff: AnyStaffDep) -> StudyDetail:
     study = await _study(db, study_id)
     people = []
     for e in await service.enrolments(db, study_id=study_id):
@@ -117,7 +118,7 @@ async def get_study(study_id: int, db: DbDep, _staff: AnyStaffDep) -> StudyDetai
 
 @router.put("/{study_id}/participants/{participant_id}")
 async def enrol(
-    study_id: int, participant_id: int, body: EnrolmentIn, db: DbDep, _staff: ResearcherDep
+    study_id: PathId, participant_id: PathId, body: EnrolmentIn, db: DbDep, _staff: ResearcherDep
 ) -> EnrolmentOut:
     """Enrol a participant with their schedule: the kiosk then starts the right condition."""
     await _study(db, study_id)

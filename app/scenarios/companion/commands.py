@@ -11,6 +11,7 @@ from typing import Any, TypeVar
 
 from pydantic import Field
 
+from app.kit.ids import Id
 from app.realtime.endpoints import registry
 from app.realtime.protocol import Command, CommandError, Context
 from app.scenarios.companion.live import CompanionDesk, CompanionRunner
@@ -42,7 +43,7 @@ async def _domain(call: Awaitable[T]) -> T:
 
 
 class StartCompanion(Command):
-    participant_id: int
+    participant_id: Id
     condition: FeedbackCondition = FeedbackCondition.COMBINED
 
 
@@ -60,7 +61,7 @@ async def start(context: Context, command: StartCompanion) -> dict[str, Any]:
 
 
 class Pick(Command):
-    session_id: int
+    session_id: Id
     activity: str = Field(max_length=32)
 
 
@@ -71,7 +72,7 @@ async def pick(context: Context, command: Pick) -> dict[str, Any]:
 
 
 class SessionOnly(Command):
-    session_id: int
+    session_id: Id
 
 
 @registry.command("companion.stop_activity", SessionOnly, roles=PLAYERS)
@@ -89,7 +90,7 @@ async def touch(context: Context, command: SessionOnly) -> dict[str, Any]:
 
 
 class Confirm(Command):
-    session_id: int
+    session_id: Id
     stop: bool
 
 
@@ -102,7 +103,7 @@ async def confirm(context: Context, command: Confirm) -> dict[str, Any]:
 
 
 class Rate(Command):
-    session_id: int
+    session_id: Id
     rating: int = Field(ge=0, le=5)
 
 
@@ -118,7 +119,7 @@ async def view(context: Context, command: SessionOnly) -> dict[str, Any]:
 
 
 class End(Command):
-    session_id: int
+    session_id: Id
     reason: str = Field(default="stopped by the instructor", max_length=200)
 
 

@@ -12,6 +12,7 @@ from pydantic import BaseModel, Field, field_validator
 from app.auth.deps import AnyStaffDep, InstructorDep, require
 from app.auth.models import Role, StaffAccount
 from app.deps import DbDep
+from app.kit.ids import PathId
 from app.participants.models import Participant
 from app.scenarios.companion import service
 from app.scenarios.companion.catalogue import ACTIVITIES, BY_NAME
@@ -50,7 +51,7 @@ async def _participant(db: DbDep, participant_id: int) -> Participant:
 
 @router.put("/api/participants/{participant_id}/survey", status_code=status.HTTP_204_NO_CONTENT)
 async def put_survey(
-    participant_id: int, body: Survey, db: DbDep, _staff: InstructorDep
+    participant_id: PathId, body: Survey, db: DbDep, _staff: InstructorDep
 ) -> Response:
     await _participant(db, participant_id)
     await service.set_survey(db, participant_id=participant_id, ratings=body.ratings)
@@ -58,7 +59,7 @@ async def put_survey(
 
 
 @router.get("/api/participants/{participant_id}/survey")
-async def get_survey(participant_id: int, db: DbDep, _staff: AnyStaffDep) -> Survey:
+async def get_survey(participant_id: PathId, db: DbDep, _staff: AnyStaffDep) -> Survey:
     await _participant(db, participant_id)
     return Survey(ratings=await service.survey(db, participant_id=participant_id))
 

@@ -11,6 +11,7 @@ from typing import Any, Literal, TypeVar
 
 from pydantic import Field
 
+from app.kit.ids import Id
 from app.realtime.endpoints import registry
 from app.realtime.protocol import Command, CommandError, Context
 from app.scenarios.nonogram.live import TutorDesk, TutorRunner
@@ -49,7 +50,7 @@ def _private(view: dict[str, Any], role: str | None) -> dict[str, Any]:
 
 
 class StartTutor(Command):
-    participant_id: int
+    participant_id: Id
     condition: TutorCondition = TutorCondition.PERSONALISED
 
 
@@ -62,7 +63,7 @@ async def start(context: Context, command: StartTutor) -> dict[str, Any]:
 
 
 class Move(Command):
-    session_id: int
+    session_id: Id
     row: int = Field(ge=0, le=30)
     column: int = Field(ge=0, le=30)
     mark: Literal["fill", "empty", "clear"]
@@ -78,7 +79,7 @@ async def move(context: Context, command: Move) -> dict[str, Any]:
 
 
 class SessionOnly(Command):
-    session_id: int
+    session_id: Id
 
 
 @registry.command("nonogram.undo", SessionOnly, roles=PLAYERS)
@@ -97,7 +98,7 @@ async def view(context: Context, command: SessionOnly) -> dict[str, Any]:
 
 
 class StopTutor(Command):
-    session_id: int
+    session_id: Id
     reason: str = Field(default="stopped by the instructor", max_length=200)
 
 
