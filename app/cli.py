@@ -89,14 +89,17 @@ def staff_add(args: argparse.Namespace) -> int:
         return 2
 
 
-async def _add_device(settings: Settings, *, name: str) -> None:
+async def _add_device(settings: Settings, *, name: str, role: str = "sensor") -> None:
     from app.sensors import service as sensors
 
     engine = create_engine(settings.database_url)
     try:
         async with transaction(create_sessionmaker(engine)) as session:
-            device, token = await sensors.add_device(session, name=name)
-        print(f"device {device.name} (id {device.id}); its token, shown only now:\n{token}")
+            device, token = await sensors.add_device(session, name=name, role=role)
+        print(
+            f"{device.role} device {device.name} (id {device.id}); its token, shown only now:\n"
+            f"{token}"
+        )
     finally:
         await engine.dispose()
 
@@ -105,7 +108,7 @@ def device_add(args: argparse.Namespace) -> int:
     settings = get_settings()
     migrate.upgrade(settings.database_url)
     try:
-        asyncio.run(_add_device(settings, name=args.name))
+        asyncio.run(_add_device(settings, name=args.name, role=args.role))
     except ValueError as error:
         print(f"insitu device add: {error}", file=sys.stderr)
         return 2
@@ -311,6 +314,12 @@ def parser() -> argparse.ArgumentParser:
     device_sub = device_cmd.add_subparsers(dest="device_command", required=True)
     p = device_sub.add_parser("add", help="register a device and print its token")
     p.add_argument("--name", required=True)
+    p.add_argument(
+        "--role",
+        choices=["sensor", "kiosk", "robot"],
+        default="sensor",
+        help="sensor (posts readings), kiosk (a participant's screen) or robot (an adapter)",
+    )
     p.set_defaults(run=device_add)
 
     p = commands.add_parser("sensor", help="run a device process that posts readings")

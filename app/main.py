@@ -32,6 +32,7 @@ from app.scenarios.companion.live import CompanionDesk
 from app.scenarios.nonogram import commands as _tutor_commands  # noqa: F401  (registers them)
 from app.scenarios.nonogram.live import TutorDesk
 from app.sensors.endpoints import router as readings_router
+from app.sensors.pairing import router as pairing_router
 from app.sessions import commands as _commands  # noqa: F401  (registers the websocket commands)
 from app.sessions import service as session_service
 from app.sessions.engine import EngineSettings
@@ -111,6 +112,7 @@ def create_app(
     app.include_router(programme_router)
     app.include_router(participants_router)
     app.include_router(readings_router)
+    app.include_router(pairing_router)
     app.include_router(realtime_router)
     app.include_router(actions_router)
     app.include_router(export_router)

@@ -29,6 +29,9 @@ class AuthSettings(BaseModel):
     # Pages on other origins may not open the websocket (a browser sends Origin); add any
     # front end served elsewhere here, e.g. ["https://tablet.gym.example"].
     allowed_origins: list[str] = []
+    # Kiosks and robot pages that say `kiosk: true` without pairing: handy on a laptop, refused
+    # in production unless set (None: open outside production only).
+    open_kiosk: bool | None = None
 
 
 class SessionSettings(BaseModel):
@@ -103,6 +106,8 @@ class Settings(BaseSettings):
             )
         if self.environment != "development" and len(self.auth.secret_key) < 32:
             raise ValueError("APP_AUTH__SECRET_KEY must be at least 32 characters")
+        if self.auth.open_kiosk is None:
+            self.auth.open_kiosk = self.environment != "production"
         return self
 
 

@@ -1,5 +1,6 @@
 // The activity companion's kiosk (paper 002): the menu, photos, videos and music, stop, rating.
 // Every item is generated here from its activity and number: nothing is fetched from outside.
+import { deviceAuth, askToPair, needsPairing } from "/static/pairing.js";
 import { Socket } from "/static/socket.js";
 import { render, stopMedia } from "/static/media.js";
 
@@ -9,9 +10,10 @@ const condition = new URLSearchParams(location.search).get("condition") || "comb
 let sessionId = Number(sessionStorage.getItem("companion")) || null;
 let running = null;
 
-const socket = new Socket({ kiosk: true }, {
+const socket = new Socket(deviceAuth("kiosk"), {
   onEvent: receive,
-  onStatus: async (status) => {
+  onStatus: async (status, error) => {
+    if (status === "error" && needsPairing(error)) return askToPair("kiosk");
     $("offline").classList.toggle("hidden", status !== "offline");
     if (status !== "online") return;
     if (sessionId) await resume();

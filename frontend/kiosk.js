@@ -1,4 +1,5 @@
 // The participant's kiosk: pick yourself, then subtitles, the run's countdown and PRE answers.
+import { deviceAuth, askToPair, needsPairing } from "/static/pairing.js";
 import { Socket, clock, LABEL } from "/static/socket.js";
 
 const $ = (id) => document.getElementById(id);
@@ -6,9 +7,10 @@ const HUES = ["#7dd3fc", "#fca5a5", "#86efac", "#fcd34d", "#c4b5fd", "#f9a8d4", 
 let sessionId = Number(sessionStorage.getItem("session")) || null;
 let chosen = null;
 
-const socket = new Socket({ kiosk: true }, {
+const socket = new Socket(deviceAuth("kiosk"), {
   onEvent: receive,
-  onStatus: async (status) => {
+  onStatus: async (status, error) => {
+    if (status === "error" && needsPairing(error)) return askToPair("kiosk");
     $("offline").classList.toggle("hidden", status !== "offline");
     if (status === "online" && !sessionId) showPeople();
   },

@@ -1,5 +1,6 @@
 // The nonogram kiosk (paper 001): pick yourself, then solve the puzzles, with the robot's words.
 // The board follows the server's move events: one source of truth for the user's and the robot's cells.
+import { deviceAuth, askToPair, needsPairing } from "/static/pairing.js";
 import { Socket } from "/static/socket.js";
 
 const $ = (id) => document.getElementById(id);
@@ -10,9 +11,10 @@ let sessionId = Number(sessionStorage.getItem("nonogram")) || null;
 let tool = "fill";
 let board = [];
 
-const socket = new Socket({ kiosk: true }, {
+const socket = new Socket(deviceAuth("kiosk"), {
   onEvent: receive,
-  onStatus: async (status) => {
+  onStatus: async (status, error) => {
+    if (status === "error" && needsPairing(error)) return askToPair("kiosk");
     $("offline").classList.toggle("hidden", status !== "offline");
     if (status !== "online") return;
     if (sessionId) await resume();

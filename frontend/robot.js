@@ -1,4 +1,5 @@
 // The virtual robot: acts out the commands of one session (?session=N) or of all of them.
+import { deviceAuth, askToPair, needsPairing } from "/static/pairing.js";
 const COLOURS = { green: "#38d96b", yellow: "#ffd23f", blue: "#3b8cff", white: "#ffffff" };
 const head = document.getElementById("head");
 const line = document.getElementById("line");
@@ -32,13 +33,14 @@ function connect() {
   const socket = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws`);
   const send = (type, body = {}) => socket.send(JSON.stringify({ id: nextId++, type, ...body }));
   socket.onopen = () => {
-    send("auth", { robot: true });
+    send("auth", deviceAuth("robot"));
     send("robot.subscribe", session ? { session_id: Number(session) } : {});
     status.textContent = session ? `session ${session}` : "all sessions";
   };
   socket.onmessage = (message) => {
     const data = JSON.parse(message.data);
     if (data.type === "robot") act(data.command, data.argument);
+    else if (data.type === "error" && needsPairing(data.error)) askToPair("robot");
   };
   socket.onclose = () => {
     status.textContent = "offline, reconnecting…";

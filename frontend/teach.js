@@ -39,6 +39,7 @@ function start() {
   }
   $("login").classList.add("hidden");
   $("signout").classList.remove("hidden");
+  $("pair").classList.remove("hidden");
   socket = new Socket({ token }, {
     onEvent: receive,
     onStatus: (status, error) => {
@@ -302,6 +303,18 @@ function flash(text) {
 
 $("login").onsubmit = signIn;
 $("signout").onclick = signOut;
+// A kiosk or robot page that is not paired asks for a code: the instructor makes one here.
+$("pair").onclick = async () => {
+  const answer = await fetch("/api/devices/pairing", {
+    method: "POST",
+    headers: { "Content-Type": "application/json", Authorization: `Bearer ${sessionStorage.getItem("token")}` },
+    body: JSON.stringify({ name: `screen ${new Date().toISOString().slice(0, 16)}`, role: "kiosk" }),
+  });
+  if (!answer.ok) return;
+  $("pair-digits").textContent = (await answer.json()).code;
+  $("pair-code").classList.remove("hidden");
+};
+$("pair-close").onclick = () => $("pair-code").classList.add("hidden");
 $("accept").onclick = () => answer("accept");
 $("refuse").onclick = () => answer("refuse");
 $("notnow").onclick = () => answer("not_now");

@@ -1,20 +1,27 @@
-"""Sensor devices: a name and the hash of the token they send readings with."""
+"""Devices: sensors, paired kiosks and robot adapters; a name, a role and the hash of the token
+they authenticate with."""
 
 from __future__ import annotations
 
 from datetime import datetime
 
-from sqlalchemy import DateTime, Integer, String
+from sqlalchemy import CheckConstraint, DateTime, Integer, String
 from sqlalchemy.orm import Mapped, mapped_column
 
 from app.db import Base, utcnow
 
+DEVICE_ROLES = ("sensor", "kiosk", "robot")
+
 
 class Device(Base):
     __tablename__ = "device"
+    __table_args__ = (CheckConstraint("role IN ('sensor', 'kiosk', 'robot')", name="role_known"),)
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     name: Mapped[str] = mapped_column(String(64), unique=True)
     # SHA-256 of a 256-bit random token: a fast hash is enough for a secret nobody can guess.
     token_hash: Mapped[str] = mapped_column(String(64), unique=True)
+    # What the token may do: post readings (sensor), be a participant's screen (kiosk), or act
+    # out a robot's commands (robot).
+    role: Mapped[str] = mapped_column(String(16), default="sensor", server_default="sensor")
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)

@@ -15,12 +15,14 @@ def _hash(token: str) -> str:
     return hashlib.sha256(token.encode()).hexdigest()
 
 
-async def add_device(session: AsyncSession, *, name: str) -> tuple[Device, str]:
+async def add_device(
+    session: AsyncSession, *, name: str, role: str = "sensor"
+) -> tuple[Device, str]:
     """A new device and its token (only its hash is stored)."""
     if await session.scalar(select(Device.id).where(Device.name == name)) is not None:
         raise ValueError(f"a device called {name!r} exists already")
     token = secrets.token_urlsafe(32)
-    device = Device(name=name, token_hash=_hash(token))
+    device = Device(name=name, token_hash=_hash(token), role=role)
     session.add(device)
     await session.flush()
     return device, token

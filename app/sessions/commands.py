@@ -26,6 +26,8 @@ from app.sessions.models import Condition
 from app.sessions.runner import SessionRunner
 
 T = TypeVar("T")
+# A device's token gives its connection the role the device was registered or paired for.
+DEVICE_ROLES = {"sensor": "device", "kiosk": "kiosk", "robot": "robot"}
 
 STAFF = {"instructor", "researcher", "admin"}
 TEACHERS = {"instructor", "admin"}
@@ -126,12 +128,12 @@ async def auth(context: Context, command: Auth) -> dict[str, Any]:
         async with context.app.state.sessionmaker() as db:
             device = await sensors.device_for(db, token=command.device_token)
         if device is None:
-            raise CommandError("unauthorized", "unknown device token")
-        connection.role = "device"
-    elif command.kiosk:
-        connection.role = "kiosk"
-    elif command.robot:
-        connection.role = "robot"
+            raise CommandError("unauthorized", "unknown device token: pair this device again")
+        connection.role = DEVICE_ROLES[device.role]
+    elif command.kiosk or command.robot:
+        if not context.app.state.settings.auth.open_kiosk:
+            raise CommandError("unpaired", "pair this screen first: staff give a pairing code")
+        connection.role = "kiosk" if command.kiosk else "robot"
     else:
         raise CommandError("invalid_format", "auth needs a staff 'token', or kiosk or robot: true")
     return {"role": connection.role}

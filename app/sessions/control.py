@@ -45,6 +45,9 @@ async def initiate(runner: SessionRunner, action_type: str, style: str) -> None:
         action = space.resolve(action_type, style, runner.rng)
         if action is None:
             raise UnknownAction(f"there is no {{{action_type}, {style}}} pairing")
+        if not runner.state:
+            # Found by the role tests: nothing to learn from before the first 2 Hz tick.
+            raise ModerationError("starting", "the session is starting: try again in a moment")
         candidate = Candidate(
             action_type, style, action.name, Origin.INSTRUCTOR, runner.state, "instructor"
         )
