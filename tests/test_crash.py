@@ -7,7 +7,6 @@ import asyncio
 import json
 import signal
 import subprocess
-import sys
 import time
 
 import httpx
@@ -18,31 +17,16 @@ from sqlalchemy import select
 from app.db import create_engine, create_sessionmaker
 from app.sessions.models import Session, SessionEvent
 from app.sessions.service import INTERRUPTED
-from tests.test_cli import _env, _free_port
+from app.simulation import process
+from tests.test_cli import _env
 from tests.test_participants import participant
 
 INSTRUCTOR = ("instructor@insitu.local", "instructor-demo")
 
 
 def start(database_url: str) -> tuple[subprocess.Popen[bytes], str]:
-    port = _free_port()
     env = {**_env(database_url), "APP_SESSION__MIN_INTERVAL_S": "1"}
-    process = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "serve", "--port", str(port)],
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    base = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:
-        try:
-            if httpx.get(f"{base}/healthz", timeout=1).status_code == 200:
-                return process, base
-        except httpx.TransportError:
-            time.sleep(0.2)
-    process.kill()
-    raise AssertionError("insitu serve did not come up")
+    return process.serve(env)
 
 
 async def sign_in(base: str) -> str:

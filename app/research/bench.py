@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -31,6 +29,7 @@ from app.participants.models import Participant
 from app.programme.models import ProgrammeRun
 from app.seeding import seed_empty
 from app.sessions.models import Session, SessionEvent
+from app.simulation import process
 
 EMAIL, PASSWORD = "bench-researcher@insitu.local", "bench-researcher-password"
 BATCH = 20_000
@@ -81,39 +80,18 @@ async def _fill(url: str, events: int) -> None:
 
 def _stream(url: str, fmt: str) -> dict[str, Any]:
     """Export through a real `insitu serve` process, sampling its memory while it streams."""
-    from app.simulation.load import _free_port, _rss_mb
-
-    port = _free_port()
     env = {
-        **os.environ,
         "APP_DATABASE_URL": url,
         "APP_ENVIRONMENT": "development",
         "APP_SESSION__SIMULATED_SENSORS": "false",
     }
-    server = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "serve", "--port", str(port)],
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    base = f"http://127.0.0.1:{port}"
+    server, base = process.serve(env)
     try:
-        for _ in range(300):
-            try:
-                if httpx.get(f"{base}/healthz", timeout=1).status_code == 200:
-                    break
-            except httpx.HTTPError:
-                pass
-            if server.poll() is not None:
-                raise RuntimeError("the server stopped before it answered")
-            time.sleep(0.2)
-        else:
-            raise RuntimeError("the server did not answer /healthz in 60 s")
         with httpx.Client(base_url=base, timeout=600) as http:
             token = http.post(
                 "/api/auth/login", data={"username": EMAIL, "password": PASSWORD}
             ).json()["access_token"]
-            before = _rss_mb(server.pid)
+            before = process.rss_mb(server.pid)
             peak, samples = before, []
             size = lines = 0
             started = time.perf_counter()
@@ -131,13 +109,12 @@ def _stream(url: str, fmt: str) -> dict[str, Any]:
                     now = time.perf_counter()
                     if now - last_sample > 0.25:
                         last_sample = now
-                        rss = _rss_mb(server.pid)
+                        rss = process.rss_mb(server.pid)
                         samples.append((lines, rss))
                         peak = max(peak, rss)
             seconds = time.perf_counter() - started
     finally:
-        server.terminate()
-        server.wait(timeout=30)
+        process.stop(server)
     half = [rss for n, rss in samples if n <= lines // 2]
     return {
         "format": fmt,

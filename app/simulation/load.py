@@ -24,7 +24,6 @@ import contextlib
 import json
 import os
 import random
-import socket
 import statistics
 import subprocess
 import sys
@@ -38,26 +37,10 @@ from typing import Any
 import httpx
 import websockets
 
+from app.simulation import process
+
 STAFF = ("instructor@insitu.local", "instructor-demo")  # the development demo account
 TICK_S = 0.5
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def _rss_mb(pid: int) -> float:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024
-    return 0.0
-
-
-def _cpu_s(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def percentiles(samples: list[float]) -> dict[str, float | int | None]:
@@ -299,15 +282,15 @@ async def _drive(
         for n, p in enumerate(people)
     ]
     await asyncio.sleep(1.0)  # every socket open and signed in before the clock starts
-    rss_before, cpu_before, wall_before = _rss_mb(pid), _cpu_s(pid), time.monotonic()
+    rss_before, cpu_before, wall_before = process.rss_mb(pid), process.cpu_s(pid), time.monotonic()
     started.set()
     rss_peak = rss_before
     while not all(t.done() for t in tasks):
         await asyncio.sleep(1.0)
-        rss_peak = max(rss_peak, _rss_mb(pid))
+        rss_peak = max(rss_peak, process.rss_mb(pid))
     for t in tasks:
         t.result()
-    cpu = _cpu_s(pid) - cpu_before
+    cpu = process.cpu_s(pid) - cpu_before
     wall = time.monotonic() - wall_before
     n = len(people)
     return {
@@ -332,9 +315,7 @@ def run(
 ) -> dict[str, Any]:
     folder = Path(tempfile.mkdtemp(prefix="insitu-bench-"))
     database = folder / "bench.db"
-    port = _free_port()
     env = {
-        **os.environ,
         "APP_DATABASE_URL": f"sqlite+aiosqlite:///{database}",
         "APP_ENVIRONMENT": "development",
         "APP_SEED_DEMO_DATA": "true",
@@ -343,31 +324,14 @@ def run(
     }
     made = subprocess.run(
         [sys.executable, "-m", "app.cli", "device", "add", "--name", "bench"],
-        env=env,
+        env={**os.environ, **env},
         capture_output=True,
         text=True,
         check=True,
     )
     device_token = made.stdout.strip().splitlines()[-1]
-    server = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "serve", "--port", str(port)],
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-    )
-    url = f"http://127.0.0.1:{port}"
+    server, url = process.serve(env)
     try:
-        deadline = time.monotonic() + 60
-        while True:
-            try:
-                if httpx.get(f"{url}/healthz", timeout=1).status_code == 200:
-                    break
-            except httpx.HTTPError:
-                pass
-            if server.poll() is not None or time.monotonic() > deadline:
-                why = server.stderr.read().decode() if server.stderr else ""
-                raise RuntimeError(f"the server did not start: {why}")
-            time.sleep(0.2)
         with httpx.Client(base_url=url) as http:
             token = http.post(
                 "/api/auth/login", data={"username": STAFF[0], "password": STAFF[1]}
@@ -392,8 +356,7 @@ def run(
             )
         )
     finally:
-        server.terminate()
-        server.wait(timeout=30)
+        process.stop(server)
     report["learner"] = _decision_ms(database)
     report["seed"] = seed
     if json_path is not None:

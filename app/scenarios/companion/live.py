@@ -8,7 +8,6 @@ them.
 
 from __future__ import annotations
 
-import asyncio
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -18,7 +17,6 @@ from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.learning.preferences import PreferenceQ
 from app.participants.models import Participant
-from app.robot.base import SAY, command
 from app.scenarios.companion.catalogue import ACTIVITIES
 from app.scenarios.companion.session import (
     Companion,
@@ -28,8 +26,8 @@ from app.scenarios.companion.session import (
     FeedbackCondition,
 )
 from app.sessions.engine import Engine
-from app.sessions.log import EventLog
 from app.sessions.models import Scenario, Session, SessionEvent, Status
+from app.sessions.scenario import ScenarioRunner
 from app.settings import CompanionSettings as CompanionConfig
 
 SPOKEN = {"activity_announced", "activity_paused", "rating_requested"}
@@ -39,7 +37,9 @@ def companion_settings(s: CompanionConfig) -> CompanionSettings:
     return CompanionSettings(**s.model_dump())
 
 
-class CompanionRunner:
+class CompanionRunner(ScenarioRunner):
+    completed_reason = "the session time was reached"
+
     def __init__(
         self,
         desk: CompanionDesk,
@@ -48,88 +48,45 @@ class CompanionRunner:
         participant: Participant,
         companion: Companion,
     ) -> None:
-        self.desk = desk
-        self.engine = desk.engine
-        self.id = session.id
-        self.participant_id = participant.id
-        self.name = participant.display_name
+        super().__init__(
+            desk.engine,
+            session=session,
+            participant_id=participant.id,
+            name=participant.display_name,
+            on_close=lambda sid: desk.live.pop(sid, None),
+        )
         self.companion = companion
-        self.log = EventLog(self.engine.database, self.engine.hub, session.id, seq=0)
-        self.robot = self.engine.robot_for(session.id)
-        self.lock = asyncio.Lock()
-        self.task: asyncio.Task[None] | None = None
-        self.done = asyncio.Event()
+
+    def speech(self, kind: str, payload: dict[str, Any]) -> dict[str, Any] | None:
+        return {"text": payload["text"]} if kind in SPOKEN else None
+
+    def tick(self, now: float) -> list[Event]:
+        return self.companion.tick(now)
 
     @property
-    def now(self) -> float:
-        return self.engine.clock.now()
+    def finished(self) -> bool:
+        return self.companion.done
 
-    async def _commit(self, events: list[Event]) -> None:
-        batch: list[tuple[str, dict[str, Any], tuple[()]]] = []
-        spoken: list[str] = []
-        for kind, payload in events:
-            batch.append((kind, payload, ()))
-            if kind in SPOKEN:
-                batch.append(
-                    (
-                        "subtitle",
-                        {"text": payload["text"] if "text" in payload else payload["question"]},
-                        (),
-                    )
-                )
-                spoken.append(batch[-1][1]["text"])
-        await self.log.commit(batch, at=self.engine.clock.wall(), feature_schema_version=0)
-        for text in spoken:
-            await command(self.robot, SAY, text, timeout_s=self.engine.settings.robot_timeout_s)
-        if self.companion.done and not self.done.is_set():
-            await self._close(Status.COMPLETED, "the session time was reached")
+    def summary(self) -> dict[str, Any]:
+        return self.companion.summary(self.now)
+
+    def closed_error(self) -> Exception:
+        return CompanionError("not_running", "the session has ended")
 
     async def act(self, step: Callable[[float], list[Event]]) -> dict[str, Any]:
         """Apply one of the companion's methods now, log what it gives, and answer the view."""
-        async with self.lock:
-            if self.done.is_set():
-                raise CompanionError("not_running", "the session has ended")
-            events = step(self.now)
-            await self._commit(events)
-            return self.view()
+        await self.apply(step)
+        return self.view()
 
     async def begin(self) -> None:
-        async with self.lock:
-            opening = ("session_started", {"scenario": Scenario.COMPANION.value, "name": self.name})
-            await self._commit([opening, *self.companion.start(self.now)])
+        opening: Event = (
+            "session_started",
+            {"scenario": Scenario.COMPANION.value, "name": self.name},
+        )
+        await self.apply(lambda now: [opening, *self.companion.start(now)])
 
     def view(self) -> dict[str, Any]:
         return {"session_id": self.id, "last_seq": self.log.seq, **self.companion.view(self.now)}
-
-    async def run_loop(self) -> None:
-        while not self.done.is_set():
-            await self.engine.clock.sleep(self.engine.settings.tick_s)
-            async with self.lock:
-                if self.done.is_set():
-                    break
-                events = self.companion.tick(self.now)
-                if events:
-                    await self._commit(events)
-
-    async def stop(self, reason: str) -> None:
-        async with self.lock:
-            if not self.done.is_set():
-                await self._close(Status.ABORTED, reason)
-
-    async def _close(self, status: Status, reason: str) -> None:
-        summary = self.companion.summary(self.now)
-        await self.log.commit(
-            [("session_ended", {"status": status.value, "reason": reason, "summary": summary}, ())],
-            at=self.engine.clock.wall(),
-            feature_schema_version=0,
-        )
-        async with self.engine.sessionmaker() as db, db.begin():
-            session = await db.get(Session, self.id)
-            assert session is not None
-            session.status, session.end_reason = status.value, reason
-            session.ended_at, session.summary = self.engine.clock.wall(), summary
-        self.done.set()
-        self.desk.live.pop(self.id, None)
 
 
 @dataclass
@@ -182,8 +139,7 @@ class CompanionDesk:
         )
         self.live[session.id] = runner
         await runner.begin()
-        runner.task = asyncio.create_task(runner.run_loop(), name=f"companion-{session.id}")
-        self.engine.clock.watch(runner.task)
+        runner.launch()
         return runner
 
     def get(self, session_id: int) -> CompanionRunner:

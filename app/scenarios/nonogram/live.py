@@ -8,7 +8,6 @@ rewards, in order, so nothing but the log holds its state.
 
 from __future__ import annotations
 
-import asyncio
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -19,13 +18,12 @@ from sqlalchemy.ext.asyncio import AsyncSession
 from app.behaviour.dialogues import Dialogues
 from app.learning.exp3 import Exp3
 from app.participants.models import Participant
-from app.robot.base import SAY, command
 from app.scenarios.nonogram import support
 from app.scenarios.nonogram.tutor import Event, Tutor, TutorCondition, TutorError, TutorSettings
 from app.scenarios.nonogram.user_model import Rules
 from app.sessions.engine import Engine
-from app.sessions.log import EventLog
 from app.sessions.models import Scenario, Session, SessionEvent, Status
+from app.sessions.scenario import ScenarioRunner
 from app.settings import NonogramSettings
 
 SPEECH = "support"  # dialogues/<category>.support.txt
@@ -42,65 +40,60 @@ def tutor_settings(s: NonogramSettings) -> TutorSettings:
     )
 
 
-class TutorRunner:
+class TutorRunner(ScenarioRunner):
+    completed_reason = "the protocol finished"
+
     def __init__(
         self, desk: TutorDesk, *, session: Session, participant: Participant, tutor: Tutor
     ) -> None:
-        engine = desk.engine
+        super().__init__(
+            desk.engine,
+            session=session,
+            participant_id=participant.id,
+            name=participant.display_name,
+            on_close=lambda sid: desk.live.pop(sid, None),
+        )
         self.desk = desk
-        self.engine = engine
-        self.id = session.id
-        self.participant_id = participant.id
-        self.name = participant.display_name
         self.tutor = tutor
-        self.log = EventLog(engine.database, engine.hub, session.id, seq=0)
-        self.robot = engine.robot_for(session.id)
-        self.lock = asyncio.Lock()
         self.heard: dict[str, int] = {}
-        self.task: asyncio.Task[None] | None = None
-        self.done = asyncio.Event()
+
+    def speech(self, kind: str, payload: dict[str, Any]) -> dict[str, Any] | None:
+        if kind != "support_given":
+            return None
+        category = payload["category"]
+        said = self.desk.dialogues.next(
+            category, SPEECH, last_index=self.heard.get(category), **payload["values"]
+        )
+        self.heard[category] = said.index
+        return {"text": said.text, "category": category}
+
+    def tick(self, now: float) -> list[Event]:
+        return self.tutor.tick(now)
 
     @property
-    def now(self) -> float:
-        return self.engine.clock.now()
+    def finished(self) -> bool:
+        return self.tutor.done
 
-    async def _commit(self, events: list[Event]) -> None:
-        spoken: list[str] = []
-        batch: list[tuple[str, dict[str, Any], tuple[()]]] = []
-        for kind, payload in events:
-            batch.append((kind, payload, ()))
-            if kind == "support_given":
-                text = self._utterance(payload["category"], payload["values"])
-                batch.append(("subtitle", {"text": text, "category": payload["category"]}, ()))
-                spoken.append(text)
-        await self.log.commit(batch, at=self.engine.clock.wall(), feature_schema_version=0)
-        for text in spoken:
-            await command(self.robot, SAY, text, timeout_s=self.engine.settings.robot_timeout_s)
-        if self.tutor.done and not self.done.is_set():
-            await self._close(Status.COMPLETED, "the protocol finished")
+    def summary(self) -> dict[str, Any]:
+        return self.tutor.summary()
 
-    def _utterance(self, category: str, values: dict[str, str]) -> str:
-        last = self.heard.get(category)
-        said = self.desk.dialogues.next(category, SPEECH, last_index=last, **values)
-        self.heard[category] = said.index
-        return said.text
+    def closed_error(self) -> Exception:
+        return TutorError("not_running", "the session has ended")
 
     async def begin(self) -> None:
-        async with self.lock:
-            opening = ("session_started", {"scenario": Scenario.NONOGRAM.value, "name": self.name})
-            await self._commit([opening, *self.tutor.start(self.now)])
+        opening: Event = (
+            "session_started",
+            {"scenario": Scenario.NONOGRAM.value, "name": self.name},
+        )
+        await self.apply(lambda now: [opening, *self.tutor.start(now)])
 
     async def move(self, *, row: int, column: int, mark: str) -> dict[str, Any]:
-        async with self.lock:
-            events = self.tutor.move(self.now, row=row, column=column, mark=mark)
-            await self._commit(events)
-            return self._result(events)
+        return self._result(
+            await self.apply(lambda now: self.tutor.move(now, row=row, column=column, mark=mark))
+        )
 
     async def undo(self) -> dict[str, Any]:
-        async with self.lock:
-            events = self.tutor.undo(self.now)
-            await self._commit(events)
-            return self._result(events)
+        return self._result(await self.apply(self.tutor.undo))
 
     def _result(self, events: list[Event]) -> dict[str, Any]:
         move = next(p for k, p in events if k == "move")
@@ -114,37 +107,6 @@ class TutorRunner:
         if self.tutor.done:
             return {"session_id": self.id, "finished": True, "summary": self.tutor.summary()}
         return {"session_id": self.id, "finished": False, **self.tutor.view()}
-
-    async def run_loop(self) -> None:
-        tick = self.engine.settings.tick_s
-        while not self.done.is_set():
-            await self.engine.clock.sleep(tick)
-            async with self.lock:
-                if self.done.is_set():
-                    break
-                events = self.tutor.tick(self.now)
-                if events:
-                    await self._commit(events)
-
-    async def stop(self, reason: str) -> None:
-        async with self.lock:
-            if not self.done.is_set():
-                await self._close(Status.ABORTED, reason)
-
-    async def _close(self, status: Status, reason: str) -> None:
-        summary = self.tutor.summary()
-        await self.log.commit(
-            [("session_ended", {"status": status.value, "reason": reason, "summary": summary}, ())],
-            at=self.engine.clock.wall(),
-            feature_schema_version=0,
-        )
-        async with self.engine.sessionmaker() as db, db.begin():
-            session = await db.get(Session, self.id)
-            assert session is not None
-            session.status, session.end_reason = status.value, reason
-            session.ended_at, session.summary = self.engine.clock.wall(), summary
-        self.done.set()
-        self.desk.live.pop(self.id, None)
 
 
 @dataclass
@@ -184,8 +146,7 @@ class TutorDesk:
         runner = TutorRunner(self, session=session, participant=participant, tutor=tutor)
         self.live[session.id] = runner
         await runner.begin()
-        runner.task = asyncio.create_task(runner.run_loop(), name=f"tutor-{session.id}")
-        self.engine.clock.watch(runner.task)
+        runner.launch()
         return runner
 
     companions_busy: Callable[[], set[int]] = set  # participants in a companion session

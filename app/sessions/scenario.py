@@ -1,0 +1,132 @@
+"""What a scenario's live session shares, whatever its task: the log, the lock, the loop, speech
+and the end.
+
+A scenario (the nonogram tutor, the activity companion) keeps its task in a pure state machine
+whose methods return events; its runner subclasses `ScenarioRunner` and says which events the
+robot speaks (`speech`), how its machine ticks (`tick`), whether it is over (`finished`) and what
+its summary is. Every change goes through `apply` under the session's lock: the events are
+committed to the log, then the kiosk hears them (the hub publishes after commit), then the robot
+says what they say. Nothing is told before it is stored.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import Callable
+from typing import Any
+
+from app.robot.base import SAY, command
+from app.sessions.engine import Engine
+from app.sessions.log import EventLog
+from app.sessions.models import Session, Status
+
+Event = tuple[str, dict[str, Any]]
+
+
+class ScenarioRunner:
+    completed_reason = "the session's task is done"
+
+    def __init__(
+        self,
+        engine: Engine,
+        *,
+        session: Session,
+        participant_id: int,
+        name: str,
+        on_close: Callable[[int], object],
+    ) -> None:
+        self.engine = engine
+        self.id = session.id
+        self.participant_id = participant_id
+        self.name = name
+        self.log = EventLog(engine.database, engine.hub, session.id, seq=0)
+        self.robot = engine.robot_for(session.id)
+        self.lock = asyncio.Lock()
+        self.task: asyncio.Task[None] | None = None
+        self.done = asyncio.Event()
+        self._on_close = on_close
+
+    # -- what a scenario says about itself ------------------------------------------------
+
+    def speech(self, kind: str, payload: dict[str, Any]) -> dict[str, Any] | None:
+        """The subtitle an event gives (`{"text": ..., ...}`), spoken by the robot too."""
+        return None
+
+    def tick(self, now: float) -> list[Event]:
+        return []
+
+    @property
+    def finished(self) -> bool:
+        return False
+
+    def summary(self) -> dict[str, Any]:
+        return {}
+
+    # -- shared ---------------------------------------------------------------------------
+
+    @property
+    def now(self) -> float:
+        return self.engine.clock.now()
+
+    async def commit(self, events: list[Event]) -> None:
+        """Log the events and their subtitles, then have the robot say them; call under lock."""
+        batch: list[tuple[str, dict[str, Any], tuple[()]]] = []
+        spoken: list[str] = []
+        for kind, payload in events:
+            batch.append((kind, payload, ()))
+            subtitle = self.speech(kind, payload)
+            if subtitle is not None:
+                batch.append(("subtitle", subtitle, ()))
+                spoken.append(subtitle["text"])
+        await self.log.commit(batch, at=self.engine.clock.wall(), feature_schema_version=0)
+        for text in spoken:
+            await command(self.robot, SAY, text, timeout_s=self.engine.settings.robot_timeout_s)
+        if self.finished and not self.done.is_set():
+            await self._close(Status.COMPLETED, self.completed_reason)
+
+    async def apply(self, step: Callable[[float], list[Event]]) -> list[Event]:
+        """Run one of the state machine's methods now, under the lock, and commit its events."""
+        async with self.lock:
+            if self.done.is_set():
+                raise self.closed_error()
+            events = step(self.now)
+            await self.commit(events)
+            return events
+
+    def closed_error(self) -> Exception:
+        return RuntimeError("the session has ended")
+
+    async def run_loop(self) -> None:
+        """The 2 Hz check: timers of the task (pauses, activity ends, timeouts)."""
+        while not self.done.is_set():
+            await self.engine.clock.sleep(self.engine.settings.tick_s)
+            async with self.lock:
+                if self.done.is_set():
+                    break
+                events = self.tick(self.now)
+                if events:
+                    await self.commit(events)
+
+    def launch(self) -> None:
+        self.task = asyncio.create_task(self.run_loop(), name=f"session-{self.id}")
+        self.engine.clock.watch(self.task)
+
+    async def stop(self, reason: str) -> None:
+        async with self.lock:
+            if not self.done.is_set():
+                await self._close(Status.ABORTED, reason)
+
+    async def _close(self, status: Status, reason: str) -> None:
+        summary = self.summary()
+        await self.log.commit(
+            [("session_ended", {"status": status.value, "reason": reason, "summary": summary}, ())],
+            at=self.engine.clock.wall(),
+            feature_schema_version=0,
+        )
+        async with self.engine.sessionmaker() as db, db.begin():
+            session = await db.get(Session, self.id)
+            assert session is not None
+            session.status, session.end_reason = status.value, reason
+            session.ended_at, session.summary = self.engine.clock.wall(), summary
+        self.done.set()
+        self._on_close(self.id)
