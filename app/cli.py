@@ -6,10 +6,12 @@ import argparse
 import asyncio
 import contextlib
 import getpass
+import json
 import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from app import migrate
 from app.auth import service as staff
@@ -27,6 +29,15 @@ async def _seed(settings: Settings) -> Seeded | None:
             return await seed_empty(session, demo=demo)
     finally:
         await engine.dispose()
+
+
+def _report(report: dict[str, Any], path: str | None) -> int:
+    """Print a JSON report, and write it to `path` too when one is given."""
+    text = json.dumps(report, indent=2)
+    if path:
+        Path(path).write_text(text + "\n")
+    print(text)
+    return 0
 
 
 def serve(args: argparse.Namespace) -> int:
@@ -218,7 +229,6 @@ def simulate(args: argparse.Namespace) -> int:
 
 
 def tutor_simulate(args: argparse.Namespace) -> int:
-    import json
 
     from app.scenarios.nonogram.simulation import compare
     from app.scenarios.nonogram.tutor import TutorSettings
@@ -231,15 +241,10 @@ def tutor_simulate(args: argparse.Namespace) -> int:
 
     report = compare(seeds=args.seeds, settings=settings, progress=progress)
     print(file=sys.stderr)
-    text = json.dumps(report, indent=2)
-    if args.json:
-        Path(args.json).write_text(text + "\n")
-    print(text)
-    return 0
+    return _report(report, args.json)
 
 
 def companion_simulate(args: argparse.Namespace) -> int:
-    import json
 
     from app.scenarios.companion.simulation import compare
 
@@ -248,15 +253,10 @@ def companion_simulate(args: argparse.Namespace) -> int:
 
     report = compare(users=args.users, sessions=args.sessions, seed=args.seed, progress=progress)
     print(file=sys.stderr)
-    text = json.dumps(report, indent=2)
-    if args.json:
-        Path(args.json).write_text(text + "\n")
-    print(text)
-    return 0
+    return _report(report, args.json)
 
 
 def replay(args: argparse.Namespace) -> int:
-    import json
 
     from app.research import replay as replays
 
@@ -286,11 +286,7 @@ def replay(args: argparse.Namespace) -> int:
         print(f"\ninsitu replay: {error}", file=sys.stderr)
         return 2
     print(file=sys.stderr)
-    text = json.dumps(report, indent=2)
-    if args.json:
-        Path(args.json).write_text(text + "\n")
-    print(text)
-    return 0
+    return _report(report, args.json)
 
 
 def parser() -> argparse.ArgumentParser:

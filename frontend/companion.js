@@ -2,10 +2,10 @@
 // Every item is generated here from its activity and number: nothing is fetched from outside.
 import { deviceAuth, askToPair, needsPairing } from "/static/pairing.js";
 import { Socket } from "/static/socket.js";
+import { showPeople as listPeople } from "/static/people.js";
 import { render, stopMedia } from "/static/media.js";
 
 const $ = (id) => document.getElementById(id);
-const HUES = ["#7dd3fc", "#fca5a5", "#86efac", "#fcd34d", "#c4b5fd", "#f9a8d4", "#a5b4fc"];
 const condition = new URLSearchParams(location.search).get("condition") || "combined";
 let sessionId = Number(sessionStorage.getItem("companion")) || null;
 let running = null;
@@ -27,14 +27,7 @@ function only(id) {
 
 async function showPeople() {
   only("pick");
-  const people = await socket.call("participants.list");
-  $("people").replaceChildren(...people.map((p, i) => {
-    const b = document.createElement("button");
-    b.innerHTML = `<span class="avatar" style="background:${HUES[i % HUES.length]}">${p.display_name[0]}</span>`;
-    b.append(p.display_name);
-    b.onclick = () => begin(p);
-    return b;
-  }));
+  await listPeople(socket, $("people"), begin);
 }
 
 async function begin(person) {

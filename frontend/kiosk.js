@@ -1,9 +1,9 @@
 // The participant's kiosk: pick yourself, then subtitles, the run's countdown and PRE answers.
 import { deviceAuth, askToPair, needsPairing } from "/static/pairing.js";
 import { Socket, clock, LABEL } from "/static/socket.js";
+import { showPeople as listPeople } from "/static/people.js";
 
 const $ = (id) => document.getElementById(id);
-const HUES = ["#7dd3fc", "#fca5a5", "#86efac", "#fcd34d", "#c4b5fd", "#f9a8d4", "#a5b4fc"];
 let sessionId = Number(sessionStorage.getItem("session")) || null;
 let chosen = null;
 
@@ -18,15 +18,7 @@ const socket = new Socket(deviceAuth("kiosk"), {
 if (sessionId) socket.subscribed.set(sessionId, 0), showRun();
 
 async function showPeople() {
-  const people = await socket.call("participants.list");
-  $("people").replaceChildren(...people.map((p, i) => {
-    const b = document.createElement("button");
-    b.innerHTML = `<span class="avatar" style="background:${HUES[i % HUES.length]}">${p.display_name[0]}</span>`;
-    b.append(p.display_name);
-    b.dataset.participant = p.id;
-    b.onclick = () => ask(p);
-    return b;
-  }));
+  await listPeople(socket, $("people"), ask);
 }
 
 function ask(person) {

@@ -2,9 +2,9 @@
 // The board follows the server's move events: one source of truth for the user's and the robot's cells.
 import { deviceAuth, askToPair, needsPairing } from "/static/pairing.js";
 import { Socket } from "/static/socket.js";
+import { showPeople as listPeople } from "/static/people.js";
 
 const $ = (id) => document.getElementById(id);
-const HUES = ["#7dd3fc", "#fca5a5", "#86efac", "#fcd34d", "#c4b5fd", "#f9a8d4", "#a5b4fc"];
 const MARK = { 0: "clear", 1: "fill", 2: "empty" };
 const PHASE = { pre: "On your own", interaction: "With the robot", post: "On your own" };
 let sessionId = Number(sessionStorage.getItem("nonogram")) || null;
@@ -23,14 +23,7 @@ const socket = new Socket(deviceAuth("kiosk"), {
 });
 
 async function showPeople() {
-  const people = await socket.call("participants.list");
-  $("people").replaceChildren(...people.map((p, i) => {
-    const b = document.createElement("button");
-    b.innerHTML = `<span class="avatar" style="background:${HUES[i % HUES.length]}">${p.display_name[0]}</span>`;
-    b.append(p.display_name);
-    b.onclick = () => begin(p);
-    return b;
-  }));
+  await listPeople(socket, $("people"), begin);
 }
 
 async function begin(person) {
