@@ -41,7 +41,27 @@ function place(id, options, data) {
   charts[id] = new uPlot({ width, height: 320, legend: { live: false }, ...options }, data, target);
 }
 
-// Grouped bars: x is the action's index; one series per group.
+// Grouped bars: one x position per (label, group); each series is valued only at its own
+// positions, so uPlot draws the groups side by side.
+function groupedBars(id, { title, labels, names, values, yLabel, yRange, legend = names }) {
+  const G = names.length, width = 0.8 / G;
+  const xs = [];
+  labels.forEach((_, i) => names.forEach((__, g) => xs.push(i - 0.4 + width * (g + 0.5))));
+  const data = names.map((_, g) => xs.map((__, k) => (k % G === g ? values[g][Math.floor(k / G)] ?? null : null)));
+  const ticks = labels.map((_, i) => i);
+  place(id, {
+    title,
+    scales: { x: { time: false, range: [-0.6, labels.length - 0.4] }, y: yRange ? { range: yRange } : { auto: true } },
+    axes: [{ splits: () => ticks, values: (_, t) => t.map((v) => labels[Math.round(v)] ?? ""), rotate: labels.length > 4 ? -25 : 0, size: labels.length > 4 ? 80 : 40 },
+           { label: yLabel }],
+    series: [{ label: "" }, ...names.map((name, g) => ({
+      label: legend[g], fill: PALETTE[g % PALETTE.length], stroke: PALETTE[g % PALETTE.length],
+      paths: uPlot.paths.bars({ size: [0.92, 120] }), points: { show: false },
+    }))],
+  }, [xs, ...data]);
+}
+
+// Fig. 4 / Fig. 5: per action, one bar per group.
 async function loadDistributions() {
   const by = $("by").value;
   const report = await json(`/api/research/distributions?by=${by}`);
@@ -49,24 +69,13 @@ async function loadDistributions() {
   $("dist-empty").classList.toggle("hidden", report.labels.length > 0);
   $("dist-chart").classList.toggle("hidden", report.labels.length === 0);
   if (!report.labels.length) return;
-  // One x position per (action, group), each series valued only at its own positions.
-  const G = groups.length, width = 0.8 / G;
-  const xs = [];
-  report.labels.forEach((_, i) => groups.forEach((__, g) => xs.push(i - 0.4 + width * (g + 0.5))));
-  const data = groups.map((name, g) => xs.map((_, k) => (k % G === g ? report.groups[name].distribution[report.labels[Math.floor(k / G)]] : null)));
-  const series = [{ label: "action" }, ...groups.map((name, g) => ({
-    label: `${name} (${report.groups[name].total} actions)`,
-    fill: PALETTE[g % PALETTE.length], stroke: PALETTE[g % PALETTE.length],
-    paths: uPlot.paths.bars({ size: [0.92, 120] }), points: { show: false },
-  }))];
-  const ticks = report.labels.map((_, i) => i);
-  place("dist-chart", {
+  groupedBars("dist-chart", {
     title: `Normalised action distributions by ${by}`,
-    scales: { x: { time: false, range: [-0.6, report.labels.length - 0.4] }, y: { range: [0, 1] } },
-    axes: [{ splits: () => ticks, values: (_, t) => t.map((v) => report.labels[Math.round(v)] ?? ""), rotate: -25, size: 80 },
-           { label: "share of actions" }],
-    series,
-  }, [xs, ...data]);
+    labels: report.labels, names: groups,
+    legend: groups.map((name) => `${name} (${report.groups[name].total} actions)`),
+    values: groups.map((name) => report.labels.map((l) => report.groups[name].distribution[l])),
+    yLabel: "share of actions", yRange: [0, 1],
+  });
   fillChoices(by === "participant" ? groups : null);
 }
 
@@ -138,6 +147,39 @@ async function runReplay() {
   } catch (error) { $("rp-result").textContent = error.message; }
 }
 
+const fmt = (v, digits = 2) => (v == null ? "—" : Number(v).toFixed(digits));
+
+async function loadTutor() {
+  const rows = await json("/api/research/tutor");
+  $("tutor-table").innerHTML = rows.length ? `<table><thead><tr><th>session</th><th>participant</th><th>condition</th><th>pre (s)</th><th>post (s)</th><th>improvement (s)</th><th>Exp3 rounds</th></tr></thead><tbody>` +
+    rows.map((r) => `<tr><td>${r.session_id}</td><td>${r.participant_code}</td><td>${r.condition}</td><td>${fmt(r.pre_s, 1)}</td><td>${fmt(r.post_s, 1)}</td><td><b>${fmt(r.improvement_s, 1)}</b></td><td>${r.exp3_rounds ?? "—"}</td></tr>`).join("") + "</tbody></table>"
+    : `<div class="muted">No nonogram sessions yet.</div>`;
+  $("tutor-chart").classList.toggle("hidden", !rows.length);
+  if (!rows.length) return;
+  groupedBars("tutor-chart", {
+    title: "Solving time alone, before and after the interaction",
+    labels: rows.map((r) => `${r.participant_code} · ${r.condition}`), names: ["pre", "post"],
+    values: [rows.map((r) => r.pre_s), rows.map((r) => r.post_s)], yLabel: "seconds",
+  });
+}
+
+async function loadCompanion() {
+  const report = await json("/api/companion/evaluation");
+  const conditions = Object.keys(report.conditions || {});
+  const groups = ["all", "photos", "videos", "music"];
+  $("companion-table").innerHTML = conditions.length ? `<table><thead><tr><th>condition</th><th>users</th>${groups.map((g) => `<th>RMSE ${g}</th><th>Spearman ${g}</th>`).join("")}</tr></thead><tbody>` +
+    conditions.map((c) => { const r = report.conditions[c]; return `<tr><td><b>${c}</b></td><td>${r.users}</td>${groups.map((g) => `<td>${fmt(r[g].rmse)}</td><td>${fmt(r[g].spearman)}</td>`).join("")}</tr>`; }).join("") + "</tbody></table>" +
+    (report.engagement_anova ? `<p class="muted">Engagement (one-way ANOVA on time with the robot): F = ${fmt(report.engagement_anova.f)}, p = ${fmt(report.engagement_anova.p, 3)}</p>` : "")
+    : `<div class="muted">No companion sessions with a survey yet.</div>`;
+  $("companion-chart").classList.toggle("hidden", !conditions.length);
+  if (!conditions.length) return;
+  groupedBars("companion-chart", {
+    title: "RMSE between survey and learned Q-values (lower is closer)",
+    labels: groups, names: conditions,
+    values: conditions.map((c) => groups.map((g) => report.conditions[c][g].rmse)), yLabel: "RMSE", yRange: [0, 5],
+  });
+}
+
 async function loadExports() {
   const dictionary = await json("/api/export/dictionary");
   const rows = Object.entries(dictionary).map(([name, columns]) => `<tr><td><b>${name}</b></td><td class="muted">${Object.keys(columns).join(", ")}</td>
@@ -166,7 +208,7 @@ for (const button of document.querySelectorAll("nav button")) {
   button.onclick = () => {
     for (const b of document.querySelectorAll("nav button")) b.setAttribute("aria-pressed", b === button);
     for (const v of document.querySelectorAll("section.view")) v.classList.toggle("hidden", v.id !== button.dataset.view);
-    ({ distributions: loadDistributions, curves: loadCurves, exports: loadExports }[button.dataset.view] ?? (() => {}))()?.catch?.(report);
+    ({ distributions: loadDistributions, curves: loadCurves, exports: loadExports, tutor: loadTutor, companion: loadCompanion }[button.dataset.view] ?? (() => {}))()?.catch?.(report);
   };
 }
 $("by").onchange = () => loadDistributions().catch(report);

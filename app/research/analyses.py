@@ -101,6 +101,21 @@ async def curves(
     return _csv(points, columns)
 
 
+@router.get("/tutor", response_model=None)
+async def tutor(
+    db: DbDep, _staff: ResearcherDep, format: Format = "json"
+) -> list[dict[str, Any]] | Response:
+    """The nonogram tutor's outcome per session: pre and post solving times and their difference."""
+    rows = await figures.tutor_outcomes(db)
+    if format == "json":
+        return rows
+    columns = [
+        *("session_id", "participant_code", "condition", "status", "pre_s", "post_s"),
+        *("improvement_s", "interaction_puzzles", "interaction_s", "exp3_rounds"),
+    ]
+    return _csv(rows, columns)
+
+
 class ReplayRequest(BaseModel):
     learner: Literal["knn", "mlp"] = "knn"
     without: list[str] = Field(default_factory=list, max_length=20)

@@ -124,3 +124,34 @@ async def curves(db: AsyncSession, *, participant: str | None = None) -> list[di
             }
         )
     return points
+
+
+async def tutor_outcomes(db: AsyncSession) -> list[dict[str, Any]]:
+    """Per finished nonogram session (paper 001, Section 4.2): solving time before and after the
+    interaction, their difference, and what Exp3 ended on."""
+    rows = await db.execute(
+        select(Session.id, Participant.code, Session.condition, Session.status, Session.summary)
+        .join(Participant, Participant.id == Session.participant_id)
+        .where(Session.scenario == Scenario.NONOGRAM.value)
+        .order_by(Session.id)
+    )
+    outcomes = []
+    for sid, code, condition, status, summary in rows:
+        s = summary or {}
+        interaction = [p["seconds"] for p in s.get("puzzles", []) if p["phase"] == "interaction"]
+        outcomes.append(
+            {
+                "session_id": sid,
+                "participant_code": code,
+                "condition": condition,
+                "status": status,
+                "pre_s": s.get("pre_s"),
+                "post_s": s.get("post_s"),
+                "improvement_s": s.get("improvement_s"),
+                "interaction_puzzles": len(interaction),
+                "interaction_s": round(sum(interaction), 3) if interaction else None,
+                "exp3_rounds": s.get("rounds"),
+                "probabilities": s.get("probabilities"),
+            }
+        )
+    return outcomes

@@ -16,6 +16,67 @@ from tests.sessions.test_session_protocol import make_participant
 pytestmark = pytest.mark.browser
 
 
+async def log_other_scenarios(server, first: int, second: int, token: str) -> None:
+    """A finished nonogram session and a companion session with a survey, straight into the log."""
+    from datetime import UTC, datetime
+
+    import httpx
+    from sqlalchemy import insert
+
+    from app.scenarios.companion.catalogue import ACTIVITIES
+    from app.sessions.models import Session, SessionEvent
+
+    at = datetime(2026, 1, 6, tzinfo=UTC)
+    async with server.app.state.sessionmaker() as db, db.begin():
+        tutor = Session(
+            participant_id=first,
+            scenario="nonogram",
+            condition="personalised",
+            status="completed",
+            started_at=at,
+            summary={
+                "pre_s": 60.0,
+                "post_s": 47.5,
+                "improvement_s": 12.5,
+                "rounds": 9,
+                "probabilities": [0.3, 0.25, 0.25, 0.2],
+                "puzzles": [{"phase": "interaction", "seconds": 70.0}],
+            },
+        )
+        companion = Session(
+            participant_id=second,
+            scenario="companion",
+            condition="explicit",
+            status="completed",
+            started_at=at,
+            summary={"seconds": 1250.0},
+        )
+        db.add_all([tutor, companion])
+        await db.flush()
+        updates = [("animals", 5.0), ("noise", 0.0), ("cooking", 4.0), ("sad", 1.0)]
+        await db.execute(
+            insert(SessionEvent),
+            [
+                {
+                    "session_id": companion.id,
+                    "seq": n,
+                    "at": at,
+                    "type": "q_updated",
+                    "payload": {"activity": a, "reward": r},
+                }
+                for n, (a, r) in enumerate(updates, start=1)
+            ],
+        )
+    survey = {a.name: 3 for a in ACTIVITIES} | {"animals": 5, "noise": 0, "sad": 1, "cooking": 4}
+    async with httpx.AsyncClient(base_url=server.url) as http:
+        answer = await http.put(
+            f"/api/participants/{second}/survey",
+            json={"ratings": survey},
+            headers={"Authorization": f"Bearer {token}"},
+        )
+        assert answer.status_code == 204
+
+
 @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
 async def test_the_research_page(database_url: str) -> None:
     async with running_server(database_url) as server, async_playwright() as playwright:
@@ -51,6 +112,7 @@ async def test_the_research_page(database_url: str) -> None:
                 )
             await tablet.call("session.stop", session_id=sid)
 
+        await log_other_scenarios(server, first, second, instructor)
         browser = await playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         page = await browser.new_page(
             viewport={"width": 1280, "height": 800}, accept_downloads=True
@@ -91,6 +153,14 @@ async def test_the_research_page(database_url: str) -> None:
             "KNN without lip_pull, mouth_open agrees"
         )
         await page.screenshot(path=SHOTS / "research-replay-1280x800.png")
+
+        await page.click('nav [data-view="tutor"]')
+        await expect(page.locator("#tutor-table")).to_contain_text("personalised")
+        await expect(page.locator("#tutor-table")).to_contain_text("12.5")  # 60.0 - 47.5
+        await page.screenshot(path=SHOTS / "research-tutor-1280x800.png")
+        await page.click('nav [data-view="companion"]')
+        await expect(page.locator("#companion-table")).to_contain_text("explicit")
+        await page.screenshot(path=SHOTS / "research-companion-1280x800.png")
 
         await page.click('nav [data-view="exports"]')
         async with page.expect_download() as waiting:
