@@ -25,6 +25,9 @@ class Connection:
         self.role: str | None = None
         self.staff_id: int | None = None
         self.dropped = False
+        # The writer task, once started: a client too slow to drain its queue may also be stuck
+        # mid-send, so dropping it cancels the writer and the endpoint then closes the socket.
+        self.writer_task: asyncio.Task[None] | None = None
         self._last_seq: dict[str, int] = {}
         self._holding: dict[str, list[dict[str, Any]]] = {}
         self._shapes: dict[str, Callable[[dict[str, Any]], dict[str, Any] | None]] = {}
@@ -61,6 +64,8 @@ class Connection:
             while not self.queue.empty():
                 self.queue.get_nowait()
             self.queue.put_nowait(None)  # tells the writer to close
+            if self.writer_task is not None:
+                self.writer_task.cancel()  # it may be stuck sending to a client that reads nothing
 
     # -- subscribing with replay ------------------------------------------------------------
 

@@ -37,6 +37,7 @@ async def websocket(websocket: WebSocket) -> None:
     await websocket.accept()
     connection = Connection(websocket)
     writer = asyncio.create_task(connection.writer())
+    connection.writer_task = writer
     context = Context(connection, websocket.app)
     hub = websocket.app.state.hub
     try:
