@@ -231,6 +231,10 @@ class Start(Command):
 
 @registry.command("session.start", Start, roles=TEACHERS | KIOSK)
 async def start(context: Context, command: Start) -> dict[str, Any]:
+    state = context.app.state
+    elsewhere = frozenset(
+        r.participant_id for desk in (state.tutors, state.companions) for r in desk.live.values()
+    )
     runner = await _domain(
         live.start(
             _engine(context),
@@ -238,6 +242,7 @@ async def start(context: Context, command: Start) -> dict[str, Any]:
             condition=command.condition,
             week=command.week,
             run=command.run,
+            elsewhere=elsewhere,
         )
     )
     return {

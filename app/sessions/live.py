@@ -79,13 +79,17 @@ async def start(
     condition: Condition | None = None,
     week: int | None = None,
     run: int | None = None,
+    elsewhere: frozenset[int] = frozenset(),
 ) -> SessionRunner:
     """Start a session on the participant's next run (or the one chosen) and its loop.
 
     Without a condition, a participant enrolled in a study gets the one their schedule gives
     their next session (the kiosk starts the right robot); anyone else, supervised.
     """
-    if any(r.participant_id == participant_id for r in engine.live.values()):
+    # `elsewhere`: participants in another scenario's live session (the tutor, the companion).
+    if participant_id in elsewhere or any(
+        r.participant_id == participant_id for r in engine.live.values()
+    ):
         raise SessionError("already_running", f"participant {participant_id} is in a session now")
     async with engine.sessionmaker() as db, db.begin():
         participant = await db.get(Participant, participant_id)

@@ -136,3 +136,6 @@ async def test_exp3_carries_over_to_the_next_session_from_the_log(database_url: 
             with pytest.raises(CommandFailed) as busy:
                 await kiosk.call("nonogram.start", participant_id=pid)
             assert busy.value.code == "already_running"
+            with pytest.raises(CommandFailed) as running:  # nor a treadmill run meanwhile
+                await kiosk.call("session.start", participant_id=pid)
+            assert running.value.code == "already_running"
