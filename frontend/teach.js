@@ -65,14 +65,63 @@ async function refreshSessions() {
     known.summary = s;
     if (!socket.subscribed.has(s.session_id)) await socket.subscribe(s.session_id);
   }
-  if (current === null && live.length) current = live[0].session_id;
+  for (const s of await socket.call("scenarios.list")) {
+    const known = view(s.session_id);
+    known.scenario = s.scenario;
+    known.summary = s;
+    if (!socket.subscribed.has(s.session_id)) await socket.subscribe(s.session_id);
+  }
+  if (current === null && sessions.size) current = [...sessions.keys()][0];
   render();
+}
+
+// -- the other scenarios: watched, not taught ------------------------------------------------
+
+const pct = (p) => `${Math.round(p * 100)} %`;
+function describe(event) {
+  switch (event.type) {
+    case "puzzle_started": return [`Puzzle ${event.index} of ${event.of} (${event.phase}): ${event.puzzle.level}, ${event.puzzle.height}×${event.puzzle.width}`];
+    case "puzzle_solved": return [`Solved puzzle ${event.index} in ${Math.round(event.seconds)} s: ${event.moves} moves, ${event.mistakes} mistakes, ${event.supports} supports`];
+    case "difficulty": return [`In difficulty: ${LABEL(event.rule)}`];
+    case "support_given": return [`Robot gives ${event.category} support (p ${pct(event.probability)}, ${event.condition})`, "support"];
+    case "support_declined": return [`${event.category} drawn, not given: ${event.reason}`, "declined"];
+    case "support_rewarded": return event.learned ? [`Exp3: ${event.category} rewarded ${event.reward.toFixed(2)}`] : null;
+    case "activity_announced": return [`${event.by === "robot" ? "Robot" : "They"} chose ${event.label}${event.probability ? ` (p ${pct(event.probability)})` : ""}`];
+    case "activity_finished": return [`${event.completed ? "Finished" : "Stopped"} ${LABEL(event.activity)} after ${Math.round(event.execution_s)} s`];
+    case "q_updated": return event.reward == null ? [`No rating for ${LABEL(event.activity)}`] : [`Q(${LABEL(event.activity)}) ${event.q_before.toFixed(2)} → ${event.q_after.toFixed(2)} (reward ${event.reward})`, "support"];
+    case "subtitle": return [`“${event.text}”`, "declined"];
+    case "session_ended": return [`Session ended: ${event.reason}`];
+    default: return null;
+  }
+}
+
+function drawWatch(s) {
+  $("watch-who").textContent = s.summary?.display_name ?? s.info?.name ?? "";
+  $("watch-what").textContent = s.scenario === "nonogram" ? "nonogram tutor" : "activity companion";
+  $("watch-now").textContent = s.ended ? `ended: ${s.endReason ?? ""}` : s.now ?? "";
+  $("watch-stop").classList.toggle("hidden", s.ended);
+  $("watch-feed").replaceChildren(...s.feed.map(([text, kind]) => {
+    const li = document.createElement("li");
+    li.textContent = text;
+    if (kind) li.className = kind;
+    return li;
+  }));
 }
 
 // -- events ---------------------------------------------------------------------------------
 
 function receive(event) {
   const s = view(event.session_id);
+  if (event.type === "session_started" && event.scenario) s.scenario = event.scenario;
+  if (s.scenario) {
+    const line = describe(event);
+    if (line) s.feed = [line, ...(s.feed ?? [])].slice(0, 80);
+    if (event.type === "puzzle_started") s.now = `Puzzle ${event.index} of ${event.of}`;
+    if (event.type === "activity_started") s.now = event.label;
+    if (event.type === "session_ended") { s.ended = true; s.endReason = event.reason; }
+    if (event.session_id === current || current === null) { current = current ?? event.session_id; render(); }
+    return;
+  }
   switch (event.type) {
     case "session_started": s.info = event; s.mode = event.condition; break;
     case "state":
@@ -115,13 +164,21 @@ function render() {
   if (overview) drawOverview(live);
   $("tabs").replaceChildren(...live.map((s) => {
     const b = document.createElement("button");
-    b.textContent = `${s.info?.display_name ?? s.summary?.display_name ?? "…"} · W${s.info?.week ?? s.summary?.week}R${s.info?.run ?? s.summary?.run}`;
+    b.textContent = s.scenario
+      ? `${s.summary?.display_name ?? "…"} · ${s.scenario === "nonogram" ? "puzzles" : "activities"}`
+      : `${s.info?.display_name ?? s.summary?.display_name ?? "…"} · W${s.info?.week ?? s.summary?.week}R${s.info?.run ?? s.summary?.run}`;
     b.className = s.id === current && !overview ? "active" : "";
     b.onclick = () => { current = s.id; overview = false; render(); };
     return b;
   }));
   const s = sessions.get(current);
+  $("watch").classList.toggle("hidden", !s?.scenario || overview);
   if (!s) return;
+  if (s.scenario) {
+    $("main").classList.add("hidden");
+    drawWatch(s);
+    return;
+  }
   drawLive(s);
   drawCard(s);
   drawSide(s);
@@ -313,6 +370,12 @@ $("pair").onclick = async () => {
   if (!answer.ok) return;
   $("pair-digits").textContent = (await answer.json()).code;
   $("pair-code").classList.remove("hidden");
+};
+$("watch-stop").onclick = () => {
+  const s = sessions.get(current);
+  if (!s?.scenario) return;
+  const type = s.scenario === "nonogram" ? "nonogram.stop" : "companion.end";
+  socket.call(type, { session_id: s.id, reason: "stopped by the instructor" }).catch(() => {});
 };
 $("pair-close").onclick = () => $("pair-code").classList.add("hidden");
 $("accept").onclick = () => answer("accept");

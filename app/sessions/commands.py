@@ -170,6 +170,29 @@ async def list_sessions(context: Context, command: ListSessions) -> list[dict[st
     ]
 
 
+class ListScenarioSessions(Command):
+    pass
+
+
+@registry.command("scenarios.list", ListScenarioSessions, roles=STAFF)
+async def list_scenario_sessions(
+    context: Context, command: ListScenarioSessions
+) -> list[dict[str, Any]]:
+    """Live sessions of the other scenarios (the nonogram tutor, the companion), to watch."""
+    state = context.app.state
+    return [
+        {
+            "session_id": r.id,
+            "scenario": scenario,
+            "participant_id": r.participant_id,
+            "display_name": r.name,
+            "last_seq": r.log.seq,
+        }
+        for scenario, desk in (("nonogram", state.tutors), ("companion", state.companions))
+        for r in desk.live.values()
+    ]
+
+
 class ListParticipants(Command):
     pass
 
