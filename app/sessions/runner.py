@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import asyncio
 import random
-from dataclasses import replace
 from typing import Any
 
 from app.learning.rewards import TrainingExample, Validation, reward
@@ -22,14 +21,15 @@ from app.programme.plan import Segment
 from app.robot import base as robot
 from app.scenarios.c25k.actions import NEUTRAL
 from app.scenarios.c25k.heuristic import HeuristicController, Moment
-from app.scenarios.c25k.state import C25K_SCHEMA, Inputs, UserRecord, build_state
-from app.sensors.readings import FaceIn, HeartRateIn, SensorHub, SpeedIn
+from app.scenarios.c25k.state import C25K_SCHEMA
+from app.sensors.readings import FaceIn, HeartRateIn, SpeedIn
 from app.sensors.simulated import SimulatedSensors
 from app.sessions import payloads, service
+from app.sessions.analyser import StateAnalyser
 from app.sessions.engine import Engine, SensorSource
 from app.sessions.log import EventLog, channel, wire
 from app.sessions.models import Condition, Session, Status
-from app.sessions.records import Batch, RunningSpeed, Stats, user_record
+from app.sessions.records import Batch, Stats, user_record
 
 PRE_ANSWERS = ("good", "ok", "not_great")
 HEART_RATE, RELATIVE_SPEED = 8, 6  # Table III positions the heuristic reads
@@ -54,7 +54,6 @@ class SessionRunner:
         self.participant_id = participant.id
         self.name = participant.display_name
         self.week, self.run = week, run
-        self.record = user_record(participant)
         self.programme_before_s = participant.time_on_programme_s
         self.programme = ProgrammeManager(segments, lead_s=settings.lead_s)
         heuristic = self.condition is Condition.HEURISTIC
@@ -67,13 +66,12 @@ class SessionRunner:
         self.heuristic = HeuristicController() if heuristic else None
         seed = settings.seed * 1_000_003 + session.id
         self.rng = random.Random(seed)
-        self.sensors: SensorSource | None = None
+        sensors: SensorSource | None = None
         if engine.sensors_for is not None:
-            self.sensors = engine.sensors_for(participant.id)
+            sensors = engine.sensors_for(participant.id)
         elif settings.simulated_sensors:
-            self.sensors = SimulatedSensors(
-                resting_heart_rate=participant.resting_heart_rate, seed=seed
-            )
+            sensors = SimulatedSensors(resting_heart_rate=participant.resting_heart_rate, seed=seed)
+        self.analyser = StateAnalyser(record=user_record(participant), sensors=sensors)
         self.robot = engine.robot_for(session.id)
         self.robot_online = True
         self.heard = heard
@@ -85,12 +83,6 @@ class SessionRunner:
         self.segment_index = -1
         self.last_action_at: float | None = None
         self.speaking_until = 0.0
-        self.sensor_hub = SensorHub()
-        self.face: dict[str, float] | None = None
-        self.heart_rate: float | None = None
-        self.speed_kmh: float | None = None
-        self.pre: str | None = None
-        self.running = RunningSpeed()
         self.state: tuple[float | None, ...] = ()
         self.stats = Stats()
         # The newest decision that trained the learner, for undo: (outcome, examples, when).
@@ -151,21 +143,30 @@ class SessionRunner:
             batch.add(
                 "segment_started", {"index": position.index, "kind": s.kind, "seconds": s.seconds}
             )
-        self._read_sensors(now, position)
-        self.state = self._build_state(position)
+        a = self.analyser
+        a.read(now, wall=self.engine.clock.wall(), position=position)
+        since = self.elapsed if self.last_action_at is None else now - self.last_action_at
+        self.state = a.state(
+            position,
+            session_elapsed_s=self.elapsed,
+            session_duration_s=self.programme.duration,
+            programme_elapsed_s=self.programme_before_s + self.elapsed,
+            programme_duration_s=self.engine.programme_duration_s,
+            since_last_action_s=since,
+        )
         batch.add(
             "state",
             payloads.state(
                 features=self.state,
                 position=position,
-                heart_rate=self.heart_rate,
-                speed_kmh=self.speed_kmh,
-                pre=self.pre,
+                heart_rate=a.heart_rate,
+                speed_kmh=a.speed_kmh,
+                pre=a.pre,
                 mode=self.mode,
                 pending=self.moderator.pending,
                 robot_online=self.robot_online,
                 speaking=now < self.speaking_until,
-                sensors=self.sensor_hub.status(now),
+                sensors=a.hub.status(now),
                 thresholds={
                     "style": self.engine.learner.style.threshold,
                     "action_type": self.engine.learner.action_type.threshold,
@@ -196,68 +197,19 @@ class SessionRunner:
                 self.resolve(item, batch)
         return batch
 
-    def _read_sensors(self, now: float, position: Position) -> None:
-        wall = self.engine.clock.wall()
-        if self.sensors is not None:
-            reading = self.sensors.read(
-                now, kind=position.segment.kind, elapsed_in_segment=position.elapsed_in_segment
-            )
-            # Simulated readings go through the same checks as a device's.
-            self.sensor_hub.submit(
-                HeartRateIn(kind="heart_rate", bpm=reading.heart_rate_bpm), now=now, wall=wall
-            )
-            self.sensor_hub.submit(
-                SpeedIn(kind="speed", value=reading.speed_kmh), now=now, wall=wall
-            )
-        heart = self.sensor_hub.fresh("heart_rate", now)
-        speed = self.sensor_hub.fresh("speed", now)
-        face = self.sensor_hub.fresh("face", now)
-        self.heart_rate = None if heart is None else heart["bpm"]
-        self.speed_kmh = None if speed is None else speed["kmh"]
-        self.face = face
-        if position.segment.kind == "run" and self.speed_kmh is not None:
-            self.running.add(self.speed_kmh)
-
-    def _live_record(self) -> UserRecord:
-        """The user record with this session's running folded in: best and, at first, average."""
-        if not self.running.count:
-            return self.record
-        best = self.running.top
-        average = self.record.average_speed_kmh
-        if average is None:
-            average = self.running.mean
-        previous_best = self.record.best_speed_kmh
-        return replace(
-            self.record,
-            average_speed_kmh=average,
-            best_speed_kmh=best if previous_best is None else max(previous_best, best),
-        )
-
     def submit(self, reading: HeartRateIn | SpeedIn | FaceIn) -> dict[str, float]:
         """A device's reading (validated; raises ReadingRejected); it counts from the next tick."""
-        return self.sensor_hub.submit(
+        return self.analyser.submit(
             reading, now=self.engine.clock.now(), wall=self.engine.clock.wall()
         )
 
-    def _build_state(self, position: Position) -> tuple[float | None, ...]:
-        now = self.engine.clock.now()
-        since = self.elapsed if self.last_action_at is None else now - self.last_action_at
-        inputs = Inputs(
-            segment_kind=position.segment.kind,
-            session_elapsed_s=self.elapsed,
-            session_duration_s=self.programme.duration,
-            programme_elapsed_s=self.programme_before_s + self.elapsed,
-            programme_duration_s=self.engine.programme_duration_s,
-            segment_elapsed_s=position.elapsed_in_segment,
-            segment_duration_s=position.segment.seconds,
-            since_last_action_s=since,
-            speed_kmh=self.speed_kmh,
-            heart_rate_bpm=self.heart_rate,
-            pre=self.pre,
-            lip_pull_au=None if self.face is None else self.face["au12"],
-            mouth_open_au=None if self.face is None else self.face["mouth"],
-        )
-        return build_state(inputs, self._live_record())
+    @property
+    def pre(self) -> str | None:
+        return self.analyser.pre
+
+    @pre.setter
+    def pre(self, answer: str | None) -> None:
+        self.analyser.pre = answer
 
     def _task_style(self) -> str:
         if self.heuristic is not None:
@@ -361,7 +313,7 @@ class SessionRunner:
     def _execute(self, c: Candidate, validation: Validation | None, batch: Batch) -> None:
         plan = self._plan(c)
         now = self.engine.clock.now()
-        respond = getattr(self.sensors, "respond", None)
+        respond = getattr(self.analyser.sensors, "respond", None)
         if respond is not None:  # a simulated person reacts to what the robot does
             respond(c.action, c.style, now)
         self.last_action_at = now
@@ -434,13 +386,14 @@ class SessionRunner:
             session = await db.get(Session, self.id)
             participant = await db.get(Participant, self.participant_id)
             assert session is not None and participant is not None
-            if status is Status.COMPLETED and self.running.count:
+            running = self.analyser.running
+            if status is Status.COMPLETED and running.count:
                 await participants.record_run(
                     db,
                     participant=participant,
                     seconds=self.elapsed,
-                    mean_speed_kmh=self.running.mean,
-                    top_speed_kmh=self.running.top,
+                    mean_speed_kmh=running.mean,
+                    top_speed_kmh=running.top,
                 )
                 summary["user_record"] = {
                     "time_on_programme_s": participant.time_on_programme_s,
