@@ -12,7 +12,7 @@ says what they say. Nothing is told before it is stored.
 from __future__ import annotations
 
 import asyncio
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from app.robot.base import SAY, command
@@ -130,3 +130,11 @@ class ScenarioRunner:
             session.ended_at, session.summary = self.engine.clock.wall(), summary
         self.done.set()
         self._on_close(self.id)
+
+
+async def stop_every(runners: Sequence[ScenarioRunner], *, reason: str) -> None:
+    """Close each session with the reason (the server is going down) and end its loop."""
+    for runner in runners:
+        await runner.stop(reason)
+        if runner.task is not None:
+            runner.task.cancel()

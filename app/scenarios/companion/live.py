@@ -27,7 +27,7 @@ from app.scenarios.companion.session import (
 )
 from app.sessions.engine import Engine
 from app.sessions.models import Scenario, Session, SessionEvent, Status
-from app.sessions.scenario import ScenarioRunner
+from app.sessions.scenario import ScenarioRunner, stop_every
 from app.settings import CompanionSettings as CompanionConfig
 
 SPOKEN = {"activity_announced", "activity_paused", "rating_requested"}
@@ -149,10 +149,7 @@ class CompanionDesk:
         return runner
 
     async def stop_all(self, *, reason: str) -> None:
-        for runner in list(self.live.values()):
-            await runner.stop(reason)
-            if runner.task is not None:
-                runner.task.cancel()
+        await stop_every(list(self.live.values()), reason=reason)
 
 
 def _companion_events(kind: str) -> Any:

@@ -23,7 +23,7 @@ from app.scenarios.nonogram.tutor import Event, Tutor, TutorCondition, TutorErro
 from app.scenarios.nonogram.user_model import Rules
 from app.sessions.engine import Engine
 from app.sessions.models import Scenario, Session, SessionEvent, Status
-from app.sessions.scenario import ScenarioRunner
+from app.sessions.scenario import ScenarioRunner, stop_every
 from app.settings import NonogramSettings
 
 SPEECH = "support"  # dialogues/<category>.support.txt
@@ -158,10 +158,7 @@ class TutorDesk:
         return runner
 
     async def stop_all(self, *, reason: str) -> None:
-        for runner in list(self.live.values()):
-            await runner.stop(reason)
-            if runner.task is not None:
-                runner.task.cancel()
+        await stop_every(list(self.live.values()), reason=reason)
 
 
 async def _exp3_for(
