@@ -21,6 +21,7 @@ from app.participants.endpoints import router as participants_router
 from app.programme.endpoints import router as programme_router
 from app.realtime.endpoints import router as realtime_router
 from app.realtime.hub import Hub
+from app.realtime.redis_hub import RedisHub
 from app.research.analyses import router as research_router
 from app.research.endpoints import router as export_router
 from app.robot.base import Robot
@@ -67,10 +68,16 @@ def create_app(
     """The app; its session engine starts with the app's lifespan and stops every live session."""
     settings = settings or get_settings()
     database = create_engine(settings.database_url)
-    hub = Hub()
+    hub: Hub = (
+        Hub()
+        if settings.redis_url is None
+        else RedisHub(settings.redis_url, prefix=settings.redis_prefix)
+    )
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        if isinstance(hub, RedisHub):
+            await hub.start()
         app.state.engine = await build_engine(
             app.state.sessionmaker,
             hub=hub,
@@ -81,10 +88,14 @@ def create_app(
             disabled_features=frozenset(settings.session.disabled_features),
             include_cooldown=settings.programme.include_cooldown,
         )
-        async with app.state.sessionmaker() as db, db.begin():
-            closed = await session_service.close_interrupted(db, at=app.state.engine.clock.wall())
-        if closed:
-            log.warning("closed %d sessions a crash left running: %s", len(closed), closed)
+        # One process owns every session it finds running after a crash. With several (Redis),
+        # another process may be running them: without leases (issue 12) nobody closes them.
+        if settings.redis_url is None:
+            async with app.state.sessionmaker() as db, db.begin():
+                at = app.state.engine.clock.wall()
+                closed = await session_service.close_interrupted(db, at=at)
+            if closed:
+                log.warning("closed %d sessions a crash left running: %s", len(closed), closed)
         app.state.tutors = TutorDesk(app.state.engine, settings.nonogram)
         app.state.companions = CompanionDesk(app.state.engine, settings.companion)
         app.state.tutors.companions_busy = app.state.companions.busy
@@ -95,6 +106,8 @@ def create_app(
             await app.state.tutors.stop_all(reason="the server shut down")
             await stop_all(app.state.engine, reason="the server shut down")
             await database.dispose()
+            if isinstance(hub, RedisHub):
+                await hub.stop()
 
     app = FastAPI(title="insitu", version=__version__, lifespan=lifespan)
     app.add_exception_handler(RequestValidationError, validation_error)

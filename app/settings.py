@@ -90,6 +90,10 @@ class Settings(BaseSettings):
     host: str = "127.0.0.1"
     port: int = Field(default=8000, ge=1, le=65535)
     seed_demo_data: bool = True
+    # Several server processes: Redis carries the live events between them (None: one process,
+    # the in-memory hub). Leases and takeover (issue 12) are not built yet.
+    redis_url: str | None = None
+    redis_prefix: str = "insitu"
     auth: AuthSettings = AuthSettings()
     programme: ProgrammeSettings = ProgrammeSettings()
     session: SessionSettings = SessionSettings()

@@ -1,0 +1,50 @@
+"""Two server processes' worth of apps on one PostgreSQL and one Redis: a tablet on one sees a
+session that runs on the other, in the same order, and is replayed the same on reconnect."""
+
+from __future__ import annotations
+
+import uuid
+
+import pytest
+
+from app.auth.models import Role
+from tests.sessions.live import running_server
+from tests.sessions.test_session_protocol import make_participant
+
+REDIS = "redis://127.0.0.1:6379/0"
+
+
+@pytest.mark.parametrize("backend", ["postgres"], indirect=True)
+async def test_a_tablet_on_another_process_sees_the_session(database_url: str) -> None:
+    shared = {"redis_url": REDIS, "redis_prefix": f"insitu-test-{uuid.uuid4().hex[:8]}"}
+    async with (
+        running_server(database_url, **shared) as a,
+        running_server(database_url, **shared) as b,
+    ):
+        token = await a.token(Role.INSTRUCTOR)
+        pid = await make_participant(a, token)
+        async with (
+            a.client(kiosk=True) as kiosk,
+            a.client(token=token) as near,
+            b.client(token=token) as far,
+        ):
+            sid = (await kiosk.call("session.start", participant_id=pid))["session_id"]
+            await near.call("session.subscribe", session_id=sid, after_seq=0)
+            await far.call("session.subscribe", session_id=sid, after_seq=0)
+            for _ in range(3):
+                await a.advance(10)
+                await near.call(
+                    "action.initiate", session_id=sid, action_type="time", style="positive"
+                )
+            await a.advance(2)
+            last = max(near.seqs())
+            await far.wait(lambda: far.seqs() and max(far.seqs()) >= last)
+            assert far.seqs()[: len(near.seqs())] == near.seqs()  # one order, every event once
+            assert [m["event"]["type"] for m in far.events][:20] == [
+                m["event"]["type"] for m in near.events
+            ][:20]
+            assert sid not in b.app.state.engine.live  # b only relays: a runs the session
+        async with b.client(token=token) as again:  # reconnecting to b: replay from the log
+            await again.call("session.subscribe", session_id=sid, after_seq=last - 5)
+            await again.wait(lambda: len(again.seqs()) >= 5)
+            assert again.seqs()[:5] == list(range(last - 4, last + 1))
