@@ -3,6 +3,7 @@ session that runs on the other, in the same order, and is replayed the same on r
 
 from __future__ import annotations
 
+import os
 import uuid
 
 import pytest
@@ -14,8 +15,24 @@ from tests.sessions.test_session_protocol import make_participant
 REDIS = "redis://127.0.0.1:6379/0"
 
 
+async def redis_or_skip() -> None:
+    """CI has Redis at 127.0.0.1:6379 and must use it; elsewhere a missing Redis skips."""
+    import redis.asyncio as redis
+
+    client = redis.from_url(REDIS)
+    try:
+        await client.ping()
+    except (OSError, redis.ConnectionError) as error:
+        if os.environ.get("CI") == "true":
+            raise AssertionError(f"CI needs Redis at {REDIS}: {error}") from error
+        pytest.skip(f"no Redis at {REDIS}")
+    finally:
+        await client.aclose()
+
+
 @pytest.mark.parametrize("backend", ["postgres"], indirect=True)
 async def test_a_tablet_on_another_process_sees_the_session(database_url: str) -> None:
+    await redis_or_skip()
     shared = {"redis_url": REDIS, "redis_prefix": f"insitu-test-{uuid.uuid4().hex[:8]}"}
     async with (
         running_server(database_url, **shared) as a,
