@@ -201,6 +201,13 @@ def simulate(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
+    from app.scenarios.c25k.state import C25K_SCHEMA
+
+    without = frozenset(f for f in (args.without or "").split(",") if f)
+    unknown = sorted(without - set(C25K_SCHEMA.names))
+    if unknown:
+        print(f"insitu simulate: unknown features {', '.join(unknown)}", file=sys.stderr)
+        return 2
     report = run_simulation(
         participants_n=args.participants,
         sessions=args.sessions,
@@ -211,6 +218,7 @@ def simulate(args: argparse.Namespace) -> int:
         expert_name=args.expert,
         classifier=args.learner,
         min_interval_s=0.0 if args.no_rate_cap else args.min_interval,
+        without=without,
         plots=args.plots,
     )
     print(
@@ -347,6 +355,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--learner", choices=["knn", "mlp"], default="knn")
     p.add_argument("--min-interval", type=float, help="seconds between suggestions (default 10)")
     p.add_argument("--no-rate-cap", action="store_true", help="no minimum interval at all")
+    p.add_argument(
+        "--without", help="state features the learner leaves out, e.g. lip_pull,mouth_open"
+    )
     p.add_argument("--plots", action="store_true", help="also write acceptance.png and more")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="var/simulation")

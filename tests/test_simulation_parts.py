@@ -237,6 +237,7 @@ def test_the_summary_file_names_every_measure(tmp_path: Path) -> None:
         out=tmp_path,
         expert_name="cheerleader",
         min_interval_s=0.0,
+        without=frozenset({"lip_pull", "mouth_open"}),
         plots=True,
         quiet=True,
     )
@@ -252,6 +253,7 @@ def test_the_summary_file_names_every_measure(tmp_path: Path) -> None:
         assert key in written
     assert len(written["acceptance_by_session"]) == 2  # one supervised session each
     assert written["expert"] == "cheerleader" and written["min_interval_s"] == 0.0
+    assert written["features_removed"] == ["lip_pull", "mouth_open"]
     assert report["plots"] == [
         str(tmp_path / "acceptance.png"),
         str(tmp_path / "distributions.png"),

@@ -141,6 +141,7 @@ async def simulate(
     expert_name: str = "coach",
     classifier: str = "knn",
     min_interval_s: float | None = None,
+    without: frozenset[str] = frozenset(),
     progress: Callable[[int, int, float], None] | None = None,
 ) -> dict[str, Any]:
     policy = experts.load(expert_name)
@@ -164,6 +165,7 @@ async def simulate(
         robot_for=lambda sid: robots.setdefault(sid, MockRobot()),
         settings=settings,
         classifier=classifier,
+        disabled_features=without,
     )
     engine.sensors_for = lambda pid: persons[pid]
     started = time.perf_counter()
@@ -241,6 +243,7 @@ async def simulate(
         "sessions_per_participant": sessions,
         "autonomous_per_participant": autonomous,
         "min_interval_s": settings.min_interval_s,
+        "features_removed": sorted(without),
         **metrics,
         "simulated_s": round(clock.now(), 1),
         "wall_s": round(time.perf_counter() - started, 2),
@@ -268,6 +271,7 @@ def run(
     expert_name: str = "coach",
     classifier: str = "knn",
     min_interval_s: float | None = None,
+    without: frozenset[str] = frozenset(),
     plots: bool = False,
     quiet: bool = False,
 ) -> dict[str, Any]:
@@ -286,6 +290,7 @@ def run(
             expert_name=expert_name,
             classifier=classifier,
             min_interval_s=min_interval_s,
+            without=without,
             progress=None if quiet else _progress,
         )
     )
