@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
+from typing import Any
 
 from fastapi import FastAPI
 from fastapi.exceptions import RequestValidationError
@@ -19,6 +20,7 @@ from app.errors import validation_error
 from app.kit.clock import Clock, RealClock
 from app.participants.endpoints import router as participants_router
 from app.programme.endpoints import router as programme_router
+from app.realtime.endpoints import registry
 from app.realtime.endpoints import router as realtime_router
 from app.realtime.hub import Hub
 from app.realtime.redis_hub import RedisHub
@@ -78,6 +80,13 @@ def create_app(
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         if isinstance(hub, RedisHub):
             await hub.start()
+
+            async def execute(
+                command: dict[str, Any], *, role: str | None, staff_id: int | None
+            ) -> dict[str, Any] | None:
+                return await registry.run_for(app, command, role=role, staff_id=staff_id)
+
+            hub.executor = execute
         app.state.engine = await build_engine(
             app.state.sessionmaker,
             hub=hub,

@@ -9,7 +9,7 @@ import uuid
 import pytest
 
 from app.auth.models import Role
-from tests.sessions.live import running_server
+from tests.sessions.live import CommandFailed, running_server
 from tests.sessions.test_session_protocol import make_participant
 
 REDIS = "redis://127.0.0.1:6379/0"
@@ -61,6 +61,16 @@ async def test_a_tablet_on_another_process_sees_the_session(database_url: str) -
                 m["event"]["type"] for m in near.events
             ][:20]
             assert sid not in b.app.state.engine.live  # b only relays: a runs the session
+
+            # A command sent to b reaches a, which runs the session, and its answer comes back.
+            await far.call(
+                "action.initiate", session_id=sid, action_type="reward", style="positive"
+            )
+            await near.wait(lambda: any(d["action_type"] == "reward" for d in near.of("decision")))
+            with pytest.raises(CommandFailed) as nowhere:
+                await far.call("session.stop", session_id=sid + 1000)
+            assert nowhere.value.code == "not_found"  # no process runs it
+            await a.advance(1)
         async with b.client(token=token) as again:  # reconnecting to b: replay from the log
             await again.call("session.subscribe", session_id=sid, after_seq=last - 5)
             await again.wait(lambda: len(again.seqs()) >= 5)

@@ -11,7 +11,7 @@ import json
 import logging
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
@@ -72,6 +72,7 @@ class Registry:
         """Parse, check and run one client message; answer with a result or an error."""
         connection = context.connection
         message_id: Any = None
+        data: dict[str, Any] = {}
         try:
             data = _parse(raw)
             message_id = data.get("id")
@@ -95,6 +96,18 @@ class Registry:
                 raise CommandError("invalid_format", f"{where}: {first['msg']}") from error
             result = await registered.handler(context, command)
         except CommandError as error:
+            relay = getattr(context.app.state.hub, "relay", None)
+            if (
+                error.code == "not_found"
+                and relay is not None
+                and "session_id" in data
+                and not isinstance(connection, RelayConnection)
+            ):
+                # Not live here: another server process may run it (a Redis hub carries the
+                # command to it and its answer back).
+                answer = await relay(data, role=connection.role, staff_id=connection.staff_id)
+                connection.send({**answer, "id": message_id})
+                return
             connection.send(_error(message_id, error.code, str(error)))
             return
         except Exception:  # a bug must cost one answer, never the connection or the session
@@ -102,6 +115,30 @@ class Registry:
             connection.send(_error(message_id, "internal_error", "the server could not do this"))
             return
         connection.send({"id": message_id, "type": "result", "success": True, "result": result})
+
+    async def run_for(
+        self, app: Any, data: dict[str, Any], *, role: str | None, staff_id: int | None
+    ) -> dict[str, Any] | None:
+        """Run a command relayed from another process as its client would have; None when the
+        session is not live here either (another process should answer)."""
+        relayed = RelayConnection(role=role, staff_id=staff_id)
+        await self.dispatch(Context(relayed, app), json.dumps(data))
+        answer = relayed.sent[0] if relayed.sent else None
+        if answer is None or (answer["type"] == "error" and answer["error"]["code"] == "not_found"):
+            return None
+        return answer
+
+
+class RelayConnection(Connection):
+    """Stands for a client connected to another server process: keeps the answer to send back."""
+
+    def __init__(self, *, role: str | None, staff_id: int | None) -> None:
+        super().__init__(cast(Any, None))
+        self.role, self.staff_id = role, staff_id
+        self.sent: list[dict[str, Any]] = []
+
+    def send(self, message: dict[str, Any]) -> None:
+        self.sent.append(message)
 
 
 def _depth(value: Any, level: int = 0) -> int:

@@ -16,6 +16,8 @@ import asyncio
 import contextlib
 import json
 import logging
+import uuid
+from collections.abc import Awaitable, Callable
 from typing import Any
 
 import redis.asyncio as redis
@@ -23,6 +25,9 @@ import redis.asyncio as redis
 from app.realtime.hub import Hub
 
 log = logging.getLogger("insitu.realtime")
+RPC = "rpc"  # session commands, to whichever process runs the session
+REPLY = "reply:"  # answers, to the process that asked (reply:<process id>)
+RELAY_TIMEOUT_S = 2.0
 
 
 class RedisHub(Hub):
@@ -34,6 +39,11 @@ class RedisHub(Hub):
         self._outbox: asyncio.Queue[tuple[str, str]] = asyncio.Queue()
         self._tasks: list[asyncio.Task[None]] = []
         self._ready = asyncio.Event()
+        self.process_id = uuid.uuid4().hex
+        self._replies: dict[str, asyncio.Future[dict[str, Any]]] = {}
+        # Runs a relayed command here: set by the app (the websocket registry, bound to it).
+        self.executor: Callable[..., Awaitable[dict[str, Any] | None]] | None = None
+        self._serving: set[asyncio.Task[None]] = set()
 
     async def start(self) -> None:
         self._client = redis.from_url(self.url)
@@ -68,6 +78,54 @@ class RedisHub(Hub):
                     pipe.publish(name, data)
                 await pipe.execute()
 
+    # -- commands for sessions another process runs -------------------------------------------
+
+    async def relay(
+        self, command: dict[str, Any], *, role: str | None, staff_id: int | None
+    ) -> dict[str, Any]:
+        """Ask every other process to run a session command; the one that runs the session
+        answers. None answering in time means no process runs it."""
+        request = uuid.uuid4().hex
+        future: asyncio.Future[dict[str, Any]] = asyncio.get_running_loop().create_future()
+        self._replies[request] = future
+        self.publish(
+            RPC,
+            {
+                "request": request,
+                "from": self.process_id,
+                "command": command,
+                "role": role,
+                "staff_id": staff_id,
+            },
+        )
+        try:
+            return await asyncio.wait_for(future, RELAY_TIMEOUT_S)
+        except TimeoutError:
+            session = command.get("session_id")
+            return {
+                "type": "error",
+                "error": {"code": "not_found", "message": f"no live session {session} anywhere"},
+            }
+        finally:
+            self._replies.pop(request, None)
+
+    def _request(self, payload: dict[str, Any]) -> None:
+        if payload.get("from") == self.process_id or self.executor is None:
+            return
+        task = asyncio.create_task(self._serve(payload))
+        self._serving.add(task)
+        task.add_done_callback(self._serving.discard)
+
+    async def _serve(self, payload: dict[str, Any]) -> None:
+        assert self.executor is not None
+        answer = await self.executor(
+            payload["command"], role=payload["role"], staff_id=payload["staff_id"]
+        )
+        if answer is not None:  # it is ours: answer the process that asked
+            self.publish(
+                f"{REPLY}{payload['from']}", {"request": payload["request"], "answer": answer}
+            )
+
     async def _listen(self, pubsub: Any) -> None:
         start = len(self.prefix) + 1
         while True:
@@ -76,7 +134,15 @@ class RedisHub(Hub):
                     if message.get("type") != "pmessage":
                         continue
                     channel = message["channel"].decode()[start:]
-                    super().publish(channel, json.loads(message["data"]))
+                    payload = json.loads(message["data"])
+                    if channel == RPC:
+                        self._request(payload)
+                    elif channel == f"{REPLY}{self.process_id}":
+                        future = self._replies.pop(payload["request"], None)
+                        if future is not None and not future.done():
+                            future.set_result(payload["answer"])
+                    elif not channel.startswith(REPLY):
+                        super().publish(channel, payload)
             except asyncio.CancelledError:
                 raise
             except Exception:  # a dropped Redis connection: wait, then listen again
