@@ -1,6 +1,8 @@
-# Production-shaped: PostgreSQL with a health check, the app migrating on start, data in a volume.
+# Production-shaped: PostgreSQL (the truth) and Redis (live events between processes), two or
+# more app processes behind nginx, data in a volume. Each app process migrates on start.
 # Set APP_AUTH__SECRET_KEY (32+ characters) in the environment or an .env file first:
 #   APP_AUTH__SECRET_KEY=$(openssl rand -hex 32) docker compose up -d
+# More processes: docker compose up -d --scale app=4
 services:
   db:
     image: postgres:15
@@ -16,22 +18,43 @@ services:
       timeout: 3s
       retries: 20
 
+  redis:
+    image: redis:7
+    healthcheck:
+      test: ["CMD", "redis-cli", "ping"]
+      interval: 5s
+      timeout: 3s
+      retries: 20
+
   app:
     build: .
     depends_on:
       db:
         condition: service_healthy
+      redis:
+        condition: service_healthy
     environment:
       APP_ENVIRONMENT: production
       APP_DATABASE_URL: postgresql+asyncpg://insitu:insitu@db:5432/insitu
+      APP_REDIS_URL: redis://redis:6379/0
       APP_AUTH__SECRET_KEY: ${APP_AUTH__SECRET_KEY:?set APP_AUTH__SECRET_KEY to a secret of 32+ characters}
-    ports:
-      - "8000:8000"
+    deploy:
+      replicas: 2
     healthcheck:
       test: ["CMD", "python", "-c", "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8000/healthz')"]
       interval: 10s
       timeout: 3s
       retries: 5
+    restart: unless-stopped
+
+  proxy:
+    image: nginx:1.27
+    depends_on:
+      - app
+    volumes:
+      - ./deploy/nginx.conf:/etc/nginx/conf.d/default.conf:ro
+    ports:
+      - "8000:80"
     restart: unless-stopped
 
 volumes:

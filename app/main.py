@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import logging
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
@@ -37,6 +38,7 @@ from app.scenarios.nonogram.live import TutorDesk
 from app.sensors.endpoints import router as readings_router
 from app.sensors.pairing import router as pairing_router
 from app.sessions import commands as _commands  # noqa: F401  (registers the websocket commands)
+from app.sessions import leases
 from app.sessions import service as session_service
 from app.sessions.engine import EngineSettings
 from app.sessions.live import build_engine, stop_all
@@ -98,19 +100,25 @@ def create_app(
             include_cooldown=settings.programme.include_cooldown,
         )
         # One process owns every session it finds running after a crash. With several (Redis),
-        # another process may be running them: without leases (issue 12) nobody closes them.
+        # another process may be running them: leases decide, and a lapsed one is taken over.
         if settings.redis_url is None:
             async with app.state.sessionmaker() as db, db.begin():
                 at = app.state.engine.clock.wall()
                 closed = await session_service.close_interrupted(db, at=at)
             if closed:
                 log.warning("closed %d sessions a crash left running: %s", len(closed), closed)
+        keeper: asyncio.Task[None] | None = None
+        if isinstance(hub, RedisHub):  # several processes: one owner per session, by lease
+            app.state.engine.owner = hub.process_id
+            keeper = asyncio.create_task(leases.keep(app.state.engine), name="leases")
         app.state.tutors = TutorDesk(app.state.engine, settings.nonogram)
         app.state.companions = CompanionDesk(app.state.engine, settings.companion)
         app.state.tutors.companions_busy = app.state.companions.busy
         try:
             yield
         finally:
+            if keeper is not None:
+                keeper.cancel()
             await app.state.companions.stop_all(reason="the server shut down")
             await app.state.tutors.stop_all(reason="the server shut down")
             await stop_all(app.state.engine, reason="the server shut down")

@@ -7,7 +7,7 @@ from app.participants.models import Participant
 from app.programme.models import ProgrammeRun, ProgrammeSegment
 from app.scenarios.companion.models import SurveyRating
 from app.sensors.models import Device
-from app.sessions.models import Session, SessionEvent
+from app.sessions.models import Session, SessionEvent, SessionLease
 from app.studies.models import Enrolment, Study
 
 __all__ = [
@@ -19,6 +19,7 @@ __all__ = [
     "ProgrammeSegment",
     "Session",
     "SessionEvent",
+    "SessionLease",
     "StaffAccount",
     "Study",
     "SurveyRating",

@@ -91,7 +91,7 @@ class Settings(BaseSettings):
     port: int = Field(default=8000, ge=1, le=65535)
     seed_demo_data: bool = True
     # Several server processes: Redis carries the live events between them (None: one process,
-    # the in-memory hub). Leases and takeover (issue 12) are not built yet.
+    # the in-memory hub). Sessions then have one owner each, by lease (app/sessions/leases.py).
     redis_url: str | None = None
     redis_prefix: str = "insitu"
     auth: AuthSettings = AuthSettings()

@@ -56,3 +56,6 @@ class Engine:
     live: dict[int, SessionRunner] = field(default_factory=dict)
     # Headless runs: a simulated person per participant id, in place of the simulated sensors.
     sensors_for: Callable[[int], SensorSource] | None = None
+    # Several server processes: this process's id, under which it holds session leases.
+    owner: str | None = None
+    classifier: str = "knn"

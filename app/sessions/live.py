@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import asyncio
 from collections.abc import Callable
+from datetime import UTC
 
-from sqlalchemy import select
+from sqlalchemy import func, select
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 from sqlalchemy.orm import selectinload
 
@@ -20,9 +21,9 @@ from app.realtime.hub import Hub
 from app.robot.base import Robot
 from app.scenarios.c25k.actions import C25K_ACTIONS
 from app.scenarios.c25k.state import C25K_SCHEMA
-from app.sessions import control, service
+from app.sessions import control, leases, service
 from app.sessions.engine import Engine, EngineSettings
-from app.sessions.models import Condition, Status
+from app.sessions.models import Condition, Session, SessionEvent, Status
 from app.sessions.runner import SessionRunner
 from app.studies import service as studies
 
@@ -59,6 +60,7 @@ async def build_engine(
         )
     bind = sessionmaker.kw["bind"]
     return Engine(
+        classifier=classifier,
         database=bind,
         sessionmaker=sessionmaker,
         hub=hub,
@@ -134,6 +136,10 @@ async def start(
         session.study_id = None if enrolment is None else enrolment.study_id
         session.status = Status.RUNNING.value
         session.started_at = engine.clock.wall()
+        if engine.owner is not None:
+            await leases.claim(
+                db, session_id=session.id, owner=engine.owner, at=engine.clock.wall()
+            )
         heard = await service.last_utterances(db, participant_id=participant.id)
         week, run = programme_run.week, programme_run.run
     runner = SessionRunner(
@@ -157,3 +163,56 @@ async def stop_all(engine: Engine, *, reason: str) -> None:
         await control.stop(runner, reason)
         if runner.task is not None:
             runner.task.cancel()
+
+
+async def resume(engine: Engine, *, session_id: int) -> SessionRunner:
+    """Carry on a session whose process died (its lease lapsed and this process took it).
+
+    The learner is rebuilt from every stored instance (the dead process's included); the log
+    carries on after its last `seq`; the programme picks up where the elapsed time says, with
+    the cues already past left behind; the first event is `session_resumed`.
+    """
+    async with engine.sessionmaker() as db:
+        session = await db.get(Session, session_id)
+        assert session is not None and session.started_at is not None
+        participant = await db.get(Participant, session.participant_id)
+        programme_run = await db.scalar(
+            select(ProgrammeRun)
+            .options(selectinload(ProgrammeRun.segments))
+            .where(ProgrammeRun.id == session.programme_run_id)
+        )
+        assert participant is not None and programme_run is not None
+        last = await db.scalar(
+            select(func.max(SessionEvent.seq)).where(SessionEvent.session_id == session_id)
+        )
+        heard = await service.last_utterances(db, participant_id=participant.id)
+        engine.learner = await learning.rebuild(
+            db, space=C25K_ACTIONS, schema=engine.learner.schema, classifier=engine.classifier
+        )
+    segments = [
+        Segment(s.kind, s.seconds)
+        for s in programme_run.segments
+        if engine.include_cooldown or s.kind != "cooldown"
+    ]
+    runner = SessionRunner(
+        engine,
+        session=session,
+        participant=participant,
+        week=programme_run.week,
+        run=programme_run.run,
+        segments=segments,
+        heard=heard,
+    )
+    started = (
+        session.started_at if session.started_at.tzinfo else session.started_at.replace(tzinfo=UTC)
+    )
+    elapsed = max((engine.clock.wall() - started).total_seconds(), 0.0)
+    runner.started_at = engine.clock.now() - elapsed
+    runner.log.seq = last or 0
+    runner.programme.due(elapsed)  # cues already past stay past
+    runner.segment_index = runner.programme.position(elapsed).index
+    runner.resumed = {"owner": engine.owner, "elapsed_s": round(elapsed, 1), "after_seq": last}
+    engine.live[session.id] = runner
+    runner.task = asyncio.create_task(runner.run_loop(), name=f"session-{session.id}")
+    engine.clock.watch(runner.task)
+    return runner

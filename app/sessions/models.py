@@ -103,3 +103,18 @@ class SessionEvent(Base):
     at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
     type: Mapped[str] = mapped_column(String(64))
     payload: Mapped[dict[str, Any]] = mapped_column(JSON)
+
+
+class SessionLease(Base):
+    """Which server process runs a live session, until when (several processes: issue 12).
+
+    The owner renews it every second; a lease left to expire means its process died, and
+    another process takes the session over (compare-and-set on `expires_at`)."""
+
+    __tablename__ = "session_lease"
+
+    session_id: Mapped[int] = mapped_column(
+        ForeignKey("session.id", ondelete="CASCADE"), primary_key=True
+    )
+    owner: Mapped[str] = mapped_column(String(64))
+    expires_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))

@@ -24,7 +24,7 @@ from app.scenarios.c25k.heuristic import HeuristicController, Moment
 from app.scenarios.c25k.state import C25K_SCHEMA
 from app.sensors.readings import FaceIn, HeartRateIn, SpeedIn
 from app.sensors.simulated import SimulatedSensors
-from app.sessions import payloads, service
+from app.sessions import leases, payloads, service
 from app.sessions.analyser import StateAnalyser
 from app.sessions.engine import Engine, SensorSource
 from app.sessions.log import EventLog, channel, wire
@@ -89,6 +89,7 @@ class SessionRunner:
         self.last_trained: tuple[str, list[TrainingExample], float] | None = None
         self.done = asyncio.Event()
         self.final_summary: dict[str, Any] | None = None  # as logged when the session ended
+        self.resumed: dict[str, Any] | None = None  # set when this process took it over
         self.task: asyncio.Task[None] | None = None
         self._performing: set[asyncio.Task[None]] = set()
 
@@ -108,7 +109,10 @@ class SessionRunner:
         """Run the session to its end on the engine's clock."""
         async with self.lock:
             intro = Batch()
-            intro.add("session_started", self._intro())
+            if self.resumed is not None:  # another process ran it until it died
+                intro.add("session_resumed", self.resumed)
+            else:
+                intro.add("session_started", self._intro())
             await self.commit(intro)
         while not self.done.is_set():
             await self.engine.clock.sleep(self.engine.settings.tick_s)
@@ -383,6 +387,8 @@ class SessionRunner:
         )
         summary = self.summary()
         async with self.engine.sessionmaker() as db, db.begin():
+            if self.engine.owner is not None:
+                await leases.release(db, session_id=self.id)
             session = await db.get(Session, self.id)
             participant = await db.get(Participant, self.participant_id)
             assert session is not None and participant is not None
