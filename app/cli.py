@@ -178,6 +178,7 @@ def bench(args: argparse.Namespace) -> int:
             seconds=args.seconds,
             seed=args.seed,
             json_path=Path(args.json) if args.json else None,
+            servers=[u.rstrip("/") for u in args.servers.split(",")] if args.servers else None,
         )
         print(json.dumps(report, indent=2))
         return 0
@@ -409,6 +410,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--sessions", type=int, default=10, help="server: concurrent sessions")
     p.add_argument("--seconds", type=float, default=60, help="server: how long they run")
     p.add_argument("--json", help="server: also write the report to this file")
+    p.add_argument(
+        "--servers",
+        help="server: URLs of running processes sharing one database (APP_REDIS_URL set); "
+        "each session's kiosk on one, its tablet on the next",
+    )
     p.add_argument("--sizes", default="1000,10000,100000,1000000", help="learner: store sizes")
     p.add_argument("--queries", type=int, default=200, help="learner: timed calls per figure")
     p.add_argument("--seed", type=int, default=0)

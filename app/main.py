@@ -48,6 +48,7 @@ from app.web.pages import FRONTEND
 from app.web.pages import router as pages_router
 
 log = logging.getLogger("insitu")
+SHUTDOWN_STEP_S = 10.0
 
 
 def engine_settings(settings: Settings, *, seed: int = 0) -> EngineSettings:
@@ -108,20 +109,31 @@ def create_app(
             if closed:
                 log.warning("closed %d sessions a crash left running: %s", len(closed), closed)
         keeper: asyncio.Task[None] | None = None
+        stopping = asyncio.Event()
         if isinstance(hub, RedisHub):  # several processes: one owner per session, by lease
             app.state.engine.owner = hub.process_id
-            keeper = asyncio.create_task(leases.keep(app.state.engine), name="leases")
+            keeper = asyncio.create_task(leases.keep(app.state.engine, stopping), name="leases")
         app.state.tutors = TutorDesk(app.state.engine, settings.nonogram)
         app.state.companions = CompanionDesk(app.state.engine, settings.companion)
         app.state.tutors.companions_busy = app.state.companions.busy
         try:
             yield
         finally:
+            stopping.set()
             if keeper is not None:
-                keeper.cancel()
-            await app.state.companions.stop_all(reason="the server shut down")
-            await app.state.tutors.stop_all(reason="the server shut down")
-            await stop_all(app.state.engine, reason="the server shut down")
+                try:  # let it finish the round it is in, then end
+                    await asyncio.wait_for(keeper, SHUTDOWN_STEP_S)
+                except (TimeoutError, asyncio.CancelledError):
+                    log.warning("the lease keeper did not stop in time")
+            for step in (
+                app.state.companions.stop_all(reason="the server shut down"),
+                app.state.tutors.stop_all(reason="the server shut down"),
+                stop_all(app.state.engine, reason="the server shut down"),
+            ):
+                try:  # a stuck step must not keep the process from exiting
+                    await asyncio.wait_for(step, SHUTDOWN_STEP_S)
+                except TimeoutError:
+                    log.warning("a shutdown step did not finish in %s s", SHUTDOWN_STEP_S)
             await database.dispose()
             if isinstance(hub, RedisHub):
                 await hub.stop()

@@ -116,3 +116,37 @@ async def test_a_killed_owners_session_is_taken_over(database_url: str) -> None:
         for p in (owner, other):
             if p.poll() is None:
                 process.stop(p)
+
+
+@pytest.mark.parametrize("backend", ["postgres"], indirect=True)
+async def test_bench_across_two_processes(database_url: str) -> None:
+    from app.simulation import load
+
+    await redis_or_skip()
+    env = {
+        "APP_DATABASE_URL": database_url,
+        "APP_ENVIRONMENT": "development",
+        "APP_AUTH__SECRET_KEY": TEST_SECRET,
+        "APP_REDIS_URL": REDIS,
+        "APP_REDIS_PREFIX": f"insitu-bench-{uuid.uuid4().hex[:8]}",
+        "APP_SESSION__SIMULATED_SENSORS": "false",
+    }
+    a, url_a = await asyncio.to_thread(process.serve, env)
+    b, url_b = await asyncio.to_thread(process.serve, env)
+    try:
+        report = await asyncio.to_thread(
+            load.run,
+            sessions=2,
+            seconds=4,
+            servers=[url_a, url_b],
+            pids=[a.pid, b.pid],
+            staff=STAFF[Role.INSTRUCTOR],
+        )
+    finally:
+        process.stop(a)
+        process.stop(b)
+    assert report["servers"] == 2 and report["sessions"] == 2
+    assert report["events_lost"] == 0 and report["events_received"] > 0
+    # each session's tablet was on the other process: its states crossed Redis
+    assert report["tick_to_tablet_ms"]["count"] >= 2 * 6
+    assert report["command_errors"] == 0

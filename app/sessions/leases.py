@@ -37,13 +37,18 @@ async def release(db: AsyncSession, *, session_id: int) -> None:
     await db.execute(delete(SessionLease).where(SessionLease.session_id == session_id))
 
 
-async def keep(engine: Engine) -> None:
-    """Renew this process's leases and take over lapsed ones, for as long as the server runs."""
+async def keep(engine: Engine, stopping: asyncio.Event) -> None:
+    """Renew this process's leases and take over lapsed ones until `stopping` is set.
+
+    It is stopped by the event, between rounds, never cancelled in the middle of one: a
+    transaction cut off half way would keep its connection from going back to the pool."""
     from app.sessions import live  # live imports this module's claim and release
 
     assert engine.owner is not None
-    while True:
+    while not stopping.is_set():
         await engine.clock.sleep(RENEW_S)
+        if stopping.is_set():
+            return
         try:
             now = engine.clock.wall()
             async with engine.sessionmaker() as db, db.begin():

@@ -117,8 +117,9 @@ def _at(event: dict[str, Any]) -> float:
 async def _session(
     url: str,
     *,
+    tablet_url: str,
     token: str,
-    device_token: str,
+    device_auth: dict[str, Any],
     participant_id: int,
     seconds: float,
     seed: int,
@@ -127,16 +128,20 @@ async def _session(
 ) -> None:
     ws_url = url.replace("http", "ws") + "/ws"
     rng = random.Random(seed)
-    tablet = Socket(await websockets.connect(ws_url, max_size=2**22))
+    # The kiosk and the sensor at the treadmill talk to the process that runs the session; the
+    # tablet may be on another (several processes: its commands are relayed to the owner).
+    tablet = Socket(
+        await websockets.connect(tablet_url.replace("http", "ws") + "/ws", max_size=2**22)
+    )
     kiosk = Socket(await websockets.connect(ws_url, max_size=2**22))
     device = Socket(await websockets.connect(ws_url, max_size=2**22))
     await tablet.call("auth", token=token)
     await kiosk.call("auth", kiosk=True)
-    await device.call("auth", device_token=device_token)
+    await device.call("auth", **device_auth)
     await started.wait()
     # People do not step on their treadmills in the same millisecond: starts spread over 2 s.
     await asyncio.sleep(rng.uniform(0, 2.0))
-    sid = (await tablet.call("session.start", participant_id=participant_id))["session_id"]
+    sid = (await kiosk.call("session.start", participant_id=participant_id))["session_id"]
     sent: dict[int, float] = {}  # bpm value -> when it left the device
     answered: set[str] = set()
     answers: list[asyncio.Task[Any]] = []
@@ -255,23 +260,24 @@ def _decision_ms(database: Path) -> dict[str, Any]:
 
 
 async def _drive(
-    url: str,
+    urls: list[str],
     *,
     token: str,
-    device_token: str,
+    device_auth: dict[str, Any],
     people: list[int],
     seconds: float,
     seed: int,
-    pid: int,
+    pids: list[int],
 ) -> dict[str, Any]:
     measured = Measured()
     started = asyncio.Event()
     tasks = [
         asyncio.create_task(
             _session(
-                url,
+                urls[n % len(urls)],
+                tablet_url=urls[(n + 1) % len(urls)],
                 token=token,
-                device_token=device_token,
+                device_auth=device_auth,
                 participant_id=p,
                 seconds=seconds,
                 seed=seed * 7919 + n,
@@ -282,15 +288,22 @@ async def _drive(
         for n, p in enumerate(people)
     ]
     await asyncio.sleep(1.0)  # every socket open and signed in before the clock starts
-    rss_before, cpu_before, wall_before = process.rss_mb(pid), process.cpu_s(pid), time.monotonic()
+
+    def rss() -> float:
+        return sum(process.rss_mb(pid) for pid in pids)
+
+    def cpu_now() -> float:
+        return sum(process.cpu_s(pid) for pid in pids)
+
+    rss_before, cpu_before, wall_before = rss(), cpu_now(), time.monotonic()
     started.set()
     rss_peak = rss_before
     while not all(t.done() for t in tasks):
         await asyncio.sleep(1.0)
-        rss_peak = max(rss_peak, process.rss_mb(pid))
+        rss_peak = max(rss_peak, rss())
     for t in tasks:
         t.result()
-    cpu = process.cpu_s(pid) - cpu_before
+    cpu = cpu_now() - cpu_before
     wall = time.monotonic() - wall_before
     n = len(people)
     return {
@@ -303,16 +316,71 @@ async def _drive(
         "events_received": measured.received,
         "events_lost": measured.lost,
         "command_errors": len(measured.errors),
-        "server_rss_mb": {"idle": round(rss_before, 1), "peak": round(rss_peak, 1)},
-        "mb_per_session": round((rss_peak - rss_before) / n, 3),
-        "cpu_per_session": round(cpu / wall / n, 5),  # fraction of one core
-        "server_cpu_s": round(cpu, 2),
+        "servers": len(urls),
+        # Memory and CPU of the server processes this run started (unknown for --servers).
+        "server_rss_mb": {"idle": round(rss_before, 1), "peak": round(rss_peak, 1)}
+        if pids
+        else None,
+        "mb_per_session": round((rss_peak - rss_before) / n, 3) if pids else None,
+        "cpu_per_session": round(cpu / wall / n, 5) if pids else None,  # fraction of one core
+        "server_cpu_s": round(cpu, 2) if pids else None,
     }
 
 
+def _people(
+    url: str, *, sessions: int, seed: int, staff: tuple[str, str] = STAFF
+) -> tuple[str, list[int]]:
+    """Sign in as an instructor (the demo one by default) and register one participant per
+    session."""
+    with httpx.Client(base_url=url) as http:
+        answer = http.post("/api/auth/login", data={"username": staff[0], "password": staff[1]})
+        answer.raise_for_status()
+        token = answer.json()["access_token"]
+        auth = {"Authorization": f"Bearer {token}"}
+        rng = random.Random(seed)
+        people = []
+        suffix = random.Random().randrange(10**6)  # several runs against one database
+        for n in range(sessions):
+            record = {**_participant(n, rng), "code": f"B{suffix:06d}{n:04d}"[:32]}
+            answer = http.post("/api/participants", json=record, headers=auth)
+            answer.raise_for_status()
+            people.append(int(answer.json()["id"]))
+    return str(token), people
+
+
 def run(
-    *, sessions: int, seconds: float, seed: int = 0, json_path: Path | None = None
+    *,
+    sessions: int,
+    seconds: float,
+    seed: int = 0,
+    json_path: Path | None = None,
+    servers: list[str] | None = None,
+    pids: list[int] | None = None,
+    staff: tuple[str, str] = STAFF,
 ) -> dict[str, Any]:
+    """Against `servers` if given (already running, sharing one database; the sensors post as
+    the instructor, typing readings in), else against an `insitu serve` started here."""
+    if servers:
+        token, people = _people(servers[0], sessions=sessions, seed=seed, staff=staff)
+        print(
+            f"  {sessions} sessions on {len(servers)} servers for {seconds:g} s ...",
+            file=sys.stderr,
+        )
+        report = asyncio.run(
+            _drive(
+                servers,
+                token=token,
+                device_auth={"token": token},
+                people=people,
+                seconds=seconds,
+                seed=seed,
+                pids=pids or [],
+            )
+        )
+        report["seed"] = seed
+        if json_path is not None:
+            json_path.write_text(json.dumps(report, indent=2) + "\n")
+        return report
     folder = Path(tempfile.mkdtemp(prefix="insitu-bench-"))
     database = folder / "bench.db"
     env = {
@@ -332,27 +400,17 @@ def run(
     device_token = made.stdout.strip().splitlines()[-1]
     server, url = process.serve(env)
     try:
-        with httpx.Client(base_url=url) as http:
-            token = http.post(
-                "/api/auth/login", data={"username": STAFF[0], "password": STAFF[1]}
-            ).json()["access_token"]
-            auth = {"Authorization": f"Bearer {token}"}
-            rng = random.Random(seed)
-            people = []
-            for n in range(sessions):
-                answer = http.post("/api/participants", json=_participant(n, rng), headers=auth)
-                answer.raise_for_status()
-                people.append(int(answer.json()["id"]))
+        token, people = _people(url, sessions=sessions, seed=seed)
         print(f"  {sessions} sessions for {seconds:g} s ...", file=sys.stderr, flush=True)
         report = asyncio.run(
             _drive(
-                url,
+                [url],
                 token=token,
-                device_token=device_token,
+                device_auth={"device_token": device_token},
                 people=people,
                 seconds=seconds,
                 seed=seed,
-                pid=server.pid,
+                pids=[server.pid],
             )
         )
     finally:
