@@ -209,7 +209,8 @@ async def _session(
 
 async def _answer(tablet: Socket, sid: int, suggestion_id: str, rng: random.Random) -> None:
     await asyncio.sleep(rng.uniform(0.8, 2.5))  # the instructor's reaction time
-    with contextlib.suppress(RuntimeError):  # it timed out first: passive acceptance
+    # it timed out first (passive acceptance), or the run ended and the socket with it
+    with contextlib.suppress(RuntimeError, websockets.ConnectionClosed):
         await tablet.call(
             "suggestion.answer",
             session_id=sid,
