@@ -74,6 +74,24 @@ async def build_engine(
     )
 
 
+async def _programme(
+    db: AsyncSession, engine: Engine, *, run_id: int
+) -> tuple[ProgrammeRun, list[Segment]]:
+    """A programme run and the segments a session of it goes through (cool-down as set)."""
+    programme_run = await db.scalar(
+        select(ProgrammeRun)
+        .options(selectinload(ProgrammeRun.segments))
+        .where(ProgrammeRun.id == run_id)
+    )
+    assert programme_run is not None
+    segments = [
+        Segment(s.kind, s.seconds)
+        for s in programme_run.segments
+        if engine.include_cooldown or s.kind != "cooldown"
+    ]
+    return programme_run, segments
+
+
 async def start(
     engine: Engine,
     *,
@@ -116,17 +134,7 @@ async def start(
             if found is None:
                 raise SessionError("unknown_run", f"no run {run} in week {week}")
             chosen = found
-        programme_run = await db.scalar(
-            select(ProgrammeRun)
-            .options(selectinload(ProgrammeRun.segments))
-            .where(ProgrammeRun.id == chosen.id)
-        )
-        assert programme_run is not None
-        segments = [
-            Segment(s.kind, s.seconds)
-            for s in programme_run.segments
-            if engine.include_cooldown or s.kind != "cooldown"
-        ]
+        programme_run, segments = await _programme(db, engine, run_id=chosen.id)
         session = await service.create(
             db,
             participant_id=participant.id,
@@ -176,12 +184,8 @@ async def resume(engine: Engine, *, session_id: int) -> SessionRunner:
         session = await db.get(Session, session_id)
         assert session is not None and session.started_at is not None
         participant = await db.get(Participant, session.participant_id)
-        programme_run = await db.scalar(
-            select(ProgrammeRun)
-            .options(selectinload(ProgrammeRun.segments))
-            .where(ProgrammeRun.id == session.programme_run_id)
-        )
-        assert participant is not None and programme_run is not None
+        assert participant is not None and session.programme_run_id is not None
+        programme_run, segments = await _programme(db, engine, run_id=session.programme_run_id)
         last = await db.scalar(
             select(func.max(SessionEvent.seq)).where(SessionEvent.session_id == session_id)
         )
@@ -189,11 +193,6 @@ async def resume(engine: Engine, *, session_id: int) -> SessionRunner:
         engine.learner = await learning.rebuild(
             db, space=C25K_ACTIONS, schema=engine.learner.schema, classifier=engine.classifier
         )
-    segments = [
-        Segment(s.kind, s.seconds)
-        for s in programme_run.segments
-        if engine.include_cooldown or s.kind != "cooldown"
-    ]
     runner = SessionRunner(
         engine,
         session=session,
