@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import asyncio
+import logging
+import time
 import weakref
 from collections.abc import AsyncIterator, Awaitable, Callable
 from contextlib import asynccontextmanager
@@ -78,6 +80,7 @@ async def transaction(
 
 
 Work = Callable[[AsyncConnection], Awaitable[Any]]
+log = logging.getLogger("insitu.db")
 
 
 class GroupCommit:
@@ -94,33 +97,62 @@ class GroupCommit:
 
     def __init__(self, database: AsyncEngine) -> None:
         self.database = database
-        self._queue: list[tuple[Work, asyncio.Future[Any]]] = []
+        self._queue: list[tuple[Work, asyncio.Future[Any], float]] = []
         self._task: asyncio.Task[None] | None = None
+        self._since: float | None = None  # when the oldest piece not yet answered was queued
         self.groups = 0  # transactions committed, for the benchmark's figures
         self.pieces = 0
 
+    def age_s(self) -> float:
+        """How long the oldest piece still unanswered has waited (0 when idle), in real time:
+        the watchdog's measure of a writer that has stopped writing."""
+        if self._since is None:
+            return 0.0
+        return time.monotonic() - self._since
+
     async def run(self, work: Work) -> Any:
         future: asyncio.Future[Any] = asyncio.get_running_loop().create_future()
-        self._queue.append((work, future))
+        queued = time.monotonic()
+        self._queue.append((work, future, queued))
+        if self._since is None:
+            self._since = queued
         if self._task is None or self._task.done():
             self._task = asyncio.create_task(self._write(), name="group-commit")
         return await future
 
     async def _write(self) -> None:
-        while self._queue:
-            group, self._queue = self._queue, []
-            try:
-                async with self.database.begin() as connection:
-                    results = [await work(connection) for work, _ in group]
-            except Exception:
-                for work, future in group:
-                    await self._alone(work, future)
-                continue
-            self.groups += 1
-            self.pieces += len(group)
-            for (_, future), result in zip(group, results, strict=True):
+        group: list[tuple[Work, asyncio.Future[Any], float]] = []
+        try:
+            while self._queue:
+                group, self._queue = self._queue, []
+                try:
+                    async with self.database.begin() as connection:
+                        results = [await work(connection) for work, _, _ in group]
+                except Exception:
+                    for work, future, _ in group:
+                        await self._alone(work, future)
+                else:
+                    self.groups += 1
+                    self.pieces += len(group)
+                    for (_, future, _), result in zip(group, results, strict=True):
+                        if not future.done():
+                            future.set_result(result)
+                self._since = self._queue[0][2] if self._queue else None
+        except BaseException as error:
+            # Cancelled (shutdown) or worse: no caller may wait for ever on an answer that will
+            # not come; each learns what happened, and the next piece starts a new writer.
+            for _, future, _ in group + self._queue:
                 if not future.done():
-                    future.set_result(result)
+                    future.set_exception(
+                        error
+                        if isinstance(error, Exception)
+                        else ConnectionAbortedError("the database writer stopped")
+                    )
+            self._queue = []
+            self._since = None
+            if not isinstance(error, asyncio.CancelledError):
+                log.exception("the group-commit writer failed")
+            raise
 
     async def _alone(self, work: Work, future: asyncio.Future[Any]) -> None:
         try:

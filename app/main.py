@@ -8,7 +8,7 @@ from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 from typing import Any
 
-from fastapi import FastAPI
+from fastapi import FastAPI, Response
 from fastapi.exceptions import RequestValidationError
 from fastapi.staticfiles import StaticFiles
 from sqlalchemy import text
@@ -42,6 +42,7 @@ from app.sessions import leases
 from app.sessions import service as session_service
 from app.sessions.engine import EngineSettings
 from app.sessions.live import build_engine, stop_all
+from app.sessions.watchdog import Watchdog
 from app.settings import Settings, get_settings
 from app.studies.endpoints import router as studies_router
 from app.web.pages import FRONTEND
@@ -49,6 +50,12 @@ from app.web.pages import router as pages_router
 
 log = logging.getLogger("insitu")
 SHUTDOWN_STEP_S = 10.0
+
+
+def _never_silent(task: asyncio.Task[None]) -> None:
+    """A background task that ends with an error says so (it would otherwise vanish)."""
+    if not task.cancelled() and task.exception() is not None:
+        log.error("background task %s failed", task.get_name(), exc_info=task.exception())
 
 
 def engine_settings(settings: Settings, *, seed: int = 0) -> EngineSettings:
@@ -116,10 +123,23 @@ def create_app(
         app.state.tutors = TutorDesk(app.state.engine, settings.nonogram)
         app.state.companions = CompanionDesk(app.state.engine, settings.companion)
         app.state.tutors.companions_busy = app.state.companions.busy
+        watchdog = app.state.watchdog = Watchdog(
+            app.state.engine,
+            lambda: [
+                *app.state.engine.live.values(),
+                *app.state.tutors.live.values(),
+                *app.state.companions.live.values(),
+            ],
+        )
+        watching = asyncio.create_task(watchdog.run(stopping), name="watchdog")
+        for task in (keeper, watching):
+            if task is not None:
+                task.add_done_callback(_never_silent)
         try:
             yield
         finally:
             stopping.set()
+            watching.cancel()
             if keeper is not None:
                 try:  # let it finish the round it is in, then end
                     await asyncio.wait_for(keeper, SHUTDOWN_STEP_S)
@@ -149,6 +169,22 @@ def create_app(
     async def healthz(db: DbDep) -> dict[str, str]:
         await db.execute(text("SELECT 1"))
         return {"status": "ok", "database": database.dialect.name, "version": __version__}
+
+    @app.get("/readyz", tags=["health"], responses={503: {"description": "not ready"}})
+    async def readyz(db: DbDep, response: Response) -> dict[str, Any]:
+        """Ready to serve: the database answers and no live session's loop is stalled."""
+        await db.execute(text("SELECT 1"))
+        watchdog: Watchdog = app.state.watchdog
+        stalled = watchdog.stalled()
+        if stalled:
+            response.status_code = 503
+        return {
+            "status": "stalled" if stalled else "ok",
+            "stalled_sessions": stalled,
+            "writer_queue_age_s": round(watchdog.writer_age_s(), 3),
+            "loops_restarted": watchdog.restarted,
+            "sessions_ended_by_watchdog": watchdog.ended,
+        }
 
     app.include_router(auth_router)
     app.include_router(programme_router)

@@ -8,14 +8,16 @@ that exists in the action space, else there is none.
 from __future__ import annotations
 
 import random
+from collections import deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
 from app.learning.actions import Action, ActionSpace
 from app.learning.features import FeatureSchema
-from app.learning.knn import AdaptedKNN, Explanation
+from app.learning.knn import RECENT, AdaptedKNN, Explanation
 from app.learning.registry import Classifier, make_classifier
 from app.learning.rewards import ACTION_TYPE, STYLE, TrainingExample, Validation, training_examples
 
@@ -29,6 +31,10 @@ class StoredInstance:
     reward: int
     state: Sequence[float | None]
     feature_schema_version: int
+
+
+# What a learner was told while a rebuild of it was under way, to tell the rebuilt one too.
+JournalEntry = tuple[Literal["learn", "forget"], tuple[TrainingExample, ...]]
 
 
 @dataclass(frozen=True, slots=True)
@@ -70,6 +76,10 @@ class DualLearner:
         self.style: Classifier = make_classifier(classifier, n_features=n, seed=seed)
         self.action_type: Classifier = make_classifier(classifier, n_features=n, seed=seed + 1)
         self._rng = random.Random(seed)
+        # The examples given most recently, as objects: an undo takes back exactly these, never
+        # another session's newer instance of the same label (the learner is engine-wide).
+        self._given: deque[TrainingExample] = deque(maxlen=RECENT)
+        self.journal: list[JournalEntry] | None = None
 
     def _learner(self, name: str) -> Classifier:
         if name == STYLE:
@@ -112,19 +122,48 @@ class DualLearner:
         examples = training_examples(
             self.space, action_type=action_type, style=style, state=full, validation=validation
         )
+        self.add_examples(examples)
+        return examples
+
+    def add_examples(self, examples: Sequence[TrainingExample]) -> None:
+        """Train both learners on examples already made (Algorithm 1's output), in order."""
         for example in examples:
             self._learner(example.learner).add(
                 self.schema.project(example.state), example.label, example.reward
             )
-        return examples
+        self._given.extend(examples)
+        if self.journal is not None:
+            self.journal.append(("learn", tuple(examples)))
 
     def forget(self, examples: Sequence[TrainingExample]) -> bool:
-        """Take back the newest examples (an undo), newest first; False if that cannot be done.
+        """Take back the newest examples (an undo); False if that cannot be done in place.
 
-        Only the newest instances of each learner can be taken back in place; when that fails,
-        whatever was already taken back stays taken back and the caller rebuilds from storage.
+        In place only when these very examples are the newest this learner was given and its
+        classifiers can take them back; otherwise nothing changes and the caller rebuilds from
+        storage (where the undone instances are marked revoked).
         """
-        return all(self._learner(e.learner).forget_last(e.label) for e in reversed(examples))
+        if self.journal is not None:
+            self.journal.append(("forget", tuple(examples)))
+        k = len(examples)
+        newest = list(self._given)[-k:] if k else []
+        if len(newest) != k or any(a is not b for a, b in zip(newest, examples, strict=True)):
+            return False
+        for example in reversed(examples):
+            if not self._learner(example.learner).forget_last(example.label):
+                return False  # only the first can refuse (a classifier that never takes back)
+            self._given.pop()
+        return True
+
+    def replay(self, journal: Sequence[JournalEntry]) -> bool:
+        """Tell this (rebuilt) learner what its predecessor was told meanwhile; False if a
+        forget could not be done in place, so another rebuild is needed."""
+        exact = True
+        for kind, examples in journal:
+            if kind == "learn":
+                self.add_examples(examples)
+            elif not self.forget(examples):
+                exact = False
+        return exact
 
     @classmethod
     def rebuild(

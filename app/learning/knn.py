@@ -126,7 +126,12 @@ class AdaptedKNN:
         if not self._recent or self._recent[-1][0] != label:
             return False
         _, before = self._recent.pop()
-        self._blocks[label].drop_last()
+        block = self._blocks[label]
+        block.drop_last()
+        if block.size == 0:
+            # A label without instances is a label never given: it must not be offered (an
+            # empty block once crashed every session's next decision, issue 22).
+            del self._blocks[label]
         self._threshold = before
         self._count -= 1
         return True

@@ -171,6 +171,8 @@ class LabelBlock:
 
         The latest wins a tie because it is the expert's newest word on that very state.
         """
+        if self.size == 0:
+            return -1, -math.inf
         approx = self.screen(query[None, :], query_mask[None, :])[0]
         best = float(approx.max())
         if best == -math.inf:

@@ -51,7 +51,9 @@ class Connection:
                 return None
             self._last_seq[channel] = seq
         shape = self._shapes.get(channel)
-        return message if shape is None else shape(message)
+        if shape is None or message.get("type") != "event":
+            return message  # alerts and robot commands carry no one's data: nothing to shape
+        return shape(message)
 
     def send(self, message: dict[str, Any]) -> None:
         """Queue a message; a full queue drops the client."""

@@ -6,8 +6,11 @@ non-blocking `push`. A connection that cannot keep up drops itself; the hub neve
 
 from __future__ import annotations
 
+import logging
 from collections import defaultdict
 from typing import Any, Protocol
+
+log = logging.getLogger("insitu.realtime")
 
 
 class Subscriber(Protocol):
@@ -34,7 +37,11 @@ class Hub:
 
     def publish(self, channel: str, message: dict[str, Any]) -> None:
         for subscriber in list(self._subscribers.get(channel, ())):
-            subscriber.push(channel, message)
+            try:
+                subscriber.push(channel, message)
+            except Exception:  # one subscriber's fault must not reach the publisher's loop
+                log.exception("a subscriber of %s failed; it is unsubscribed", channel)
+                self.unsubscribe(channel, subscriber)
 
     def subscriber_count(self, channel: str) -> int:
         return len(self._subscribers.get(channel, ()))

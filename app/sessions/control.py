@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from app.learning import service as learning
 from app.learning.actions import UnknownAction
 from app.moderation.moderator import Answer, Candidate, ModerationError, Origin, Resolution
+from app.sessions import relearn
 from app.sessions.models import Status
 from app.sessions.records import Batch
 from app.sessions.runner import PRE_ANSWERS, SessionRunner
@@ -93,8 +93,9 @@ async def switch_mode(runner: SessionRunner, mode: str) -> None:
 async def undo(runner: SessionRunner) -> dict[str, object]:
     """Take back the newest decision that trained the learner, within UNDO_WINDOW_S.
 
-    The log keeps both the decision and its undoing; the learner forgets the examples (in place
-    when they are its newest, else rebuilt from the instances still standing).
+    The log keeps both the decision and its undoing; the learner forgets the examples in place
+    when they are its newest, else it is rebuilt from the instances still standing, after the
+    session's lock is let go and off the event loop (the 2 Hz loop never waits for it).
     """
     async with runner.lock:
         _supervised(runner)
@@ -108,22 +109,16 @@ async def undo(runner: SessionRunner) -> dict[str, object]:
                 "too_late", f"a decision can be undone for {UNDO_WINDOW_S:g} s after it"
             )
         runner.last_trained = None
-        async with engine.sessionmaker() as db, db.begin():
-            event_id = await learning.last_trained_event(db, session_id=runner.id)
-            revoked = 0 if event_id is None else await learning.revoke(db, event_id=event_id)
+        revoked = await relearn.revoke_newest(engine, session_id=runner.id)
         in_place = engine.learner.forget(examples)
-        if not in_place:
-            async with engine.sessionmaker() as db:
-                learner = engine.learner
-                engine.learner = await learning.rebuild(
-                    db, space=learner.space, schema=learner.schema, classifier=learner.classifier
-                )
         batch = Batch()
         batch.add(
             "decision_undone", {"outcome": outcome, "instances": revoked, "rebuilt": not in_place}
         )
         await runner.commit(batch)
-        return {"outcome": outcome, "instances": revoked}
+    if not in_place:
+        await relearn.rebuild_learner(engine)
+    return {"outcome": outcome, "instances": revoked}
 
 
 async def stop(runner: SessionRunner, reason: str) -> None:

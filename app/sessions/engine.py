@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol
@@ -59,3 +60,7 @@ class Engine:
     # Several server processes: this process's id, under which it holds session leases.
     owner: str | None = None
     classifier: str = "knn"
+    # Rebuilds of the shared learner (app/sessions/relearn.py): one at a time, asks coalesced.
+    rebuilding: asyncio.Lock = field(default_factory=asyncio.Lock)
+    rebuilds_asked: int = 0
+    rebuilds_served: int = 0

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import asyncio
 from collections.abc import Callable
 from datetime import UTC
 
@@ -21,7 +20,7 @@ from app.realtime.hub import Hub
 from app.robot.base import Robot
 from app.scenarios.c25k.actions import C25K_ACTIONS
 from app.scenarios.c25k.state import C25K_SCHEMA
-from app.sessions import control, leases, service
+from app.sessions import control, leases, relearn, service
 from app.sessions.engine import Engine, EngineSettings
 from app.sessions.models import Condition, Session, SessionEvent, Status
 from app.sessions.runner import SessionRunner
@@ -160,8 +159,7 @@ async def start(
         heard=heard,
     )
     engine.live[session.id] = runner
-    runner.task = asyncio.create_task(runner.run_loop(), name=f"session-{session.id}")
-    engine.clock.watch(runner.task)
+    runner.launch()
     return runner
 
 
@@ -190,9 +188,7 @@ async def resume(engine: Engine, *, session_id: int) -> SessionRunner:
             select(func.max(SessionEvent.seq)).where(SessionEvent.session_id == session_id)
         )
         heard = await service.last_utterances(db, participant_id=participant.id)
-        engine.learner = await learning.rebuild(
-            db, space=C25K_ACTIONS, schema=engine.learner.schema, classifier=engine.classifier
-        )
+    await relearn.rebuild_learner(engine)
     runner = SessionRunner(
         engine,
         session=session,
@@ -212,6 +208,5 @@ async def resume(engine: Engine, *, session_id: int) -> SessionRunner:
     runner.segment_index = runner.programme.position(elapsed).index
     runner.resumed = {"owner": engine.owner, "elapsed_s": round(elapsed, 1), "after_seq": last}
     engine.live[session.id] = runner
-    runner.task = asyncio.create_task(runner.run_loop(), name=f"session-{session.id}")
-    engine.clock.watch(runner.task)
+    runner.launch()
     return runner

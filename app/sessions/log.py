@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from datetime import UTC, datetime
 from typing import Any
 
-from sqlalchemy import insert
+from sqlalchemy import func, insert, select
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
 
 from app.db import group_commit
@@ -68,6 +68,18 @@ class EventLog:
         if only_state and not watched and self._held_ticks < self.flush_every:
             return
         await self.flush(at=at, feature_schema_version=feature_schema_version)
+
+    async def resync(self) -> None:
+        """Carry on after the newest seq in storage: a commit whose caller was cancelled (a stuck
+        loop the watchdog ended) may still have landed. Ordered after every queued commit."""
+
+        async def newest(connection: AsyncConnection) -> int | None:
+            found: int | None = await connection.scalar(
+                select(func.max(SessionEvent.seq)).where(SessionEvent.session_id == self.session_id)
+            )
+            return found
+
+        self.seq = max(self.seq, await group_commit(self.database).run(newest) or 0)
 
     async def flush(self, *, at: datetime, feature_schema_version: int) -> None:
         """Commit everything held (in the database's shared group commit), then publish it."""

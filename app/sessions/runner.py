@@ -80,6 +80,8 @@ class SessionRunner:
         )
         self.lock = asyncio.Lock()
         self.started_at = engine.clock.now()
+        self.last_tick_at = self.started_at  # the watchdog's measure of a loop that stopped
+        self.restarts = 0
         self.segment_index = -1
         self.last_action_at: float | None = None
         self.speaking_until = 0.0
@@ -105,15 +107,19 @@ class SessionRunner:
 
     # -- the loop ----------------------------------------------------------------------------
 
-    async def run_loop(self) -> None:
-        """Run the session to its end on the engine's clock."""
+    async def run_loop(self, *, restarted: dict[str, Any] | None = None) -> None:
+        """Run the session to its end on the engine's clock (`restarted`: by the watchdog)."""
         async with self.lock:
             intro = Batch()
-            if self.resumed is not None:  # another process ran it until it died
+            if restarted is not None:  # this process's loop stalled or crashed
+                await self.log.resync()
+                intro.add("loop_restarted", restarted)
+            elif self.resumed is not None:  # another process ran it until it died
                 intro.add("session_resumed", self.resumed)
             else:
                 intro.add("session_started", self._intro())
             await self.commit(intro)
+            self.last_tick_at = self.engine.clock.now()
         while not self.done.is_set():
             await self.engine.clock.sleep(self.engine.settings.tick_s)
             async with self.lock:
@@ -123,8 +129,23 @@ class SessionRunner:
                     await self.finish(Status.COMPLETED, "programme run completed")
                     break
                 await self.commit(self._tick())
+                self.last_tick_at = self.engine.clock.now()
         if self._performing:
             await asyncio.gather(*self._performing, return_exceptions=True)
+
+    def launch(self, *, restarted: dict[str, Any] | None = None) -> None:
+        """Start (or, after a stall, start again) the 2 Hz loop as this session's task."""
+        self.last_tick_at = self.engine.clock.now()
+        self.task = asyncio.create_task(
+            self.run_loop(restarted=restarted), name=f"session-{self.id}"
+        )
+        self.engine.clock.watch(self.task)
+
+    async def abandon(self, reason: str) -> None:
+        """End the session for good (its loop could not be kept going)."""
+        async with self.lock:
+            if not self.done.is_set():
+                await self.finish(Status.ABORTED, reason)
 
     def _intro(self) -> dict[str, Any]:
         return {

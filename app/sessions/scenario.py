@@ -44,7 +44,10 @@ class ScenarioRunner:
         self.lock = asyncio.Lock()
         self.task: asyncio.Task[None] | None = None
         self.done = asyncio.Event()
+        self.last_tick_at = engine.clock.now()  # the watchdog's measure of a loop that stopped
+        self.restarts = 0
         self._on_close = on_close
+        self._speaking: asyncio.Task[None] | None = None
 
     # -- what a scenario says about itself ------------------------------------------------
 
@@ -79,10 +82,25 @@ class ScenarioRunner:
                 batch.append(("subtitle", subtitle, ()))
                 spoken.append(subtitle["text"])
         await self.log.commit(batch, at=self.engine.clock.wall(), feature_schema_version=0)
-        for text in spoken:
-            await command(self.robot, SAY, text, timeout_s=self.engine.settings.robot_timeout_s)
+        if spoken:
+            self._say(spoken)
         if self.finished and not self.done.is_set():
             await self._close(Status.COMPLETED, self.completed_reason)
+
+    def _say(self, texts: list[str]) -> None:
+        # After the commit, off the lock: a robot that is slow to answer must hold up neither
+        # the 2 Hz loop nor the kiosk's next move. Utterances keep their order.
+        before = self._speaking
+
+        async def speak() -> None:
+            if before is not None:
+                await asyncio.gather(before, return_exceptions=True)
+            timeout = self.engine.settings.robot_timeout_s
+            for text in texts:
+                await command(self.robot, SAY, text, timeout_s=timeout)
+
+        self._speaking = asyncio.create_task(speak())
+        self.engine.clock.watch(self._speaking)
 
     async def apply(self, step: Callable[[float], list[Event]]) -> list[Event]:
         """Run one of the state machine's methods now, under the lock, and commit its events."""
@@ -96,8 +114,12 @@ class ScenarioRunner:
     def closed_error(self) -> Exception:
         return RuntimeError("the session has ended")
 
-    async def run_loop(self) -> None:
+    async def run_loop(self, *, restarted: dict[str, Any] | None = None) -> None:
         """The 2 Hz check: timers of the task (pauses, activity ends, timeouts)."""
+        if restarted is not None:
+            async with self.lock:
+                await self.log.resync()
+                await self.commit([("loop_restarted", restarted)])
         while not self.done.is_set():
             await self.engine.clock.sleep(self.engine.settings.tick_s)
             async with self.lock:
@@ -106,10 +128,20 @@ class ScenarioRunner:
                 events = self.tick(self.now)
                 if events:
                     await self.commit(events)
+                self.last_tick_at = self.now
+        if self._speaking is not None:
+            await asyncio.gather(self._speaking, return_exceptions=True)
 
-    def launch(self) -> None:
-        self.task = asyncio.create_task(self.run_loop(), name=f"session-{self.id}")
+    def launch(self, *, restarted: dict[str, Any] | None = None) -> None:
+        self.last_tick_at = self.now
+        self.task = asyncio.create_task(
+            self.run_loop(restarted=restarted), name=f"session-{self.id}"
+        )
         self.engine.clock.watch(self.task)
+
+    async def abandon(self, reason: str) -> None:
+        """End the session for good (its loop could not be kept going)."""
+        await self.stop(reason)
 
     async def stop(self, reason: str) -> None:
         async with self.lock:

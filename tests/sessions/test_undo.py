@@ -13,7 +13,9 @@ from tests.sessions.test_session_protocol import make_participant
 
 
 async def test_undo_forgets_the_last_decision_and_only_within_the_window(database_url: str):
-    async with running_server(database_url) as server:
+    # No learner suggestion for a minute after an action, so nothing newer trains while the
+    # undo window runs out (before issue 22's fix, a dead loop was why nothing did).
+    async with running_server(database_url, session={"min_interval_s": 60.0}) as server:
         token = await server.token(Role.INSTRUCTOR)
         pid = await make_participant(server, token)
         async with server.client(token=token) as tablet:
@@ -41,6 +43,12 @@ async def test_undo_forgets_the_last_decision_and_only_within_the_window(databas
                 await tablet.call("decision.undo", session_id=sid)
             assert again.value.code == "nothing_to_undo"
 
+            # The learner's first suggestion (not held back by the interval) times out and
+            # trains; the next may come only a minute later.
+            for _ in range(60):
+                if any(d["origin"] == "learner" for d in tablet.of("decision")):
+                    break
+                await server.advance(0.5)
             await tablet.call(
                 "action.initiate", session_id=sid, action_type="reward", style="positive"
             )

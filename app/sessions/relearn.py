@@ -1,0 +1,109 @@
+"""Rebuilding the engine's learner from storage without stopping anyone (issue 22).
+
+The learner is shared by every live session, so a rebuild (an undo that cannot be done in
+place, a takeover) must neither hold a session's lock nor block the 2 Hz loop. The stored
+instances are read as one piece of the shared group commit: everything a session learned before
+the read is already queued ahead of it (a tick learns and queues its commit in one step, with no
+await between), so it is in what the read returns; everything learned after is in the old
+learner's journal. The new learner is built in a worker thread, told the journal, and swapped in
+with no await between the two, so no answer is lost to the swap.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from collections.abc import Awaitable, Callable
+
+from sqlalchemy import func, select, update
+from sqlalchemy.ext.asyncio import AsyncConnection
+
+from app.db import group_commit
+from app.learning.dual import DualLearner, StoredInstance
+from app.learning.models import TrainingInstance
+from app.sessions.engine import Engine
+
+log = logging.getLogger("insitu.learning")
+MAX_ROUNDS = 5  # a rebuild is redone while undos keep landing during it; this bounds the loop
+
+
+async def rebuild_learner(engine: Engine) -> DualLearner:
+    """Swap in the learner every stored instance not undone makes; the one now in use.
+
+    Rebuilds asked for while one runs are served by the next one together.
+    """
+    engine.rebuilds_asked += 1
+    ticket = engine.rebuilds_asked
+    async with engine.rebuilding:
+        if engine.rebuilds_served >= ticket:
+            return engine.learner
+        covered = engine.rebuilds_asked
+        for _ in range(MAX_ROUNDS):
+            old = engine.learner
+            journal = old.journal = []
+            try:
+                instances = await group_commit(engine.database).run(_loader(old.schema.version))
+                new = await asyncio.to_thread(
+                    DualLearner.rebuild,
+                    old.space,
+                    old.schema,
+                    instances,
+                    classifier=old.classifier,
+                )
+            finally:
+                old.journal = None
+            exact = new.replay(journal)
+            engine.learner = new  # no await since the replay: nothing was learned in between
+            if exact:
+                break
+        else:
+            log.warning("the learner was rebuilt %d times while undos kept arriving", MAX_ROUNDS)
+        engine.rebuilds_served = covered
+        return engine.learner
+
+
+async def revoke_newest(engine: Engine, *, session_id: int) -> int:
+    """Mark the instances of the session's newest trained decision undone; how many.
+
+    Through the group commit like every other write: on SQLite a second writer beside it
+    would wait on (or, after its read, be refused) the single write lock.
+    """
+
+    async def revoke(connection: AsyncConnection) -> int:
+        newest = await connection.scalar(
+            select(func.max(TrainingInstance.event_id)).where(
+                TrainingInstance.session_id == session_id, TrainingInstance.revoked.is_(False)
+            )
+        )
+        if newest is None:
+            return 0
+        result = await connection.execute(
+            update(TrainingInstance)
+            .where(TrainingInstance.event_id == newest, TrainingInstance.revoked.is_(False))
+            .values(revoked=True)
+        )
+        return int(result.rowcount or 0)
+
+    count: int = await group_commit(engine.database).run(revoke)
+    return count
+
+
+def _loader(version: int) -> Callable[[AsyncConnection], Awaitable[list[StoredInstance]]]:
+    async def load(connection: AsyncConnection) -> list[StoredInstance]:
+        rows = await connection.execute(
+            select(
+                TrainingInstance.learner,
+                TrainingInstance.label,
+                TrainingInstance.reward,
+                TrainingInstance.state,
+                TrainingInstance.feature_schema_version,
+            )
+            .where(
+                TrainingInstance.feature_schema_version == version,
+                TrainingInstance.revoked.is_(False),
+            )
+            .order_by(TrainingInstance.id)
+        )
+        return [StoredInstance(*row) for row in rows]
+
+    return load
