@@ -1,5 +1,6 @@
 // The instructor's tablet: live sessions, the suggestion card, the initiate grid, decisions.
 import { Socket, clock, COLOURS, STYLE_COLOUR, LABEL } from "/static/socket.js";
+import { StallWatch, drawStall } from "/static/stall.js";
 
 const $ = (id) => document.getElementById(id);
 const sessions = new Map(); // id -> what the tablet knows of it
@@ -8,6 +9,7 @@ let current = null;
 let socket = null;
 let space = null;
 let overview = false; // all sessions side by side, or one in full
+const stalls = new StallWatch();
 
 function view(id) {
   if (!sessions.has(id)) {
@@ -42,6 +44,7 @@ function start() {
   $("pair").classList.remove("hidden");
   socket = new Socket({ token }, {
     onEvent: receive,
+    onOther: (message) => { if (message.type === "alert") { stalls.alert(message); render(); } },
     onStatus: (status, error) => {
       $("offline").classList.toggle("hidden", status !== "offline");
       if (status === "error" && error?.code === "unauthorized") signOut();
@@ -50,6 +53,7 @@ function start() {
   });
   setInterval(refreshSessions, 3000);
   setInterval(tickCard, 250);
+  setInterval(() => { const s = sessions.get(current); if (s && !s.scenario && !s.ended) drawStall($("stalled"), stalls.stalled(s.id)); }, 1000);
 }
 
 function signOut() {
@@ -63,6 +67,7 @@ async function refreshSessions() {
   for (const s of live) {
     const known = view(s.session_id);
     known.summary = s;
+    stalls.seen(s.session_id);
     if (!socket.subscribed.has(s.session_id)) await socket.subscribe(s.session_id);
   }
   for (const s of await socket.call("scenarios.list")) {
@@ -125,6 +130,7 @@ function receive(event) {
   switch (event.type) {
     case "session_started": s.info = event; s.mode = event.condition; break;
     case "state":
+      stalls.beat(event.session_id);
       s.state = event;
       s.mode = event.mode;
       if (event.heart_rate_bpm != null) s.hr = [...s.hr.slice(-119), event.heart_rate_bpm];
@@ -202,6 +208,8 @@ function drawOverview(live) {
 
 function drawLive(s) {
   const st = s.state;
+  drawStall($("stalled"), s.ended ? null : stalls.stalled(s.id));
+  if (!st) for (const id of ["segment", "segment-left", "hr", "speed", "pre", "robot", "sensors"]) $(id).textContent = "–";
   $("who").textContent = s.info?.display_name ?? "";
   $("programme").textContent = s.info ? `week ${s.info.week} · run ${s.info.run}` : "";
   if (st) {

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
 from app.learning.actions import UnknownAction
 from app.moderation.moderator import Answer, Candidate, ModerationError, Origin, Resolution
 from app.sessions import relearn
@@ -10,6 +13,16 @@ from app.sessions.records import Batch
 from app.sessions.runner import PRE_ANSWERS, SessionRunner
 
 UNDO_WINDOW_S = 15.0  # long enough to notice a mis-tap, short enough to mean "that one"
+
+
+@asynccontextmanager
+async def _holding(runner: SessionRunner) -> AsyncIterator[None]:
+    """The session's lock, for a command that changes it: refused once the session has ended
+    (a command that waited for the lock while the session closed logs nothing after its end)."""
+    async with runner.lock:
+        if runner.done.is_set():
+            raise ModerationError("ended", f"session {runner.id} has ended")
+        yield
 
 
 def _supervised(runner: SessionRunner) -> None:
@@ -23,7 +36,7 @@ async def answer(
     runner: SessionRunner, pending_id: str, reply: Answer, *, style: str | None = None
 ) -> None:
     """Accept (optionally in another style), refuse or say "not now" to the pending item."""
-    async with runner.lock:
+    async with _holding(runner):
         _supervised(runner)
         if style is not None:
             runner.engine.learner.space.check_style(style)
@@ -37,7 +50,7 @@ async def answer(
 
 async def initiate(runner: SessionRunner, action_type: str, style: str) -> None:
     """An expert exemplar: the instructor's own choice of social-support action, run at once."""
-    async with runner.lock:
+    async with _holding(runner):
         _supervised(runner)
         space = runner.engine.learner.space
         if space.is_task(action_type):
@@ -60,7 +73,7 @@ async def answer_pre(runner: SessionRunner, reply: str) -> None:
     """The participant's PRE answer, from the kiosk: it reaches the state at the next tick."""
     if reply not in PRE_ANSWERS:
         raise ModerationError("bad_answer", f"a PRE answer is one of {', '.join(PRE_ANSWERS)}")
-    async with runner.lock:
+    async with _holding(runner):
         runner.pre = reply
         batch = Batch()
         batch.add("pre_answered", {"answer": reply})
@@ -73,7 +86,7 @@ async def switch_mode(runner: SessionRunner, mode: str) -> None:
         raise ModerationError("heuristic", "a heuristic session has no learner to switch")
     if mode not in ("supervised", "autonomous"):
         raise ModerationError("bad_mode", "mode is supervised or autonomous")
-    async with runner.lock:
+    async with _holding(runner):
         batch = Batch()
         pending = runner.moderator.pending
         if (
@@ -97,7 +110,7 @@ async def undo(runner: SessionRunner) -> dict[str, object]:
     when they are its newest, else it is rebuilt from the instances still standing, after the
     session's lock is let go and off the event loop (the 2 Hz loop never waits for it).
     """
-    async with runner.lock:
+    async with _holding(runner):
         _supervised(runner)
         engine = runner.engine
         last = runner.last_trained

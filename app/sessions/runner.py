@@ -386,6 +386,8 @@ class SessionRunner:
             error = await robot.command(self.robot, name, argument, timeout_s=timeout)
             if error is not None:
                 async with self.lock:
+                    if self.done.is_set():
+                        return  # nothing is logged after session_ended (the chaos test's find)
                     self.robot_online = False
                     self.stats.robot_errors += 1
                     failed = Batch()
@@ -394,6 +396,8 @@ class SessionRunner:
                 return  # the rest of this action would fail the same way
         if not self.robot_online:
             async with self.lock:
+                if self.done.is_set():
+                    return
                 self.robot_online = True
                 back = Batch()
                 back.add("robot_online", {"robot": self.robot.name})
