@@ -19,6 +19,7 @@ from app.db import create_engine, create_sessionmaker
 from app.deps import DbDep
 from app.errors import validation_error
 from app.kit.clock import Clock, RealClock
+from app.kit.tasks import never_silent
 from app.participants.endpoints import router as participants_router
 from app.programme.endpoints import router as programme_router
 from app.realtime.endpoints import registry
@@ -50,12 +51,6 @@ from app.web.pages import router as pages_router
 
 log = logging.getLogger("insitu")
 SHUTDOWN_STEP_S = 10.0
-
-
-def _never_silent(task: asyncio.Task[None]) -> None:
-    """A background task that ends with an error says so (it would otherwise vanish)."""
-    if not task.cancelled() and task.exception() is not None:
-        log.error("background task %s failed", task.get_name(), exc_info=task.exception())
 
 
 def engine_settings(settings: Settings, *, seed: int = 0) -> EngineSettings:
@@ -134,7 +129,7 @@ def create_app(
         watching = asyncio.create_task(watchdog.run(stopping), name="watchdog")
         for task in (keeper, watching):
             if task is not None:
-                task.add_done_callback(_never_silent)
+                task.add_done_callback(never_silent)
         try:
             yield
         finally:

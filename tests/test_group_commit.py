@@ -65,3 +65,32 @@ async def test_batches_share_a_transaction_and_a_bad_one_fails_alone(database_ur
     await asyncio.gather(*(writer.run(batch([base + 10 + n])) for n in range(10)))
     assert writer.groups == groups + 1
     await database.dispose()
+
+
+@pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
+async def test_a_writer_that_is_cancelled_answers_everyone_waiting(database_url: str) -> None:
+    database = create_engine(database_url)
+    writer = GroupCommit(database)
+    entered = asyncio.Event()
+
+    async def slow(connection):
+        entered.set()
+        await asyncio.sleep(60)
+
+    async def quick(connection):
+        return 1
+
+    first = asyncio.create_task(writer.run(slow))
+    await entered.wait()
+    second = asyncio.create_task(writer.run(quick))  # queued behind the stuck piece
+    await asyncio.sleep(0)
+    assert writer.age_s() > 0
+    assert writer._task is not None
+    writer._task.cancel()  # the shutdown, or anything that ends the writer mid-group
+    for waiting in (first, second):
+        with pytest.raises((asyncio.CancelledError, ConnectionAbortedError)):
+            async with asyncio.timeout(5):  # before the fix: for ever
+                await waiting
+    assert writer.age_s() == 0.0
+    assert await writer.run(quick) == 1  # the next piece starts a new writer
+    await database.dispose()

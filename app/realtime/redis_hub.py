@@ -22,6 +22,7 @@ from typing import Any
 
 import redis.asyncio as redis
 
+from app.kit.tasks import never_silent
 from app.realtime.hub import Hub
 
 log = logging.getLogger("insitu.realtime")
@@ -53,6 +54,8 @@ class RedisHub(Hub):
             asyncio.create_task(self._listen(pubsub), name="redis-hub-listen"),
             asyncio.create_task(self._send(), name="redis-hub-send"),
         ]
+        for task in self._tasks:
+            task.add_done_callback(never_silent)
         self._ready.set()
 
     async def stop(self) -> None:

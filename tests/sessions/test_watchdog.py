@@ -115,3 +115,20 @@ async def test_a_loop_that_keeps_crashing_is_ended_with_the_reason(database_url:
             assert len(tablet.of("loop_restarted")) == watchdog.MAX_RESTARTS
             assert sid not in server.app.state.engine.live
             assert (await readyz(server)).status_code == 200
+
+
+async def test_a_background_task_that_fails_says_so(caplog: pytest.LogCaptureFixture):
+    import asyncio
+
+    from app.kit.tasks import never_silent
+
+    async def fails() -> None:
+        raise RuntimeError("lease keeping broke")
+
+    task = asyncio.create_task(fails(), name="leases")
+    task.add_done_callback(never_silent)
+    with caplog.at_level(logging.ERROR, logger="insitu"):
+        await asyncio.gather(task, return_exceptions=True)
+        await asyncio.sleep(0)
+    assert "background task leases failed" in caplog.text
+    assert "lease keeping broke" in caplog.text
