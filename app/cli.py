@@ -239,18 +239,46 @@ def simulate(args: argparse.Namespace) -> int:
 
 def tutor_simulate(args: argparse.Namespace) -> int:
 
+    from app.scenarios.nonogram.policies import Policy
     from app.scenarios.nonogram.simulation import compare
     from app.scenarios.nonogram.tutor import TutorSettings
 
-    settings = TutorSettings(interaction=(args.level,) * args.puzzles, gamma=args.gamma)
+    names = args.compare.split(",") if args.compare else [args.policy]
+    policies = tuple(Policy(n) for n in names if n not in ("random", "oracle"))
+    if not policies:
+        print("--compare needs at least one policy (exp3, thompson)", file=sys.stderr)
+        return 2
+    settings = TutorSettings(
+        interaction=(args.level,) * args.puzzles, gamma=args.gamma, policy=policies[0]
+    )
 
     def progress(done: int, total: int) -> None:
         if done % max(total // 20, 1) == 0:
             print(f"\r  simulated people {done}/{total}", end="", file=sys.stderr, flush=True)
 
-    report = compare(seeds=args.seeds, settings=settings, progress=progress)
+    report = compare(seeds=args.seeds, settings=settings, policies=policies, progress=progress)
     print(file=sys.stderr)
+    print(_tutor_table(report), file=sys.stderr)
     return _report(report, args.json)
+
+
+def _tutor_table(report: dict[str, Any]) -> str:
+    """The policies, random selection and the oracle side by side, as a markdown table."""
+    oracle_saved = report["oracle"]["time_saved_vs_random_s"]["mean"]
+    lines = [
+        f"{report['seeds']} simulated people, {report['interaction_puzzles']} interaction puzzles",
+        "| policy | rounds | p(best) after | best ranked first | time saved vs random "
+        "| share of the oracle's saving |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, row in report["policies"].items():
+        saved = row["time_saved_vs_random_s"]["mean"]
+        share = saved / oracle_saved if oracle_saved else float("nan")
+        lines.append(
+            f"| {name} | {row['exp3_rounds']:.1f} | {row['p_best_final']:.3f} "
+            f"| {row['ranked_first_share']:.0%} | {saved:.1f} s | {share:.0%} |"
+        )
+    return "\n".join(lines)
 
 
 def companion_simulate(args: argparse.Namespace) -> int:
@@ -367,12 +395,15 @@ def parser() -> argparse.ArgumentParser:
     tutor_cmd = commands.add_parser("tutor", help="the nonogram tutor of paper 001")
     tutor_sub = tutor_cmd.add_subparsers(dest="tutor_command", required=True)
     p = tutor_sub.add_parser(
-        "simulate", help="Exp3 against random selection over simulated solvers, one per seed"
+        "simulate",
+        help="the tutor's policies against random selection and an oracle, one solver per seed",
     )
     p.add_argument("--seeds", type=int, default=200, help="simulated people (one seed each)")
     p.add_argument("--puzzles", type=int, default=7, help="interaction puzzles per person")
     p.add_argument("--level", choices=["easy", "medium", "hard"], default="medium")
-    p.add_argument("--gamma", type=float, default=0.1)
+    p.add_argument("--gamma", type=float, default=0.1, help="Exp3's")
+    p.add_argument("--policy", choices=["thompson", "exp3"], default="thompson")
+    p.add_argument("--compare", help="policies side by side, e.g. exp3,random,thompson")
     p.add_argument("--json", help="also write the report to this file")
     p.set_defaults(run=tutor_simulate)
 

@@ -61,6 +61,8 @@ class NonogramSettings(BaseModel):
     set_n: int = Field(default=5, ge=1)  # N: moves in a set
     set_s: float = Field(default=45.0, gt=0)  # a set slower than this is difficulty
     calm_s: float = Field(default=20.0, ge=0)  # quiet time after the robot acts
+    # thompson: Thompson sampling with an empirical-Bayes prior (issue 25); exp3: the paper's
+    policy: Literal["thompson", "exp3"] = "thompson"
     gamma: float = Field(default=0.1, ge=0, le=1)
     horizon: int = Field(default=200, ge=1)  # T of Algorithm 1: rounds Exp3 learns for
 

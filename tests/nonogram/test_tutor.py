@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import pytest
 
+from app.scenarios.nonogram.policies import Policy, credit
 from app.scenarios.nonogram.puzzles import FILLED, UNKNOWN
 from app.scenarios.nonogram.simulation import compare
 from app.scenarios.nonogram.support import CATEGORIES, Moment, appropriate
 from app.scenarios.nonogram.tutor import Phase, Tutor, TutorCondition, TutorError, TutorSettings
 from app.scenarios.nonogram.user_model import Rules, UserModel
 
-SMALL = TutorSettings(pre_level="easy", interaction=("easy", "easy"), post_level="easy")
+# The paper's policy: these tests pin Exp3 and its reward exactly (issue 25 keeps them).
+SMALL = TutorSettings(
+    pre_level="easy", interaction=("easy", "easy"), post_level="easy", policy=Policy.EXP3
+)
 
 
 def model(**rules: float) -> UserModel:
@@ -190,8 +194,50 @@ class TestProtocol:
 
 class TestSimulation:
     def test_exp3_beats_random_on_the_best_category_over_many_people(self) -> None:
-        report = compare(seeds=20, settings=TutorSettings(interaction=("easy",) * 14))
+        report = compare(
+            seeds=20, settings=TutorSettings(interaction=("easy",) * 14, policy=Policy.EXP3)
+        )
         personalised, random_ = report["personalised"], report["random"]
         assert personalised["exp3_rounds"] > 0
         assert random_["exp3_rounds"] == 0
         assert personalised["p_best_final"] > 0.25 > random_["p_best_final"] - 1e-9
+
+
+class TestThompsonPolicy:
+    def test_a_support_is_credited_with_the_median_gap_of_the_moves_after_it(self) -> None:
+        # Support at 10 s; moves at 12, 13, 45 (a stall), 47; the next support at 50 s.
+        # Gaps 2, 1, 32, 2: median 2 s against a baseline gap of 4 s: 1 − 2/(2·4) = 0.75.
+        reward, pace, baseline = credit(
+            Policy.THOMPSON,
+            at=10.0,
+            end=50.0,
+            correct_moves=4,
+            moves=[5.0, 12.0, 13.0, 45.0, 47.0, 60.0],
+            baseline_pace_s=3.0,
+            baseline_gap_s=4.0,
+        )
+        assert (reward, pace, baseline) == (0.75, 2.0, 4.0)
+        # Exp3 (the paper's) over the same stretch: 40 s / 4 correct moves = 10 s a move,
+        # against 2·3 s: max(0, 1 − 10/6) = 0.
+        assert credit(
+            Policy.EXP3,
+            at=10.0,
+            end=50.0,
+            correct_moves=4,
+            moves=[],
+            baseline_pace_s=3.0,
+            baseline_gap_s=4.0,
+        ) == (0.0, 10.0, 3.0)
+
+    def test_it_finds_the_best_category_more_often_than_exp3_and_never_beats_the_oracle(
+        self,
+    ) -> None:
+        report = compare(seeds=30, policies=(Policy.THOMPSON, Policy.EXP3))
+        table = report["policies"]
+        thompson, exp3, oracle = table["thompson"], table["exp3"], table["oracle"]
+        assert report["personalised"] == thompson  # the first policy's keys, as before
+        assert thompson["p_best_final"] > exp3["p_best_final"] + 0.2
+        assert thompson["ranked_first_share"] > exp3["ranked_first_share"]
+        saved = {n: r["time_saved_vs_random_s"]["mean"] for n, r in table.items()}
+        assert saved["exp3"] < saved["thompson"] < saved["oracle"]
+        assert oracle["p_best_final"] == 1.0

@@ -16,7 +16,12 @@ from app.sessions.models import Session, SessionEvent
 from tests.sessions.live import CommandFailed, Server, running_server
 from tests.sessions.test_session_protocol import make_participant
 
-SMALL = {"pre_level": "easy", "interaction": ["easy", "easy"], "post_level": "easy"}
+SMALL = {
+    "pre_level": "easy",
+    "interaction": ["easy", "easy"],
+    "post_level": "easy",
+    "policy": "exp3",  # these tests pin the paper's Exp3 (Thompson has its own)
+}
 
 
 async def solve_open_puzzle(server: Server, kiosk: Any, session_id: int, *, gap_s: float) -> None:
@@ -139,3 +144,27 @@ async def test_exp3_carries_over_to_the_next_session_from_the_log(database_url: 
             with pytest.raises(CommandFailed) as running:  # nor a treadmill run meanwhile
                 await kiosk.call("session.start", participant_id=pid)
             assert running.value.code == "already_running"
+
+
+async def test_thompson_carries_over_to_the_next_session_from_the_log(database_url: str) -> None:
+    settings = {**SMALL, "policy": "thompson"}
+    async with running_server(database_url, nonogram=settings) as server:
+        token = await server.token(Role.INSTRUCTOR)
+        pid = await make_participant(server, token)
+        async with server.client(kiosk=True) as kiosk:
+            sid = (await kiosk.call("nonogram.start", participant_id=pid))["session_id"]
+            await solve_open_puzzle(server, kiosk, sid, gap_s=2.0)
+            while server.app.state.tutors.live.get(sid) is not None:
+                await server.advance(25.0)
+                if sid in server.app.state.tutors.live:
+                    await solve_open_puzzle(server, kiosk, sid, gap_s=1.0)
+            async with server.app.state.sessionmaker() as db:
+                ended = await db.get(Session, sid)
+                assert ended is not None and ended.summary is not None
+            assert ended.summary["policy"] == "thompson" and ended.summary["rounds"] > 0
+            learned = ended.summary["probabilities"]
+            assert learned != pytest.approx([0.25] * 4)
+            second = (await kiosk.call("nonogram.start", participant_id=pid))["session_id"]
+            again = server.app.state.tutors.live[second].tutor.learner
+            assert again.rounds == ended.summary["rounds"]
+            assert again.probabilities() == pytest.approx(learned)

@@ -2,8 +2,9 @@
 
 A session's tutor runs under a lock: a move, an undo and the 2 Hz check each take it, change the
 tutor, commit what happened, and only then tell anyone (DESIGN.md: the log is the source of
-truth). Exp3 carries over between a participant's sessions: it is rebuilt from their logged
-rewards, in order, so nothing but the log holds its state.
+truth). The policy carries over between a participant's sessions: it is rebuilt from their
+logged rewards, in order, so nothing but the log holds its state; a Thompson tutor's prior is
+estimated afresh from everyone else's logged rewards under that policy (empirical Bayes).
 """
 
 from __future__ import annotations
@@ -17,8 +18,10 @@ from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.behaviour.dialogues import Dialogues
 from app.learning.exp3 import Exp3
+from app.learning.thompson import Thompson, population_prior
 from app.participants.models import Participant
 from app.scenarios.nonogram import support
+from app.scenarios.nonogram.policies import Policy, make_learner
 from app.scenarios.nonogram.tutor import Event, Tutor, TutorCondition, TutorError, TutorSettings
 from app.scenarios.nonogram.user_model import Rules
 from app.sessions.engine import Engine
@@ -34,6 +37,7 @@ def tutor_settings(s: NonogramSettings) -> TutorSettings:
         pre_level=s.pre_level,
         interaction=tuple(s.interaction),
         post_level=s.post_level,
+        policy=Policy(s.policy),
         gamma=s.gamma,
         horizon=s.horizon,
         rules=Rules(move_s=s.move_s, set_n=s.set_n, set_s=s.set_s, calm_s=s.calm_s),
@@ -139,7 +143,7 @@ class TutorDesk:
             db.add(session)
             await db.flush()
             seed = self.engine.settings.seed * 1_000_003 + session.id
-            learner = await _exp3_for(
+            learner = await _learner_for(
                 db, participant_id=participant_id, settings=settings, seed=seed
             )
         tutor = Tutor(condition=condition, settings=settings, seed=seed, learner=learner)
@@ -161,22 +165,35 @@ class TutorDesk:
         await stop_every(list(self.live.values()), reason=reason)
 
 
-async def _exp3_for(
+async def _learner_for(
     db: AsyncSession, *, participant_id: int, settings: TutorSettings, seed: int
-) -> Exp3:
-    """The participant's Exp3, rebuilt from the rewards it learned from in earlier sessions."""
-    learner = Exp3(k=len(support.CATEGORIES), gamma=settings.gamma, seed=seed)
+) -> Exp3 | Thompson:
+    """The participant's policy, rebuilt from the rewards it learned from in earlier sessions
+    (and, for Thompson, its prior from the people who came before)."""
     rows = await db.execute(
-        select(SessionEvent.payload)
+        select(Session.participant_id, SessionEvent.payload)
         .join(Session, Session.id == SessionEvent.session_id)
-        .where(
-            Session.participant_id == participant_id,
-            Session.scenario == Scenario.NONOGRAM.value,
-            SessionEvent.type == "support_rewarded",
-        )
+        .where(Session.scenario == Scenario.NONOGRAM.value, SessionEvent.type == "support_rewarded")
         .order_by(SessionEvent.session_id, SessionEvent.seq)
     )
-    for (payload,) in rows:
-        if payload.get("learned"):
-            learner.update(int(payload["arm"]), float(payload["reward"]), p=payload["probability"])
+    own: list[dict[str, Any]] = []
+    others: dict[int, list[tuple[int, float]]] = {}
+    for person, payload in rows:
+        # Events logged before issue 25 name no policy: they were Exp3's.
+        if not payload.get("learned") or payload.get("policy", "exp3") != settings.policy.value:
+            continue
+        if person == participant_id:
+            own.append(payload)
+        else:
+            others.setdefault(person, []).append((int(payload["arm"]), float(payload["reward"])))
+    k = len(support.CATEGORIES)
+    learner = make_learner(
+        settings.policy,
+        k=k,
+        gamma=settings.gamma,
+        seed=seed,
+        prior=population_prior(k, others.values()),
+    )
+    for payload in own:
+        learner.update(int(payload["arm"]), float(payload["reward"]), p=payload["probability"])
     return learner

@@ -1,4 +1,5 @@
-"""Simulated solvers for the nonogram tutor: Exp3 against random selection, over many seeds.
+"""Simulated solvers for the nonogram tutor: the policies against random selection and an
+oracle, over many seeds.
 
 A solver fills the solution's black cells one at a time, in a random order, with exponential
 gaps around their own pace; now and then they fill a wrong cell (and clear it a few moves later)
@@ -14,10 +15,12 @@ import math
 import random
 import statistics
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
+from app.learning.thompson import Prior, population_prior
 from app.scenarios.nonogram import support
+from app.scenarios.nonogram.policies import Learner, Policy
 from app.scenarios.nonogram.puzzles import EMPTY, FILLED
 from app.scenarios.nonogram.tutor import Event, Tutor, TutorCondition, TutorSettings
 
@@ -91,6 +94,25 @@ def make_solver(seed: int) -> Solver:
     )
 
 
+class Oracle:
+    """A tutor that knows each person's best category and always gives it: the limit."""
+
+    def __init__(self, arm: int, k: int = len(support.CATEGORIES)) -> None:
+        self.arm, self.k, self.rounds = arm, k, 0
+
+    def probabilities(self) -> list[float]:
+        return [float(i == self.arm) for i in range(self.k)]
+
+    def choose(self) -> int:
+        return self.arm
+
+    def update(self, arm: int, reward: float, *, p: float | None = None) -> None:
+        self.rounds += 1
+
+    def state(self) -> dict[str, Any]:
+        return {"arm": self.arm, "rounds": self.rounds}
+
+
 def _apply(events: list[Event], solver: Solver) -> None:
     for kind, payload in events:
         if kind == "support_given":
@@ -98,14 +120,23 @@ def _apply(events: list[Event], solver: Solver) -> None:
 
 
 def run_protocol(
-    *, condition: TutorCondition, seed: int, settings: TutorSettings | None = None
+    *,
+    condition: TutorCondition,
+    seed: int,
+    settings: TutorSettings | None = None,
+    prior: Prior | None = None,
+    oracle: bool = False,
 ) -> dict[str, Any]:
     """One simulated participant through the whole protocol; the tutor's summary and choices."""
     solver = make_solver(seed)
-    tutor = Tutor(condition=condition, settings=settings, seed=seed)
+    learner: Learner | None = None
+    if oracle:
+        learner = Oracle(support.CATEGORIES.index(solver.best))
+    tutor = Tutor(condition=condition, settings=settings, seed=seed, learner=learner, prior=prior)
     now = 0.0
     tutor.start(now)
     given: list[str] = []
+    rewarded: list[tuple[int, float]] = []  # what an empirical-Bayes prior learns from
     best = support.CATEGORIES.index(solver.best)
     curve: list[float] = []  # Exp3's probability of this person's best category, puzzle by puzzle
     due = now + solver.gap()
@@ -120,6 +151,7 @@ def run_protocol(
             due = now + solver.gap()
         _apply(events, solver)
         given += [p["category"] for k, p in events if k == "support_given"]
+        rewarded += [(p["arm"], p["reward"]) for k, p in events if k == "support_rewarded"]
         if any(k == "puzzle_solved" and p["phase"] == "interaction" for k, p in events):
             curve.append(tutor.learner.probabilities()[best])
     summary = tutor.summary()
@@ -129,6 +161,7 @@ def run_protocol(
         "condition": condition.value,
         "best": solver.best,
         "given": given,
+        "rewarded": rewarded,
         "interaction_s": sum(interaction),
         "p_best": summary["probabilities"][best],
         "p_best_by_puzzle": curve,
@@ -140,49 +173,82 @@ def compare(
     *,
     seeds: int,
     settings: TutorSettings | None = None,
+    policies: tuple[Policy, ...] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, Any]:
-    """Both conditions over the same simulated people: convergence, regret, improvement."""
-    people: list[dict[str, Any]] = []
+    """Each policy, random selection and the oracle over the same simulated people.
+
+    People come one after another, as to a lab: a Thompson tutor's prior is estimated from the
+    rewards of everyone its policy tutored before (empirical Bayes), never from the person now.
+    The report's `personalised`, `converged_share` and `time_saved_vs_random_s` are the first
+    policy's (the settings' policy unless `policies` says otherwise); `policies` has them all.
+    """
+    settings = settings or TutorSettings()
+    chosen = policies or (settings.policy,)
+    runs: dict[str, list[dict[str, Any]]] = {p.value: [] for p in chosen}
+    runs["random"], runs["oracle"] = [], []
     for seed in range(seeds):
         if progress is not None:
             progress(seed, seeds)
-        personalised = run_protocol(
-            condition=TutorCondition.PERSONALISED, seed=seed, settings=settings
+        for policy in chosen:
+            before = [r["rewarded"] for r in runs[policy.value]]
+            prior = population_prior(len(support.CATEGORIES), before)
+            runs[policy.value].append(
+                run_protocol(
+                    condition=TutorCondition.PERSONALISED,
+                    seed=seed,
+                    settings=replace(settings, policy=policy),
+                    prior=prior,
+                )
+            )
+        runs["random"].append(
+            run_protocol(condition=TutorCondition.RANDOM, seed=seed, settings=settings)
         )
-        random_ = run_protocol(condition=TutorCondition.RANDOM, seed=seed, settings=settings)
-        people.append({"personalised": personalised, "random": random_})
+        runs["oracle"].append(
+            run_protocol(
+                condition=TutorCondition.PERSONALISED, seed=seed, settings=settings, oracle=True
+            )
+        )
+    table = {name: _figures(group, runs["random"]) for name, group in runs.items()}
+    first = table[chosen[0].value]
+    report: dict[str, Any] = {
+        "seeds": seeds,
+        "interaction_puzzles": len(runs["random"][0]["puzzles"]) - 2,
+        "policy": chosen[0].value,
+        "personalised": first,
+        "random": table["random"],
+        "oracle": table["oracle"],
+        "policies": table,
+        "time_saved_vs_random_s": first["time_saved_vs_random_s"],
+        "converged_share": first["ranked_first_share"],
+    }
+    return report
 
+
+def _figures(runs: list[dict[str, Any]], random_runs: list[dict[str, Any]]) -> dict[str, Any]:
     def best_share(run: dict[str, Any], last: int) -> float | None:
         tail = run["given"][-last:]
         return None if not tail else sum(c == run["best"] for c in tail) / len(tail)
 
-    report: dict[str, Any] = {
-        "seeds": seeds,
-        "interaction_puzzles": len(people[0]["personalised"]["puzzles"]) - 2,
+    shares = [s for s in (best_share(r, 10) for r in runs) if s is not None]
+    saved = [
+        b["interaction_s"] - a["interaction_s"] for a, b in zip(runs, random_runs, strict=True)
+    ]
+    return {
+        "supports_per_person": statistics.fmean(len(r["given"]) for r in runs),
+        "exp3_rounds": statistics.fmean(r["rounds"] for r in runs),  # rounds learned (any policy)
+        "p_best_final": statistics.fmean(r["p_best"] for r in runs),
+        "ranked_first_share": sum(r["p_best"] == max(r["probabilities"]) for r in runs) / len(runs),
+        "best_share_last_10": statistics.fmean(shares) if shares else math.nan,
+        "interaction_s": statistics.fmean(r["interaction_s"] for r in runs),
+        "improvement_s": statistics.fmean(r["improvement_s"] for r in runs),
+        "p_best_by_puzzle": [
+            round(statistics.fmean(values), 4)
+            for values in zip(*(r["p_best_by_puzzle"] for r in runs), strict=True)
+        ],
+        "time_saved_vs_random_s": {
+            "mean": statistics.fmean(saved),
+            "median": statistics.median(saved),
+            "faster_share": sum(s > 0 for s in saved) / len(saved),
+        },
     }
-    for name in ("personalised", "random"):
-        runs = [p[name] for p in people]
-        shares = [s for s in (best_share(r, 10) for r in runs) if s is not None]
-        report[name] = {
-            "supports_per_person": statistics.fmean(len(r["given"]) for r in runs),
-            "exp3_rounds": statistics.fmean(r["rounds"] for r in runs),
-            "p_best_final": statistics.fmean(r["p_best"] for r in runs),
-            "best_share_last_10": statistics.fmean(shares) if shares else math.nan,
-            "interaction_s": statistics.fmean(r["interaction_s"] for r in runs),
-            "improvement_s": statistics.fmean(r["improvement_s"] for r in runs),
-            "p_best_by_puzzle": [
-                round(statistics.fmean(values), 4)
-                for values in zip(*(r["p_best_by_puzzle"] for r in runs), strict=True)
-            ],
-        }
-    saved = [p["random"]["interaction_s"] - p["personalised"]["interaction_s"] for p in people]
-    report["time_saved_vs_random_s"] = {
-        "mean": statistics.fmean(saved),
-        "median": statistics.median(saved),
-        "faster_share": sum(s > 0 for s in saved) / len(saved),
-    }
-    report["converged_share"] = sum(
-        p["personalised"]["p_best"] == max(p["personalised"]["probabilities"]) for p in people
-    ) / len(people)
-    return report

@@ -6,12 +6,12 @@ time since it; when a rule says the user is in difficulty, the personalised cond
 support category from Exp3 and the random condition draws one uniformly; the decision tree then
 lets the robot act or keeps it quiet.
 
+The policy is Exp3 (the paper's) or Thompson sampling (issue 25, the default); see policies.py.
 Reward (the paper's task performance, the time taken to solve): when a puzzle is solved, each
-support given in it is credited with the pace the user kept from that support to the next one (or
-to the end), in seconds per correct move, against twice their own pace in the pre-interaction
-puzzle: `r = max(0, 1 - pace / (2 * baseline))`, so keeping one's own pace earns 0.5 and
-speeding up earns more. Crediting each support with the stretch it started keeps one fast puzzle
-from rewarding every category tried in it.
+support given in it is credited with the pace the user kept after it, against twice their own
+pace in the pre-interaction puzzle: `r = max(0, 1 - pace / (2 * baseline))`, so keeping one's
+own pace earns 0.5 and speeding up earns more. Crediting each support with the stretch it
+started keeps one fast puzzle from rewarding every category tried in it.
 
 Methods return the events to log, as `(type, payload)` pairs; the runner commits them, then
 tells the kiosk and the robot.
@@ -24,8 +24,15 @@ import random
 from dataclasses import dataclass, field
 from typing import Any
 
-from app.learning.exp3 import Exp3, time_reward
+from app.learning.thompson import Prior
 from app.scenarios.nonogram import support
+from app.scenarios.nonogram.policies import (
+    Learner,
+    Policy,
+    credit,
+    make_learner,
+    median_gap,
+)
 from app.scenarios.nonogram.puzzles import EMPTY, FILLED, UNKNOWN, Puzzle, catalogue, line_state
 from app.scenarios.nonogram.user_model import Rules, UserModel
 
@@ -57,7 +64,8 @@ class TutorSettings:
     pre_level: str = "medium"  # the paper: one middle-level puzzle alone before
     interaction: tuple[str, ...] = ("medium",) * 7  # seven with the robot
     post_level: str = "medium"  # and one alone after
-    gamma: float = 0.1
+    policy: Policy = Policy.THOMPSON
+    gamma: float = 0.1  # Exp3's
     horizon: int = 200  # T: Exp3 learns for this many rounds, then keeps its distribution
     rules: Rules = field(default_factory=Rules)
     max_tangible: int = 3
@@ -93,13 +101,18 @@ class Tutor:
         condition: TutorCondition,
         settings: TutorSettings | None = None,
         seed: int = 0,
-        learner: Exp3 | None = None,
+        learner: Learner | None = None,
+        prior: Prior | None = None,
     ) -> None:
         self.condition = condition
         self.settings = settings or TutorSettings()
         self.rng = random.Random(seed)
-        self.learner = learner or Exp3(
-            k=len(support.CATEGORIES), gamma=self.settings.gamma, seed=seed
+        self.learner: Learner = learner or make_learner(
+            self.settings.policy,
+            k=len(support.CATEGORIES),
+            gamma=self.settings.gamma,
+            seed=seed,
+            prior=prior,
         )
         self.plan = plan(self.settings, self.rng)
         self.index = -1
@@ -108,6 +121,8 @@ class Tutor:
         self.history: list[tuple[int, int, int]] = []  # (row, column, previous mark) for undo
         self.moves = self.mistakes = self.correct_moves = 0
         self.given: list[Given] = []
+        self.move_times: list[float] = []  # the user's moves in this puzzle, for rewards
+        self.baseline_gap: float | None = None  # median gap of the pre-interaction puzzle
         self.given_count: dict[str, int] = {}
         self.last_given: dict[str, float] = {}
         self.solved: list[dict[str, Any]] = []
@@ -159,7 +174,7 @@ class Tutor:
         self.board = [[UNKNOWN] * p.width for _ in range(p.height)]
         self.history = []
         self.moves = self.mistakes = self.correct_moves = 0
-        self.given, self.given_count = [], {}
+        self.given, self.given_count, self.move_times = [], {}, []
         self.model.start(now)
         return [("puzzle_started", self.view())]
 
@@ -206,6 +221,7 @@ class Tutor:
         p = self.puzzle
         seconds = round(self.model.idle(now), 3)
         if by != "robot":
+            self.move_times.append(now)
             self.moves += 1
             self.mistakes += not correct
             self.correct_moves += correct
@@ -335,21 +351,30 @@ class Tutor:
             "supports": len(self.given),
         }
         self.solved.append(record)
+        if self.phase is Phase.PRE:
+            self.baseline_gap = median_gap(self.move_times, start=self.model.started_at)
         events: list[Event] = [("puzzle_solved", record)]
         events.extend(self._rewards(now))
         events.extend(self._next_puzzle(now))
         return events
 
     def _rewards(self, now: float) -> list[Event]:
-        baseline = self.baseline_pace
-        if not self.given or baseline is None:
+        pace_baseline = self.baseline_pace
+        if not self.given or pace_baseline is None or self.baseline_gap is None:
             return []
         events: list[Event] = []
         ends = [g.at for g in self.given[1:]] + [now]
         moves_at_end = [g.correct_moves_before for g in self.given[1:]] + [self.correct_moves]
         for g, end, moves_end in zip(self.given, ends, moves_at_end, strict=True):
-            pace = (end - g.at) / max(moves_end - g.correct_moves_before, 1)
-            reward = time_reward(pace, reference_s=2 * baseline)
+            reward, pace, baseline = credit(
+                self.settings.policy,
+                at=g.at,
+                end=end,
+                correct_moves=moves_end - g.correct_moves_before,
+                moves=self.move_times,
+                baseline_pace_s=pace_baseline,
+                baseline_gap_s=self.baseline_gap,
+            )
             learned = (
                 self.condition is TutorCondition.PERSONALISED
                 and self.learner.rounds < self.settings.horizon
@@ -367,6 +392,7 @@ class Tutor:
                         "pace_s": round(pace, 3),
                         "baseline_pace_s": round(baseline, 3),
                         "learned": learned,
+                        "policy": self.settings.policy.value,
                         "probabilities": self.learner.probabilities(),
                     },
                 )
@@ -385,6 +411,7 @@ class Tutor:
             "pre_s": pre[0] if pre else None,
             "post_s": post[0] if post else None,
             "improvement_s": round(pre[0] - post[0], 3) if pre and post else None,
+            "policy": self.settings.policy.value,
             "probabilities": self.learner.probabilities(),
             "rounds": self.learner.rounds,
         }
