@@ -150,6 +150,7 @@ async def tutor_outcomes(db: AsyncSession) -> list[dict[str, Any]]:
                 "improvement_s": s.get("improvement_s"),
                 "interaction_puzzles": len(interaction),
                 "interaction_s": round(sum(interaction), 3) if interaction else None,
+                "policy": s.get("policy", "exp3"),  # sessions before issue 25 ran Exp3
                 "exp3_rounds": s.get("rounds"),
                 "probabilities": s.get("probabilities"),
             }
