@@ -44,6 +44,8 @@ def serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from app.main import create_app
+    from app.realtime.protocol import MAX_MESSAGE_BYTES
+    from app.web import security
 
     settings = get_settings()
     host = args.host or settings.host
@@ -69,10 +71,20 @@ def serve(args: argparse.Namespace) -> int:
         f"  robot      {base}/robot\n"
         f"  health     {base}/healthz\n"
         f"  programme  {base}/api/programme\n"
-        f"  API docs   {base}/docs\n",
+        f"  API docs   {base}/docs\n"
+        f"  answers to {', '.join(settings.web.allowed_hosts)}   (APP_WEB__ALLOWED_HOSTS)\n",
         flush=True,
     )
-    uvicorn.run(create_app(settings), host=host, port=port, log_level="info")
+    settings.web.allowed_hosts.extend(security.bound_names(host, settings.web.allowed_hosts))
+    uvicorn.run(
+        create_app(settings),
+        host=host,
+        port=port,
+        log_level="info",
+        # uvicorn buffers up to 16 MiB per frame by default; the protocol refuses more than
+        # this anyway, so a bigger frame closes the socket (1009) before it is held in memory
+        ws_max_size=MAX_MESSAGE_BYTES,
+    )
     return 0
 
 

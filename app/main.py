@@ -44,6 +44,7 @@ from app.sessions.engine import EngineSettings
 from app.sessions.live import build_engine, stop_all
 from app.settings import Settings, get_settings
 from app.studies.endpoints import router as studies_router
+from app.web import security
 from app.web.pages import FRONTEND
 from app.web.pages import router as pages_router
 
@@ -140,6 +141,7 @@ def create_app(
 
     app = FastAPI(title="insitu", version=__version__, lifespan=lifespan)
     app.add_exception_handler(RequestValidationError, validation_error)
+    security.install(app, settings)  # hosts, headers, body limits, odd text (app/web/)
     app.state.settings = settings
     app.state.database = database
     app.state.hub = hub

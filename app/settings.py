@@ -34,6 +34,14 @@ class AuthSettings(BaseModel):
     open_kiosk: bool | None = None
 
 
+class WebSettings(BaseModel):
+    # The names this server answers to (the Host header); anything else gets 400, which stops
+    # DNS rebinding: a page on rebind.evil that re-resolves to 127.0.0.1 still says
+    # `Host: rebind.evil`. `insitu serve --host` adds the address it binds. Behind a proxy, add
+    # the public name, e.g. APP_WEB__ALLOWED_HOSTS='["gym.example", "localhost"]'.
+    allowed_hosts: list[str] = ["localhost", "127.0.0.1", "[::1]"]
+
+
 class SessionSettings(BaseModel):
     # The paper's safety limit was 10 s between suggestions; its phase 3 used 30 s.
     min_interval_s: float = Field(default=10.0, ge=0)
@@ -95,6 +103,7 @@ class Settings(BaseSettings):
     redis_url: str | None = None
     redis_prefix: str = "insitu"
     auth: AuthSettings = AuthSettings()
+    web: WebSettings = WebSettings()
     programme: ProgrammeSettings = ProgrammeSettings()
     session: SessionSettings = SessionSettings()
     robot: RobotSettings = RobotSettings()

@@ -20,12 +20,13 @@ from app.auth.models import Role
 from app.db import create_engine, create_sessionmaker, transaction
 from app.main import create_app
 from app.seeding import seed_empty
-from app.settings import AuthSettings, Settings
+from app.settings import AuthSettings, Settings, WebSettings
 
 POSTGRES_ADMIN_DSN = os.environ.get(
     "APP_TEST_POSTGRES_DSN", "postgresql://postgres@127.0.0.1:5432/postgres"
 )
 TEST_SECRET = "test-secret-that-is-long-enough-for-hs256-0123456789"
+TEST_HOSTS = ("testserver", "insitu.test")
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 
 
@@ -137,6 +138,8 @@ def make_settings(database_url: str, **overrides: object) -> Settings:
         "environment": "test",
         "database_url": database_url,
         "auth": AuthSettings(secret_key=TEST_SECRET),
+        # httpx's ASGI clients ask for these (the fixture's base_url, httpx's default)
+        "web": WebSettings(allowed_hosts=[*WebSettings().allowed_hosts, *TEST_HOSTS]),
     }
     values.update(overrides)
     return Settings.model_validate(values)

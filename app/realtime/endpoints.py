@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-from urllib.parse import urlsplit
 
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 
 from app.realtime.connection import Connection
 from app.realtime.protocol import Context, Registry
+from app.web import security
 
 registry = Registry()
 router = APIRouter()
@@ -17,16 +17,15 @@ router = APIRouter()
 
 def _same_origin(websocket: WebSocket) -> bool:
     """A browser says where the page that opens the socket came from; only this server's own
-    pages (or origins the settings allow) may open it. Clients without an Origin header (device
+    pages (or origins the settings allow) may open it, judged against the allowed hosts and not
+    the client's Host header (app/web/security.py). Clients without an Origin header (device
     processes, the robot adapter, tests) are not browsers and are judged by their auth alone."""
     origin = websocket.headers.get("origin")
     if origin is None:
         return True
-    allowed = websocket.app.state.settings.auth.allowed_origins
-    if origin in allowed:
-        return True
-    host = websocket.headers.get("host", "")
-    return urlsplit(origin).netloc == host
+    return security.origin_allowed(
+        origin, host=websocket.headers.get("host"), settings=websocket.app.state.settings
+    )
 
 
 @router.websocket("/ws")

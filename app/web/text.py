@@ -1,0 +1,159 @@
+"""Text no database can store is refused with 422 at the edge, before any route sees it.
+
+PostgreSQL refuses a NUL (U+0000) in text, and no UTF-8 encoder takes a lone surrogate (U+D800 to
+U+DFFF without its pair), so both ended as 500s deep in a route (a pairing code, a login name, a
+participant's name, the filters of the analyses, an export's `participant=P%00`). They are never
+meaningful input. One ASGI middleware looks at every path, query string, form field and JSON
+string (keys too), after decoding, as the route would see them: `json.loads` turns `"\\ud800"`
+into a lone surrogate, and `%00` in a query is a NUL. A shared Pydantic type would have to be
+remembered in every schema, query parameter and header by everyone who adds a route; the
+middleware also covers the routes of tomorrow. The body is read here only for JSON and form
+requests, which the body limit (app/web/limits.py, outside this one) has already bounded.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Iterator
+from typing import Any
+from urllib.parse import parse_qsl
+
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+ODD = re.compile("[\x00\ud800-\udfff]")  # json.loads joins a valid pair into one code point
+
+
+def odd(text: str) -> str | None:
+    """What is wrong with `text` for storage, or None if nothing is."""
+    found = ODD.search(text)
+    if found is None:
+        return None
+    if found.group() == "\x00":
+        return "text may not contain NUL (U+0000)"
+    return "text may not contain a lone surrogate (U+D800 to U+DFFF)"
+
+
+def _walk(value: Any, where: tuple[str | int, ...]) -> Iterator[tuple[tuple[str | int, ...], str]]:
+    stack: list[tuple[Any, tuple[str | int, ...]]] = [(value, where)]
+    while stack:  # by hand: a body nested thousands deep must not exhaust Python's recursion
+        item, at = stack.pop()
+        if isinstance(item, str):
+            yield at, item
+        elif isinstance(item, dict):
+            for key, inner in item.items():
+                yield (*at, key), key
+                stack.append((inner, (*at, key)))
+        elif isinstance(item, list):
+            stack.extend((inner, (*at, i)) for i, inner in enumerate(item))
+
+
+def first_odd_text(value: Any, where: tuple[str | int, ...]) -> dict[str, Any] | None:
+    """The first string in a decoded value (keys included) that cannot be stored, as a 422 error."""
+    for at, text in _walk(value, where):
+        problem = odd(text)
+        if problem is not None:
+            return {"loc": [str(part)[:100] for part in at], "msg": problem, "type": "odd_text"}
+    return None
+
+
+def _json_like(content_type: str) -> bool:
+    # FastAPI parses a body without a content type as JSON too
+    kind = content_type.split(";")[0].strip().lower()
+    return kind == "" or kind == "application/json" or kind.endswith("+json")
+
+
+def _header(scope: Scope, name: bytes) -> str:
+    for key, value in scope["headers"]:
+        if key == name:
+            return str(value.decode("latin-1"))
+    return ""
+
+
+def _query(scope: Scope) -> dict[str, Any] | None:
+    # Starlette's own reading of the query string: %-decoded as UTF-8, latin-1 before that
+    pairs = parse_qsl(scope.get("query_string", b"").decode("latin-1"), keep_blank_values=True)
+    for name, value in pairs:
+        for text in (name, value):
+            problem = odd(text)
+            if problem is not None:
+                return {"loc": ["query", name[:100]], "msg": problem, "type": "odd_text"}
+    return None
+
+
+def _body(body: bytes, content_type: str) -> dict[str, Any] | None:
+    kind = content_type.split(";")[0].strip().lower()
+    if kind == "application/x-www-form-urlencoded":
+        form = parse_qsl(body.decode("latin-1"), keep_blank_values=True)
+        return first_odd_text(dict(form), ("body",))
+    try:
+        decoded = json.loads(body)
+    except (ValueError, RecursionError):
+        return None  # not JSON: the route's own parsing answers that
+    return first_odd_text(decoded, ("body",))
+
+
+class OddTextMiddleware:
+    """422 for a NUL or a lone surrogate in the path, the query or a JSON or form body."""
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] not in ("http", "websocket"):
+            await self.app(scope, receive, send)
+            return
+        problem = _query(scope)
+        path_problem = odd(scope["path"])
+        if path_problem is not None:
+            problem = {"loc": ["path"], "msg": path_problem, "type": "odd_text"}
+        if problem is None and scope["type"] == "http":
+            content_type = _header(scope, b"content-type")
+            form = content_type.lower().startswith("application/x-www-form-urlencoded")
+            if scope["method"] in ("POST", "PUT", "PATCH") and (_json_like(content_type) or form):
+                body, receive = await _buffer(receive)
+                problem = _body(body, content_type) if body else None
+        if problem is None:
+            await self.app(scope, receive, send)
+        elif scope["type"] == "websocket":
+            await send({"type": "websocket.close", "code": 1008, "reason": problem["msg"]})
+        else:
+            await _refuse(send, problem)
+
+
+async def _buffer(receive: Receive) -> tuple[bytes, Receive]:
+    """The whole body, and a `receive` that gives it again before anything else."""
+    chunks: list[bytes] = []
+    while True:
+        message = await receive()
+        if message["type"] != "http.request":
+            break
+        chunks.append(message.get("body", b""))
+        if not message.get("more_body", False):
+            break
+    body = b"".join(chunks)
+    replayed = False
+
+    async def again() -> Message:
+        nonlocal replayed
+        if not replayed:
+            replayed = True
+            return {"type": "http.request", "body": body, "more_body": False}
+        return await receive()
+
+    return body, again
+
+
+async def _refuse(send: Send, problem: dict[str, Any]) -> None:
+    body = json.dumps({"detail": [problem]}).encode()
+    await send(
+        {
+            "type": "http.response.start",
+            "status": 422,
+            "headers": [
+                (b"content-type", b"application/json"),
+                (b"content-length", str(len(body)).encode()),
+            ],
+        }
+    )
+    await send({"type": "http.response.body", "body": body})
