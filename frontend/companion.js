@@ -2,6 +2,7 @@
 // Every item is generated here from its activity and number: nothing is fetched from outside.
 import { deviceAuth, askToPair, needsPairing } from "/static/pairing.js";
 import { Socket } from "/static/socket.js";
+import { el } from "/static/dom.js";
 import { showPeople as listPeople } from "/static/people.js";
 import { render, stopMedia } from "/static/media.js";
 
@@ -57,7 +58,7 @@ function menu(categories) {
   only("choose");
   $("menu").replaceChildren(...Object.entries(categories).map(([category, list]) => {
     const column = document.createElement("div");
-    column.innerHTML = `<h2>${category}</h2>`;
+    column.append(el("h2", { text: category }));
     const buttons = document.createElement("div");
     buttons.className = "list";
     for (const a of list) {

@@ -1,6 +1,8 @@
 // Generated content for the companion's activities: every photo, clip and song comes from its
 // activity and item number through a seeded generator, so the same item looks and sounds the same.
 
+import { svg } from "/static/dom.js";
+
 function rng(text) {
   let h = 1779033703 ^ text.length;
   for (let i = 0; i < text.length; i++) h = Math.imul(h ^ text.charCodeAt(i), 3432918353), h = (h << 13) | (h >>> 19);
@@ -12,52 +14,61 @@ function rng(text) {
 const pick = (r, list) => list[Math.floor(r() * list.length)];
 const hsl = (h, s, l) => `hsl(${Math.round(h)} ${Math.round(s)}% ${Math.round(l)}%)`;
 
-// -- photos: SVG scenes ------------------------------------------------------------------
+// -- photos: SVG scenes, built as elements (svg() in dom.js), never as markup ----------------
 const PHOTO = {
   animals(r) {
     const fur = pick(r, ["#8b5a2b", "#d9a066", "#f2f2f2", "#3b3b3b", "#c2783e", "#e8c07d"]);
     const x = 260 + r() * 280, y = 330 + r() * 40, s = 0.8 + r() * 0.5;
-    const ear = r() < 0.5 ? `<polygon points="${x + 95 * s},${y - 95 * s} ${x + 110 * s},${y - 140 * s} ${x + 125 * s},${y - 92 * s}" fill="${fur}"/>`
-      : `<ellipse cx="${x + 100 * s}" cy="${y - 100 * s}" rx="${14 * s}" ry="${34 * s}" fill="${fur}"/>`;
-    return `<rect width="800" height="300" fill="${hsl(200 + r() * 20, 70, 70 + r() * 10)}"/>
-      <rect y="300" width="800" height="200" fill="${hsl(100 + r() * 30, 45, 38 + r() * 10)}"/>
-      <circle cx="${100 + r() * 600}" cy="${60 + r() * 50}" r="38" fill="#fde68a"/>
-      ${[0, 1, 2, 3].map((i) => `<rect x="${x - 70 * s + i * 40 * s}" y="${y + 20 * s}" width="${16 * s}" height="${70 * s}" rx="6" fill="${fur}"/>`).join("")}
-      <ellipse cx="${x}" cy="${y}" rx="${110 * s}" ry="${55 * s}" fill="${fur}"/>
-      ${ear}<circle cx="${x + 110 * s}" cy="${y - 60 * s}" r="${42 * s}" fill="${fur}"/>
-      <circle cx="${x + 124 * s}" cy="${y - 68 * s}" r="${6 * s}" fill="#111"/>
-      <ellipse cx="${x + 150 * s}" cy="${y - 52 * s}" rx="${9 * s}" ry="${6 * s}" fill="#3a2a20"/>
-      <path d="M${x - 108 * s} ${y - 10 * s} q${-40 * s} ${-30 * s} ${-30 * s} ${-70 * s}" stroke="${fur}" stroke-width="${12 * s}" fill="none" stroke-linecap="round"/>`;
+    const ear = r() < 0.5 ? svg("polygon", { points: `${x + 95 * s},${y - 95 * s} ${x + 110 * s},${y - 140 * s} ${x + 125 * s},${y - 92 * s}`, fill: fur })
+      : svg("ellipse", { cx: x + 100 * s, cy: y - 100 * s, rx: 14 * s, ry: 34 * s, fill: fur });
+    return [
+      svg("rect", { width: 800, height: 300, fill: hsl(200 + r() * 20, 70, 70 + r() * 10) }),
+      svg("rect", { y: 300, width: 800, height: 200, fill: hsl(100 + r() * 30, 45, 38 + r() * 10) }),
+      svg("circle", { cx: 100 + r() * 600, cy: 60 + r() * 50, r: 38, fill: "#fde68a" }),
+      ...[0, 1, 2, 3].map((i) => svg("rect", { x: x - 70 * s + i * 40 * s, y: y + 20 * s, width: 16 * s, height: 70 * s, rx: 6, fill: fur })),
+      svg("ellipse", { cx: x, cy: y, rx: 110 * s, ry: 55 * s, fill: fur }),
+      ear, svg("circle", { cx: x + 110 * s, cy: y - 60 * s, r: 42 * s, fill: fur }),
+      svg("circle", { cx: x + 124 * s, cy: y - 68 * s, r: 6 * s, fill: "#111" }),
+      svg("ellipse", { cx: x + 150 * s, cy: y - 52 * s, rx: 9 * s, ry: 6 * s, fill: "#3a2a20" }),
+      svg("path", { d: `M${x - 108 * s} ${y - 10 * s} q${-40 * s} ${-30 * s} ${-30 * s} ${-70 * s}`, stroke: fur, "stroke-width": 12 * s, fill: "none", "stroke-linecap": "round" }),
+    ];
   },
   landscapes(r) {
     const hue = 180 + r() * 60;
     const layers = [0, 1, 2].map((i) => {
       let d = `M0 ${500}`;
       for (let x = 0; x <= 800; x += 80) d += ` L${x} ${200 + i * 70 + r() * 90}`;
-      return `<path d="${d} L800 500 Z" fill="${hsl(hue - i * 25, 30 + i * 10, 55 - i * 14)}"/>`;
-    }).join("");
-    return `<defs><linearGradient id="sky" x1="0" y1="0" x2="0" y2="1"><stop offset="0" stop-color="${hsl(hue, 70, 55)}"/><stop offset="1" stop-color="${hsl(30 + r() * 20, 90, 80)}"/></linearGradient></defs>
-      <rect width="800" height="500" fill="url(#sky)"/><circle cx="${150 + r() * 500}" cy="${120 + r() * 60}" r="${40 + r() * 30}" fill="#fff4c2"/>${layers}
-      <rect y="430" width="800" height="70" fill="${hsl(hue + 10, 50, 35)}" opacity="0.9"/>`;
+      return svg("path", { d: `${d} L800 500 Z`, fill: hsl(hue - i * 25, 30 + i * 10, 55 - i * 14) });
+    });
+    const sky = svg("defs", {}, svg("linearGradient", { id: "sky", x1: 0, y1: 0, x2: 0, y2: 1 },
+      svg("stop", { offset: 0, "stop-color": hsl(hue, 70, 55) }),
+      svg("stop", { offset: 1, "stop-color": hsl(30 + r() * 20, 90, 80) })));
+    return [
+      sky, svg("rect", { width: 800, height: 500, fill: "url(#sky)" }),
+      svg("circle", { cx: 150 + r() * 500, cy: 120 + r() * 60, r: 40 + r() * 30, fill: "#fff4c2" }), ...layers,
+      svg("rect", { y: 430, width: 800, height: 70, fill: hsl(hue + 10, 50, 35), opacity: 0.9 }),
+    ];
   },
   monuments(r) {
     const stone = hsl(35 + r() * 15, 30, 62 + r() * 12);
     const kind = pick(r, ["pyramid", "tower", "arch", "columns"]);
     const shapes = {
-      pyramid: `<polygon points="220,420 400,${130 + r() * 40} 580,420" fill="${stone}"/><polygon points="400,${140 + r() * 20} 580,420 470,420" fill="#0002"/>`,
-      tower: [0, 1, 2, 3].map((i) => `<rect x="${355 - 40 + i * 12}" y="${380 - i * 75}" width="${90 - i * 24}" height="78" fill="${stone}" stroke="#0003"/>`).join("") + `<polygon points="388,110 400,60 412,110" fill="${stone}"/>`,
-      arch: `<path d="M250 420 V220 Q400 90 550 220 V420 H480 V260 Q400 180 320 260 V420 Z" fill="${stone}"/>`,
-      columns: `<rect x="230" y="170" width="340" height="30" fill="${stone}"/><polygon points="220,170 400,110 580,170" fill="${stone}"/>` +
-        [0, 1, 2, 3, 4].map((i) => `<rect x="${245 + i * 68}" y="200" width="30" height="220" fill="${stone}" stroke="#0002"/>`).join(""),
+      pyramid: [svg("polygon", { points: `220,420 400,${130 + r() * 40} 580,420`, fill: stone }), svg("polygon", { points: `400,${140 + r() * 20} 580,420 470,420`, fill: "#0002" })],
+      tower: [...[0, 1, 2, 3].map((i) => svg("rect", { x: 355 - 40 + i * 12, y: 380 - i * 75, width: 90 - i * 24, height: 78, fill: stone, stroke: "#0003" })), svg("polygon", { points: "388,110 400,60 412,110", fill: stone })],
+      arch: [svg("path", { d: "M250 420 V220 Q400 90 550 220 V420 H480 V260 Q400 180 320 260 V420 Z", fill: stone })],
+      columns: [svg("rect", { x: 230, y: 170, width: 340, height: 30, fill: stone }), svg("polygon", { points: "220,170 400,110 580,170", fill: stone }),
+        ...[0, 1, 2, 3, 4].map((i) => svg("rect", { x: 245 + i * 68, y: 200, width: 30, height: 220, fill: stone, stroke: "#0002" }))],
     };
-    return `<rect width="800" height="500" fill="${hsl(205, 60, 72 + r() * 10)}"/><rect y="420" width="800" height="80" fill="${hsl(40, 25, 50)}"/>${shapes[kind]}`;
+    return [svg("rect", { width: 800, height: 500, fill: hsl(205, 60, 72 + r() * 10) }), svg("rect", { y: 420, width: 800, height: 80, fill: hsl(40, 25, 50) }), ...shapes[kind]];
   },
   sad(r) {
-    const rain = Array.from({ length: 70 }, () => { const x = r() * 800, y = r() * 500; return `<line x1="${x}" y1="${y}" x2="${x - 8}" y2="${y + 26}" stroke="#c8d0da" stroke-width="2" opacity="0.6"/>`; }).join("");
+    const rain = Array.from({ length: 70 }, () => { const x = r() * 800, y = r() * 500; return svg("line", { x1: x, y1: y, x2: x - 8, y2: y + 26, stroke: "#c8d0da", "stroke-width": 2, opacity: 0.6 }); });
     const x = 250 + r() * 300;
-    return `<rect width="800" height="500" fill="${hsl(215, 10, 35 + r() * 10)}"/><rect y="400" width="800" height="100" fill="#3b4048"/>
-      <path d="M${x - 70} 260 Q${x} 190 ${x + 70} 260 Z" fill="#1f2937"/><line x1="${x}" y1="255" x2="${x}" y2="330" stroke="#1f2937" stroke-width="5"/>
-      <circle cx="${x}" cy="300" r="18" fill="#6b7280"/><rect x="${x - 16}" y="318" width="32" height="70" rx="10" fill="#4b5563"/>${rain}`;
+    return [
+      svg("rect", { width: 800, height: 500, fill: hsl(215, 10, 35 + r() * 10) }), svg("rect", { y: 400, width: 800, height: 100, fill: "#3b4048" }),
+      svg("path", { d: `M${x - 70} 260 Q${x} 190 ${x + 70} 260 Z`, fill: "#1f2937" }), svg("line", { x1: x, y1: 255, x2: x, y2: 330, stroke: "#1f2937", "stroke-width": 5 }),
+      svg("circle", { cx: x, cy: 300, r: 18, fill: "#6b7280" }), svg("rect", { x: x - 16, y: 318, width: 32, height: 70, rx: 10, fill: "#4b5563" }), ...rain,
+    ];
   },
 };
 
@@ -127,7 +138,7 @@ export function render(stage, category, activity, number, seconds) {
   stopMedia();
   const r = rng(`${activity}:${number}`);
   if (category === "photos") {
-    stage.innerHTML = `<svg viewBox="0 0 800 500" role="img" aria-label="${activity} photo ${number + 1}">${PHOTO[activity](r)}</svg>`;
+    stage.replaceChildren(svg("svg", { viewBox: "0 0 800 500", role: "img", "aria-label": `${activity} photo ${number + 1}` }, ...PHOTO[activity](r)));
     return;
   }
   const canvas = document.createElement("canvas");

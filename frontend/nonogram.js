@@ -1,5 +1,6 @@
 // The nonogram kiosk (paper 001): pick yourself, then solve the puzzles, with the robot's words.
 // The board follows the server's move events: one source of truth for the user's and the robot's cells.
+import { el } from "/static/dom.js";
 import { deviceAuth, askToPair, needsPairing } from "/static/pairing.js";
 import { Socket } from "/static/socket.js";
 import { showPeople as listPeople } from "/static/people.js";
@@ -77,14 +78,14 @@ function render(view) {
     const d = document.createElement("div");
     d.className = `clue col ${view.columns_state[c]}`;
     d.id = `col-${c}`;
-    d.innerHTML = (clue.length ? clue : [0]).map((n) => `<span>${n}</span>`).join("");
+    d.append(...(clue.length ? clue : [0]).map((n) => el("span", { text: n })));
     parts.push(d);
   });
   puzzle.rows.forEach((clue, r) => {
     const d = document.createElement("div");
     d.className = `clue ${view.rows_state[r]}`;
     d.id = `row-${r}`;
-    d.innerHTML = (clue.length ? clue : [0]).map((n) => `<span>${n}</span>`).join("");
+    d.append(...(clue.length ? clue : [0]).map((n) => el("span", { text: n })));
     parts.push(d);
     for (let c = 0; c < puzzle.width; c++) {
       const b = document.createElement("div");
@@ -100,7 +101,7 @@ function render(view) {
   });
   grid.replaceChildren(...parts);
   for (let r = 0; r < puzzle.height; r++) for (let c = 0; c < puzzle.width; c++) paint(r, c, board[r][c]);
-  $("where").innerHTML = `Puzzle ${view.index} of ${view.of}<span class="chip">${PHASE[view.phase]}</span>`;
+  $("where").replaceChildren(`Puzzle ${view.index} of ${view.of}`, el("span", { class: "chip", text: PHASE[view.phase] }));
 }
 
 function paint(r, c, value, byRobot = false) {

@@ -1,5 +1,7 @@
 // Pairing a screen: a kiosk or robot page keeps the device token it was paired with. Unpaired,
 // it tries the open role (allowed outside production); refused, it asks for a pairing code.
+import { el } from "/static/dom.js";
+
 const KEY = "insitu-device-token";
 
 export function deviceAuth(role) {
@@ -17,12 +19,13 @@ export function askToPair(role) {
   const box = document.createElement("form");
   box.id = "pairing";
   box.className = "panel";
-  box.style.cssText = "position:fixed;inset:0;margin:auto;width:min(520px,90vw);height:fit-content;display:grid;gap:14px;z-index:10;font-size:22px";
-  box.innerHTML = `<h2 style="margin:0">Pair this ${role === "robot" ? "robot page" : "screen"}</h2>
-    <div class="muted">Ask the instructor for a pairing code ("Pair a screen" on the tablet) and type it here.</div>
-    <input id="pairing-code" inputmode="numeric" autocomplete="one-time-code" maxlength="6" pattern="\\d{6}" placeholder="six digits" required>
-    <button type="submit" style="background:var(--accent);padding:14px;font-weight:700">Pair</button>
-    <div id="pairing-error" class="muted" role="alert"></div>`;
+  box.append(
+    el("h2", { text: `Pair this ${role === "robot" ? "robot page" : "screen"}` }),
+    el("div", { class: "muted", text: 'Ask the instructor for a pairing code ("Pair a screen" on the tablet) and type it here.' }),
+    el("input", { id: "pairing-code", inputmode: "numeric", autocomplete: "one-time-code", maxlength: "6", pattern: "\\d{6}", placeholder: "six digits", required: "" }),
+    el("button", { type: "submit", text: "Pair" }),
+    el("div", { id: "pairing-error", class: "muted", role: "alert" }),
+  );
   box.onsubmit = async (event) => {
     event.preventDefault();
     const answer = await fetch("/api/devices/pair", {

@@ -1,5 +1,6 @@
 // The researcher's page: the paper's figures from the log, tests, learning curves, replay, exports.
 import uPlot from "/static/vendor/uplot/uPlot.esm.js";
+import { el, table, td, th } from "/static/dom.js";
 
 const $ = (id) => document.getElementById(id);
 const PALETTE = ["#2563eb", "#f97316", "#16a34a", "#dc2626", "#9333ea", "#0891b2", "#ca8a04", "#db2777"];
@@ -82,8 +83,8 @@ async function loadDistributions() {
 async function fillChoices(codes) {
   if (!codes) codes = Object.keys((await json("/api/research/distributions?by=participant")).groups);
   for (const id of ["curve-who", "rp-who"]) {
-    const keep = id === "rp-who" ? [`<option value="">all</option>`] : [`<option value="">everyone</option>`];
-    $(id).innerHTML = keep.concat(codes.map((c) => `<option>${c}</option>`)).join("");
+    const everyone = el("option", { value: "", text: id === "rp-who" ? "all" : "everyone" });
+    $(id).replaceChildren(everyone, ...codes.map((c) => el("option", { text: c })));
   }
   await fillCompare();
 }
@@ -92,7 +93,7 @@ async function fillCompare() {
   const by = $("cmp-by").value;
   const names = Object.keys((await json(`/api/research/distributions?by=${by}`)).groups);
   for (const [id, pick] of [["cmp-a", 0], ["cmp-b", 1]]) {
-    $(id).innerHTML = names.map((n) => `<option>${n}</option>`).join("");
+    $(id).replaceChildren(...names.map((n) => el("option", { text: n })));
     $(id).selectedIndex = Math.min(pick, names.length - 1);
   }
 }
@@ -103,9 +104,9 @@ async function runCompare() {
     const r = await json(`/api/research/compare?by=${by}&a=${encodeURIComponent(a)}&b=${encodeURIComponent(b)}`);
     const verdict = r.p_value < 0.01 ? "differ (p < 0.01)" : r.p_value < 0.05 ? "differ (p < 0.05)" : "do not differ significantly";
     $("cmp-result").classList.remove("muted");
-    $("cmp-result").innerHTML = `<b>${a}</b> and <b>${b}</b> ${verdict}: p = ${r.p_value.toPrecision(3)}<br><span class="muted">${r.method}</span>`;
-    $("cmp-table").innerHTML = `<table><thead><tr><th></th>${r.columns.map((c) => `<th>${c}</th>`).join("")}</tr></thead><tbody>` +
-      [a, b].map((name, i) => `<tr><th>${name}</th>${r.table[i].map((v) => `<td>${v}</td>`).join("")}</tr>`).join("") + "</tbody></table>";
+    $("cmp-result").replaceChildren(el("b", { text: a }), " and ", el("b", { text: b }),
+      ` ${verdict}: p = ${r.p_value.toPrecision(3)}`, el("br"), el("span", { class: "muted", text: r.method }));
+    $("cmp-table").replaceChildren(table(["", ...r.columns], [a, b].map((name, i) => [th({}, name), ...r.table[i]])));
   } catch (error) { $("cmp-result").textContent = error.message; }
 }
 
@@ -139,11 +140,13 @@ async function runReplay() {
     const r = await json("/api/research/replay", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
     const pct = (v) => (v == null ? "—" : `${Math.round(v * 1000) / 10} %`);
     $("rp-result").classList.remove("muted");
-    $("rp-result").innerHTML = `<table>
-      <tr><th>decisions replayed</th><td>${r.decisions}</td><th>expert's own choices</th><td>${r.expert_choices}</td></tr>
-      <tr><th>live learner agreed</th><td>${pct(r.live_agreement)}</td><th>${r.learner.toUpperCase()}${r.features_removed.length ? " without " + r.features_removed.join(", ") : ""} agrees</th><td><b>${pct(r.replay_agreement)}</b></td></tr>
-      <tr><th>quiet where the expert said "not now"</th><td>${pct(r.replay_quiet_when_not_now)}</td><th>repeats a refused action</th><td>${pct(r.replay_repeats_refused)}</td></tr>
-      <tr><th>final thresholds</th><td colspan="3">style ${r.thresholds.style.toFixed(3)}, action ${r.thresholds.action_type.toFixed(3)}</td></tr></table>`;
+    const learner = `${r.learner.toUpperCase()}${r.features_removed.length ? " without " + r.features_removed.join(", ") : ""} agrees`;
+    $("rp-result").replaceChildren(table(null, [
+      [th({}, "decisions replayed"), r.decisions, th({}, "expert's own choices"), r.expert_choices],
+      [th({}, "live learner agreed"), pct(r.live_agreement), th({}, learner), el("b", { text: pct(r.replay_agreement) })],
+      [th({}, 'quiet where the expert said "not now"'), pct(r.replay_quiet_when_not_now), th({}, "repeats a refused action"), pct(r.replay_repeats_refused)],
+      [th({}, "final thresholds"), td({ colspan: 3 }, `style ${r.thresholds.style.toFixed(3)}, action ${r.thresholds.action_type.toFixed(3)}`)],
+    ]));
   } catch (error) { $("rp-result").textContent = error.message; }
 }
 
@@ -151,9 +154,10 @@ const fmt = (v, digits = 2) => (v == null ? "—" : Number(v).toFixed(digits));
 
 async function loadTutor() {
   const rows = await json("/api/research/tutor");
-  $("tutor-table").innerHTML = rows.length ? `<table><thead><tr><th>session</th><th>participant</th><th>condition</th><th>pre (s)</th><th>post (s)</th><th>improvement (s)</th><th>Exp3 rounds</th></tr></thead><tbody>` +
-    rows.map((r) => `<tr><td>${r.session_id}</td><td>${r.participant_code}</td><td>${r.condition}</td><td>${fmt(r.pre_s, 1)}</td><td>${fmt(r.post_s, 1)}</td><td><b>${fmt(r.improvement_s, 1)}</b></td><td>${r.exp3_rounds ?? "—"}</td></tr>`).join("") + "</tbody></table>"
-    : `<div class="muted">No nonogram sessions yet.</div>`;
+  $("tutor-table").replaceChildren(rows.length
+    ? table(["session", "participant", "condition", "pre (s)", "post (s)", "improvement (s)", "Exp3 rounds"],
+      rows.map((r) => [r.session_id, r.participant_code, r.condition, fmt(r.pre_s, 1), fmt(r.post_s, 1), el("b", { text: fmt(r.improvement_s, 1) }), r.exp3_rounds ?? "—"]))
+    : el("div", { class: "muted", text: "No nonogram sessions yet." }));
   $("tutor-chart").classList.toggle("hidden", !rows.length);
   if (!rows.length) return;
   groupedBars("tutor-chart", {
@@ -167,10 +171,12 @@ async function loadCompanion() {
   const report = await json("/api/companion/evaluation");
   const conditions = Object.keys(report.conditions || {});
   const groups = ["all", "photos", "videos", "music"];
-  $("companion-table").innerHTML = conditions.length ? `<table><thead><tr><th>condition</th><th>users</th>${groups.map((g) => `<th>RMSE ${g}</th><th>Spearman ${g}</th>`).join("")}</tr></thead><tbody>` +
-    conditions.map((c) => { const r = report.conditions[c]; return `<tr><td><b>${c}</b></td><td>${r.users}</td>${groups.map((g) => `<td>${fmt(r[g].rmse)}</td><td>${fmt(r[g].spearman)}</td>`).join("")}</tr>`; }).join("") + "</tbody></table>" +
-    (report.engagement_anova ? `<p class="muted">Engagement (one-way ANOVA on time with the robot): F = ${fmt(report.engagement_anova.f)}, p = ${fmt(report.engagement_anova.p, 3)}</p>` : "")
-    : `<div class="muted">No companion sessions with a survey yet.</div>`;
+  const anova = report.engagement_anova;
+  $("companion-table").replaceChildren(...(conditions.length ? [
+    table(["condition", "users", ...groups.flatMap((g) => [`RMSE ${g}`, `Spearman ${g}`])],
+      conditions.map((c) => { const r = report.conditions[c]; return [el("b", { text: c }), r.users, ...groups.flatMap((g) => [fmt(r[g].rmse), fmt(r[g].spearman)])]; })),
+    anova ? el("p", { class: "muted", text: `Engagement (one-way ANOVA on time with the robot): F = ${fmt(anova.f)}, p = ${fmt(anova.p, 3)}` }) : null,
+  ].filter(Boolean) : [el("div", { class: "muted", text: "No companion sessions with a survey yet." })]));
   $("companion-chart").classList.toggle("hidden", !conditions.length);
   if (!conditions.length) return;
   groupedBars("companion-chart", {
@@ -182,10 +188,13 @@ async function loadCompanion() {
 
 async function loadExports() {
   const dictionary = await json("/api/export/dictionary");
-  const rows = Object.entries(dictionary).map(([name, columns]) => `<tr><td><b>${name}</b></td><td class="muted">${Object.keys(columns).join(", ")}</td>
-    <td><button class="plain" data-download="/api/export/${name}?format=csv">CSV</button> <button class="plain" data-download="/api/export/${name}?format=jsonl">JSON Lines</button></td></tr>`);
-  rows.push(`<tr><td><b>bundle</b></td><td class="muted">every dataset as CSV and the data dictionary, in one zip</td><td><button class="primary" data-download="/api/export/bundle">Download zip</button></td></tr>`);
-  $("export-table").querySelector("tbody").innerHTML = rows.join("");
+  const button = (kind, path, text) => el("button", { class: kind, data: { download: path }, text });
+  const rows = Object.entries(dictionary).map(([name, columns]) => el("tr", {},
+    el("td", {}, el("b", { text: name })), el("td", { class: "muted", text: Object.keys(columns).join(", ") }),
+    el("td", {}, button("plain", `/api/export/${name}?format=csv`, "CSV"), " ", button("plain", `/api/export/${name}?format=jsonl`, "JSON Lines"))));
+  rows.push(el("tr", {}, el("td", {}, el("b", { text: "bundle" })), el("td", { class: "muted", text: "every dataset as CSV and the data dictionary, in one zip" }),
+    el("td", {}, button("primary", "/api/export/bundle", "Download zip"))));
+  $("export-table").querySelector("tbody").replaceChildren(...rows);
 }
 
 async function download(path) {

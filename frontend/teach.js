@@ -1,5 +1,6 @@
 // The instructor's tablet: live sessions, the suggestion card, the initiate grid, decisions.
 import { Socket, clock, COLOURS, STYLE_COLOUR, LABEL } from "/static/socket.js";
+import { el } from "/static/dom.js";
 
 const $ = (id) => document.getElementById(id);
 const sessions = new Map(); // id -> what the tablet knows of it
@@ -190,11 +191,17 @@ function drawOverview(live) {
     const st = s.state;
     b.className = s.suggestion ? "waiting" : "";
     b.dataset.session = s.id;
-    const segment = st ? `<span class="chip ${st.segment.kind}">${LABEL(st.segment.kind)}</span> <b>${clock(st.segment.remaining_s)}</b>` : "";
-    b.innerHTML = `<div class="row"><b style="font-size:24px">${s.info?.display_name ?? ""}</b><span class="muted">W${s.info?.week ?? ""}R${s.info?.run ?? ""} · ${s.mode}</span></div>
-      <div class="row">${segment}</div>
-      <div class="row"><span>${st?.heart_rate_bpm == null ? "–" : Math.round(st.heart_rate_bpm)} bpm</span><span>${st?.speed_mph == null ? "–" : st.speed_mph.toFixed(1)} mph</span></div>
-      <div class="muted">${s.suggestion ? `waiting: ${LABEL(s.suggestion.action)} · ${s.suggestion.style}` : "no suggestion"}</div>`;
+    const segment = st ? [el("span", { class: `chip ${st.segment.kind}`, text: LABEL(st.segment.kind) }), " ", el("b", { text: clock(st.segment.remaining_s) })] : [];
+    b.append(
+      el("div", { class: "row" },
+        el("b", { class: "overview-name", text: s.info?.display_name ?? "" }),
+        el("span", { class: "muted", text: `W${s.info?.week ?? ""}R${s.info?.run ?? ""} · ${s.mode}` })),
+      el("div", { class: "row" }, ...segment),
+      el("div", { class: "row" },
+        el("span", { text: `${st?.heart_rate_bpm == null ? "–" : Math.round(st.heart_rate_bpm)} bpm` }),
+        el("span", { text: `${st?.speed_mph == null ? "–" : st.speed_mph.toFixed(1)} mph` })),
+      el("div", { class: "muted", text: s.suggestion ? `waiting: ${LABEL(s.suggestion.action)} · ${s.suggestion.style}` : "no suggestion" }),
+    );
     b.onclick = () => { current = s.id; overview = false; render(); };
     return b;
   }));
@@ -301,7 +308,7 @@ function drawGrid() {
   for (const st of space.styles) {
     const h = document.createElement("span");
     h.className = "head";
-    h.innerHTML = `<span class="dot" style="background:${COLOURS[space.eye_colours[st]]}"></span> ${st}`;
+    h.append(el("span", { class: "dot", style: { background: COLOURS[space.eye_colours[st]] } }), ` ${st}`);
     grid.append(h);
   }
   for (const type of social) {
