@@ -18,8 +18,8 @@ from sqlalchemy.exc import DBAPIError
 from app.auth.models import Role
 from app.web.headers import DOCS_PATHS, INLINE_SCRIPT, PAGE_POLICY, inline_script_hashes
 from app.web.limits import LIMITS, READING_BYTES, BodyLimitMiddleware, largest_reading, limit_for
+from app.web.pages import FRONTEND
 from tests.conftest import sign_in
-
 
 INLINE_HANDLER = re.compile(rb"<[^>]*\son[a-z]+\s*=", re.IGNORECASE)  # onclick=, onload=
 
@@ -85,6 +85,32 @@ class TestSecurityHeaders:
         assert rules["base-uri"] == "'none'"
         assert rules["frame-ancestors"] == "'none'"
         assert "unsafe" not in PAGE_POLICY
+
+
+# Every way a script turns a string into markup; vendored libraries are reviewed on update.
+MARKUP_SINKS = re.compile(
+    r"\.(innerHTML|outerHTML)\s*\+?=|insertAdjacentHTML|document\.write|DOMParser"
+    r"|createContextualFragment|setHTML|srcdoc"
+)
+
+
+class TestPagesParseNoMarkup:
+    def test_no_page_script_turns_text_into_markup(self) -> None:
+        scripts = sorted(FRONTEND.glob("*.js"))
+        assert len(scripts) >= 10
+        found = [
+            f"{script.name}:{n}: {line.strip()}"
+            for script in scripts
+            for n, line in enumerate(script.read_text().splitlines(), 1)
+            if MARKUP_SINKS.search(line)
+        ]
+        assert found == []
+
+    def test_the_sink_pattern_catches_what_the_tablet_once_did(self) -> None:
+        once = 'b.innerHTML = `<b style="font-size:24px">${s.info?.display_name ?? ""}</b>`;'
+        assert MARKUP_SINKS.search(once)
+        assert MARKUP_SINKS.search("h.insertAdjacentHTML('beforeend', x)")
+        assert not MARKUP_SINKS.search('el("b", { text: s.info?.display_name ?? "" })')
 
 
 class TestDocsPolicy:
@@ -282,7 +308,7 @@ def _strings(schema: dict[str, Any], components: dict[str, Any]) -> list[str]:
     names = []
     for name, prop in schema.get("properties", {}).items():
         options = prop.get("anyOf", [prop])
-        if any(o.get("type") == "string" or "$ref" not in o and "enum" in o for o in options):
+        if any(o.get("type") == "string" or ("$ref" not in o and "enum" in o) for o in options):
             names.append(name)
     return names
 
