@@ -1,8 +1,9 @@
 """The web edge, in one place: allowed hosts, security headers, body limits, odd text.
 
-Order matters, outermost first: a wrong Host is refused before anything else (400); every answer,
-refusals included, carries the security headers; a body over its route's limit is refused (413)
-before the odd-text check buffers it to look for NUL and lone surrogates (422).
+Order matters, outermost first: every answer, refusals included, carries the security headers; a
+wrong Host is refused before anything else is looked at (400 on HTTP, 403 on a websocket); a
+body over its route's limit is refused (413) before the odd-text check buffers it to look for
+NUL and lone surrogates (422).
 """
 
 from __future__ import annotations
@@ -26,8 +27,8 @@ def install(app: FastAPI, settings: Settings) -> None:
     """Adds the edge's middleware to `app` (Starlette runs the last added first)."""
     app.add_middleware(OddTextMiddleware)
     app.add_middleware(BodyLimitMiddleware)
-    app.add_middleware(SecurityHeadersMiddleware)
     app.add_middleware(TrustedHostMiddleware, allowed_hosts=settings.web.allowed_hosts)
+    app.add_middleware(SecurityHeadersMiddleware)
 
 
 def origin_allowed(origin: str, *, host: str | None, settings: Settings) -> bool:
