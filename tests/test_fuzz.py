@@ -1,27 +1,40 @@
 """Bad input, generated: every REST route from the OpenAPI schema (schemathesis), and the
 websocket with malformed, unknown, huge, deeply nested and wrongly-addressed messages
-(Hypothesis). Bounded in examples so that `make test` keeps its budget; the counts tried are
-printed for the note."""
+(Hypothesis). Both also send what databases and encoders choke on (issue 17): NUL, lone
+surrogates, integers far past 64 bits, and bodies and frames over their limits. Bounded in
+examples so that `make test` keeps its budget; the counts tried are printed for the note."""
 
 from __future__ import annotations
 
+import asyncio
 import json
 import shutil
 import sqlite3
 from pathlib import Path
+from typing import Any
 
 import schemathesis
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from schemathesis.checks import not_a_server_error
 from schemathesis.specs.openapi.checks import response_schema_conformance
+from sqlalchemy import text
 
 from app.auth import tokens
+from app.db import create_engine
 from app.main import create_app
 from tests.conftest import TEST_SECRET, make_settings
 
 ROUTE_EXAMPLES = 12
 WS_EXAMPLES = 150
+
+# What schemathesis' UTF-8 strings hardly ever hold: a NUL (PostgreSQL refuses it in text), a lone
+# surrogate (no UTF-8 encoder takes it; JSON's "\ud800" escape carries it), integers past what
+# any column stores (4000 digits: under Python's 4300-digit parsing limit), and bodies over the
+# largest route limit (256 KiB, app/web/limits.py).
+ODD_TEXT = ["\x00", "P\x00", "\ud800", "x\udfff", "\ud83d"]
+HUGE_INTEGERS = [2**63, -(2**63) - 1, 10**40, 10**4000]
+OVERSIZED = 300 * 1024
 
 
 def _database(templates: dict[str, str], tmp_path: Path) -> tuple[str, str]:
@@ -33,32 +46,84 @@ def _database(templates: dict[str, str], tmp_path: Path) -> tuple[str, str]:
     return f"sqlite+aiosqlite:///{copy}", token
 
 
-def test_every_rest_route_fuzzed_from_the_schema(templates: dict[str, str], tmp_path: Path) -> None:
-    url, token = _database(templates, tmp_path)
+async def _admin_token(url: str) -> str:
+    engine = create_engine(url)
+    async with engine.connect() as db:
+        admin = (await db.execute(text("select id from staff_account where role = 'admin'"))).one()
+    await engine.dispose()
+    return tokens.issue(staff_id=admin[0], role="admin", secret=TEST_SECRET, minutes=60)
+
+
+def test_every_rest_route_fuzzed_from_the_schema(database_url: str, backend: str) -> None:
+    """On both databases: PostgreSQL is the one that refuses NUL in text."""
+    url, token = database_url, asyncio.run(_admin_token(database_url))
     app = create_app(make_settings(url))
     schema = schemathesis.openapi.from_asgi("/openapi.json", app)
     tried: dict[str, int] = {}
+    oddities = {"text": 0, "integer": 0, "oversized": 0}
     for result in schema.get_all_operations():
         operation = result.ok()
         label = f"{operation.method.upper()} {operation.path}"
         tried[label] = 0
-        fuzz(operation.as_strategy(), label, tried, token)
-    print(f"\nREST fuzzing: {len(tried)} routes, {sum(tried.values())} cases")
+        fuzz(operation.as_strategy(), label, tried, token, oddities)
+    cases = sum(tried.values())
+    print(f"\nREST fuzzing ({backend}): {len(tried)} routes, {cases} cases, odd: {oddities}")
     assert len(tried) >= 25 and all(tried.values())
+    assert all(count >= 5 for count in oddities.values()), oddities
+
+
+ODDITIES = st.one_of(
+    st.tuples(st.just("text"), st.sampled_from(ODD_TEXT)),
+    st.tuples(st.just("integer"), st.sampled_from(HUGE_INTEGERS)),
+    st.tuples(st.just("oversized"), st.just(OVERSIZED)),
+)
+
+
+def odd_case(case: schemathesis.Case, kind: str, value: Any) -> int:
+    """Puts `value` into the case where a client could: 1 if it found a place, else 0.
+
+    A lone surrogate goes only into JSON bodies: a URL or a form is UTF-8 on the wire, and the
+    client cannot encode one (percent-encoded, Starlette decodes it to U+FFFD)."""
+    body = case.body if isinstance(case.body, dict) else None
+    json_body = body is not None and (case.media_type or "").endswith("json")
+    if kind == "oversized":
+        if case.media_type is None:
+            return 0
+        case.body = {"pad": "x" * value} if json_body or body is not None else "x" * value
+        return 1
+    places: list[dict[str, Any]] = [
+        d for d in (case.query, case.path_parameters, body) if isinstance(d, dict) and d
+    ]
+    surrogate = kind == "text" and any(0xD800 <= ord(c) <= 0xDFFF for c in value)
+    for place in places:
+        if surrogate and not (json_body and place is body):
+            continue
+        for key, current in place.items():
+            wanted = str if kind == "text" else int
+            if isinstance(current, wanted) and not isinstance(current, bool):
+                place[key] = current + value if kind == "text" else value
+                return 1
+    return 0
 
 
 def fuzz(
-    strategy: st.SearchStrategy[schemathesis.Case], label: str, tried: dict[str, int], token: str
+    strategy: st.SearchStrategy[schemathesis.Case],
+    label: str,
+    tried: dict[str, int],
+    token: str,
+    oddities: dict[str, int],
 ) -> None:
-    @given(case=strategy)
+    @given(case=strategy, oddity=st.none() | ODDITIES)
     @settings(
         max_examples=ROUTE_EXAMPLES,
         deadline=None,
         database=None,
         suppress_health_check=list(HealthCheck),
     )
-    def check(case: schemathesis.Case) -> None:
+    def check(case: schemathesis.Case, oddity: tuple[str, Any] | None) -> None:
         tried[label] += 1
+        if oddity is not None:
+            oddities[oddity[0]] += odd_case(case, *oddity)
         headers = {} if tried[label] % 4 == 0 else {"Authorization": f"Bearer {token}"}
         response = case.call(headers=headers)
         # No 5xx; what a documented status code carries matches its schema.
