@@ -7,22 +7,28 @@ examples so that `make test` keeps its budget; the counts tried are printed for 
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
+import re
 import shutil
 import sqlite3
 from pathlib import Path
 from typing import Any
 
+import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from schemathesis.checks import not_a_server_error
 from schemathesis.specs.openapi.checks import response_schema_conformance
 from sqlalchemy import text
+from websockets.exceptions import ConnectionClosedError
+from websockets.sync.client import connect
 
 from app.auth import tokens
 from app.db import create_engine
 from app.main import create_app
+from app.realtime.protocol import MAX_MESSAGE_BYTES
 from tests.conftest import TEST_SECRET, make_settings
 
 ROUTE_EXAMPLES = 12
@@ -132,11 +138,12 @@ def fuzz(
     check()
 
 
+ODD = st.sampled_from(ODD_TEXT)
+TEXT = st.one_of(st.text(max_size=20), ODD, st.tuples(st.text(max_size=5), ODD).map("".join))
+INTEGERS = st.integers() | st.sampled_from(HUGE_INTEGERS)
 JSON = st.recursive(
-    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=True) | st.text(max_size=20),
-    lambda inner: (
-        st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=4)
-    ),
+    st.none() | st.booleans() | INTEGERS | st.floats(allow_nan=True) | TEXT,
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(TEXT, inner, max_size=4),
     max_leaves=20,
 )
 TYPES = st.sampled_from(
@@ -157,15 +164,15 @@ TYPES = st.sampled_from(
     ]
 )
 COMMANDS = st.fixed_dictionaries(
-    {"id": st.one_of(st.integers(), st.text(max_size=3), st.none()), "type": TYPES},
+    {"id": st.one_of(INTEGERS, st.text(max_size=3), ODD, st.none()), "type": TYPES},
     optional={
-        "session_id": st.one_of(st.integers(-5, 5), st.text(max_size=3)),
-        "participant_id": st.one_of(st.integers(-5, 5), st.none()),
-        "token": st.text(max_size=40),
+        "session_id": st.one_of(st.integers(-5, 5), INTEGERS, st.text(max_size=3), ODD),
+        "participant_id": st.one_of(st.integers(-5, 5), INTEGERS, st.none()),
+        "token": TEXT,
         "kiosk": st.booleans(),
         "reading": JSON,
-        "row": st.integers(-3, 40),
-        "mark": st.text(max_size=6),
+        "row": st.integers(-3, 40) | INTEGERS,
+        "mark": TEXT,
         "rating": JSON,
     },
 )
@@ -176,8 +183,14 @@ FRAMES = st.one_of(
     st.integers(20, 40).map(
         lambda depth: '{"id": 1, "type": "ping", "x": ' + "[" * depth + "]" * depth + "}"
     ),
-    st.just('{"id": 1, "type": "ping", "pad": "' + "x" * 70_000 + '"}'),  # over 64 KiB
+    st.just('{"id": 1, "type": "ping", "pad": "' + "x" * 65_000 + '"}'),  # just under 64 KiB
+    st.just('{"id": 1, "type": "ping", "pad": "' + "x" * 70_000 + '"}'),  # over: closed
+    st.sampled_from(ODD_TEXT).map(lambda odd: json.dumps({"id": 1, "type": odd})),
 )
+
+
+ODD_IN_FRAME = re.compile(r"\x00|\\u0000|\\ud[89a-f]", re.IGNORECASE)  # raw or escaped
+HUGE_IN_FRAME = re.compile(r"\d{19}")  # 2**63 has 19 digits
 
 
 def test_the_websocket_answers_every_bad_frame_and_carries_on(
@@ -187,34 +200,45 @@ def test_the_websocket_answers_every_bad_frame_and_carries_on(
 
     url, _ = _database(templates, tmp_path)
     server, base = start(url)
-    from websockets.sync.client import connect
 
     ws_url = base.replace("http", "ws") + "/ws"
-    sent = {"frames": 0, "errors": 0, "results": 0}
+    sent = {"frames": 0, "errors": 0, "results": 0, "closed_too_big": 0, "odd": 0, "huge": 0}
+    sockets = contextlib.ExitStack()  # websockets 17 wants each connection in a `with`
+    socket = {"ws": sockets.enter_context(connect(ws_url, max_size=2**22))}
     try:
-        with connect(ws_url, max_size=2**22) as ws:
 
-            @given(frame=FRAMES)
-            @settings(
-                max_examples=WS_EXAMPLES,
-                deadline=None,
-                database=None,
-                suppress_health_check=list(HealthCheck),
-            )
-            def exchange(frame: str) -> None:
-                ws.send(frame)
-                sent["frames"] += 1
-                answer = json.loads(ws.recv(timeout=5))
-                assert answer["type"] in ("result", "error"), answer
-                if answer["type"] == "error":
-                    sent["errors"] += 1
-                    assert set(answer["error"]) == {"code", "message"}
-                else:
-                    sent["results"] += 1
+        @given(frame=FRAMES)
+        @settings(
+            max_examples=WS_EXAMPLES,
+            deadline=None,
+            database=None,
+            suppress_health_check=list(HealthCheck),
+        )
+        def exchange(frame: str) -> None:
+            socket["ws"].send(frame)
+            sent["frames"] += 1
+            sent["odd"] += ODD_IN_FRAME.search(frame) is not None
+            sent["huge"] += HUGE_IN_FRAME.search(frame) is not None
+            if len(frame.encode()) > MAX_MESSAGE_BYTES:  # uvicorn's ws_max_size: closed, 1009
+                with pytest.raises(ConnectionClosedError) as closed:
+                    socket["ws"].recv(timeout=5)
+                assert closed.value.rcvd is not None and closed.value.rcvd.code == 1009
+                sent["closed_too_big"] += 1
+                socket["ws"] = sockets.enter_context(connect(ws_url, max_size=2**22))
+                return
+            answer = json.loads(socket["ws"].recv(timeout=5))
+            assert answer["type"] in ("result", "error"), answer
+            if answer["type"] == "error":
+                sent["errors"] += 1
+                assert set(answer["error"]) == {"code", "message"}
+            else:
+                sent["results"] += 1
 
-            exchange()
-            ws.send(json.dumps({"id": 9, "type": "ping"}))  # the same connection still works
-            assert json.loads(ws.recv(timeout=5))["result"] == {"pong": True}
+        exchange()
+        ws = socket["ws"]
+        ws.send(json.dumps({"id": 9, "type": "ping"}))  # the same connection still works
+        assert json.loads(ws.recv(timeout=5))["result"] == {"pong": True}
+        sockets.close()
         with connect(ws_url) as fresh:  # and the server serves others
             fresh.send(json.dumps({"id": 1, "type": "ping"}))
             assert json.loads(fresh.recv(timeout=5))["result"] == {"pong": True}
@@ -224,3 +248,4 @@ def test_the_websocket_answers_every_bad_frame_and_carries_on(
         server.wait(timeout=30)
     print(f"\nwebsocket fuzzing: {sent}")
     assert sent["frames"] >= 50
+    assert sent["odd"] >= 5 and sent["huge"] >= 5 and sent["closed_too_big"] >= 1, sent
