@@ -38,6 +38,8 @@ services:
       APP_DATABASE_URL: postgresql+asyncpg://insitu:insitu@db:5432/insitu
       APP_REDIS_URL: redis://redis:6379/0
       APP_AUTH__SECRET_KEY: ${APP_AUTH__SECRET_KEY:?set APP_AUTH__SECRET_KEY to a secret of 32+ characters}
+      # Reached under another name than localhost (the Host nginx passes on), list it, as JSON:
+      # APP_WEB__ALLOWED_HOSTS: '["gym.example", "localhost", "127.0.0.1"]'
     deploy:
       replicas: 2
     healthcheck:
