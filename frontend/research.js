@@ -152,11 +152,14 @@ async function runReplay() {
 
 const fmt = (v, digits = 2) => (v == null ? "—" : Number(v).toFixed(digits));
 
+// The tutor's support categories, in the order of its probabilities (paper 001, Section 3.2).
+const CATEGORIES = ["information", "tangible", "esteem", "emotional"];
 async function loadTutor() {
   const rows = await json("/api/research/tutor");
   $("tutor-table").replaceChildren(rows.length
-    ? table(["session", "participant", "condition", "pre (s)", "post (s)", "improvement (s)", "Exp3 rounds"],
-      rows.map((r) => [r.session_id, r.participant_code, r.condition, fmt(r.pre_s, 1), fmt(r.post_s, 1), el("b", { text: fmt(r.improvement_s, 1) }), r.exp3_rounds ?? "—"]))
+    ? table(["session", "participant", "condition", "policy", "pre (s)", "post (s)", "improvement (s)", "rounds", ...CATEGORIES.map((c) => `p(${c})`)],
+      rows.map((r) => [r.session_id, r.participant_code, r.condition, r.policy, fmt(r.pre_s, 1), fmt(r.post_s, 1), el("b", { text: fmt(r.improvement_s, 1) }), r.exp3_rounds ?? "—",
+        ...CATEGORIES.map((_, i) => (r.probabilities ? `${Math.round(r.probabilities[i] * 100)} %` : "—"))]))
     : el("div", { class: "muted", text: "No nonogram sessions yet." }));
   $("tutor-chart").classList.toggle("hidden", !rows.length);
   if (!rows.length) return;

@@ -84,6 +84,9 @@ async function refreshSessions() {
 // -- the other scenarios: watched, not taught ------------------------------------------------
 
 const pct = (p) => `${Math.round(p * 100)} %`;
+const CATEGORY_NAMES = ["information", "tangible", "esteem", "emotional"]; // the arms, in order
+// Each category's chance of being this person's best (Thompson) or of being drawn (Exp3).
+const bestOdds = (p) => (p ?? []).map((v, i) => `${CATEGORY_NAMES[i]} ${pct(v)}`).join(", ");
 function describe(event) {
   switch (event.type) {
     case "puzzle_started": return [`Puzzle ${event.index} of ${event.of} (${event.phase}): ${event.puzzle.level}, ${event.puzzle.height}×${event.puzzle.width}`];
@@ -91,7 +94,7 @@ function describe(event) {
     case "difficulty": return [`In difficulty: ${LABEL(event.rule)}`];
     case "support_given": return [`Robot gives ${event.category} support (p ${pct(event.probability)}, ${event.condition})`, "support"];
     case "support_declined": return [`${event.category} drawn, not given: ${event.reason}`, "declined"];
-    case "support_rewarded": return event.learned ? [`Exp3: ${event.category} rewarded ${event.reward.toFixed(2)}`] : null;
+    case "support_rewarded": return event.learned ? [`${event.policy === "thompson" ? "Thompson" : "Exp3"}: ${event.category} rewarded ${event.reward.toFixed(2)} · best now ${bestOdds(event.probabilities)}`] : null;
     case "activity_announced": return [`${event.by === "robot" ? "Robot" : "They"} chose ${event.label}${event.probability ? ` (p ${pct(event.probability)})` : ""}`];
     case "activity_finished": return [`${event.completed ? "Finished" : "Stopped"} ${LABEL(event.activity)} after ${Math.round(event.execution_s)} s`];
     case "q_updated": return event.reward == null ? [`No rating for ${LABEL(event.activity)}`] : [`Q(${LABEL(event.activity)}) ${event.q_before.toFixed(2)} → ${event.q_after.toFixed(2)} (reward ${event.reward})`, "support"];
@@ -105,6 +108,7 @@ function drawWatch(s) {
   $("watch-who").textContent = s.summary?.display_name ?? s.info?.name ?? "";
   $("watch-what").textContent = s.scenario === "nonogram" ? "nonogram tutor" : "activity companion";
   $("watch-now").textContent = s.ended ? `ended: ${s.endReason ?? ""}` : s.now ?? "";
+  $("watch-odds").textContent = s.scenario === "nonogram" && s.odds ? `Chance each support is the one that helps most: ${bestOdds(s.odds)}` : "";
   $("watch-stop").classList.toggle("hidden", s.ended);
   $("watch-feed").replaceChildren(...s.feed.map(([text, kind]) => {
     const li = document.createElement("li");
@@ -124,6 +128,7 @@ function receive(event) {
     if (line) s.feed = [line, ...(s.feed ?? [])].slice(0, 80);
     if (event.type === "puzzle_started") s.now = `Puzzle ${event.index} of ${event.of}`;
     if (event.type === "activity_started") s.now = event.label;
+    if (Array.isArray(event.probabilities) && event.probabilities.length === CATEGORY_NAMES.length) s.odds = event.probabilities;
     if (event.type === "session_ended") { s.ended = true; s.endReason = event.reason; }
     if (event.session_id === current || current === null) { current = current ?? event.session_id; render(); }
     return;

@@ -39,6 +39,7 @@ async def log_other_scenarios(server, first: int, second: int, token: str) -> No
                 "post_s": 47.5,
                 "improvement_s": 12.5,
                 "rounds": 9,
+                "policy": "thompson",
                 "probabilities": [0.3, 0.25, 0.25, 0.2],
                 "puzzles": [{"phase": "interaction", "seconds": 70.0}],
             },
@@ -157,6 +158,10 @@ async def test_the_research_page(database_url: str) -> None:
         await page.click('nav [data-view="tutor"]')
         await expect(page.locator("#tutor-table")).to_contain_text("personalised")
         await expect(page.locator("#tutor-table")).to_contain_text("12.5")  # 60.0 - 47.5
+        # Each person's current probabilities per category, and the policy behind them.
+        await expect(page.locator("#tutor-table")).to_contain_text("thompson")
+        await expect(page.locator("#tutor-table")).to_contain_text("p(information)")
+        await expect(page.locator("#tutor-table")).to_contain_text("30 %")
         await page.screenshot(path=SHOTS / "research-tutor-1280x800.png")
         await page.click('nav [data-view="companion"]')
         await expect(page.locator("#companion-table")).to_contain_text("explicit")

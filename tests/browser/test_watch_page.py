@@ -41,6 +41,9 @@ async def test_watching_a_nonogram_session_from_the_tablet(database_url: str) ->
             for _ in range(3):
                 await server.advance(25.0)
             await expect(tablet.locator("#watch-feed")).to_contain_text("In difficulty")
+            # The person's current probabilities per category (issue 25), from the policy.
+            await expect(tablet.locator("#watch-odds")).to_contain_text("information 25 %")
+            await expect(tablet.locator("#watch-odds")).to_contain_text("emotional 25 %")
             SHOTS.mkdir(exist_ok=True)
             await tablet.screenshot(path=SHOTS / "teach-watch-nonogram-1280x800.png")
             await tablet.click("#watch-stop")
