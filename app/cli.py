@@ -84,6 +84,9 @@ def serve(args: argparse.Namespace) -> int:
         # uvicorn buffers up to 16 MiB per frame by default; the protocol refuses more than
         # this anyway, so a bigger frame closes the socket (1009) before it is held in memory
         ws_max_size=MAX_MESSAGE_BYTES,
+        # The events are small JSON frames on a LAN: compressing each one cost 6% of the server's
+        # CPU under 100 sessions (py-spy, issue 24) and a little latency on every frame.
+        ws_per_message_deflate=False,
     )
     return 0
 

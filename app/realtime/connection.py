@@ -15,6 +15,21 @@ from typing import Any
 from starlette.websockets import WebSocket
 
 QUEUE_SIZE = 2048
+
+
+class Encoded(dict[str, Any]):
+    """A message published to many clients, encoded to JSON once for all of them (issue 24:
+    each subscriber used to encode the same event again). Never changed after publishing."""
+
+    _text: str | None = None
+
+    @property
+    def text(self) -> str:
+        if self._text is None:
+            self._text = json.dumps(self, separators=(",", ":"))
+        return self._text
+
+
 SLOW_CLIENT_CLOSE = 1013  # "try again later"
 
 
@@ -108,4 +123,7 @@ class Connection:
             if message is None:
                 await self.websocket.close(SLOW_CLIENT_CLOSE, "too slow: dropped")
                 return
-            await self.websocket.send_text(json.dumps(message, separators=(",", ":")))
+            if isinstance(message, Encoded):
+                await self.websocket.send_text(message.text)
+            else:
+                await self.websocket.send_text(json.dumps(message, separators=(",", ":")))

@@ -20,6 +20,7 @@ from app.db import group_commit
 from app.learning.models import TrainingInstance
 from app.learning.rewards import TrainingExample
 from app.learning.service import instance_rows
+from app.realtime.connection import Encoded
 from app.realtime.hub import Hub
 from app.sessions.models import SessionEvent
 
@@ -34,11 +35,11 @@ def wire(
     """An event as the websocket pushes it; times in UTC (SQLite hands them back naive)."""
     if at.tzinfo is None:
         at = at.replace(tzinfo=UTC)
-    return {
-        "type": "event",
-        "seq": seq,
-        "event": {"session_id": session_id, "type": type, "at": at.isoformat(), **payload},
-    }
+    return Encoded(
+        type="event",
+        seq=seq,
+        event={"session_id": session_id, "type": type, "at": at.isoformat(), **payload},
+    )
 
 
 class EventLog:
