@@ -183,6 +183,18 @@ def bench(args: argparse.Namespace) -> int:
 
         export_bench.main(events=args.events)
         return 0
+    if args.target == "server" and args.sweep:
+        from app.simulation import sweep
+
+        rows = sweep.run(
+            sizes=[int(n) for n in args.sweep.split(",")],
+            seconds=args.seconds,
+            seed=args.seed,
+            out=Path(args.out),
+        )
+        print(sweep.table(rows))
+        print(f"  written: {args.out}/sweep.md, sweep.json, sweep.png", file=sys.stderr)
+        return 0
     if args.target == "server":
         import json
 
@@ -456,6 +468,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--sessions", type=int, default=10, help="server: concurrent sessions")
     p.add_argument("--seconds", type=float, default=60, help="server: how long they run")
     p.add_argument("--json", help="server: also write the report to this file")
+    p.add_argument("--sweep", help="server: the capacity curve at these sizes, e.g. 10,50,100")
+    p.add_argument("--out", default="var/sweep", help="server --sweep: folder for table and plot")
     p.add_argument(
         "--servers",
         help="server: URLs of running processes sharing one database (APP_REDIS_URL set); "
