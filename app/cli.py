@@ -72,8 +72,17 @@ def serve(args: argparse.Namespace) -> int:
         f"  API docs   {base}/docs\n",
         flush=True,
     )
-    uvicorn.run(create_app(settings), host=host, port=port, log_level="info")
+    uvicorn.run(create_app(settings), host=host, port=port, log_level="info", **proxy(settings))
     return 0
+
+
+def proxy(settings: Settings) -> dict[str, Any]:
+    """uvicorn's options for forwarded headers: believed only from the configured proxies
+    (uvicorn alone would believe 127.0.0.1, i.e. anyone on this machine)."""
+    trusted = settings.forwarded_allow_ips.strip()
+    if not trusted:
+        return {"proxy_headers": False}
+    return {"proxy_headers": True, "forwarded_allow_ips": trusted}
 
 
 async def _add_staff(settings: Settings, *, email: str, password: str, role: Role) -> int:
@@ -97,6 +106,33 @@ def staff_add(args: argparse.Namespace) -> int:
         )
     except staff.StaffError as error:
         print(f"insitu staff add: {error}", file=sys.stderr)
+        return 2
+
+
+async def _change_staff(settings: Settings, *, email: str, role: Role | None) -> int:
+    """Remove the account (role None) or give it another role; its tokens end either way."""
+    engine = create_engine(settings.database_url)
+    try:
+        async with transaction(create_sessionmaker(engine)) as session:
+            if role is None:
+                account = await staff.remove_staff(session, email=email)
+                print(f"removed {account.role} {account.email}; its tokens no longer work")
+            else:
+                account = await staff.set_role(session, email=email, role=role)
+                print(f"{account.email} is now {account.role}; it signs in again")
+    finally:
+        await engine.dispose()
+    return 0
+
+
+def staff_change(args: argparse.Namespace) -> int:
+    settings = get_settings()
+    migrate.upgrade(settings.database_url)
+    role = None if args.staff_command == "remove" else Role(args.role)
+    try:
+        return asyncio.run(_change_staff(settings, email=args.email, role=role))
+    except staff.StaffError as error:
+        print(f"insitu staff {args.staff_command}: {error}", file=sys.stderr)
         return 2
 
 
@@ -124,6 +160,28 @@ def device_add(args: argparse.Namespace) -> int:
         print(f"insitu device add: {error}", file=sys.stderr)
         return 2
     return 0
+
+
+async def _revoke_device(settings: Settings, *, name: str) -> int:
+    from app.sensors import service as sensors
+
+    engine = create_engine(settings.database_url)
+    try:
+        async with transaction(create_sessionmaker(engine)) as session:
+            device = await sensors.revoke_device(session, name=name)
+        if device is None:
+            print(f"insitu device revoke: no device called {name!r}", file=sys.stderr)
+            return 2
+        print(f"revoked {device.role} device {device.name}; its token no longer works")
+        return 0
+    finally:
+        await engine.dispose()
+
+
+def device_revoke(args: argparse.Namespace) -> int:
+    settings = get_settings()
+    migrate.upgrade(settings.database_url)
+    return asyncio.run(_revoke_device(settings, name=args.name))
 
 
 def sensor(args: argparse.Namespace) -> int:
@@ -314,6 +372,13 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--email", required=True)
     p.add_argument("--password", help="omit to be asked for it without echo")
     p.set_defaults(run=staff_add)
+    p = staff_sub.add_parser("remove", help="delete a staff account; its tokens end")
+    p.add_argument("--email", required=True)
+    p.set_defaults(run=staff_change)
+    p = staff_sub.add_parser("role", help="change an account's role; its tokens end")
+    p.add_argument("--email", required=True)
+    p.add_argument("--role", required=True, choices=[r.value for r in Role])
+    p.set_defaults(run=staff_change)
 
     device_cmd = commands.add_parser("device", help="sensor devices and their tokens")
     device_sub = device_cmd.add_subparsers(dest="device_command", required=True)
@@ -326,6 +391,9 @@ def parser() -> argparse.ArgumentParser:
         help="sensor (posts readings), kiosk (a participant's screen) or robot (an adapter)",
     )
     p.set_defaults(run=device_add)
+    p = device_sub.add_parser("revoke", help="delete a device; its token ends, its sockets close")
+    p.add_argument("--name", required=True)
+    p.set_defaults(run=device_revoke)
 
     p = commands.add_parser("sensor", help="run a device process that posts readings")
     p.add_argument("kind", choices=["heart-rate", "treadmill", "openface", "simulated"])

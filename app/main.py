@@ -14,6 +14,7 @@ from fastapi.staticfiles import StaticFiles
 from sqlalchemy import text
 
 from app import __version__
+from app.auth import principals
 from app.auth.endpoints import router as auth_router
 from app.db import create_engine, create_sessionmaker
 from app.deps import DbDep
@@ -113,6 +114,8 @@ def create_app(
         if isinstance(hub, RedisHub):  # several processes: one owner per session, by lease
             app.state.engine.owner = hub.process_id
             keeper = asyncio.create_task(leases.keep(app.state.engine, stopping), name="leases")
+        # Open sockets lose their authority when a token expires or an account or device changes.
+        watcher = asyncio.create_task(principals.watch(app, stopping), name="principals")
         app.state.tutors = TutorDesk(app.state.engine, settings.nonogram)
         app.state.companions = CompanionDesk(app.state.engine, settings.companion)
         app.state.tutors.companions_busy = app.state.companions.busy
@@ -120,6 +123,7 @@ def create_app(
             yield
         finally:
             stopping.set()
+            await watcher
             if keeper is not None:
                 try:  # let it finish the round it is in, then end
                     await asyncio.wait_for(keeper, SHUTDOWN_STEP_S)

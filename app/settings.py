@@ -94,6 +94,10 @@ class Settings(BaseSettings):
     # the in-memory hub). Sessions then have one owner each, by lease (app/sessions/leases.py).
     redis_url: str | None = None
     redis_prefix: str = "insitu"
+    # The proxies whose X-Forwarded-For / X-Forwarded-Proto `insitu serve` believes (uvicorn's
+    # `forwarded_allow_ips`: comma-separated addresses or networks, e.g. "10.0.0.5"). Empty:
+    # nobody's, so a client on this machine cannot pose as many addresses to the login limits.
+    forwarded_allow_ips: str = ""
     auth: AuthSettings = AuthSettings()
     programme: ProgrammeSettings = ProgrammeSettings()
     session: SessionSettings = SessionSettings()

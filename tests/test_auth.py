@@ -55,12 +55,14 @@ class TestTokens:
     async def test_an_expired_token_is_401(self, client: httpx.AsyncClient):
         headers = await sign_in(client, Role.ADMIN)
         staff_id = (await client.get("/api/auth/me", headers=headers)).json()["id"]
-        expired = tokens.issue(staff_id=staff_id, role="admin", secret=TEST_SECRET, minutes=-1)
+        expired = tokens.issue(
+            staff_id=staff_id, role="admin", key="k", secret=TEST_SECRET, minutes=-1
+        )
         answer = await client.get("/api/auth/me", headers={"Authorization": f"Bearer {expired}"})
         assert answer.status_code == 401
 
     async def test_a_token_signed_with_another_secret_is_401(self, client: httpx.AsyncClient):
-        forged = tokens.issue(staff_id=1, role="admin", secret="x" * 40, minutes=5)
+        forged = tokens.issue(staff_id=1, role="admin", key="k", secret="x" * 40, minutes=5)
         answer = await client.get("/api/auth/me", headers={"Authorization": f"Bearer {forged}"})
         assert answer.status_code == 401
 

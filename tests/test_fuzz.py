@@ -28,8 +28,10 @@ def _database(templates: dict[str, str], tmp_path: Path) -> tuple[str, str]:
     copy = tmp_path / "fuzz.db"
     shutil.copyfile(templates["sqlite"], copy)
     with sqlite3.connect(copy) as db:
-        (admin,) = db.execute("select id from staff_account where role = 'admin'").fetchone()
-    token = tokens.issue(staff_id=admin, role="admin", secret=TEST_SECRET, minutes=60)
+        admin, key = db.execute(
+            "select id, token_key from staff_account where role = 'admin'"
+        ).fetchone()
+    token = tokens.issue(staff_id=admin, role="admin", key=key, secret=TEST_SECRET, minutes=60)
     return f"sqlite+aiosqlite:///{copy}", token
 
 

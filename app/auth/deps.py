@@ -8,7 +8,7 @@ from typing import Annotated
 from fastapi import Depends, HTTPException, status
 from fastapi.security import OAuth2PasswordBearer
 
-from app.auth import tokens
+from app.auth import principals, tokens
 from app.auth.models import Role, StaffAccount
 from app.deps import DbDep, SettingsDep
 
@@ -28,7 +28,7 @@ async def current_staff(
     if token is None:
         raise _UNAUTHENTICATED
     claims = tokens.read(token, secret=settings.auth.secret_key)
-    account = None if claims is None else await db.get(StaffAccount, claims.staff_id)
+    account = await principals.staff_for(db, claims)
     if account is None:
         raise _UNAUTHENTICATED
     return account

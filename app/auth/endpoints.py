@@ -61,6 +61,7 @@ async def login(
     token = tokens.issue(
         staff_id=account.id,
         role=account.role,
+        key=account.token_key,
         secret=settings.auth.secret_key,
         minutes=settings.auth.token_minutes,
     )

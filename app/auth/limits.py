@@ -12,6 +12,8 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from app.auth.service import normalise_email
+
 
 @dataclass
 class LoginLimiter:
@@ -32,7 +34,7 @@ class LoginLimiter:
         now = self.clock()
         waits = []
         for key, limit in (
-            (f"email:{email.lower()}", self.per_email),
+            (f"email:{normalise_email(email)}", self.per_email),
             (f"ip:{address}", self.per_address),
         ):
             failures = self._recent(key, now)
@@ -42,11 +44,11 @@ class LoginLimiter:
 
     def failed(self, *, email: str, address: str) -> None:
         now = self.clock()
-        for key in (f"email:{email.lower()}", f"ip:{address}"):
+        for key in (f"email:{normalise_email(email)}", f"ip:{address}"):
             self._recent(key, now).append(now)
         if len(self._failures) > 10_000:  # forget idle keys so that memory stays bounded
             for key in [k for k, v in self._failures.items() if not v]:
                 del self._failures[key]
 
     def succeeded(self, *, email: str) -> None:
-        self._failures.pop(f"email:{email.lower()}", None)
+        self._failures.pop(f"email:{normalise_email(email)}", None)

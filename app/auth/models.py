@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+import secrets
 from datetime import datetime
 
 from sqlalchemy import CheckConstraint, DateTime, Integer, String
@@ -15,6 +16,11 @@ class Role(enum.StrEnum):
     INSTRUCTOR = "instructor"
     RESEARCHER = "researcher"
     ADMIN = "admin"
+
+
+def new_token_key() -> str:
+    """128 random bits: a fresh key for an account's tokens."""
+    return secrets.token_hex(16)
 
 
 class StaffAccount(Base):
@@ -30,3 +36,6 @@ class StaffAccount(Base):
     password_hash: Mapped[str] = mapped_column(String(255))
     role: Mapped[str] = mapped_column(String(16))
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    # Every token carries this key and is valid only while it matches: a new role or removing
+    # the account ends its tokens, and an id reused on SQLite cannot take over an old token.
+    token_key: Mapped[str] = mapped_column(String(32), default=new_token_key, server_default="")

@@ -14,14 +14,17 @@ ALGORITHM = "HS256"
 class TokenClaims:
     staff_id: int
     role: str
+    key: str  # the account's token key when it was issued
+    expires_at: float  # epoch seconds
 
 
-def issue(*, staff_id: int, role: str, secret: str, minutes: int) -> str:
+def issue(*, staff_id: int, role: str, key: str, secret: str, minutes: int) -> str:
     """A token for the staff account that expires after `minutes`."""
     now = datetime.now(UTC)
     claims = {
         "sub": str(staff_id),
         "role": role,
+        "key": key,
         "iat": now,
         "exp": now + timedelta(minutes=minutes),
     }
@@ -32,8 +35,13 @@ def read(token: str, *, secret: str) -> TokenClaims | None:
     """The claims of a valid, unexpired token, or None."""
     try:
         claims = jwt.decode(
-            token, secret, algorithms=[ALGORITHM], options={"require": ["exp", "sub"]}
+            token, secret, algorithms=[ALGORITHM], options={"require": ["exp", "sub", "key"]}
         )
-        return TokenClaims(staff_id=int(claims["sub"]), role=str(claims["role"]))
+        return TokenClaims(
+            staff_id=int(claims["sub"]),
+            role=str(claims["role"]),
+            key=str(claims["key"]),
+            expires_at=float(claims["exp"]),
+        )
     except (jwt.PyJWTError, KeyError, ValueError):
         return None

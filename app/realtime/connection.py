@@ -9,21 +9,66 @@ from __future__ import annotations
 
 import asyncio
 import json
+import time
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any
 
 from starlette.websockets import WebSocket
 
 QUEUE_SIZE = 2048
 SLOW_CLIENT_CLOSE = 1013  # "try again later"
+# Every client sends `auth` as its first frame, right after the handshake; 10 s is ample on a
+# slow gym network, and an anonymous socket costs a task and a queue for no more than that.
+AUTH_DEADLINE_S = 10.0
+# Closed because authentication ended: no `auth` in time, or the token expired.
+UNAUTHENTICATED_CLOSE = 4001
+# Closed because the authority was withdrawn: the account was removed or its role changed,
+# the device was revoked.
+REVOKED_CLOSE = 4003
+
+
+@dataclass(frozen=True, slots=True)
+class Close:
+    """Tells the writer to close the socket with this code and reason."""
+
+    code: int
+    reason: str
+
+
+@dataclass
+class LogBudget:
+    """At most `burst` tracebacks per `window_s` per connection: one client cannot fill the log
+    (before this, an anonymous client wrote 30.5 MB in 10 s)."""
+
+    burst: int = 5
+    window_s: float = 60.0
+    clock: Callable[[], float] = time.monotonic
+    suppressed: int = 0
+    _times: list[float] = field(default_factory=list)
+
+    def allow(self) -> bool:
+        now = self.clock()
+        self._times = [t for t in self._times if now - t < self.window_s]
+        if len(self._times) >= self.burst:
+            self.suppressed += 1
+            return False
+        self._times.append(now)
+        return True
 
 
 class Connection:
     def __init__(self, websocket: WebSocket, *, queue_size: int = QUEUE_SIZE) -> None:
         self.websocket = websocket
-        self.queue: asyncio.Queue[dict[str, Any] | None] = asyncio.Queue(queue_size)
+        self.queue: asyncio.Queue[dict[str, Any] | Close] = asyncio.Queue(queue_size)
         self.role: str | None = None
         self.staff_id: int | None = None
+        self.device_id: int | None = None  # a paired kiosk's, a robot's or a sensor's
+        # When the staff token expires (epoch seconds) and the account's token key it carries:
+        # each command re-checks both (app/auth/principals.py).
+        self.expires_at: float | None = None
+        self.token_key: str | None = None
+        self.log_budget = LogBudget()
         self.dropped = False
         # The writer task, once started: a client too slow to drain its queue may also be stuck
         # mid-send, so dropping it cancels the writer and the endpoint then closes the socket.
@@ -60,12 +105,16 @@ class Connection:
         try:
             self.queue.put_nowait(message)
         except asyncio.QueueFull:
-            self.dropped = True
-            while not self.queue.empty():
-                self.queue.get_nowait()
-            self.queue.put_nowait(None)  # tells the writer to close
+            self.close(SLOW_CLIENT_CLOSE, "too slow: dropped")
             if self.writer_task is not None:
                 self.writer_task.cancel()  # it may be stuck sending to a client that reads nothing
+
+    def close(self, code: int, reason: str) -> None:
+        """Send nothing more and close the socket (the endpoint's loop ends with the writer)."""
+        self.dropped = True
+        while not self.queue.empty():
+            self.queue.get_nowait()
+        self.queue.put_nowait(Close(code, reason))
 
     # -- subscribing with replay ------------------------------------------------------------
 
@@ -100,10 +149,24 @@ class Connection:
 
     # -- the writer -------------------------------------------------------------------------
 
+    async def _next(self, deadline: float) -> dict[str, Any] | Close:
+        """The next message; before `auth`, a Close once the deadline has passed."""
+        while self.role is None:
+            remaining = deadline - asyncio.get_running_loop().time()
+            if remaining <= 0:
+                return Close(UNAUTHENTICATED_CLOSE, f"no auth within {AUTH_DEADLINE_S:g} s")
+            try:
+                return await asyncio.wait_for(self.queue.get(), remaining)
+            except TimeoutError:
+                continue
+        return await self.queue.get()
+
     async def writer(self) -> None:
+        deadline = asyncio.get_running_loop().time() + AUTH_DEADLINE_S
         while True:
-            message = await self.queue.get()
-            if message is None:
-                await self.websocket.close(SLOW_CLIENT_CLOSE, "too slow: dropped")
+            message = await self._next(deadline)
+            if isinstance(message, Close):
+                self.dropped = True
+                await self.websocket.close(message.code, message.reason)
                 return
             await self.websocket.send_text(json.dumps(message, separators=(",", ":")))

@@ -20,6 +20,8 @@ from app.realtime.connection import Connection
 log = logging.getLogger("insitu.realtime")
 MAX_MESSAGE_BYTES = 64 * 1024
 MAX_DEPTH = 16
+# Ids are integers in [0, 2^53): a browser's JSON numbers are doubles, exact only below 2^53.
+MAX_ID = 2**53
 
 
 class Command(BaseModel):
@@ -44,6 +46,9 @@ class Context:
 
 
 Handler = Callable[[Context, Any], Awaitable[Any]]
+# Runs before every command that needs a role: re-checks that the connection's authority still
+# holds (app/auth/principals.py); raises CommandError, or closes the connection, when it does not.
+Guard = Callable[[Context], Awaitable[None]]
 
 
 @dataclass(frozen=True)
@@ -56,6 +61,7 @@ class Registered:
 class Registry:
     def __init__(self) -> None:
         self._commands: dict[str, Registered] = {}
+        self.guard: Guard | None = None
 
     def command(
         self, type_: str, schema: type[Command], *, roles: set[str] | None
@@ -76,14 +82,19 @@ class Registry:
         try:
             data = _parse(raw)
             message_id = data.get("id")
-            if not isinstance(message_id, int) or isinstance(message_id, bool):
-                raise CommandError("invalid_format", "every command needs an integer 'id'")
+            if not _valid_id(message_id):
+                message_id = None
+                raise CommandError(
+                    "invalid_format", f"every command needs an integer 'id' in [0, {MAX_ID})"
+                )
             registered = self._commands.get(str(data.get("type")))
             if registered is None:
                 raise CommandError("unknown_command", f"unknown command type {data.get('type')!r}")
             if registered.roles is not None:
                 if connection.role is None:
                     raise CommandError("unauthorized", "authenticate first: send an 'auth' command")
+                if self.guard is not None:
+                    await self.guard(context)
                 if connection.role not in registered.roles:
                     raise CommandError(
                         "forbidden", f"{data['type']} is not for the {connection.role} role"
@@ -111,7 +122,13 @@ class Registry:
             connection.send(_error(message_id, error.code, str(error)))
             return
         except Exception:  # a bug must cost one answer, never the connection or the session
-            log.exception("command %r failed", raw[:200])
+            budget = connection.log_budget
+            if budget.allow():  # the type only: the frame may hold personal data
+                log.exception(
+                    "command %r failed (%d similar failures not logged on this connection)",
+                    str(data.get("type"))[:64],
+                    budget.suppressed,
+                )
             connection.send(_error(message_id, "internal_error", "the server could not do this"))
             return
         connection.send({"id": message_id, "type": "result", "success": True, "result": result})
@@ -156,8 +173,8 @@ def _parse(raw: str) -> dict[str, Any]:
         raise CommandError("too_large", f"messages are limited to {MAX_MESSAGE_BYTES} bytes")
     try:
         data = json.loads(raw)
-    except (json.JSONDecodeError, RecursionError) as error:
-        raise CommandError("invalid_json", f"not JSON: {error}") from error
+    except (ValueError, RecursionError) as error:  # ValueError: ints past 4300 digits, too
+        raise CommandError("invalid_json", f"not JSON: {str(error)[:200]}") from error
     if not isinstance(data, dict):
         raise CommandError("invalid_format", "a command is a JSON object")
     if _depth(data) > MAX_DEPTH:
@@ -165,8 +182,10 @@ def _parse(raw: str) -> dict[str, Any]:
     return data
 
 
+def _valid_id(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and 0 <= value < MAX_ID
+
+
 def _error(message_id: Any, code: str, message: str) -> dict[str, Any]:
-    safe_id = (
-        message_id if isinstance(message_id, int) and not isinstance(message_id, bool) else None
-    )
+    safe_id = message_id if _valid_id(message_id) else None
     return {"id": safe_id, "type": "error", "error": {"code": code, "message": message}}

@@ -1,6 +1,10 @@
 """Pairing a kiosk screen or a robot adapter: staff ask for a short code, the device enters it
-once and receives its own token. Codes are single-use, expire after ten minutes, and five wrong
-guesses at any code in a minute lock pairing for that minute."""
+once and receives its own token. Codes are single-use and expire after ten minutes.
+
+Guessing is limited per address and per code, never for everyone: an address with five wrong
+codes in a minute waits for the rest of that minute (others pair on), and a code outlives at most
+`GUESSES_PER_CODE` wrong guesses from all addresses together, then it is void and staff ask
+for a new one. With one code out, a spread-out attacker wins with odds 100 in 10^6."""
 
 from __future__ import annotations
 
@@ -18,6 +22,8 @@ from app.deps import DbDep
 from app.sensors import service
 
 CODE_S = 600.0  # a pairing code lives ten minutes
+WRONG_PER_ADDRESS = 5  # wrong codes per address per minute: a person mistypes once or twice
+GUESSES_PER_CODE = 100  # wrong guesses a live code survives: odds 10^-4 of being hit first
 router = APIRouter(prefix="/api/devices", tags=["devices"])
 
 
@@ -26,6 +32,7 @@ class Pending:
     name: str
     role: str
     expires: float
+    wrong_guesses: int = 0  # wrong codes tried, from anywhere, while this one was out
 
 
 @dataclass
@@ -35,7 +42,23 @@ class PairingCodes:
     guesses: LoginLimiter = field(init=False)
 
     def __post_init__(self) -> None:
-        self.guesses = LoginLimiter(per_email=5, per_address=20, window_s=60.0, clock=self.clock)
+        self.guesses = LoginLimiter(
+            per_email=WRONG_PER_ADDRESS,
+            per_address=WRONG_PER_ADDRESS,
+            window_s=60.0,
+            clock=self.clock,
+        )
+
+    def blocked(self, address: str) -> bool:
+        return self.guesses.retry_after(email=f"pairing {address}", address=address) is not None
+
+    def wrong(self, address: str) -> None:
+        """A wrong code from `address`: it counts against the address and every live code."""
+        self.guesses.failed(email=f"pairing {address}", address=address)
+        for code, pending in list(self.codes.items()):
+            pending.wrong_guesses += 1
+            if pending.wrong_guesses >= GUESSES_PER_CODE:
+                del self.codes[code]  # too many tries at it: void, staff ask for another
 
     def issue(self, *, name: str, role: str) -> str:
         now = self.clock()
@@ -101,13 +124,13 @@ async def pair(body: Pair, request: Request, db: DbDep) -> Paired:
     """The device's side: a valid code becomes a device token with the role it was issued for."""
     codes = _codes(request)
     address = request.client.host if request.client else "unknown"
-    if codes.guesses.retry_after(email="pairing", address=address) is not None:
+    if codes.blocked(address):
         raise HTTPException(
             status.HTTP_429_TOO_MANY_REQUESTS, detail="too many wrong codes: wait a minute"
         )
     pending = codes.redeem(body.code)
     if pending is None:
-        codes.guesses.failed(email="pairing", address=address)
+        codes.wrong(address)
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail="unknown or expired pairing code")
     name = pending.name
     suffix = 2

@@ -31,3 +31,12 @@ async def add_device(
 async def device_for(session: AsyncSession, *, token: str) -> Device | None:
     """The device this token belongs to, or None."""
     return await session.scalar(select(Device).where(Device.token_hash == _hash(token)))
+
+
+async def revoke_device(session: AsyncSession, *, name: str) -> Device | None:
+    """Delete the device called `name` (its token with it); None if there is none."""
+    device = await session.scalar(select(Device).where(Device.name == name))
+    if device is not None:
+        await session.delete(device)
+        await session.flush()
+    return device

@@ -8,8 +8,7 @@ from typing import Any, Literal, TypeVar
 from pydantic import Field
 from sqlalchemy import select
 
-from app.auth import tokens
-from app.auth.models import StaffAccount
+from app.auth import principals, tokens
 from app.kit.ids import Id
 from app.learning.actions import UnknownAction
 from app.moderation.moderator import Answer, ModerationError
@@ -112,24 +111,26 @@ class Auth(Command):
     robot: bool = False
 
 
+registry.guard = principals.recheck
+
+
 @registry.command("auth", Auth, roles=None)
 async def auth(context: Context, command: Auth) -> dict[str, Any]:
     connection = context.connection
+    principals.forget(context.app, connection)  # a second auth starts from nothing
     if command.token is not None:
         claims = tokens.read(command.token, secret=context.app.state.settings.auth.secret_key)
-        account = None
-        if claims is not None:
-            async with context.app.state.sessionmaker() as db:
-                account = await db.get(StaffAccount, claims.staff_id)
-        if account is None:
+        async with context.app.state.sessionmaker() as db:
+            account = await principals.staff_for(db, claims)
+        if account is None or claims is None:
             raise CommandError("unauthorized", "the token is invalid or expired: sign in again")
-        connection.role, connection.staff_id = account.role, account.id
+        principals.bind_staff(context.app, connection, account, claims)
     elif command.device_token is not None:
         async with context.app.state.sessionmaker() as db:
             device = await sensors.device_for(db, token=command.device_token)
         if device is None:
             raise CommandError("unauthorized", "unknown device token: pair this device again")
-        connection.role = DEVICE_ROLES[device.role]
+        principals.bind_device(context.app, connection, device, DEVICE_ROLES[device.role])
     elif command.kiosk or command.robot:
         if not context.app.state.settings.auth.open_kiosk:
             raise CommandError("unpaired", "pair this screen first: staff give a pairing code")

@@ -7,6 +7,7 @@ from collections.abc import Callable
 from datetime import UTC
 
 from sqlalchemy import func, select
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 from sqlalchemy.orm import selectinload
 
@@ -135,12 +136,17 @@ async def start(
                 raise SessionError("unknown_run", f"no run {run} in week {week}")
             chosen = found
         programme_run, segments = await _programme(db, engine, run_id=chosen.id)
-        session = await service.create(
-            db,
-            participant_id=participant.id,
-            programme_run_id=programme_run.id,
-            condition=condition,
-        )
+        try:
+            session = await service.create(
+                db,
+                participant_id=participant.id,
+                programme_run_id=programme_run.id,
+                condition=condition,
+            )
+        except IntegrityError as error:  # another socket or process started one first
+            raise SessionError(
+                "already_running", f"participant {participant_id} is in a session now"
+            ) from error
         session.study_id = None if enrolment is None else enrolment.study_id
         session.status = Status.RUNNING.value
         session.started_at = engine.clock.wall()

@@ -11,10 +11,12 @@ from sqlalchemy import (
     CheckConstraint,
     DateTime,
     ForeignKey,
+    Index,
     Integer,
     String,
     Text,
     UniqueConstraint,
+    text,
 )
 from sqlalchemy.orm import Mapped, mapped_column
 
@@ -54,9 +56,24 @@ def _one_of(column: str, values: list[str]) -> str:
     return f"{column} IN (" + ", ".join(f"'{v}'" for v in values) + ")"
 
 
+# Statuses of a session that is (about to be) live: a participant is in at most one at a time.
+LIVE_STATUSES = (Status.PENDING.value, Status.RUNNING.value)
+_LIVE = text("status IN (" + ", ".join(f"'{s}'" for s in LIVE_STATUSES) + ")")
+
+
 class Session(Base):
     __tablename__ = "session"
     __table_args__ = (
+        # One live session per participant, whatever the scenario, held by the database: the
+        # in-memory checks of each process cannot see a start racing in another socket or
+        # process (ten kiosks starting one participant at once made ten sessions).
+        Index(
+            "uq_session_one_live_per_participant",
+            "participant_id",
+            unique=True,
+            sqlite_where=_LIVE,
+            postgresql_where=_LIVE,
+        ),
         CheckConstraint(
             _one_of("condition", [*Condition, *TUTOR_CONDITIONS, *COMPANION_CONDITIONS]),
             name="condition_known",

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from sqlalchemy import select
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.learning.preferences import PreferenceQ
@@ -125,7 +126,12 @@ class CompanionDesk:
                 started_at=self.engine.clock.wall(),
             )
             db.add(session)
-            await db.flush()
+            try:
+                await db.flush()
+            except IntegrityError as error:  # one live session per participant (the database's)
+                raise CompanionError(
+                    "already_running", f"participant {participant_id} is in a session now"
+                ) from error
         companion = Companion(
             condition=condition,
             learner=learner,

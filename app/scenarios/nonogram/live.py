@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from sqlalchemy import select
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.behaviour.dialogues import Dialogues
@@ -137,7 +138,12 @@ class TutorDesk:
                 started_at=self.engine.clock.wall(),
             )
             db.add(session)
-            await db.flush()
+            try:
+                await db.flush()
+            except IntegrityError as error:  # one live session per participant (the database's)
+                raise TutorError(
+                    "already_running", f"participant {participant_id} is in a session now"
+                ) from error
             seed = self.engine.settings.seed * 1_000_003 + session.id
             learner = await _exp3_for(
                 db, participant_id=participant_id, settings=settings, seed=seed
