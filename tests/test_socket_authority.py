@@ -1,0 +1,224 @@
+"""Issue 17, items 3, 7 and 9: an open socket keeps only the authority its principal still has.
+
+Tokens end with their account (a reused id on SQLite cannot inherit one), with a new role, and
+at their expiry; sockets re-check on each command and are swept when idle; a revoked device's
+sockets close. Before `auth`, a socket has a deadline, bounded ids and a bounded log.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+
+import httpx
+import pytest
+import websockets
+from sqlalchemy import select
+
+from app.auth import principals, tokens
+from app.auth import service as staff
+from app.auth.models import Role, StaffAccount
+from app.realtime import connection as connection_module
+from app.realtime.endpoints import registry as commands
+from app.realtime.protocol import MAX_ID
+from app.sensors import service as sensors
+from tests.conftest import STAFF, TEST_SECRET
+from tests.sessions.live import CommandFailed, running_server
+
+
+async def _account(server, role: Role) -> StaffAccount:
+    async with server.app.state.sessionmaker() as db:
+        found = await db.scalar(select(StaffAccount).where(StaffAccount.email == STAFF[role][0]))
+    assert found is not None
+    return found
+
+
+async def _raw(server):
+    return await websockets.connect(server.url.replace("http", "ws") + "/ws")
+
+
+async def _ask(ws, message_id: int, type_: str, **body) -> dict:
+    await ws.send(json.dumps({"id": message_id, "type": type_, **body}))
+    return json.loads(await asyncio.wait_for(ws.recv(), 5))
+
+
+async def _closed(ws) -> tuple[int | None, str | None]:
+    """Wait (real time) until the server closes the socket; its close code and reason."""
+    with pytest.raises(websockets.ConnectionClosed):
+        async with asyncio.timeout(5):
+            while True:
+                await ws.recv()
+    return ws.close_code, ws.close_reason
+
+
+class TestTokensEndWithTheirAccount:
+    async def test_a_deleted_accounts_token_does_not_become_the_next_account_with_its_id(
+        self, database_url: str
+    ):
+        async with running_server(database_url) as server:
+            # The newest account goes, so that SQLite gives its id to the next one.
+            token = await server.token(Role.ADMIN)
+            old = await _account(server, Role.ADMIN)
+            async with server.app.state.sessionmaker() as db, db.begin():
+                await staff.remove_staff(db, email=old.email)
+            async with server.app.state.sessionmaker() as db, db.begin():
+                admin = await staff.create_staff(
+                    db, email="new-admin@test.lab", password="admin-pass-456", role=Role.ADMIN
+                )
+            if database_url.startswith("sqlite"):
+                assert admin.id == old.id  # SQLite hands out the highest id + 1 again
+            async with httpx.AsyncClient(base_url=server.url) as http:
+                me = await http.get("/api/auth/me", headers={"Authorization": f"Bearer {token}"})
+            assert me.status_code == 401
+            ws = await _raw(server)
+            answer = await _ask(ws, 1, "auth", token=token)
+            assert answer["error"]["code"] == "unauthorized"
+            await ws.close()
+
+    async def test_a_new_role_ends_the_accounts_tokens(self, database_url: str):
+        async with running_server(database_url) as server:
+            token = await server.token(Role.RESEARCHER)
+            async with server.app.state.sessionmaker() as db, db.begin():
+                await staff.set_role(db, email=STAFF[Role.RESEARCHER][0], role=Role.ADMIN)
+            async with httpx.AsyncClient(base_url=server.url) as http:
+                me = await http.get("/api/auth/me", headers={"Authorization": f"Bearer {token}"})
+                assert me.status_code == 401
+            fresh = await server.token(Role.RESEARCHER)  # signing in again gives the new role
+            async with httpx.AsyncClient(base_url=server.url) as http:
+                me = await http.get("/api/auth/me", headers={"Authorization": f"Bearer {fresh}"})
+            assert me.json()["role"] == "admin"
+
+
+class TestOpenSocketsLoseTheirAuthority:
+    async def test_the_next_command_after_expiry_is_refused_and_the_socket_closes_4001(
+        self, database_url: str
+    ):
+        async with running_server(database_url) as server:
+            account = await _account(server, Role.INSTRUCTOR)
+            # 1.2 s of validity: the test waits for it to lapse.
+            short = tokens.issue(
+                staff_id=account.id,
+                role=account.role,
+                key=account.token_key,
+                secret=TEST_SECRET,
+                minutes=0.02,  # type: ignore[arg-type]
+            )
+            ws = await _raw(server)
+            assert (await _ask(ws, 1, "auth", token=short))["success"] is True
+            assert (await _ask(ws, 2, "sessions.list"))["success"] is True
+            await asyncio.sleep(1.5)
+            await ws.send(json.dumps({"id": 3, "type": "sessions.list"}))
+            code, reason = await _closed(ws)
+            assert code == 4001 and reason == principals.EXPIRED
+
+    @pytest.mark.parametrize("change", ["role", "remove"])
+    async def test_a_changed_or_removed_account_closes_its_sockets_4003(
+        self, database_url: str, change: str, monkeypatch: pytest.MonkeyPatch
+    ):
+        monkeypatch.setattr(principals, "CHECK_S", 0.0)
+        async with running_server(database_url) as server:
+            token = await server.token(Role.INSTRUCTOR)
+            other = await server.token(Role.ADMIN)
+            async with server.client(token=token) as tablet, server.client(token=other) as admin:
+                await tablet.call("sessions.list")
+                async with server.app.state.sessionmaker() as db, db.begin():
+                    email = STAFF[Role.INSTRUCTOR][0]
+                    if change == "role":
+                        await staff.set_role(db, email=email, role=Role.RESEARCHER)
+                    else:
+                        await staff.remove_staff(db, email=email)
+                with pytest.raises((CommandFailed, TimeoutError)):
+                    await tablet.call("session.start", participant_id=1)
+                await asyncio.wait_for(tablet._reader, 5)  # type: ignore[arg-type]
+                assert tablet.socket.close_code == 4003
+                assert tablet.socket.close_reason == principals.WITHDRAWN
+                assert await admin.call("sessions.list") == []  # nobody else is touched
+
+    async def test_idle_sockets_are_swept_within_the_sweep_interval(
+        self, database_url: str, monkeypatch: pytest.MonkeyPatch
+    ):
+        monkeypatch.setattr(principals, "SWEEP_S", 0.2)
+        async with running_server(database_url) as server:
+            token = await server.token(Role.INSTRUCTOR)
+            ws = await _raw(server)
+            assert (await _ask(ws, 1, "auth", token=token))["success"] is True
+            async with server.app.state.sessionmaker() as db, db.begin():
+                await staff.remove_staff(db, email=STAFF[Role.INSTRUCTOR][0])
+            code, reason = await _closed(ws)  # without sending anything
+            assert code == 4003 and reason == principals.WITHDRAWN
+
+    async def test_a_revoked_devices_sockets_close(
+        self, database_url: str, monkeypatch: pytest.MonkeyPatch
+    ):
+        monkeypatch.setattr(principals, "SWEEP_S", 0.2)
+        async with running_server(database_url) as server:
+            async with server.app.state.sessionmaker() as db, db.begin():
+                _, token = await sensors.add_device(db, name="kiosk 1", role="kiosk")
+            ws = await _raw(server)
+            assert (await _ask(ws, 1, "auth", device_token=token))["result"] == {"role": "kiosk"}
+            async with server.app.state.sessionmaker() as db, db.begin():
+                assert await sensors.revoke_device(db, name="kiosk 1") is not None
+            code, reason = await _closed(ws)
+            assert code == 4003 and reason == principals.REVOKED
+            again = await _raw(server)
+            assert (await _ask(again, 1, "auth", device_token=token))["type"] == "error"
+            await again.close()
+
+
+@pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
+class TestBeforeAuth:
+    async def test_a_socket_that_sends_no_auth_is_closed_after_the_deadline(
+        self, database_url: str, monkeypatch: pytest.MonkeyPatch
+    ):
+        monkeypatch.setattr(connection_module, "AUTH_DEADLINE_S", 0.5)
+        async with running_server(database_url) as server:
+            idle = await _raw(server)
+            pinging = await _raw(server)  # anonymous commands do not extend the deadline
+            assert (await _ask(pinging, 1, "ping"))["result"] == {"pong": True}
+            signed_in = await _raw(server)
+            assert (await _ask(signed_in, 1, "auth", kiosk=True))["success"] is True
+            for ws in (idle, pinging):
+                code, reason = await _closed(ws)
+                assert code == 4001 and reason == "no auth within 0.5 s"
+            await asyncio.sleep(0.5)
+            assert (await _ask(signed_in, 2, "ping"))["result"] == {"pong": True}
+            await signed_in.close()
+
+    @pytest.mark.parametrize("raw_id", ["4" * 4400, "-1", str(MAX_ID), "1.5", "true", '"7"', "1e3"])
+    async def test_ids_outside_0_to_2_53_are_refused_with_a_clear_error(
+        self, database_url: str, raw_id: str, caplog: pytest.LogCaptureFixture
+    ):
+        async with running_server(database_url) as server:
+            ws = await _raw(server)
+            with caplog.at_level(logging.ERROR):
+                await ws.send('{"id": ' + raw_id + ', "type": "ping"}')
+                answer = json.loads(await asyncio.wait_for(ws.recv(), 5))
+            assert answer["id"] is None and answer["type"] == "error"
+            assert answer["error"]["code"] in ("invalid_format", "invalid_json")
+            assert len(answer["error"]["message"]) <= 300
+            assert not [r for r in caplog.records if r.exc_info]  # no traceback logged
+            assert (await _ask(ws, MAX_ID - 1, "ping"))["id"] == MAX_ID - 1  # the largest
+            await ws.close()
+
+    async def test_tracebacks_are_limited_per_connection(
+        self, database_url: str, caplog: pytest.LogCaptureFixture
+    ):
+        async with running_server(database_url) as server:
+
+            async def broken(context, command):  # a bug in a handler, reached 50 times
+                raise RuntimeError("a bug")
+
+            ping = commands._commands["ping"]
+            commands._commands["ping"] = type(ping)(broken, ping.schema, ping.roles)
+            try:
+                ws = await _raw(server)
+                with caplog.at_level(logging.ERROR, logger="insitu.realtime"):
+                    for i in range(50):
+                        answer = await _ask(ws, i, "ping")
+                        assert answer["error"]["code"] == "internal_error"
+                await ws.close()
+            finally:
+                commands._commands["ping"] = ping
+            logged = [r for r in caplog.records if r.name == "insitu.realtime"]
+            assert len(logged) == connection_module.LogBudget.burst
