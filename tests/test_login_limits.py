@@ -55,7 +55,7 @@ class TestOneEmailForm:
                 f"{email} ",
                 f"{email}  ",
                 email.upper(),
-                f" \uff49nstructor@test.lab",
+                " \uff49nstructor@test.lab",
             ]
             for variant in variants:
                 assert (await login(server.url, variant, "guess")).status_code == 401
@@ -83,6 +83,8 @@ async def serving(database_url: str, **options: Any) -> AsyncIterator[str]:
     task = asyncio.create_task(server.serve())
     async with asyncio.timeout(10):
         while not server.started:
+            if task.done():
+                task.result()  # raises what stopped it
             await asyncio.sleep(0.01)
     try:
         yield f"http://127.0.0.1:{port}"
