@@ -8,7 +8,7 @@ from fastapi import APIRouter, Depends, Header, HTTPException, Request, status
 
 from app.deps import DbDep
 from app.kit.ids import PathId
-from app.sensors import service
+from app.sensors import binding, service
 from app.sensors.models import Device
 from app.sensors.readings import ReadingIn, ReadingRejected
 
@@ -31,13 +31,22 @@ async def current_device(
 DeviceDep = Annotated[Device, Depends(current_device)]
 
 
-@router.post("/{session_id}/readings", status_code=status.HTTP_202_ACCEPTED)
+@router.post(
+    "/{session_id}/readings",
+    status_code=status.HTTP_202_ACCEPTED,
+    responses={403: {"description": "not a sensor, or a sensor serving another session"}},
+)
 async def submit_reading(
     session_id: PathId, reading: ReadingIn, device: DeviceDep, request: Request
 ) -> dict[str, Any]:
     runner = request.app.state.engine.live.get(session_id)
     if runner is None:
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no live session {session_id}")
+    refused = binding.refusal(
+        request.app, device_id=device.id, role=device.role, session_id=session_id
+    )
+    if refused is not None:
+        raise HTTPException(status.HTTP_403_FORBIDDEN, detail=refused)
     try:
         values = runner.submit(reading)
     except ReadingRejected as error:

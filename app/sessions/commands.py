@@ -16,9 +16,10 @@ from app.participants.models import Participant
 from app.realtime.endpoints import registry
 from app.realtime.protocol import Command, CommandError, Context
 from app.robot import virtual
+from app.sensors import binding
 from app.sensors import service as sensors
 from app.sensors.readings import ReadingIn, ReadingRejected
-from app.sessions import control, live, service
+from app.sessions import control, kiosks, live, service
 from app.sessions.engine import Engine
 from app.sessions.log import channel, wire
 from app.sessions.models import Condition
@@ -220,6 +221,7 @@ async def subscribe(context: Context, command: Subscribe) -> dict[str, Any]:
     connection, app = context.connection, context.app
     name = channel(command.session_id)
     shape = kiosk_view if connection.role == "kiosk" else None
+    kiosks.subscribed(context, command.session_id)
     async with app.state.sessionmaker() as db:
         # Hold live events before reading the log: nothing falls between the two.
         connection.hold(name, after_seq=command.after_seq, shape=shape)
@@ -255,6 +257,7 @@ class Start(Command):
 
 @registry.command("session.start", Start, roles=TEACHERS | KIOSK)
 async def start(context: Context, command: Start) -> dict[str, Any]:
+    kiosks.refuse_overrides(context, command.model_fields_set)
     state = context.app.state
     elsewhere = frozenset(
         r.participant_id for desk in (state.tutors, state.companions) for r in desk.live.values()
@@ -269,6 +272,7 @@ async def start(context: Context, command: Start) -> dict[str, Any]:
             elsewhere=elsewhere,
         )
     )
+    kiosks.started(context, runner.id)
     return {
         "session_id": runner.id,
         "week": runner.week,
@@ -340,7 +344,9 @@ class PreAnswer(Command):
 
 @registry.command("pre.answer", PreAnswer, roles=KIOSK | TEACHERS)
 async def pre_answer(context: Context, command: PreAnswer) -> None:
-    await _domain(control.answer_pre(_runner(context, command.session_id), command.answer))
+    runner = _runner(context, command.session_id)
+    kiosks.own(context, command.session_id)  # after: an unknown session is not_found
+    await _domain(control.answer_pre(runner, command.answer))
 
 
 class RobotSubscribe(Command):
@@ -363,6 +369,16 @@ class SubmitReading(Command):
 async def submit_reading(context: Context, command: SubmitReading) -> dict[str, Any]:
     """A device's reading, or one the instructor types in from the treadmill's display."""
     runner = _runner(context, command.session_id)
+    connection = context.connection
+    if connection.role == "device" and connection.device_id is not None:
+        refused = binding.refusal(
+            context.app,
+            device_id=connection.device_id,
+            role="sensor",
+            session_id=command.session_id,
+        )
+        if refused is not None:
+            raise CommandError("forbidden", refused)
     try:
         values = runner.submit(command.reading)
     except ReadingRejected as error:

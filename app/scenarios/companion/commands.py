@@ -16,6 +16,7 @@ from app.realtime.endpoints import registry
 from app.realtime.protocol import Command, CommandError, Context
 from app.scenarios.companion.live import CompanionDesk, CompanionRunner
 from app.scenarios.companion.session import CompanionError, FeedbackCondition
+from app.sessions import kiosks
 
 T = TypeVar("T")
 
@@ -57,6 +58,7 @@ async def start(context: Context, command: StartCompanion) -> dict[str, Any]:
             participant_id=command.participant_id, condition=command.condition, others=others
         )
     )
+    kiosks.started(context, runner.id)
     return runner.view()
 
 
@@ -68,6 +70,7 @@ class Pick(Command):
 @registry.command("companion.pick", Pick, roles=PLAYERS)
 async def pick(context: Context, command: Pick) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
+    kiosks.own(context, command.session_id)  # after: an unknown session is not_found
     return await _domain(runner.act(lambda now: runner.companion.pick(now, command.activity)))
 
 
@@ -78,6 +81,7 @@ class SessionOnly(Command):
 @registry.command("companion.stop_activity", SessionOnly, roles=PLAYERS)
 async def stop_activity(context: Context, command: SessionOnly) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
+    kiosks.own(context, command.session_id)  # after: an unknown session is not_found
     return await _domain(runner.act(lambda now: runner.companion.request_stop(now, source="kiosk")))
 
 
@@ -97,6 +101,7 @@ class Confirm(Command):
 @registry.command("companion.confirm", Confirm, roles=PLAYERS)
 async def confirm(context: Context, command: Confirm) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
+    kiosks.own(context, command.session_id)  # after: an unknown session is not_found
     return await _domain(
         runner.act(lambda now: runner.companion.confirm_stop(now, stop=command.stop))
     )
@@ -110,6 +115,7 @@ class Rate(Command):
 @registry.command("companion.rate", Rate, roles=PLAYERS)
 async def rate(context: Context, command: Rate) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
+    kiosks.own(context, command.session_id)  # after: an unknown session is not_found
     return await _domain(runner.act(lambda now: runner.companion.rate(now, command.rating)))
 
 

@@ -16,6 +16,7 @@ from app.realtime.endpoints import registry
 from app.realtime.protocol import Command, CommandError, Context
 from app.scenarios.nonogram.live import TutorDesk, TutorRunner
 from app.scenarios.nonogram.tutor import TutorCondition, TutorError
+from app.sessions import kiosks
 
 T = TypeVar("T")
 
@@ -59,6 +60,7 @@ async def start(context: Context, command: StartTutor) -> dict[str, Any]:
     runner = await _domain(
         _desk(context).start(participant_id=command.participant_id, condition=command.condition)
     )
+    kiosks.started(context, runner.id)
     return _private(runner.view(), context.connection.role) | {"last_seq": runner.log.seq}
 
 
@@ -72,6 +74,7 @@ class Move(Command):
 @registry.command("nonogram.move", Move, roles=PLAYERS)
 async def move(context: Context, command: Move) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
+    kiosks.own(context, command.session_id)  # after: an unknown session is not_found
     result = await _domain(runner.move(row=command.row, column=command.column, mark=command.mark))
     if context.connection.role == "kiosk":
         result.pop("correct", None)
@@ -85,6 +88,7 @@ class SessionOnly(Command):
 @registry.command("nonogram.undo", SessionOnly, roles=PLAYERS)
 async def undo(context: Context, command: SessionOnly) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
+    kiosks.own(context, command.session_id)  # after: an unknown session is not_found
     result = await _domain(runner.undo())
     if context.connection.role == "kiosk":
         result.pop("correct", None)

@@ -1,0 +1,46 @@
+"""Which live session a sensor serves: a sensor posts readings for one session at a time.
+
+Sensors are registered once (`insitu device add`) and are not paired to a treadmill, so the
+first live session a sensor posts to binds it; until that session is no longer live here, its
+readings for any other session are refused. Kiosk and robot tokens post no readings at all.
+The binding lives in the process that runs the session (readings go there, see
+`app/sensors/endpoints.py`); a restart or a takeover starts it afresh.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+
+@dataclass
+class Bindings:
+    serves: dict[int, int] = field(default_factory=dict)  # device id -> session id
+
+    def claim(self, device_id: int, session_id: int, *, live: Callable[[int], bool]) -> int | None:
+        """Bind the sensor to this session if it serves no other live one; else that one."""
+        bound = self.serves.get(device_id)
+        if bound is not None and bound != session_id and live(bound):
+            return bound
+        self.serves[device_id] = session_id
+        return None
+
+
+def bindings(app: Any) -> Bindings:
+    found: Bindings | None = getattr(app.state, "sensor_bindings", None)
+    if found is None:
+        found = app.state.sensor_bindings = Bindings()
+    return found
+
+
+def refusal(app: Any, *, device_id: int, role: str, session_id: int) -> str | None:
+    """Why this device may not post readings for this session, or None if it may."""
+    if role != "sensor":
+        return f"a {role} device posts no readings: only sensors do"
+    bound = bindings(app).claim(
+        device_id, session_id, live=lambda sid: sid in app.state.engine.live
+    )
+    if bound is not None:
+        return f"this sensor serves session {bound} while it runs"
+    return None

@@ -1,0 +1,98 @@
+"""Which kiosk is a live session's screen: a kiosk answers and plays only its own session.
+
+A session's kiosk is the kiosk that started it, or, for a session started from the tablet, the
+first kiosk to subscribe to it. A paired kiosk is known by its device, so it keeps its sessions
+when it reconnects; an unpaired development kiosk (`kiosk: true`) by its connection, so its
+seat is free again once that socket has gone. Any kiosk may still watch a session (the kiosk's
+view of its events); only the session's own kiosk may answer its PRE question, move, pick, rate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from starlette.websockets import WebSocketState
+
+from app.realtime.connection import Connection
+from app.realtime.protocol import CommandError, Context
+
+# Fields a kiosk may not send to `session.start`: the study's schedule decides the condition
+# and the programme the run (issue 17: an unpaired kiosk started a participant as autonomous,
+# week 9 run 3).
+STAFF_ONLY_START = frozenset({"condition", "week", "run"})
+
+
+def _alive(connection: Connection) -> bool:
+    socket = connection.websocket
+    return (
+        socket is not None  # None: a command relayed from another process, gone once answered
+        and not connection.dropped
+        and socket.client_state == WebSocketState.CONNECTED
+        and socket.application_state == WebSocketState.CONNECTED
+    )
+
+
+@dataclass
+class Seats:
+    """Per session: the paired kiosk's device id, or the unpaired kiosk's connection."""
+
+    holders: dict[int, int | Connection] = field(default_factory=dict)
+
+    def holds(self, session_id: int, connection: Connection) -> bool:
+        holder = self.holders.get(session_id)
+        if connection.device_id is not None:
+            return holder == connection.device_id
+        return holder is connection
+
+    def free(self, session_id: int) -> bool:
+        holder = self.holders.get(session_id)
+        return holder is None or (isinstance(holder, Connection) and not _alive(holder))
+
+    def take(self, session_id: int, connection: Connection) -> None:
+        self.holders[session_id] = (
+            connection.device_id if connection.device_id is not None else connection
+        )
+
+
+def seats(app: Any) -> Seats:
+    found: Seats | None = getattr(app.state, "kiosk_seats", None)
+    if found is None:
+        found = app.state.kiosk_seats = Seats()
+    return found
+
+
+def refuse_overrides(context: Context, fields: set[str]) -> None:
+    """A kiosk starts the scheduled condition and the next run; the fields are for staff."""
+    chosen = STAFF_ONLY_START & fields
+    if context.connection.role == "kiosk" and chosen:
+        raise CommandError(
+            "forbidden",
+            f"a kiosk starts the study's condition and the next run; {', '.join(sorted(chosen))}"
+            " are for staff on the tablet",
+        )
+
+
+def started(context: Context, session_id: int) -> None:
+    """The kiosk that started a session is its screen."""
+    if context.connection.role == "kiosk":
+        seats(context.app).take(session_id, context.connection)
+
+
+def subscribed(context: Context, session_id: int) -> None:
+    """The first kiosk to subscribe to a session nobody's kiosk holds becomes its screen."""
+    table = seats(context.app)
+    if context.connection.role == "kiosk" and table.free(session_id):
+        table.take(session_id, context.connection)
+
+
+def own(context: Context, session_id: int) -> None:
+    """Refuse a kiosk's command for a session that is not its own (staff pass)."""
+    connection = context.connection
+    if connection.role != "kiosk":
+        return
+    table = seats(context.app)
+    if not table.holds(session_id, connection):
+        raise CommandError(
+            "forbidden", f"session {session_id} is another kiosk's: a kiosk answers only its own"
+        )
