@@ -5,9 +5,10 @@ from __future__ import annotations
 import asyncio
 import csv
 import io
+import time
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Depends, HTTPException, Query, Response, status
+from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response, status
 from pydantic import BaseModel, Field, field_validator
 
 from app.auth.deps import require
@@ -15,12 +16,25 @@ from app.auth.models import Role, StaffAccount
 from app.deps import DbDep
 from app.research import figures
 from app.research import replay as replays
-from app.research.analysis import compare_counts
+from app.research.analysis import TooLong, compare_counts
 from app.scenarios.c25k.state import C25K_SCHEMA
 
 router = APIRouter(prefix="/api/research", tags=["research"])
 ResearcherDep = Annotated[StaffAccount, Depends(require(Role.RESEARCHER, Role.ADMIN))]
 Format = Literal["json", "csv"]
+# A test runs in a worker thread, never on the event loop that ticks the live sessions at 2 Hz,
+# and stops after 10 s (the pruned enumeration and SciPy's Monte Carlo answer in well under a
+# second on the tables the studies make; the budget bounds a table nobody planned for).
+COMPARE_BUDGET_S = 10.0
+# At most two at once: the gym's server has two cores, and the live sessions need one.
+ANALYSES_AT_ONCE = 2
+
+
+def _analyses(request: Request) -> asyncio.Semaphore:
+    found: asyncio.Semaphore | None = getattr(request.app.state, "analyses", None)
+    if found is None:
+        found = request.app.state.analyses = asyncio.Semaphore(ANALYSES_AT_ONCE)
+    return found
 
 
 def _csv(rows: list[dict[str, Any]], columns: list[str]) -> Response:
@@ -55,8 +69,9 @@ async def distributions(
     return _csv(rows, ["group", "action", "count", "share"])
 
 
-@router.get("/compare")
+@router.get("/compare", responses={503: {"description": "the test ran past its time budget"}})
 async def compare(
+    request: Request,
     db: DbDep,
     _staff: ResearcherDep,
     a: Annotated[str, Query(max_length=32)],
@@ -70,7 +85,17 @@ async def compare(
         raise HTTPException(
             status.HTTP_404_NOT_FOUND, detail=f"no executed actions for {', '.join(missing)}"
         )
-    result = compare_counts(counts[a], counts[b])
+    async with _analyses(request):
+        deadline = time.monotonic() + COMPARE_BUDGET_S
+        try:
+            result = await asyncio.to_thread(
+                compare_counts, counts[a], counts[b], deadline=deadline
+            )
+        except TooLong as error:
+            raise HTTPException(
+                status.HTTP_503_SERVICE_UNAVAILABLE,
+                detail=f"the test took longer than {COMPARE_BUDGET_S:g} s; compare fewer actions",
+            ) from error
     return {
         "a": a,
         "b": b,

@@ -5,23 +5,37 @@
 - Whether two participants' (or conditions') action counts differ: Fisher's exact test on the
   contingency table. 2 x 2 tables use the classic test; larger ones the Fisher-Freeman-Halton
   extension, enumerated exactly while the tables with the same margins number at most
-  `EXACT_LIMIT`, and otherwise estimated by a seeded Monte Carlo permutation test. The result
-  names the method used.
+  `EXACT_LIMIT`, and otherwise estimated by SciPy's seeded Monte Carlo test (random tables with
+  the observed margins). The result names the method used.
+
+The enumeration builds the tables column by column within the remaining row total, so it visits
+only tables that exist (at most `EXACT_LIMIT`), never the product of every column's range: one
+action against five of 30 each took 6.6 s that way, two against eight of 100 did not finish.
+A `deadline` (time.monotonic) stops a test that runs past its budget with `TooLong`.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
+import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
+from scipy import special, stats
 
 EXACT_LIMIT = 200_000
 PERMUTATIONS = 20_000
 TOLERANCE = 1e-7  # tables as probable as the observed one, up to rounding, count as extreme
+
+
+class TooLong(RuntimeError):
+    """The test ran past its deadline."""
+
+
+def _check(deadline: float | None) -> None:
+    if deadline is not None and time.monotonic() > deadline:
+        raise TooLong("the test ran past its time budget")
 
 
 def distribution(
@@ -71,51 +85,66 @@ def _log_probability(table: np.ndarray) -> float:
     )
 
 
-def _two_row_tables(first_row_total: int, columns: Sequence[int]) -> int:
-    """How many 2 x k tables share these margins (a count, for choosing exact or Monte Carlo)."""
-    ways = {0: 1}
+def _two_row_tables(first_row_total: int, columns: Sequence[int]) -> float:
+    """How many 2 x k tables share these margins (a count, for choosing exact or Monte Carlo):
+    the ways to reach each first-row total, column by column, as a running prefix sum."""
+    ways = np.zeros(first_row_total + 1)
+    ways[0] = 1.0
     for c in columns:
-        nxt: dict[int, int] = {}
-        for s, w in ways.items():
-            for a in range(min(c, first_row_total - s) + 1):
-                nxt[s + a] = nxt.get(s + a, 0) + w
-        ways = nxt
-        if sum(ways.values()) > EXACT_LIMIT * 10:
-            return EXACT_LIMIT + 1
-    return ways.get(first_row_total, 0)
+        summed = np.cumsum(ways)
+        shifted = np.concatenate([np.zeros(c + 1), summed])[: first_row_total + 1]
+        ways = summed - shifted  # ways[s] = sum of the old ways[s - c .. s]
+    return float(ways[first_row_total])
 
 
-def _exact_two_rows(table: np.ndarray) -> float:
+def _exact_two_rows(table: np.ndarray, *, deadline: float | None = None) -> float:
+    """Sum the probabilities of the 2 x k tables with these margins at most as probable as the
+    observed one. Column by column, each partial first row keeps only the choices that leave a
+    total the remaining columns can still hold, so every partial row extends to a real table."""
     observed = _log_probability(table)
     r1, cols = int(table[0].sum()), [int(c) for c in table.sum(axis=0)]
-    total = 0.0
-    for first in itertools.product(*(range(c + 1) for c in cols)):
-        if sum(first) != r1:
-            continue
-        candidate = np.array([first, [c - a for c, a in zip(cols, first, strict=True)]])
-        lp = _log_probability(candidate)
-        if lp <= observed + TOLERANCE:
-            total += math.exp(lp)
-    return min(1.0, total)
+    rows, n = table.sum(axis=1), int(table.sum())
+    lg = math.lgamma
+    constant = sum(lg(int(r) + 1) for r in rows) + sum(lg(c + 1) for c in cols) - lg(n + 1)
+    after = np.cumsum([0, *reversed(cols)])[::-1][1:]  # what the columns after each can hold
+    remaining = np.array([r1], dtype=np.int64)
+    partial = np.array([0.0])
+    for c, room in zip(cols, after, strict=True):
+        _check(deadline)
+        # log of 1 / (a! (c - a)!): this column's share of the table's probability
+        share = -(special.gammaln(np.arange(c + 1) + 1) + special.gammaln(c - np.arange(c + 1) + 1))
+        # Per partial row, the first-row cells this column may take: enough left for the
+        # columns after it, no more than it has. Only those are built, so memory stays within
+        # the EXACT_LIMIT tables that exist.
+        low = np.maximum(0, remaining - room)
+        high = np.minimum(c, remaining)
+        counts = high - low + 1
+        which = np.repeat(np.arange(len(remaining)), counts)
+        cell = (
+            low[which]
+            + np.arange(int(counts.sum()))
+            - np.repeat(np.cumsum(counts) - counts, counts)
+        )
+        partial = partial[which] + share[cell]
+        remaining = remaining[which] - cell
+    logs = partial + constant
+    return min(1.0, float(np.exp(logs[logs <= observed + TOLERANCE]).sum()))
 
 
 def _monte_carlo(table: np.ndarray, *, seed: int) -> float:
-    """Shuffle column labels against row labels, keeping both margins; count tables at most as
-    probable as the observed one. (k + 1) / (n + 1) keeps the estimate above zero."""
-    observed = _log_probability(table)
-    rows = np.repeat(np.arange(table.shape[0]), table.sum(axis=1))
-    cols = np.repeat(np.arange(table.shape[1]), table.sum(axis=0))
-    rng = np.random.default_rng(seed)
-    extreme = 0
-    for _ in range(PERMUTATIONS):
-        shuffled = rng.permutation(cols)
-        t = np.zeros_like(table)
-        np.add.at(t, (rows, shuffled), 1)
-        extreme += _log_probability(t) <= observed + TOLERANCE
-    return (extreme + 1) / (PERMUTATIONS + 1)
+    """SciPy's Monte Carlo Fisher test: random tables with the observed margins; the share at
+    most as probable as the observed one."""
+    method = stats.MonteCarloMethod(n_resamples=PERMUTATIONS, rng=np.random.default_rng(seed))
+    return float(stats.fisher_exact(table, method=method).pvalue)
 
 
-def compare_counts(a: Mapping[str, int], b: Mapping[str, int], *, seed: int = 0) -> TestResult:
+def compare_counts(
+    a: Mapping[str, int],
+    b: Mapping[str, int],
+    *,
+    seed: int = 0,
+    deadline: float | None = None,
+) -> TestResult:
     """Do these two sets of action counts come from the same distribution? Columns that
     neither has are dropped; a table with one column left cannot differ (p = 1)."""
     columns = sorted(n for n in set(a) | set(b) if a.get(n, 0) + b.get(n, 0) > 0)
@@ -130,11 +159,15 @@ def compare_counts(a: Mapping[str, int], b: Mapping[str, int], *, seed: int = 0)
         return TestResult(float(result.pvalue), "Fisher's exact test (2x2)", listed, columns)
     if _two_row_tables(int(table[0].sum()), [int(c) for c in table.sum(axis=0)]) <= EXACT_LIMIT:
         return TestResult(
-            _exact_two_rows(table), "Fisher-Freeman-Halton exact test", listed, columns
+            _exact_two_rows(table, deadline=deadline),
+            "Fisher-Freeman-Halton exact test",
+            listed,
+            columns,
         )
+    _check(deadline)
     p = _monte_carlo(table, seed=seed)
     method = f"Fisher-Freeman-Halton, Monte Carlo permutation test ({PERMUTATIONS} permutations)"
     return TestResult(p, method, listed, columns)
 
 
-__all__ = ["TestResult", "compare_counts", "distribution", "jensen_shannon"]
+__all__ = ["TestResult", "TooLong", "compare_counts", "distribution", "jensen_shannon"]
