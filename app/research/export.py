@@ -1,6 +1,7 @@
 """The export datasets: stable columns, documented, streamed row by row.
 
-Participants appear by pseudonymous code only: no display names, no icons.
+Participants appear by pseudonymous code only: no display names, no icons; the names they
+have had are taken out of the events' name and speech fields (app/research/scrub.py).
 """
 
 from __future__ import annotations
@@ -19,6 +20,8 @@ from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 from app.learning.models import TrainingInstance
 from app.participants.models import UNIT_FEATURES, Participant
 from app.programme.models import ProgrammeRun, ProgrammeSegment
+from app.research import scrub
+from app.research.scrub import NAME_MARK
 from app.sessions.models import Session, SessionEvent
 
 PUZZLE_FIELDS = (
@@ -41,22 +44,18 @@ class Filters:
 class Dataset:
     columns: dict[str, str]  # name -> meaning: the data dictionary
     query: Callable[[Filters], Any]  # a Select with the columns in order, then hidden ones
-    scrub: Callable[[dict[str, Any], str], dict[str, Any]] | None = None
+    # The record, its hidden columns and every participant's names in; the record out.
+    scrub: Callable[..., dict[str, Any]] | None = None
     # Rows whose columns come out of an event's payload: the raw row in, the record out.
     expand: Callable[[Any], dict[str, Any]] | None = None
 
 
-NAME_MARK = "[name]"
-
-
-def _scrub_payload(record: dict[str, Any], display_name: str) -> dict[str, Any]:
-    """Events carry the display name (and the robot says it); the export replaces it."""
-    payload = json.loads(record["payload"])
-    payload.pop("display_name", None)
-    text = json.dumps(payload, separators=(",", ":"))
-    if display_name:
-        text = text.replace(json.dumps(display_name)[1:-1], NAME_MARK)
-    return {**record, "payload": text}
+def _scrub_payload(
+    record: dict[str, Any], payload: dict[str, Any], participant_id: int, names: scrub.Names
+) -> dict[str, Any]:
+    """Events carry the display name (and the robot says it); the export takes it out."""
+    clean = scrub.scrub(record["type"], payload, names.pattern(participant_id))
+    return {**record, "payload": json.dumps(clean, separators=(",", ":"))}
 
 
 def _sessions(f: Filters, query: Any) -> Any:
@@ -127,7 +126,9 @@ DATASETS: dict[str, Dataset] = {
                 SessionEvent.at,
                 SessionEvent.type,
                 SessionEvent.payload,
-                Participant.display_name,  # hidden: only to scrub it from the payload
+                # hidden: to scrub the participant's names from the payload
+                SessionEvent.payload,
+                Session.participant_id,
             )
             .join(Session, Session.id == SessionEvent.session_id)
             .join(Participant, Participant.id == Session.participant_id)
@@ -262,6 +263,9 @@ async def rows(
     """The dataset's rows, a batch at a time, each with its own short database session."""
     names = list(dataset.columns)
     async with sessionmaker() as db:
+        people = None
+        if dataset.scrub is not None:
+            people = await scrub.names_of(db, participant_code=filters.participant)
         result = await db.stream(dataset.query(filters).execution_options(yield_per=BATCH))
         async for row in result:
             if dataset.expand is not None:
@@ -269,7 +273,7 @@ async def rows(
                 continue
             record = {name: _cell(value) for name, value in zip(names, row, strict=False)}
             if dataset.scrub is not None:
-                record = dataset.scrub(record, *row[len(names) :])
+                record = dataset.scrub(record, *row[len(names) :], people)
             yield record
 
 
