@@ -37,6 +37,9 @@ services:
       APP_ENVIRONMENT: production
       APP_DATABASE_URL: postgresql+asyncpg://insitu:insitu@db:5432/insitu
       APP_REDIS_URL: redis://redis:6379/0
+      # Believe nginx's X-Forwarded-For: the app port is reachable only on this compose network
+      # (no `ports:`), so the only peer is the proxy; without it every client is nginx's address.
+      APP_FORWARDED_ALLOW_IPS: "*"
       APP_AUTH__SECRET_KEY: ${APP_AUTH__SECRET_KEY:?set APP_AUTH__SECRET_KEY to a secret of 32+ characters}
     deploy:
       replicas: 2
