@@ -123,7 +123,10 @@ def create_app(
             yield
         finally:
             stopping.set()
-            await watcher
+            try:  # it ends after the round it is in
+                await asyncio.wait_for(watcher, SHUTDOWN_STEP_S)
+            except TimeoutError:
+                log.warning("the socket authority watch did not stop in time")
             if keeper is not None:
                 try:  # let it finish the round it is in, then end
                     await asyncio.wait_for(keeper, SHUTDOWN_STEP_S)

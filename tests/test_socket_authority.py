@@ -92,8 +92,9 @@ class TestTokensEndWithTheirAccount:
 
 class TestOpenSocketsLoseTheirAuthority:
     async def test_the_next_command_after_expiry_is_refused_and_the_socket_closes_4001(
-        self, database_url: str
+        self, database_url: str, monkeypatch: pytest.MonkeyPatch
     ):
+        monkeypatch.setattr(principals, "SWEEP_S", 60.0)  # the command finds it, not the sweep
         async with running_server(database_url) as server:
             account = await _account(server, Role.INSTRUCTOR)
             # 1.2 s of validity: the test waits for it to lapse.
@@ -117,6 +118,7 @@ class TestOpenSocketsLoseTheirAuthority:
         self, database_url: str, change: str, monkeypatch: pytest.MonkeyPatch
     ):
         monkeypatch.setattr(principals, "CHECK_S", 0.0)
+        monkeypatch.setattr(principals, "SWEEP_S", 60.0)  # the command finds it, not the sweep
         async with running_server(database_url) as server:
             token = await server.token(Role.INSTRUCTOR)
             other = await server.token(Role.ADMIN)

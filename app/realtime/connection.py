@@ -149,24 +149,20 @@ class Connection:
 
     # -- the writer -------------------------------------------------------------------------
 
-    async def _next(self, deadline: float) -> dict[str, Any] | Close:
-        """The next message; before `auth`, a Close once the deadline has passed."""
-        while self.role is None:
-            remaining = deadline - asyncio.get_running_loop().time()
-            if remaining <= 0:
-                return Close(UNAUTHENTICATED_CLOSE, f"no auth within {AUTH_DEADLINE_S:g} s")
-            try:
-                return await asyncio.wait_for(self.queue.get(), remaining)
-            except TimeoutError:
-                continue
-        return await self.queue.get()
+    def _auth_deadline(self) -> None:
+        if self.role is None and not self.dropped:
+            self.close(UNAUTHENTICATED_CLOSE, f"no auth within {AUTH_DEADLINE_S:g} s")
 
     async def writer(self) -> None:
-        deadline = asyncio.get_running_loop().time() + AUTH_DEADLINE_S
-        while True:
-            message = await self._next(deadline)
-            if isinstance(message, Close):
-                self.dropped = True
-                await self.websocket.close(message.code, message.reason)
-                return
-            await self.websocket.send_text(json.dumps(message, separators=(",", ":")))
+        # A timer, not a timeout on each read: the writer's pace is the same before auth.
+        deadline = asyncio.get_running_loop().call_later(AUTH_DEADLINE_S, self._auth_deadline)
+        try:
+            while True:
+                message = await self.queue.get()
+                if isinstance(message, Close):
+                    self.dropped = True
+                    await self.websocket.close(message.code, message.reason)
+                    return
+                await self.websocket.send_text(json.dumps(message, separators=(",", ":")))
+        finally:
+            deadline.cancel()

@@ -8,7 +8,7 @@ from fastapi import FastAPI
 
 from app.participants.models import Participant
 from app.sessions import service
-from app.sessions.models import Condition
+from app.sessions.models import Condition, Status
 
 
 async def test_the_last_heard_entry_is_found_across_sessions(app: FastAPI):
@@ -39,6 +39,8 @@ async def test_the_last_heard_entry_is_found_across_sessions(app: FastAPI):
             session = await service.create(
                 db, participant_id=person.id, programme_run_id=1, condition=Condition.SUPERVISED
             )
+            session.status = Status.COMPLETED.value  # past sessions: one live at a time
+            await db.flush()
             for seq, (action, style, index) in enumerate(seqs, start=1):
                 await service.append(
                     db,
