@@ -17,18 +17,7 @@ from app import migrate
 from app.auth import service as staff
 from app.auth.models import Role
 from app.db import create_engine, create_sessionmaker, transaction
-from app.seeding import Seeded, seed_empty
 from app.settings import Settings, get_settings
-
-
-async def _seed(settings: Settings) -> Seeded | None:
-    engine = create_engine(settings.database_url)
-    try:
-        async with transaction(create_sessionmaker(engine)) as session:
-            demo = settings.seed_demo_data and settings.environment == "development"
-            return await seed_empty(session, demo=demo)
-    finally:
-        await engine.dispose()
 
 
 def _report(report: dict[str, Any], path: str | None) -> int:
@@ -50,8 +39,9 @@ def serve(args: argparse.Namespace) -> int:
     settings = get_settings()
     host = args.host or settings.host
     port = args.port or settings.port
-    migrate.upgrade(settings.database_url)
-    seeded = asyncio.run(_seed(settings))
+    from app.startup import prepare
+
+    seeded = asyncio.run(prepare(settings))
     if seeded is not None:
         print(
             f"seeded an empty database: {seeded.runs} programme runs, "
