@@ -39,6 +39,7 @@ def serve(args: argparse.Namespace) -> int:
     settings = get_settings()
     host = args.host or settings.host
     port = args.port or settings.port
+    from app.kit import logs
     from app.startup import prepare
 
     seeded = asyncio.run(prepare(settings))
@@ -66,8 +67,10 @@ def serve(args: argparse.Namespace) -> int:
         flush=True,
     )
     settings.web.allowed_hosts.extend(security.bound_names(host, settings.web.allowed_hosts))
+    log_config = logs.configure(fmt=settings.log_format, level=settings.log_level)
     uvicorn.run(
         create_app(settings),
+        log_config=log_config,
         host=host,
         port=port,
         log_level="info",

@@ -108,6 +108,9 @@ class Settings(BaseSettings):
     # `forwarded_allow_ips`: comma-separated addresses or networks, e.g. "10.0.0.5"). Empty:
     # nobody's, so a client on this machine cannot pose as many addresses to the login limits.
     forwarded_allow_ips: str = ""
+    # Logging (app/kit/logs.py): text for a terminal, json for a log collector.
+    log_format: Literal["text", "json"] = "text"
+    log_level: Literal["DEBUG", "INFO", "WARNING", "ERROR"] = "INFO"
     auth: AuthSettings = AuthSettings()
     web: WebSettings = WebSettings()
     programme: ProgrammeSettings = ProgrammeSettings()

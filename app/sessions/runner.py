@@ -12,6 +12,7 @@ import asyncio
 import random
 from typing import Any
 
+from app.kit import logs
 from app.learning.rewards import TrainingExample, Validation, reward
 from app.moderation.moderator import ActionModerator, Candidate, Origin, Pending, Resolution
 from app.participants import service as participants
@@ -109,6 +110,7 @@ class SessionRunner:
 
     async def run_loop(self, *, restarted: dict[str, Any] | None = None) -> None:
         """Run the session to its end on the engine's clock (`restarted`: by the watchdog)."""
+        logs.session_id.set(self.id)  # this task's log lines name the session
         async with self.lock:
             intro = Batch()
             if restarted is not None:  # this process's loop stalled or crashed

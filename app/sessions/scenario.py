@@ -15,6 +15,7 @@ import asyncio
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from app.kit import logs
 from app.robot.base import SAY, command
 from app.sessions.engine import Engine
 from app.sessions.log import EventLog
@@ -116,6 +117,7 @@ class ScenarioRunner:
 
     async def run_loop(self, *, restarted: dict[str, Any] | None = None) -> None:
         """The 2 Hz check: timers of the task (pauses, activity ends, timeouts)."""
+        logs.session_id.set(self.id)  # this task's log lines name the session
         if restarted is not None:
             async with self.lock:
                 await self.log.resync()

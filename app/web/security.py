@@ -18,6 +18,7 @@ from starlette.middleware.trustedhost import TrustedHostMiddleware
 from app.settings import Settings
 from app.web.headers import SecurityHeadersMiddleware
 from app.web.limits import BodyLimitMiddleware
+from app.web.requests import RequestIdMiddleware
 from app.web.text import OddTextMiddleware
 
 DEFAULT_PORTS = {"http": 80, "https": 443, "ws": 80, "wss": 443}
@@ -29,6 +30,7 @@ def install(app: FastAPI, settings: Settings) -> None:
     app.add_middleware(BodyLimitMiddleware)
     app.add_middleware(TrustedHostMiddleware, allowed_hosts=settings.web.allowed_hosts)
     app.add_middleware(SecurityHeadersMiddleware)
+    app.add_middleware(RequestIdMiddleware)  # outermost: even a refusal's log line has its id
 
 
 def origin_allowed(origin: str, *, host: str | None, settings: Settings) -> bool:
