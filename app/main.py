@@ -8,16 +8,14 @@ from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 from typing import Any
 
-from fastapi import FastAPI, Response
+from fastapi import FastAPI
 from fastapi.exceptions import RequestValidationError
 from fastapi.staticfiles import StaticFiles
-from sqlalchemy import text
 
 from app import __version__
 from app.auth import principals
 from app.auth.endpoints import router as auth_router
 from app.db import create_engine, create_sessionmaker
-from app.deps import DbDep
 from app.errors import validation_error
 from app.kit.clock import Clock, RealClock
 from app.kit.tasks import never_silent
@@ -48,6 +46,7 @@ from app.sessions.watchdog import Watchdog
 from app.settings import Settings, get_settings
 from app.studies.endpoints import router as studies_router
 from app.web import security
+from app.web.health import router as health_router
 from app.web.pages import FRONTEND
 from app.web.pages import router as pages_router
 
@@ -169,27 +168,7 @@ def create_app(
     app.state.hub = hub
     app.state.sessionmaker = create_sessionmaker(database)
 
-    @app.get("/healthz", tags=["health"])
-    async def healthz(db: DbDep) -> dict[str, str]:
-        await db.execute(text("SELECT 1"))
-        return {"status": "ok", "database": database.dialect.name, "version": __version__}
-
-    @app.get("/readyz", tags=["health"], responses={503: {"description": "not ready"}})
-    async def readyz(db: DbDep, response: Response) -> dict[str, Any]:
-        """Ready to serve: the database answers and no live session's loop is stalled."""
-        await db.execute(text("SELECT 1"))
-        watchdog: Watchdog = app.state.watchdog
-        stalled = watchdog.stalled()
-        if stalled:
-            response.status_code = 503
-        return {
-            "status": "stalled" if stalled else "ok",
-            "stalled_sessions": stalled,
-            "writer_queue_age_s": round(watchdog.writer_age_s(), 3),
-            "loops_restarted": watchdog.restarted,
-            "sessions_ended_by_watchdog": watchdog.ended,
-        }
-
+    app.include_router(health_router)
     app.include_router(auth_router)
     app.include_router(programme_router)
     app.include_router(participants_router)

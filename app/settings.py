@@ -111,6 +111,8 @@ class Settings(BaseSettings):
     # Logging (app/kit/logs.py): text for a terminal, json for a log collector.
     log_format: Literal["text", "json"] = "text"
     log_level: Literal["DEBUG", "INFO", "WARNING", "ERROR"] = "INFO"
+    # Prometheus /metrics is served only to this bearer token (unset: /metrics is a 404).
+    metrics_token: str | None = None
     auth: AuthSettings = AuthSettings()
     web: WebSettings = WebSettings()
     programme: ProgrammeSettings = ProgrammeSettings()

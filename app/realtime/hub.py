@@ -43,5 +43,9 @@ class Hub:
                 log.exception("a subscriber of %s failed; it is unsubscribed", channel)
                 self.unsubscribe(channel, subscriber)
 
+    def subscribers(self) -> int:
+        """Distinct subscribers of any channel (the metrics' websocket clients)."""
+        return len(set().union(*self._subscribers.values()))
+
     def subscriber_count(self, channel: str) -> int:
         return len(self._subscribers.get(channel, ()))

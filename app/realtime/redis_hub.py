@@ -58,6 +58,15 @@ class RedisHub(Hub):
             task.add_done_callback(never_silent)
         self._ready.set()
 
+    async def ping(self, *, timeout_s: float = 1.0) -> bool:
+        """Whether Redis answers, within `timeout_s` (the readiness check)."""
+        if self._client is None:
+            return False
+        try:
+            return bool(await asyncio.wait_for(self._client.ping(), timeout_s))
+        except (TimeoutError, redis.RedisError, OSError):
+            return False
+
     async def stop(self) -> None:
         for task in self._tasks:
             task.cancel()

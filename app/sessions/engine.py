@@ -64,3 +64,4 @@ class Engine:
     rebuilding: asyncio.Lock = field(default_factory=asyncio.Lock)
     rebuilds_asked: int = 0
     rebuilds_served: int = 0
+    takeovers: int = 0  # sessions this process took over from a dead one (the metrics)

@@ -83,6 +83,7 @@ async def keep(engine: Engine, stopping: asyncio.Event) -> None:
                     )
                 if won.rowcount == 1 and session_id not in engine.live:  # type: ignore[attr-defined]
                     await live.resume(engine, session_id=session_id)
+                    engine.takeovers += 1
                     log.warning("took over session %s", session_id)
         except asyncio.CancelledError:
             raise

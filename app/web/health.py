@@ -1,0 +1,113 @@
+"""Health for operators (issue 18): alive, ready, and Prometheus metrics.
+
+`/healthz`: the process answers and its database does (liveness). `/readyz`: ready for traffic:
+the database answers and is at the newest migration, Redis answers when it carries the events,
+and no live session's loop is stalled (503 otherwise, with which check failed). `/metrics`:
+Prometheus text, only with `APP_METRICS_TOKEN` set and given as a bearer token (404 without it:
+the figures say how busy a clinic is).
+"""
+
+from __future__ import annotations
+
+import hmac
+from functools import lru_cache
+from typing import Any
+
+from alembic.script import ScriptDirectory
+from fastapi import APIRouter, Header, HTTPException, Request, Response
+from fastapi.responses import PlainTextResponse
+from sqlalchemy import text
+
+from app import __version__
+from app.db import group_commit
+from app.deps import DbDep
+from app.migrate import alembic_config
+
+router = APIRouter(tags=["health"])
+
+
+@lru_cache
+def newest_migration(url: str) -> str | None:
+    return ScriptDirectory.from_config(alembic_config(url)).get_current_head()
+
+
+@router.get("/healthz")
+async def healthz(request: Request, db: DbDep) -> dict[str, str]:
+    await db.execute(text("SELECT 1"))
+    database = request.app.state.database
+    return {"status": "ok", "database": database.dialect.name, "version": __version__}
+
+
+@router.get("/readyz", responses={503: {"description": "not ready: the failed checks"}})
+async def readyz(request: Request, db: DbDep, response: Response) -> dict[str, Any]:
+    """Ready to serve: database at the newest migration, Redis, no stalled session."""
+    state = request.app.state
+    failed: list[str] = []
+    at = await db.scalar(text("SELECT version_num FROM alembic_version"))
+    if at != newest_migration(state.settings.database_url):
+        failed.append("migrations")
+    ping = getattr(state.hub, "ping", None)
+    if ping is not None and not await ping():
+        failed.append("redis")
+    watchdog = state.watchdog
+    stalled = watchdog.stalled()
+    if stalled:
+        failed.append("stalled_sessions")
+    if failed:
+        response.status_code = 503
+    return {
+        "status": "ok" if not failed else "not_ready",
+        "failed": failed,
+        "migration": at,
+        "stalled_sessions": stalled,
+        "writer_queue_age_s": round(watchdog.writer_age_s(), 3),
+        "loops_restarted": watchdog.restarted,
+        "sessions_ended_by_watchdog": watchdog.ended,
+    }
+
+
+@router.get("/metrics", response_class=PlainTextResponse, include_in_schema=False)
+async def metrics(request: Request, authorization: str | None = Header(default=None)) -> str:
+    token = request.app.state.settings.metrics_token
+    given = (authorization or "").removeprefix("Bearer ")
+    if not token or not hmac.compare_digest(given.encode(), token.encode()):
+        raise HTTPException(404)
+    state = request.app.state
+    engine = state.engine
+    now = engine.clock.now()
+    runners = [
+        *engine.live.values(),
+        *state.tutors.live.values(),
+        *state.companions.live.values(),
+    ]
+    lag = max((now - r.last_tick_at for r in runners), default=0.0)
+    writer = group_commit(state.database)
+    lines = [
+        ("insitu_live_sessions", "gauge", "live sessions in this process", len(runners)),
+        ("insitu_tick_lag_seconds", "gauge", "longest time since a live loop ticked", lag),
+        (
+            "insitu_websocket_clients",
+            "gauge",
+            "websocket clients subscribed to anything",
+            state.hub.subscribers(),
+        ),
+        ("insitu_writer_queue_age_seconds", "gauge", "oldest unanswered write", writer.age_s()),
+        ("insitu_events_written_total", "counter", "batches committed", writer.pieces),
+        ("insitu_commits_total", "counter", "group transactions committed", writer.groups),
+        (
+            "insitu_loops_restarted_total",
+            "counter",
+            "loops the watchdog restarted",
+            state.watchdog.restarted,
+        ),
+        (
+            "insitu_lease_takeovers_total",
+            "counter",
+            "sessions taken over from a dead process",
+            engine.takeovers,
+        ),
+    ]
+    out = []
+    for name, kind, about, value in lines:
+        out += [f"# HELP {name} {about}", f"# TYPE {name} {kind}", f"{name} {float(value):g}"]
+    return "\n".join(out) + "\n"
