@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import asyncio
+import re
+
 import pytest
-from playwright.async_api import async_playwright
+from playwright.async_api import async_playwright, expect
 
 from app.auth.models import Role
 from tests.browser.chromium import ARGS, CHROMIUM, SHOTS
@@ -33,9 +36,9 @@ async def test_the_robot_page_acts_out_a_session(database_url: str):
             ),
         )
         await page.goto(f"{server.url}/robot")
-        await page.wait_for_function(
-            "document.getElementById('status').textContent === 'all sessions'"
-        )
+        # `expect`, not `wait_for_function`: its string predicates are eval'd in the page,
+        # which the page's Content-Security-Policy forbids (no 'unsafe-eval')
+        await expect(page.locator("#status")).to_have_text("all sessions")
         token = await server.token(Role.INSTRUCTOR)
         pid = await make_participant(server, token)
         async with server.client(token=token) as tablet:
@@ -43,20 +46,20 @@ async def test_the_robot_page_acts_out_a_session(database_url: str):
             await tablet.call("session.subscribe", session_id=sid)
             await server.advance(8)  # the warm-up walk times out and runs
             said = (await tablet.wait(lambda: tablet.of("subtitle")))[0]["text"]
-            await page.wait_for_function(
-                "text => document.getElementById('line').textContent === text", arg=said
-            )
+            await expect(page.locator("#line")).to_have_text(said)
             await tablet.call(
                 "action.initiate", session_id=sid, action_type="time", style="positive"
             )
             green = "getComputedStyle(document.documentElement).getPropertyValue('--eye').trim()"
-            await page.wait_for_function(f"{green} === '#38d96b'")
+            for _ in range(100):  # page.evaluate runs over CDP, outside the page's CSP
+                if await page.evaluate(green) == "#38d96b":
+                    break
+                await asyncio.sleep(0.05)
+            assert await page.evaluate(green) == "#38d96b"
             await tablet.call(
                 "action.initiate", session_id=sid, action_type="get_closer", style="neutral"
             )
-            await page.wait_for_function(
-                "document.getElementById('head').classList.contains('forward')"
-            )
+            await expect(page.locator("#head")).to_have_class(re.compile(r"\bforward\b"))
         SHOTS.mkdir(exist_ok=True)
         await page.screenshot(path=SHOTS / "robot-1280x800.png")
         await browser.close()
