@@ -6,7 +6,7 @@ from collections.abc import Sequence
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import func, select, update
+from sqlalchemy import Select, func, select, update
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.learning.actions import ActionSpace
@@ -72,11 +72,11 @@ async def store_examples(
     return rows
 
 
-async def load_instances(
-    session: AsyncSession, *, feature_schema_version: int
-) -> list[StoredInstance]:
+def standing_instances(
+    feature_schema_version: int,
+) -> Select[str, str, int, list[float | None], int]:
     """Every stored instance of that schema version not undone, in the order it was stored."""
-    rows = await session.execute(
+    return (
         select(
             TrainingInstance.learner,
             TrainingInstance.label,
@@ -90,6 +90,13 @@ async def load_instances(
         )
         .order_by(TrainingInstance.id)
     )
+
+
+async def load_instances(
+    session: AsyncSession, *, feature_schema_version: int
+) -> list[StoredInstance]:
+    """Every stored instance of that schema version not undone, in the order it was stored."""
+    rows = await session.execute(standing_instances(feature_schema_version))
     return [StoredInstance(*row) for row in rows]
 
 

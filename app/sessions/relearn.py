@@ -19,6 +19,7 @@ from sqlalchemy import func, select, update
 from sqlalchemy.ext.asyncio import AsyncConnection
 
 from app.db import group_commit
+from app.learning import service as learning
 from app.learning.dual import DualLearner, StoredInstance
 from app.learning.models import TrainingInstance
 from app.sessions.engine import Engine
@@ -90,20 +91,7 @@ async def revoke_newest(engine: Engine, *, session_id: int) -> int:
 
 def _loader(version: int) -> Callable[[AsyncConnection], Awaitable[list[StoredInstance]]]:
     async def load(connection: AsyncConnection) -> list[StoredInstance]:
-        rows = await connection.execute(
-            select(
-                TrainingInstance.learner,
-                TrainingInstance.label,
-                TrainingInstance.reward,
-                TrainingInstance.state,
-                TrainingInstance.feature_schema_version,
-            )
-            .where(
-                TrainingInstance.feature_schema_version == version,
-                TrainingInstance.revoked.is_(False),
-            )
-            .order_by(TrainingInstance.id)
-        )
+        rows = await connection.execute(learning.standing_instances(version))
         return [StoredInstance(*row) for row in rows]
 
     return load
