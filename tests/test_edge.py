@@ -49,7 +49,8 @@ class TestSecurityHeaders:
         pages = []
         for path in page_routes(app):
             answer = await client.get(path, headers=headers, follow_redirects=False)
-            assert answer.status_code < 500, path
+            # /readyz answers 503 here by design: this app's engine never started (no lifespan)
+            assert answer.status_code < 500 or (path, answer.status_code) == ("/readyz", 503), path
             assert answer.headers["x-frame-options"] == "DENY", path
             assert answer.headers["x-content-type-options"] == "nosniff", path
             assert answer.headers["referrer-policy"] == "no-referrer", path

@@ -49,8 +49,10 @@ async def readyz(request: Request, db: DbDep, response: Response) -> dict[str, A
     ping = getattr(state.hub, "ping", None)
     if ping is not None and not await ping():
         failed.append("redis")
-    watchdog = state.watchdog
-    stalled = watchdog.stalled()
+    watchdog = getattr(state, "watchdog", None)  # set once the engine has started
+    stalled = [] if watchdog is None else watchdog.stalled()
+    if watchdog is None:
+        failed.append("starting")
     if stalled:
         failed.append("stalled_sessions")
     if failed:
@@ -60,9 +62,9 @@ async def readyz(request: Request, db: DbDep, response: Response) -> dict[str, A
         "failed": failed,
         "migration": at,
         "stalled_sessions": stalled,
-        "writer_queue_age_s": round(watchdog.writer_age_s(), 3),
-        "loops_restarted": watchdog.restarted,
-        "sessions_ended_by_watchdog": watchdog.ended,
+        "writer_queue_age_s": round(group_commit(state.database).age_s(), 3),
+        "loops_restarted": 0 if watchdog is None else watchdog.restarted,
+        "sessions_ended_by_watchdog": 0 if watchdog is None else watchdog.ended,
     }
 
 
