@@ -57,9 +57,11 @@ def _database(templates: dict[str, str], tmp_path: Path) -> tuple[str, str]:
 async def _admin_token(url: str) -> str:
     engine = create_engine(url)
     async with engine.connect() as db:
-        admin = (await db.execute(text("select id from staff_account where role = 'admin'"))).one()
+        admin, key = (
+            await db.execute(text("select id, token_key from staff_account where role = 'admin'"))
+        ).one()
     await engine.dispose()
-    return tokens.issue(staff_id=admin[0], role="admin", secret=TEST_SECRET, minutes=60)
+    return tokens.issue(staff_id=admin, role="admin", key=key, secret=TEST_SECRET, minutes=60)
 
 
 def test_every_rest_route_fuzzed_from_the_schema(database_url: str, backend: str) -> None:
