@@ -17,6 +17,8 @@ from app import migrate
 from app.auth import service as staff
 from app.auth.models import Role
 from app.db import create_engine, create_sessionmaker, transaction
+from app.learning.registry import CLASSIFIERS
+from app.learning.registry import DEFAULT as DEFAULT_CLASSIFIER
 from app.seeding import Seeded, seed_empty
 from app.settings import Settings, get_settings
 
@@ -209,6 +211,31 @@ def simulate(args: argparse.Namespace) -> int:
     if unknown:
         print(f"insitu simulate: unknown features {', '.join(unknown)}", file=sys.stderr)
         return 2
+    if args.compare:
+        from app.simulation.compare import compare
+
+        learners = [name for name in args.compare.split(",") if name]
+        unknown = sorted(set(learners) - set(CLASSIFIERS))
+        if unknown:
+            print(f"insitu simulate: unknown learners {', '.join(unknown)}", file=sys.stderr)
+            return 2
+        rows, text = compare(
+            learners,
+            out=Path(args.out),
+            run=run_simulation,
+            participants_n=args.participants,
+            sessions=args.sessions,
+            condition=Condition(args.condition),
+            seed=args.seed,
+            autonomous=args.autonomous,
+            expert_name=args.expert,
+            min_interval_s=0.0 if args.no_rate_cap else args.min_interval,
+            without=without,
+        )
+        (Path(args.out) / "compare.json").write_text(json.dumps(rows, indent=2) + "\n")
+        (Path(args.out) / "compare.md").write_text(text + "\n")
+        print(text)
+        return 0
     report = run_simulation(
         participants_n=args.participants,
         sessions=args.sessions,
@@ -228,7 +255,8 @@ def simulate(args: argparse.Namespace) -> int:
         f"wrote {args.out}/summary.json and {report['database']}"
     )
     for key in (
-        *("acceptance_by_session", "suggestions_per_minute", "expert_actions_per_minute"),
+        *("acceptance_by_session", "acceptance_by_round"),
+        *("suggestions_per_minute", "expert_actions_per_minute"),
         *("distribution_divergence", "personalisation_p", "timing"),
     ):
         print(f"  {key}: {json.dumps(report[key])}")
@@ -353,7 +381,12 @@ def parser() -> argparse.ArgumentParser:
         help="of the first sessions",
     )
     p.add_argument("--expert", default="coach", help="a policy in seeds/experts/ (coach, ...)")
-    p.add_argument("--learner", choices=["knn", "mlp"], default="knn")
+    p.add_argument("--learner", choices=sorted(CLASSIFIERS), default=DEFAULT_CLASSIFIER)
+    p.add_argument(
+        "--compare",
+        help="learners to run side by side on the same people, expert and seeds, e.g. "
+        "knn,mlp,timing: one table (and OUT/compare.md, OUT/<learner>/summary.json)",
+    )
     p.add_argument("--min-interval", type=float, help="seconds between suggestions (default 10)")
     p.add_argument("--no-rate-cap", action="store_true", help="no minimum interval at all")
     p.add_argument(
@@ -391,7 +424,7 @@ def parser() -> argparse.ArgumentParser:
         "replay", help="another learner over the logged decisions, against the live one"
     )
     p.add_argument("--database", help="an SQLAlchemy URL (default: APP_DATABASE_URL)")
-    p.add_argument("--learner", choices=["knn", "mlp"], default="knn")
+    p.add_argument("--learner", choices=sorted(CLASSIFIERS), default=DEFAULT_CLASSIFIER)
     p.add_argument("--without", help="features to switch off, e.g. lip_pull,mouth_open")
     p.add_argument("--participant", help="only this participant's sessions (a code)")
     p.add_argument("--json", help="also write the report to this file")

@@ -1,5 +1,6 @@
 // The instructor's tablet: live sessions, the suggestion card, the initiate grid, decisions.
 import { Socket, clock, COLOURS, STYLE_COLOUR, LABEL } from "/static/socket.js";
+import { drawReadiness } from "/static/readiness.js";
 
 const $ = (id) => document.getElementById(id);
 const sessions = new Map(); // id -> what the tablet knows of it
@@ -291,6 +292,7 @@ function drawSide(s) {
     return div;
   }));
   $("undo").disabled = !(s.undoUntil > performance.now()) || s.mode !== "supervised";
+  drawReadiness($("readiness"), s.state?.readiness, s.mode);
 }
 
 function drawGrid() {

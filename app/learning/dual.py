@@ -15,9 +15,20 @@ import numpy as np
 
 from app.learning.actions import Action, ActionSpace
 from app.learning.features import FeatureSchema
-from app.learning.knn import AdaptedKNN, Explanation
-from app.learning.registry import Classifier, make_classifier
-from app.learning.rewards import ACTION_TYPE, STYLE, TrainingExample, Validation, training_examples
+from app.learning.knn import WAIT, AdaptedKNN, Explanation
+from app.learning.registry import Classifier, make_classifier, samples_quiet
+from app.learning.rewards import (
+    ACTION_TYPE,
+    QUIET,
+    STYLE,
+    TrainingExample,
+    Validation,
+    quiet_example,
+    training_examples,
+)
+from app.learning.timing import TimingExplanation, TimingLearner
+
+WHEN_FEATURES = 2  # the *when* features an explanation names: the two that weigh most
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,6 +65,31 @@ def _describe(kind: str, why: Explanation) -> str:
     return text
 
 
+def _describe_when(why: TimingExplanation, names: Sequence[str], state: np.ndarray) -> str:
+    """The evidence for *when*: the vote of the nearest moments, and where the instructor acted."""
+    acted, quiet, not_now = why.moments
+    verdict = ">" if why.p_act > why.act_threshold else "<="
+    text = f"when: acts {why.p_act:.2f} {verdict} {why.act_threshold:.2f} ({acted} of the nearest "
+    text += f"{sum(why.moments)} moments were actions, {quiet} quiet, {not_now} not now)"
+    if why.acted_at and why.when_weights:
+        top = np.argsort(-np.asarray(why.when_weights), kind="stable")[:WHEN_FEATURES]
+        parts = []
+        for i in top.tolist():
+            now = "missing" if np.isnan(state[i]) else f"{state[i]:.2f}"
+            parts.append(f"{names[i]} ≈ {why.acted_at[i]:.2f} (now {now})")
+        text += "; the instructor acted at " + ", ".join(parts)
+    return text
+
+
+def _same_state(a: Sequence[float | None], b: Sequence[float | None]) -> bool:
+    """Equal states, a missing feature (None or NaN) equal to a missing one."""
+
+    def key(v: float | None) -> float | None:
+        return None if v is None or v != v else float(v)
+
+    return len(a) == len(b) and all(key(u) == key(v) for u, v in zip(a, b, strict=True))
+
+
 class DualLearner:
     def __init__(
         self,
@@ -83,16 +119,46 @@ class DualLearner:
     ) -> Decision:
         """Algorithm 2: a style, an action type and their composition for a full state."""
         x = self.schema.project(state)
-        style_why = self.style.explain(x)
         action_why = self.action_type.explain(x)
+        if isinstance(self.style, TimingLearner):
+            # The style learned for this action type (Table II pairs them), not for any.
+            style_why: Explanation = self.style.explain(x, context=action_why.suggestion)
+        else:
+            style_why = self.style.explain(x)
         style, action_type = style_why.suggestion, action_why.suggestion
+        if action_type is not None and isinstance(self.style, TimingLearner):
+            style = self._paired_style(action_type, style_why.scores) or style
         action = None
         if style is not None and action_type is not None and not self.space.is_task(action_type):
             action = self.space.resolve(action_type, style, rng or self._rng)
-        reason = "; ".join([_describe("style", style_why), _describe("action", action_why)])
+        parts = [_describe("style", style_why), _describe("action", action_why)]
+        if isinstance(action_why, TimingExplanation) and action_why.has_when:
+            parts.append(_describe_when(action_why, self.schema.active, x))
+        reason = "; ".join(parts)
         if style is not None and action_type is not None and action is None:
             reason += f"; no {{{action_type}, {style}}} pairing, so no suggestion"
         return Decision(style, action_type, action, reason, style_why, action_why)
+
+    def _paired_style(self, action_type: str, scores: dict[str, float]) -> str | None:
+        """The best-voted style that pairs with the action type (the learner's, not Table II's
+        first): the *what* votes of the style learner, among the pairings that exist."""
+        if self.space.is_task(action_type):
+            return None
+        paired = [s for s in scores if scores[s] > 0 and self.space.exists(action_type, s)]
+        return max(paired, key=lambda s: scores[s]) if paired else None
+
+    @property
+    def samples_quiet(self) -> bool:
+        """Whether the session should store quiet ticks for this learner (issue 16)."""
+        return samples_quiet(self.action_type)
+
+    def learn_quiet(self, state: Sequence[float | None]) -> list[TrainingExample]:
+        """A sampled quiet tick: the instructor did nothing here; returns what was added."""
+        if not self.samples_quiet:
+            return []
+        example = quiet_example(tuple(float("nan") if v is None else float(v) for v in state))
+        self.action_type.add(self.schema.project(example.state), example.label, example.reward)
+        return [example]
 
     def task_style(self, state: Sequence[float | None], *, default: str) -> str:
         """The style to give a task action: the style learner's suggestion, else `default`."""
@@ -112,11 +178,19 @@ class DualLearner:
         examples = training_examples(
             self.space, action_type=action_type, style=style, state=full, validation=validation
         )
-        for example in examples:
-            self._learner(example.learner).add(
-                self.schema.project(example.state), example.label, example.reward
-            )
+        self._add(examples)
         return examples
+
+    def _add(self, examples: Sequence[TrainingExample]) -> None:
+        """Add one decision's examples; a timing style learner hears the action type too."""
+        context = next((e.label for e in examples if e.learner == ACTION_TYPE), None)
+        for example in examples:
+            target = self._learner(example.learner)
+            x = self.schema.project(example.state)
+            if isinstance(target, TimingLearner) and example.learner == STYLE:
+                target.add(x, example.label, example.reward, context=context)
+            else:
+                target.add(x, example.label, example.reward)
 
     def forget(self, examples: Sequence[TrainingExample]) -> bool:
         """Take back the newest examples (an undo), newest first; False if that cannot be done.
@@ -125,6 +199,41 @@ class DualLearner:
         whatever was already taken back stays taken back and the caller rebuilds from storage.
         """
         return all(self._learner(e.learner).forget_last(e.label) for e in reversed(examples))
+
+    def _replay(self, instances: Sequence[StoredInstance]) -> None:
+        """Add stored instances in order, one decision at a time, as `learn` added them: a style
+        instance and the action-type instance stored right after it with the same state and
+        reward came from one decision (Algorithm 1 stores the style first)."""
+        i = 0
+        while i < len(instances):
+            first = instances[i]
+            if first.feature_schema_version != self.schema.version:
+                raise ValueError(
+                    f"instance of feature schema v{first.feature_schema_version} cannot "
+                    f"rebuild a v{self.schema.version} learner"
+                )
+            group = [first]
+            if first.learner == STYLE and i + 1 < len(instances):
+                after = instances[i + 1]
+                if (
+                    after.learner == ACTION_TYPE
+                    and after.label not in (QUIET, WAIT)
+                    and after.reward == first.reward
+                    and _same_state(after.state, first.state)
+                ):
+                    group.append(after)
+            i += len(group)
+            self._add(
+                [
+                    TrainingExample(
+                        g.learner,
+                        g.label,
+                        g.reward,
+                        tuple(float("nan") if v is None else float(v) for v in g.state),
+                    )
+                    for g in group
+                ]
+            )
 
     @classmethod
     def rebuild(
@@ -138,6 +247,9 @@ class DualLearner:
     ) -> DualLearner:
         """The learner that these stored instances, in order, make (threshold included)."""
         learner = cls(space, schema, classifier=classifier, seed=seed)
+        if isinstance(learner.style, TimingLearner):
+            learner._replay(list(instances))
+            return learner
         pending: dict[str, tuple[list[Sequence[float]], list[str], list[float]]] = {
             STYLE: ([], [], []),
             ACTION_TYPE: ([], [], []),
@@ -148,6 +260,8 @@ class DualLearner:
                     f"instance of feature schema v{instance.feature_schema_version} cannot "
                     f"rebuild a v{schema.version} learner"
                 )
+            if instance.label == QUIET and not learner.samples_quiet:
+                continue  # quiet ticks another learner stored: the paper's learner never had them
             states, labels, rewards = pending[instance.learner]
             states.append(list(schema.project(instance.state)))
             labels.append(instance.label)

@@ -10,6 +10,7 @@ from numpy.typing import NDArray
 
 from app.learning.knn import AdaptedKNN, Explanation
 from app.learning.mlp import OnlineMLP
+from app.learning.timing import TimingLearner
 
 
 class Classifier(Protocol):
@@ -48,7 +49,21 @@ def _mlp(n_features: int, seed: int) -> Classifier:
     return OnlineMLP(n_features, seed=seed)
 
 
-CLASSIFIERS: dict[str, Callable[[int, int], Classifier]] = {"knn": _knn, "mlp": _mlp}
+def _timing(n_features: int, seed: int) -> Classifier:
+    return TimingLearner(n_features)  # deterministic: needs no seed
+
+
+CLASSIFIERS: dict[str, Callable[[int, int], Classifier]] = {
+    "knn": _knn,
+    "mlp": _mlp,
+    "timing": _timing,
+}
+DEFAULT = "timing"  # the learner that learns *when* (issue 16); `knn` is the paper's
+
+
+def samples_quiet(classifier: Classifier) -> bool:
+    """Whether this classifier learns from sampled quiet ticks (the `quiet` label)."""
+    return bool(getattr(classifier, "samples_quiet", False))
 
 
 def make_classifier(name: str, *, n_features: int, seed: int = 0) -> Classifier:

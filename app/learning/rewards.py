@@ -3,6 +3,10 @@
 Expert-initiated and accepted: +1. Passively accepted (timed out and ran): 0. Refused: −1.
 "Not now" stores the `wait` label with +1 for the action-type learner: the expert says that
 nothing was right here, which is how the learner learns *when* to do nothing.
+
+A quiet tick (supervised, nothing pending, nothing initiated or accepted around it) stores the
+`quiet` label with 0 for the action-type learner, for the learners that learn from it (issue 16):
+the instructor's silence is evidence for doing nothing, weaker than a "not now".
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ REWARDS = {
 
 STYLE = "style"
 ACTION_TYPE = "action_type"
+QUIET = "quiet"  # a sampled supervised tick where the instructor did nothing
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,3 +78,8 @@ def training_examples(
     if not task:
         examples.append(TrainingExample(ACTION_TYPE, action_type, r, state))
     return examples
+
+
+def quiet_example(state: tuple[float, ...]) -> TrainingExample:
+    """The training example a sampled quiet tick gives: `quiet`, reward 0, action-type learner."""
+    return TrainingExample(ACTION_TYPE, QUIET, 0, state)

@@ -13,7 +13,7 @@ from app.learning.actions import ActionSpace
 from app.learning.dual import DualLearner, StoredInstance
 from app.learning.features import FeatureSchema
 from app.learning.models import TrainingInstance
-from app.learning.rewards import TrainingExample
+from app.learning.rewards import QUIET, TrainingExample
 
 
 def _json_state(state: Sequence[float]) -> list[float | None]:
@@ -117,10 +117,16 @@ async def revoke(session: AsyncSession, *, event_id: int) -> int:
 
 
 async def last_trained_event(session: AsyncSession, *, session_id: int) -> int | None:
-    """The event of the session's newest decision that still trains the learner."""
+    """The event of the session's newest decision that still trains the learner.
+
+    Quiet ticks are not decisions: an undo takes back the instructor's last answer, never the
+    silence sampled after it.
+    """
     found = await session.scalar(
         select(func.max(TrainingInstance.event_id)).where(
-            TrainingInstance.session_id == session_id, TrainingInstance.revoked.is_(False)
+            TrainingInstance.session_id == session_id,
+            TrainingInstance.revoked.is_(False),
+            TrainingInstance.label != QUIET,
         )
     )
     return None if found is None else int(found)

@@ -117,7 +117,7 @@ async def tutor(
 
 
 class ReplayRequest(BaseModel):
-    learner: Literal["knn", "mlp"] = "knn"
+    learner: Literal["knn", "mlp", "timing"] = "timing"
     without: list[str] = Field(default_factory=list, max_length=20)
     participant: str | None = Field(default=None, max_length=32)
 

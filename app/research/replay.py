@@ -14,6 +14,9 @@ The two are close but not the same protocol: the live learner was asked when it 
 before decisions that were learned while its suggestion waited; the replay asks at each
 decision in storage order (predict, then learn).
 
+Quiet ticks a learner that learns *when* stored (label `quiet`) are fed again in their place in
+storage order, to the learners that learn from them.
+
 It also says how often the replayed learner keeps quiet where the expert said "not now", and how
 often it would have suggested an action the expert refused. Run and walk decisions train the
 style learner but are left out of the agreement: their timing is the programme's.
@@ -30,7 +33,7 @@ from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.learning.dual import DualLearner
 from app.learning.models import TrainingInstance
-from app.learning.rewards import Validation
+from app.learning.rewards import QUIET, Validation
 from app.participants.models import Participant
 from app.scenarios.c25k.actions import C25K_ACTIONS
 from app.scenarios.c25k.state import C25K_SCHEMA
@@ -64,27 +67,49 @@ async def logged_decisions(db: AsyncSession, *, participant: str | None = None) 
         if payload.get("trained") and payload.get("validation")
     }
     first: dict[int, tuple[int, Sequence[float | None]]] = {}
+    quiet: list[tuple[int, Sequence[float | None]]] = []
     rows = await db.execute(
-        select(TrainingInstance.event_id, TrainingInstance.id, TrainingInstance.state)
+        select(
+            TrainingInstance.event_id,
+            TrainingInstance.id,
+            TrainingInstance.state,
+            TrainingInstance.label,
+            TrainingInstance.session_id,
+        )
         .where(
             TrainingInstance.feature_schema_version == C25K_SCHEMA.version,
             TrainingInstance.revoked.is_(False),
         )
         .order_by(TrainingInstance.id)
     )
-    for event_id, instance_id, state in rows:
-        if event_id is not None and event_id in decisions:
-            first.setdefault(event_id, (instance_id, state))
-    ordered = sorted(first.items(), key=lambda item: item[1][0])
-    return [
-        Logged(
-            decisions[event_id]["action_type"],
-            decisions[event_id]["style"],
-            decisions[event_id]["validation"],
-            state,
+    chosen = select(Session.id).where(Session.scenario == Scenario.C25K.value)
+    if participant is not None:
+        chosen = chosen.join(Participant, Participant.id == Session.participant_id).where(
+            Participant.code == participant
         )
-        for event_id, (_, state) in ordered
-    ]
+    sessions = {int(sid) for sid in await db.scalars(chosen)}
+    for event_id, instance_id, state, label, session_id in rows:
+        if label == QUIET and session_id in sessions:
+            quiet.append((instance_id, state))
+        elif event_id is not None and event_id in decisions:
+            first.setdefault(event_id, (instance_id, state))
+    ordered = sorted(
+        [
+            (
+                instance_id,
+                Logged(
+                    decisions[event_id]["action_type"],
+                    decisions[event_id]["style"],
+                    decisions[event_id]["validation"],
+                    state,
+                ),
+            )
+            for event_id, (instance_id, state) in first.items()
+        ]
+        + [(instance_id, Logged(QUIET, "", QUIET, state)) for instance_id, state in quiet],
+        key=lambda item: item[0],
+    )
+    return [logged for _, logged in ordered]
 
 
 def replay(
@@ -102,6 +127,9 @@ def replay(
     for n, d in enumerate(decisions):
         if progress is not None and n % 100 == 0:
             progress(n, len(decisions))
+        if d.validation == QUIET:
+            learner.learn_quiet(d.state)
+            continue
         if not C25K_ACTIONS.is_task(d.action_type):
             decision = learner.decide(d.state)
             suggested = (

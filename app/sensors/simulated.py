@@ -15,9 +15,21 @@ TIME_CONSTANT_S = 30.0  # how fast heart rate follows effort
 
 
 @dataclass(frozen=True, slots=True)
+class FaceFrame:
+    """One OpenFace frame: action-unit intensities (0-5), its confidence and success flag."""
+
+    au12: float  # lip corner puller
+    au25: float  # lips part
+    au26: float  # jaw drop
+    confidence: float
+    success: bool
+
+
+@dataclass(frozen=True, slots=True)
 class Reading:
     heart_rate_bpm: float
     speed_kmh: float
+    face: FaceFrame | None = None  # a simulated person's face; None: no camera
 
 
 class SimulatedSensors:

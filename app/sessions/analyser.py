@@ -7,12 +7,13 @@ into the user record when the session ends.
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import replace
 from datetime import datetime
 
 from app.programme.manager import Position
 from app.scenarios.c25k.state import Inputs, UserRecord, build_state
-from app.sensors.readings import FaceIn, HeartRateIn, SensorHub, SpeedIn
+from app.sensors.readings import FaceIn, HeartRateIn, ReadingRejected, SensorHub, SpeedIn
 from app.sessions.engine import SensorSource
 from app.sessions.records import RunningSpeed
 
@@ -38,6 +39,18 @@ class StateAnalyser:
                 HeartRateIn(kind="heart_rate", bpm=reading.heart_rate_bpm), now=now, wall=wall
             )
             self.hub.submit(SpeedIn(kind="speed", value=reading.speed_kmh), now=now, wall=wall)
+            face = getattr(reading, "face", None)
+            if face is not None:
+                frame = FaceIn(
+                    kind="face",
+                    au12=face.au12,
+                    au25=face.au25,
+                    au26=face.au26,
+                    confidence=face.confidence,
+                    success=face.success,
+                )
+                with contextlib.suppress(ReadingRejected):  # a dropout: counted, then stale
+                    self.hub.submit(frame, now=now, wall=wall)
         heart = self.hub.fresh("heart_rate", now)
         speed = self.hub.fresh("speed", now)
         self.heart_rate = None if heart is None else heart["bpm"]

@@ -11,6 +11,7 @@ from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
 from app.behaviour.manager import BehaviourManager
 from app.kit.clock import Clock
 from app.learning.dual import DualLearner
+from app.learning.registry import DEFAULT as DEFAULT_CLASSIFIER
 from app.realtime.hub import Hub
 from app.robot.base import Robot
 from app.sensors.simulated import Reading
@@ -58,4 +59,4 @@ class Engine:
     sensors_for: Callable[[int], SensorSource] | None = None
     # Several server processes: this process's id, under which it holds session leases.
     owner: str | None = None
-    classifier: str = "knn"
+    classifier: str = DEFAULT_CLASSIFIER

@@ -14,6 +14,7 @@ from app.behaviour.dialogues import Dialogues
 from app.behaviour.manager import BehaviourManager
 from app.kit.clock import Clock
 from app.learning import service as learning
+from app.learning.registry import DEFAULT as DEFAULT_CLASSIFIER
 from app.participants.models import Participant
 from app.programme.models import ProgrammeRun
 from app.programme.plan import Segment
@@ -41,7 +42,7 @@ async def build_engine(
     clock: Clock,
     robot_for: Callable[[int], Robot],
     settings: EngineSettings | None = None,
-    classifier: str = "knn",
+    classifier: str = DEFAULT_CLASSIFIER,
     disabled_features: frozenset[str] = frozenset(),
     include_cooldown: bool = True,
 ) -> Engine:

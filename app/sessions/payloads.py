@@ -24,6 +24,7 @@ def state(
     speaking: bool,
     sensors: dict[str, dict[str, object]],
     thresholds: dict[str, float],
+    readiness: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The 2 Hz state: Table III features, and the raw readings the tablet shows."""
     return {
@@ -45,6 +46,7 @@ def state(
         "robot": {"online": robot_online, "speaking": speaking},
         "sensors": sensors,
         "thresholds": thresholds,
+        "readiness": readiness,
     }
 
 

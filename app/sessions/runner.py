@@ -12,6 +12,8 @@ import asyncio
 import random
 from typing import Any
 
+from app.learning.quiet import QuietSampler
+from app.learning.readiness import Readiness
 from app.learning.rewards import TrainingExample, Validation, reward
 from app.moderation.moderator import ActionModerator, Candidate, Origin, Pending, Resolution
 from app.participants import service as participants
@@ -32,6 +34,7 @@ from app.sessions.models import Condition, Session, Status
 from app.sessions.records import Batch, Stats, user_record
 
 PRE_ANSWERS = ("good", "ok", "not_great")
+OWN = ("initiated", "accepted", "restyled")  # the instructor's own choices of action
 HEART_RATE, RELATIVE_SPEED = 8, 6  # Table III positions the heuristic reads
 
 
@@ -92,6 +95,10 @@ class SessionRunner:
         self.resumed: dict[str, Any] | None = None  # set when this process took it over
         self.task: asyncio.Task[None] | None = None
         self._performing: set[asyncio.Task[None]] = set()
+        self.quiet = QuietSampler()  # supervised ticks where the instructor chose nothing
+        self.readiness = Readiness(
+            min_interval_s=settings.min_interval_s, started_at=self.started_at
+        )
 
     @property
     def elapsed(self) -> float:
@@ -175,6 +182,7 @@ class SessionRunner:
                     "style": self.engine.learner.style.threshold,
                     "action_type": self.engine.learner.action_type.threshold,
                 },
+                readiness=self.readiness.snapshot(now),
             ),
         )
         for cue in self.programme.due(self.elapsed):
@@ -199,7 +207,19 @@ class SessionRunner:
                 self._suggest(item, batch)
             else:
                 self.resolve(item, batch)
+        self._sample_quiet(now, batch)
         return batch
+
+    def _sample_quiet(self, now: float, batch: Batch) -> None:
+        """Supervised: learn from the instructor's silence, one held idle tick at a time."""
+        learner = self.engine.learner
+        if self.mode != "supervised" or not learner.samples_quiet:
+            return
+        idle = self.moderator.pending is None and now >= self.speaking_until
+        for state in self.quiet.tick(now, self.state, idle=idle):
+            examples = learner.learn_quiet(state)
+            self.stats.instances += len(examples)
+            batch.add("quiet_tick", {"instances": len(examples)}, examples)
 
     def submit(self, reading: HeartRateIn | SpeedIn | FaceIn) -> dict[str, float]:
         """A device's reading (validated; raises ReadingRejected); it counts from the next tick."""
@@ -244,6 +264,7 @@ class SessionRunner:
                 "heuristic rule",
             )
         decision = self.engine.learner.decide(self.state, rng=self.rng)
+        self.readiness.would_act(self.engine.clock.now(), decision.action is not None)
         if decision.action is None:
             return None
         a = decision.action
@@ -294,6 +315,7 @@ class SessionRunner:
                 action_type=c.action_type, style=c.style, state=c.state, validation=validation
             )
         self.stats.instances += len(examples)
+        self._note(resolution)
         if examples:
             self.last_trained = (resolution.outcome, examples, self.engine.clock.now())
         batch.add(
@@ -313,6 +335,18 @@ class SessionRunner:
         )
         if resolution.execute:
             self._execute(c, validation, batch)
+
+    def _note(self, resolution: Resolution) -> None:
+        """Readiness and quiet ticks: what this decision says about the instructor's timing."""
+        c = resolution.candidate
+        if self.mode != "supervised" or c.origin is Origin.PROGRAMME:
+            return
+        if resolution.outcome != "not_now":
+            self.quiet.acted()  # the ticks just before a choice were not quiet
+        if c.origin is Origin.LEARNER and resolution.validation is not None:
+            self.readiness.answered(resolution.outcome)
+        if resolution.outcome in OWN:
+            self.readiness.own(self.engine.clock.now())
 
     def _execute(self, c: Candidate, validation: Validation | None, batch: Batch) -> None:
         plan = self._plan(c)

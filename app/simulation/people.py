@@ -10,6 +10,12 @@
   traits: a challenge or "speed up" lifts an extrovert and unsettles the less stable, sympathy
   calms the less stable, humour lifts the agreeable, praise lifts everybody a little. Mood and
   fatigue give the answer to "how are you feeling?".
+- The face, as OpenFace would see it from a treadmill camera: AU12 (lip corner puller) follows
+  mood and jumps with a joke (for the agreeable), praise or an animation, fading over
+  `SMILE_S`; AU25/AU26 (lips part, jaw drop) open with effort (heart rate above resting) and
+  with a laugh. Each has frame noise, and frames drop out in bursts, more often the faster the
+  treadmill runs (the blur the paper saw, Section III.B.1): after 5 s of dropped frames the
+  features are missing to the learner.
 """
 
 from __future__ import annotations
@@ -19,10 +25,13 @@ import random
 from dataclasses import dataclass, field
 
 from app.participants.models import UNIT_FEATURES
-from app.sensors.simulated import Reading
+from app.sensors.simulated import FaceFrame, Reading
 
 TIME_CONSTANT_S = 30.0
 EFFECT_S = 60.0  # how long a response to the robot lasts
+SMILE_S = 15.0  # a smile or a laugh fades with this time constant
+AU_NOISE = 0.3  # frame-to-frame noise of an AU intensity (OpenFace's 0-5 scale)
+STAY_DROPPED = 0.9  # a dropout lasts 5 s on average at 2 Hz: often long enough to go stale
 
 
 @dataclass
@@ -31,6 +40,8 @@ class Effect:
     speed_kmh: float = 0.0
     heart_rate: float = 0.0  # fraction of resting
     mood: float = 0.0
+    smile: float = 0.0  # AU12 bump at the start, fading with SMILE_S
+    start: float = 0.0
 
 
 @dataclass
@@ -45,13 +56,18 @@ class SimulatedPerson:
     asked_at: float | None = None  # when the robot last asked "how are you feeling?"
     _hr: float | None = None
     _last: float | None = None
+    _dropped: bool = False
     _rng: random.Random = field(init=False)
+    _face_rng: random.Random = field(init=False)
 
     def __post_init__(self) -> None:
         self._rng = random.Random(f"person:{self.seed}")
+        self._face_rng = random.Random(f"face:{self.seed}")
 
     def start_session(self, *, seed: int) -> None:
         self._rng = random.Random(f"person:{self.seed}:{seed}")
+        self._face_rng = random.Random(f"face:{self.seed}:{seed}")  # apart: same heart rates
+        self._dropped = False
         self.fatigue, self.effects, self._last = 0.0, [], None
         self._hr = self.resting_heart_rate * 1.1
         self.mood = min(
@@ -90,16 +106,42 @@ class SimulatedPerson:
         target = r * (1 + rise)
         hr = r * 1.1 if self._hr is None else self._hr
         self._hr = hr + (target - hr) * (1 - math.exp(-dt / TIME_CONSTANT_S))
+        speed = max(pace + self._rng.gauss(0, 0.12), 0.0)
         return Reading(
             round(self._hr + self._rng.gauss(0, 1.5), 1),
-            round(max(pace + self._rng.gauss(0, 0.12), 0.0), 2),
+            round(speed, 2),
+            self._face(now, effects, effort=self._hr / r - 1, speed_kmh=speed),
+        )
+
+    def _face(
+        self, now: float, effects: list[Effect], *, effort: float, speed_kmh: float
+    ) -> FaceFrame:
+        rng = self._face_rng
+        smile = sum(e.smile * math.exp(-(now - e.start) / SMILE_S) for e in effects)
+        # Dropouts come in bursts; a fast treadmill shakes the camera (1 % a tick standing
+        # still, about 6 % at 10 km/h).
+        enter = 0.01 + 0.005 * speed_kmh
+        self._dropped = rng.random() < (STAY_DROPPED if self._dropped else enter)
+
+        def au(value: float) -> float:
+            return round(min(max(value + rng.gauss(0, AU_NOISE), 0.0), 5.0), 2)
+
+        laugh = 0.5 * smile
+        return FaceFrame(
+            au12=au(0.3 + 1.5 * self.mood + smile),
+            au25=au(0.4 + 2.0 * max(effort, 0.0) + laugh),
+            au26=au(0.2 + 1.2 * max(effort, 0.0) + laugh),
+            confidence=round(
+                rng.uniform(0.2, 0.6) if self._dropped else rng.uniform(0.85, 0.98), 2
+            ),
+            success=not self._dropped,
         )
 
     def respond(self, action: str, style: str, now: float) -> None:
         """What the robot's action does to this person for the next minute."""
         t = self.traits
         extro, stable, agree = t["extroversion"], t["emotional_stability"], t["agreeableness"]
-        effect = Effect(until=now + EFFECT_S)
+        effect = Effect(until=now + EFFECT_S, start=now)
         if action in ("speed_up", "challenge"):
             effect.speed_kmh = 0.8 * extro - 0.6 * (1 - stable)
             effect.mood = 0.15 * (extro - 0.5) - 0.15 * (0.5 - stable)
@@ -111,10 +153,13 @@ class SimulatedPerson:
         elif action == "humour":
             effect.mood = 0.2 * agree - 0.05
             effect.speed_kmh = 0.2 * agree
+            effect.smile = 2.5 * agree
         elif action in ("praise", "maintain"):
             effect.mood, effect.speed_kmh = 0.06, 0.15
+            effect.smile = 0.6
         elif action == "animation":
             effect.mood = 0.1 * t["openness"]
+            effect.smile = 1.0 * t["openness"]
         elif action == "check_pre":
             self.asked_at = now
         self.mood = min(1.0, max(0.0, self.mood + effect.mood))

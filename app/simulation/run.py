@@ -25,6 +25,7 @@ from sqlalchemy import select
 from app import migrate
 from app.db import create_engine, create_sessionmaker, transaction
 from app.kit.clock import SimulatedClock
+from app.learning.registry import DEFAULT as DEFAULT_CLASSIFIER
 from app.moderation.moderator import ModerationError, Origin
 from app.participants import service as participants
 from app.participants.schemas import ParticipantCreate
@@ -139,7 +140,7 @@ async def simulate(
     out: Path,
     autonomous: int = 0,
     expert_name: str = "coach",
-    classifier: str = "knn",
+    classifier: str = DEFAULT_CLASSIFIER,
     min_interval_s: float | None = None,
     without: frozenset[str] = frozenset(),
     progress: Callable[[int, int, float], None] | None = None,
@@ -221,6 +222,7 @@ async def simulate(
             {
                 "session_id": r["session_id"],
                 "participant_id": r["participant_id"],
+                "round": r["round"],
                 "mode": "supervised"
                 if r["condition"] == Condition.SUPERVISED.value
                 else "autonomous",
@@ -269,7 +271,7 @@ def run(
     out: Path,
     autonomous: int = 0,
     expert_name: str = "coach",
-    classifier: str = "knn",
+    classifier: str = DEFAULT_CLASSIFIER,
     min_interval_s: float | None = None,
     without: frozenset[str] = frozenset(),
     plots: bool = False,

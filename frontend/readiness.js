@@ -1,0 +1,41 @@
+// Readiness for autonomous mode (issue 16): the rolling acceptance and the learner's projected
+// autonomous rate against the instructor's own, from the 2 Hz state's `readiness`.
+// DOM built with createElement and textContent only: nothing here is parsed as HTML.
+
+const READY_ACCEPTANCE = 0.8; // the acceptance the project aims for before switching
+const RATE_BAND = 0.25; // projected rate within ±25 % of the instructor's
+
+function cell(text, className) {
+  const span = document.createElement("span");
+  span.textContent = text;
+  if (className) span.className = className;
+  return span;
+}
+
+function verdict(r) {
+  if (r.answers < 5) return ["teach more: too few answers yet", "muted"];
+  const rateOk = r.instructor_per_min > 0
+    && Math.abs(r.projected_per_min / r.instructor_per_min - 1) <= RATE_BAND;
+  if (r.acceptance >= READY_ACCEPTANCE && rateOk) return ["ready to try autonomous", "ready"];
+  if (r.acceptance < READY_ACCEPTANCE) return ["not yet: too many suggestions refused", "not-ready"];
+  return ["not yet: it would act too often or too rarely", "not-ready"];
+}
+
+// Fill `root` with the figures; `readiness` may be null (older server, heuristic session).
+export function drawReadiness(root, readiness, mode) {
+  if (!root) return;
+  if (!readiness || mode === "heuristic") { root.replaceChildren(); return; }
+  const r = readiness;
+  const pct = (v) => (v == null ? "–" : `${Math.round(v * 100)} %`);
+  const minutes = Math.round(r.window_s / 60);
+  const rows = [
+    [`acceptance (last ${r.answers})`, pct(r.acceptance)],
+    [`instructor, per min (${minutes} min)`, r.instructor_per_min.toFixed(2)],
+    ["learner alone, per min", r.projected_per_min.toFixed(2)],
+  ];
+  const [text, className] = verdict(r);
+  const figures = rows.flatMap(([k, v]) => [cell(k, "muted"), cell(v)]);
+  const line = cell(text, className);
+  line.dataset.readiness = className;
+  root.replaceChildren(...figures, line);
+}
