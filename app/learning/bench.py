@@ -1,4 +1,5 @@
-"""`insitu bench learner`: the adapted KNN against Algorithm 3 run literally, in one process.
+"""`insitu bench learner`: the adapted KNN against Algorithm 3 run literally, in one process,
+and the timing learner (issue 16) at the instances a whole study gives it.
 
 Prints, per store size, the median and p99 of one `suggest` and one `add` for the vectorised
 learner and for the plain-Python loop (`app.learning.literal`), their ratio, one dual decision
@@ -18,6 +19,7 @@ import numpy as np
 from app.learning.dual import DualLearner, StoredInstance
 from app.learning.knn import INITIAL_THRESHOLD, WAIT, AdaptedKNN
 from app.learning.literal import LiteralKNN
+from app.learning.rewards import QUIET, Validation
 from app.scenarios.c25k.actions import C25K_ACTIONS, STYLES
 from app.scenarios.c25k.state import C25K_SCHEMA
 
@@ -132,6 +134,82 @@ def bench_dual(n: int, *, queries: int, seed: int) -> None:
     )
 
 
+# A study as the paper's (27 sessions for each of 9 participants), every session supervised
+# (the most the learner can be given), each as `insitu simulate` measured it for `timing`: a
+# quiet tick every 10 s of idle time, the instructor's actions and answers, the runs and walks.
+STUDY_SESSIONS = 27 * 9
+QUIET_PER_SESSION = 140
+ACTIONS_PER_SESSION = 30  # initiated or answered social-support actions: style + action type
+NOT_NOW_PER_SESSION = 5  # action type only (wait)
+TASKS_PER_SESSION = 18  # runs and walks: style only
+
+
+def _study(rng: np.random.Generator, sessions: int) -> list[StoredInstance]:
+    """Stored instances of `sessions` supervised sessions, in a session's order of arrival."""
+    out = []
+    social = [t for t in C25K_ACTIONS.social_types]
+    per = QUIET_PER_SESSION + ACTIONS_PER_SESSION + NOT_NOW_PER_SESSION + TASKS_PER_SESSION
+    kinds = np.array(
+        ["quiet"] * QUIET_PER_SESSION
+        + ["action"] * ACTIONS_PER_SESSION
+        + ["wait"] * NOT_NOW_PER_SESSION
+        + ["task"] * TASKS_PER_SESSION
+    )
+    version = C25K_SCHEMA.version
+    for _ in range(sessions):
+        for kind in kinds[rng.permutation(per)].tolist():
+            state = tuple(rng.random(N_FEATURES).tolist())
+            if kind == "quiet":
+                out.append(StoredInstance("action_type", QUIET, 0, state, version))
+            elif kind == "wait":
+                out.append(StoredInstance("action_type", WAIT, 1, state, version))
+            elif kind == "task":
+                style = STYLES[int(rng.integers(len(STYLES)))]
+                out.append(StoredInstance("style", style, 1, state, version))
+            else:
+                action = social[int(rng.integers(len(social)))]
+                styles = [s for s in STYLES if C25K_ACTIONS.exists(action, s)]
+                style = styles[int(rng.integers(len(styles)))]
+                r = int(rng.choice([1, 1, 1, 0, -1]))
+                out.append(StoredInstance("style", style, r, state, version))
+                out.append(StoredInstance("action_type", action, r, state, version))
+    return out
+
+
+def bench_timing(*, queries: int, seed: int, sessions: int = STUDY_SESSIONS) -> None:
+    """The timing learner at a whole study's instances: rebuild, one decision, one answer."""
+    rng = np.random.default_rng(seed + 2)
+    stored = _study(rng, sessions)
+    start = time.perf_counter()
+    dual = DualLearner.rebuild(C25K_ACTIONS, C25K_SCHEMA, stored, classifier="timing")
+    rebuild_s = time.perf_counter() - start
+    qs = _queries(rng)
+    decision = _timings(lambda: dual.decide(next(qs).tolist()), queries)
+    pairs = [(t, st) for t in C25K_ACTIONS.social_types for st in STYLES]
+    pairs = [(t, st) for t, st in pairs if C25K_ACTIONS.exists(t, st)]
+
+    def answer() -> None:
+        action, style = pairs[int(rng.integers(len(pairs)))]
+        dual.learn(
+            action_type=action,
+            style=style,
+            state=next(qs).tolist(),
+            validation=Validation.ACCEPTED,
+        )
+
+    learned = _timings(answer, queries)
+    quiet = _timings(lambda: dual.learn_quiet(next(qs).tolist()), queries)
+    print(
+        f"timing learner, {sessions} supervised sessions (27 x 9, the paper's study): "
+        f"{len(dual.action_type):,} action-type + {len(dual.style):,} style instances "
+        f"({QUIET_PER_SESSION} quiet ticks, {ACTIONS_PER_SESSION} actions, "
+        f"{NOT_NOW_PER_SESSION} not-nows, {TASKS_PER_SESSION} runs/walks a session)\n"
+        f"  dual decision {_fmt(decision)} ms | one answer learned {_fmt(learned)} ms | "
+        f"one quiet tick {_fmt(quiet)} ms | rebuild from storage {rebuild_s:6.2f} s",
+        flush=True,
+    )
+
+
 def main(*, sizes: list[int], queries: int, seed: int) -> None:
     print(
         f"adapted KNN, {N_FEATURES} features, {N_LABELS} labels; times in ms (median p99); "
@@ -150,3 +228,5 @@ def main(*, sizes: list[int], queries: int, seed: int) -> None:
     for n in sizes:
         if n <= DUAL_MAX:
             bench_dual(n, queries=queries, seed=seed)
+    print()
+    bench_timing(queries=queries, seed=seed)

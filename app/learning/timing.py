@@ -84,8 +84,8 @@ class TimingLearner:
         self.n_features = n_features
         self._size = 0
         self._x = np.zeros((INITIAL_CAPACITY, n_features))  # a missing feature is 0
-        self._x2 = np.zeros((INITIAL_CAPACITY, n_features))
-        self._m = np.zeros((INITIAL_CAPACITY, n_features))  # 1 where present
+        # [x², x, present] side by side: every distance, in every metric, is one product.
+        self._z = np.zeros((INITIAL_CAPACITY, 3 * n_features), dtype=np.float32)
         self._label = np.zeros(INITIAL_CAPACITY, dtype=np.intp)
         self._reward = np.zeros(INITIAL_CAPACITY)
         self._vote = np.zeros(INITIAL_CAPACITY)  # weight in the *when* vote (0: none)
@@ -94,6 +94,8 @@ class TimingLearner:
         self._context = np.full(INITIAL_CAPACITY, -1, dtype=np.intp)  # index in `_contexts`
         self._contexts: list[str] = []
         self._labels: list[str] = []  # in order of first instance
+        self._rows: dict[str, _Rows] = {}  # each label's rows, in storage order
+        self._groups = {True: _Rows(), False: _Rows()}  # still or not: see `_group`
         self._counts: dict[str, int] = {}
         self._when = Relevance(n_features)
         self._what = Relevance(n_features)  # classes: the labels, in `_labels` order
@@ -111,7 +113,7 @@ class TimingLearner:
 
     def _arrays(self) -> tuple[NDArray[np.generic], ...]:
         return (
-            *(self._x, self._x2, self._m, self._label, self._reward),
+            *(self._x, self._z, self._label, self._reward),
             *(self._vote, self._still, self._quiet, self._context),
         )
 
@@ -122,7 +124,7 @@ class TimingLearner:
     @property
     def has_when(self) -> bool:
         """Whether any quiet tick or "not now" was given: without one there is no *when*."""
-        return bool(self._still[: self._size].any())
+        return any(label in self._rows for label in WHEN_WEIGHT)
 
     # -- memory ---------------------------------------------------------------------------------
 
@@ -136,8 +138,7 @@ class TimingLearner:
 
         (
             self._x,
-            self._x2,
-            self._m,
+            self._z,
             self._label,
             self._reward,
             self._vote,
@@ -175,16 +176,21 @@ class TimingLearner:
         if label not in self._counts:
             self._labels.append(label)
             self._counts[label] = 0
+            self._rows[label] = _Rows()
         if self._size == len(self._reward):
             self._grow()
         i = self._size
-        self._x[i], self._x2[i], self._m[i] = x, x * x, present
+        self._x[i] = x
+        f = self.n_features
+        self._z[i, :f], self._z[i, f : 2 * f], self._z[i, 2 * f :] = x * x, x, present
         self._label[i], self._reward[i] = self._labels.index(label), r
         self._vote[i] = WHEN_WEIGHT.get(label, ACT_WEIGHT.get(r, 0.0))
         self._still[i], self._quiet[i] = label in WHEN_WEIGHT, label == QUIET
         if context is not None and context not in self._contexts:
             self._contexts.append(context)
         self._context[i] = -1 if context is None else self._contexts.index(context)
+        self._rows[label].append(i)
+        self._groups[label in WHEN_WEIGHT].append(i)
         self._size += 1
         self._counts[label] += 1
         self._tally(label, r, bins(x, present), 1.0)
@@ -195,16 +201,20 @@ class TimingLearner:
             return False
         index = self._labels.index(label)
         n = self._size
-        row = int(np.flatnonzero(self._label[:n] == index)[-1])
-        x, present = self._x[row].copy(), self._m[row].astype(bool)
+        row = self._rows[label].pop()
+        x, present = self._x[row].copy(), self._z[row, 2 * self.n_features :].astype(bool)
         r = float(self._reward[row])
         self._tally(label, r, bins(x, present), -1.0)
         for a in self._arrays():
             a[row : n - 1] = a[row + 1 : n]
         self._size = n - 1
+        self._groups[label in WHEN_WEIGHT].remove(row)
+        for rows in (*self._rows.values(), *self._groups.values()):
+            rows.shift_after(row)
         self._counts[label] -= 1
         if self._counts[label] == 0:  # its only instance: the label goes, as if never seen
             del self._counts[label]
+            del self._rows[label]
             self._labels.pop(index)
             labels = self._label[: self._size]
             labels[labels > index] -= 1
@@ -214,38 +224,53 @@ class TimingLearner:
 
     # -- asking ---------------------------------------------------------------------------------
 
-    def _distances(self, x: FloatArray, present: NDArray[np.bool_], w: FloatArray) -> FloatArray:
-        """d to every stored instance in the metric `w` (missing-aware; see the module doc)."""
-        n, mq = self._size, present.astype(np.float64)
-        a = w * mq
+    def _distances(
+        self, x: FloatArray, present: NDArray[np.bool_], *metrics: FloatArray
+    ) -> NDArray[np.float32]:
+        """d to every stored instance (rows) in each metric (columns); see the module doc.
+
+        Σᵢ wᵢ [mᵢ qᵢ' (xᵢ − qᵢ)² + c (mᵢ + qᵢ' − 2 mᵢ qᵢ')] with m, q' the present masks, as
+        one product of [x², x, m] with a coefficient per metric, plus a constant.
+        """
+        mq = present.astype(np.float64)
         c = MISSING_GAP
-        d = self._x2[:n] @ a - 2.0 * (self._x[:n] @ (a * x))
-        d += self._m[:n] @ (a * x * x + c * w - 2.0 * c * a)
-        d += c * float(mq @ w)
-        return np.asarray(d, dtype=np.float64)
+        coef, const = [], []
+        for w in metrics:
+            a = w * mq
+            coef.append(np.concatenate([a, -2.0 * a * x, a * x * x + c * w - 2.0 * c * a]))
+            const.append(c * float(mq @ w))
+        matrix = np.array(coef, dtype=np.float32).T
+        d = self._z[: self._size] @ matrix
+        d += np.array(const, dtype=np.float32)
+        return d
 
     def distances(
         self, state: Sequence[float] | FloatArray, weights: Sequence[float] | FloatArray
     ) -> FloatArray:
         """d from `state` to every stored instance, in storage order, in the metric `weights`."""
         x, present = as_state(state, self.n_features)
-        return self._distances(x, present, np.asarray(weights, dtype=np.float64))
+        return self._distances(x, present, np.asarray(weights, dtype=np.float64))[:, 0].astype(
+            np.float64
+        )
 
     def relevance(self) -> tuple[FloatArray, FloatArray]:
         """The learned feature weights: for *when* and for *what*."""
         return self._when.weights(), self._what.weights()
 
-    def _nearest(self, d: FloatArray, eligible: NDArray[np.bool_], k: int) -> NDArray[np.intp]:
-        """The k nearest eligible rows, by distance then storage order (a stable tie rule)."""
-        rows = np.flatnonzero(eligible)
+    def _nearest(self, d: NDArray[np.floating], rows: NDArray[np.intp], k: int) -> NDArray[np.intp]:
+        """The k nearest of `rows`, by distance then storage order (a stable tie rule)."""
         if len(rows) > k:
             kth = np.partition(d[rows], k - 1)[k - 1]
             rows = rows[d[rows] <= kth]
         order = np.lexsort((rows, d[rows]))
         return np.asarray(rows[order][:k], dtype=np.intp)
 
+    def _group(self, still: bool) -> NDArray[np.intp]:
+        """The rows of the quiet ticks and not-nows (`still`), or of the rest, in storage order."""
+        return self._groups[still].view()
+
     def _when_vote(
-        self, x: FloatArray, present: NDArray[np.bool_]
+        self, d: NDArray[np.float32]
     ) -> tuple[float, dict[str, float], tuple[int, int, int], dict[str, NDArray[np.intp]]]:
         """Two readings of *when*. The vote: of the `K_WHEN` nearest moments, the share of vote
         weight that acted. Per label acted on: d_still / (d_label + d_still), each the mean
@@ -255,41 +280,36 @@ class TimingLearner:
         moment (asking "how are you feeling?" once a session) is not outvoted by the quiet
         ticks around it.
         """
-        n = self._size
-        vote, still = self._vote[:n], self._still[:n]
-        d = self._distances(x, present, self._when.weights())
-        with np.errstate(divide="ignore"):
-            e = np.where(vote > 0, d / np.where(vote > 0, vote, 1.0), np.inf)
-        d_still, _ = _mean_nearest(e, still)
-        labels = self._label[:n]
+        vote = self._vote[: self._size]
+        still_rows = self._group(True)
+        d_still, _ = _mean_nearest(d[still_rows] / vote[still_rows], still_rows)
         scores: dict[str, float] = {}
         near: dict[str, NDArray[np.intp]] = {}
-        for index, label in enumerate(self._labels):
-            if label in WHEN_WEIGHT:
-                continue
-            d_label, rows = _mean_nearest(e, (labels == index) & ~still)
+        for label in self._what_labels():
+            rows = self._rows[label].view()
+            rows = rows[vote[rows] > 0]  # refused moments say nothing about *when*
             if not len(rows):
                 continue
+            d_label, nearest = _mean_nearest(d[rows] / vote[rows], rows)
             total = d_label + d_still
             scores[label] = 0.5 if total == 0 else d_still / total
-            near[label] = rows
-        rows = self._nearest(d, vote > 0, K_WHEN)
-        acted = rows[~still[rows]]
+            near[label] = nearest
+        voters = np.flatnonzero(vote > 0)
+        rows = self._nearest(d, voters, K_WHEN)
+        still = self._still[rows]
+        acted = rows[~still]
         total = float(vote[rows].sum())
         p = float(vote[acted].sum()) / total if total > 0 else 0.0
         quiet = int(self._quiet[rows].sum())
-        for label in {self._labels[i] for i in labels[acted].tolist()}:
-            near.setdefault(label, acted[labels[acted] == self._labels.index(label)])
         return p, scores, (len(acted), quiet, len(rows) - len(acted) - quiet), near
 
     def _what_vote(
-        self, x: FloatArray, present: NDArray[np.bool_], context: str | None
+        self, d: NDArray[np.float32], context: str | None
     ) -> tuple[dict[str, float], list[Evidence]]:
-        eligible = ~self._still[: self._size]
+        eligible = self._group(False)
         if context in self._contexts:
-            given = eligible & (self._context[: self._size] == self._contexts.index(context))
-            eligible = given if given.any() else eligible
-        d = self._distances(x, present, self._what.weights())
+            given = eligible[self._context[eligible] == self._contexts.index(context)]
+            eligible = given if len(given) else eligible
         rows = self._nearest(d, eligible, K_WHAT)
         scores = dict.fromkeys(self._what_labels(), 0.0)
         evidence: dict[str, Evidence] = {}
@@ -308,12 +328,17 @@ class TimingLearner:
         x, present = as_state(state, self.n_features)
         if not self._what_labels():
             return TimingExplanation(None, None, WHAT_THRESHOLD, {})
-        scores, evidence = self._what_vote(x, present, context)
+        has_when = self.has_when
+        metrics = (
+            (self._what.weights(), self._when.weights()) if has_when else (self._what.weights(),)
+        )
+        d = self._distances(x, present, *metrics)
+        scores, evidence = self._what_vote(d[:, 0], context)
         best = max(scores, key=lambda label: scores[label])  # first of equals: stored first
         chosen = best if scores[best] > WHAT_THRESHOLD else None
-        if not self.has_when:
+        if not has_when:
             return TimingExplanation(chosen, best, WHAT_THRESHOLD, scores, tuple(evidence))
-        vote, when, moments, near = self._when_vote(x, present)
+        vote, when, moments, near = self._when_vote(d[:, 1])
         if vote > ACT_THRESHOLD:  # the nearest moments mostly acted: any label may act
             when = {label: max(when.get(label, 0.0), vote) for label in scores}
         due = [label for label in scores if when.get(label, 0.0) > ACT_THRESHOLD]
@@ -350,14 +375,51 @@ class TimingLearner:
         return self.explain(state).suggestion
 
 
-def _mean_nearest(e: FloatArray, mask: NDArray[np.bool_]) -> tuple[float, NDArray[np.intp]]:
-    """Mean of the `NEAR` smallest `e` where `mask`, and their rows (inf and none if empty)."""
-    rows = np.flatnonzero(mask & np.isfinite(e))
+def _mean_nearest(
+    e: NDArray[np.floating], rows: NDArray[np.intp]
+) -> tuple[float, NDArray[np.intp]]:
+    """Mean of the `NEAR` smallest `e` (one per row of `rows`) and those rows; inf if none."""
     if not len(rows):
         return math.inf, rows
     if len(rows) > NEAR:
-        rows = rows[np.argpartition(e[rows], NEAR - 1)[:NEAR]]
-    return float(np.sort(e[rows]).mean()), rows
+        pick = np.argpartition(e, NEAR - 1)[:NEAR]
+        e, rows = e[pick], rows[pick]
+    return float(np.sort(e.astype(np.float64)).mean()), rows
+
+
+class _Rows:
+    """One label's rows in storage order: a capacity-doubling int array."""
+
+    __slots__ = ("_a", "_n")
+
+    def __init__(self) -> None:
+        self._a = np.zeros(16, dtype=np.intp)
+        self._n = 0
+
+    def append(self, row: int) -> None:
+        if self._n == len(self._a):
+            self._a = np.concatenate([self._a, np.zeros_like(self._a)])
+        self._a[self._n] = row
+        self._n += 1
+
+    def remove(self, row: int) -> None:
+        """Take out one row (present once)."""
+        a = self._a[: self._n]
+        at = int(np.searchsorted(a, row))
+        a[at:-1] = a[at + 1 :].copy()
+        self._n -= 1
+
+    def pop(self) -> int:
+        self._n -= 1
+        return int(self._a[self._n])
+
+    def shift_after(self, row: int) -> None:
+        """A row before these was taken out: those after it move up one."""
+        a = self._a[: self._n]
+        a[a > row] -= 1
+
+    def view(self) -> NDArray[np.intp]:
+        return self._a[: self._n]
 
 
 def _checked_reward(reward: float) -> float:

@@ -99,6 +99,12 @@ async def test_teaching_a_session_from_the_tablet_and_the_kiosk(database_url: st
         await kiosk.click('#pre [data-answer="good"]')
         await server.advance(1)
         await expect(tablet.locator("#pre")).to_have_text("good")
+        # Readiness beside the learner figures: the refusal and the timeout so far.
+        await expect(tablet.locator("#readiness")).to_contain_text("acceptance (last 2)")
+        await expect(tablet.locator("#readiness")).to_contain_text("25 %")
+        await expect(tablet.locator("[data-readiness]")).to_have_text(
+            "teach more: too few answers yet"
+        )
         await tablet.screenshot(path=SHOTS / "teach-live-1280x800.png")
 
         # Supervised to autonomous, with a confirmation.
