@@ -14,7 +14,7 @@ from collections import deque
 from dataclasses import dataclass, field
 
 EVERY = 20  # idle ticks per sample: one every 10 s at 2 Hz
-HOLD_S = 5.0  # an instructor's reaction time, generously
+HOLD_S = 2.0  # an instructor's reaction time; longer hides the quiet just before a moment
 
 
 @dataclass

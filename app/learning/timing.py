@@ -46,7 +46,8 @@ FloatArray = NDArray[np.float64]
 K_WHEN = 15  # nearest moments an explanation counts (actions, quiet, not now)
 NEAR = 3  # moments per class whose mean distance decides *when*: one alone would be noise
 K_WHAT = 7  # instances voting on *what*
-ACT_THRESHOLD = 0.5  # act when acting is the likelier reading of the nearest moments
+# Above an even reading: a little late still meets the instructor's moment, early pre-empts it.
+ACT_THRESHOLD = 0.6
 WHAT_THRESHOLD = 0.0  # a label needs more reward than refusal among its nearest instances
 MISSING_GAP = 1.0  # d for a feature missing on one side only: as far apart as values get
 # The classes of *when*: doing nothing, and each label acted on (ACTED + its index), so a
@@ -69,7 +70,7 @@ class TimingExplanation(Explanation):
     acted_at: tuple[float, ...] = ()  # mean state of the nearest moments the instructor acted in
     when_weights: tuple[float, ...] = ()  # the learned *when* weight of each feature
     has_when: bool = False
-    act_threshold: float = 0.5  # act when p_act is above this
+    act_threshold: float = ACT_THRESHOLD  # act when p_act is above this
 
 
 class TimingLearner:
