@@ -135,13 +135,14 @@ def bench_dual(n: int, *, queries: int, seed: int) -> None:
 
 
 # A study as the paper's (27 sessions for each of 9 participants), every session supervised
-# (the most the learner can be given), each as `insitu simulate` measured it for `timing`: a
-# quiet tick every 10 s of idle time, the instructor's actions and answers, the runs and walks.
+# (the most the learner can be given), each as `insitu simulate` measured it for `timing` with
+# the coach (30 supervised sessions: 159 quiet ticks, 13 actions, 2 not-nows, 13 runs and walks
+# a session): about 42,500 action-type and 6,300 style instances in all.
 STUDY_SESSIONS = 27 * 9
-QUIET_PER_SESSION = 140
-ACTIONS_PER_SESSION = 30  # initiated or answered social-support actions: style + action type
-NOT_NOW_PER_SESSION = 5  # action type only (wait)
-TASKS_PER_SESSION = 18  # runs and walks: style only
+QUIET_PER_SESSION = 160
+ACTIONS_PER_SESSION = 13  # initiated or answered social-support actions: style + action type
+NOT_NOW_PER_SESSION = 2  # action type only (wait)
+TASKS_PER_SESSION = 13  # runs and walks: style only
 
 
 def _study(rng: np.random.Generator, sessions: int) -> list[StoredInstance]:

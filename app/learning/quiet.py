@@ -5,7 +5,7 @@ tick in `every` is held for `hold_s`; if the instructor acts in that time (initi
 refuses, or a suggestion runs), the held ticks are dropped (they were the moments just before a
 choice, the instructor's reaction time), else each is released as a quiet tick to learn from.
 Counting ticks rather than drawing them keeps it deterministic; at 2 Hz and `every` = 20 it
-keeps one idle tick in ten seconds, about 150 a 30-minute session against its tens of actions.
+keeps one idle tick in ten seconds, about 160 a 30-minute session against its tens of actions.
 """
 
 from __future__ import annotations

@@ -49,7 +49,9 @@ async def decision(tablet, suggestion_id: str):
 
 
 async def test_a_week_one_session_end_to_end(database_url: str):
-    async with running_server(database_url) as server:
+    # The walk-through follows Algorithm 3 (`knn`), which offers back a single exemplar at
+    # once; the default `timing` learner waits for evidence of *when* (tests/learning).
+    async with running_server(database_url, session={"classifier": "knn"}) as server:
         token = await server.token(Role.INSTRUCTOR)
         pid = await make_participant(server, token)
         async with server.client(token=token) as tablet, server.client(kiosk=True) as kiosk:
