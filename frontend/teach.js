@@ -2,6 +2,7 @@
 import { Socket, clock, COLOURS, STYLE_COLOUR, LABEL } from "/static/socket.js";
 import { el } from "/static/dom.js";
 import { StallWatch, drawStall } from "/static/stall.js";
+import { drawReadiness } from "/static/readiness.js";
 
 const $ = (id) => document.getElementById(id);
 const sessions = new Map(); // id -> what the tablet knows of it
@@ -311,6 +312,7 @@ function drawSide(s) {
     return div;
   }));
   $("undo").disabled = !(s.undoUntil > performance.now()) || s.mode !== "supervised";
+  drawReadiness($("readiness"), s.state?.readiness, s.mode);
 }
 
 function drawGrid() {

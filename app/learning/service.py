@@ -6,7 +6,7 @@ from collections.abc import Sequence
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import Select, func, select, update
+from sqlalchemy import Select, select, update
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.learning.actions import ActionSpace
@@ -121,13 +121,3 @@ async def revoke(session: AsyncSession, *, event_id: int) -> int:
         .values(revoked=True)
     )
     return int(result.rowcount or 0)  # type: ignore[attr-defined]
-
-
-async def last_trained_event(session: AsyncSession, *, session_id: int) -> int | None:
-    """The event of the session's newest decision that still trains the learner."""
-    found = await session.scalar(
-        select(func.max(TrainingInstance.event_id)).where(
-            TrainingInstance.session_id == session_id, TrainingInstance.revoked.is_(False)
-        )
-    )
-    return None if found is None else int(found)

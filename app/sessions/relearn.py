@@ -22,6 +22,7 @@ from app.db import group_commit
 from app.learning import service as learning
 from app.learning.dual import DualLearner, StoredInstance
 from app.learning.models import TrainingInstance
+from app.learning.rewards import QUIET
 from app.sessions.engine import Engine
 
 log = logging.getLogger("insitu.learning")
@@ -73,7 +74,10 @@ async def revoke_newest(engine: Engine, *, session_id: int) -> int:
     async def revoke(connection: AsyncConnection) -> int:
         newest = await connection.scalar(
             select(func.max(TrainingInstance.event_id)).where(
-                TrainingInstance.session_id == session_id, TrainingInstance.revoked.is_(False)
+                TrainingInstance.session_id == session_id,
+                TrainingInstance.revoked.is_(False),
+                # a sampled quiet tick is no decision of the instructor's: never the one undone
+                TrainingInstance.label != QUIET,
             )
         )
         if newest is None:

@@ -121,7 +121,9 @@ async def test_an_undo_that_needs_a_rebuild_leaves_the_learner_equal_to_storage(
 
         live = server.app.state.engine.learner
         async with server.app.state.sessionmaker() as db:
-            rebuilt = await learning.rebuild(db, space=live.space, schema=live.schema)
+            rebuilt = await learning.rebuild(
+                db, space=live.space, schema=live.schema, classifier=live.classifier
+            )
             revoked = await db.scalar(
                 select(func.count()).select_from(TrainingInstance).where(TrainingInstance.revoked)
             )

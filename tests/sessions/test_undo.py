@@ -61,7 +61,9 @@ async def test_undo_forgets_the_last_decision_and_only_within_the_window(databas
             revoked = await db.scalar(
                 select(func.count()).select_from(TrainingInstance).where(TrainingInstance.revoked)
             )
-            rebuilt = await learning.rebuild(db, space=learner.space, schema=learner.schema)
+            rebuilt = await learning.rebuild(
+                db, space=learner.space, schema=learner.schema, classifier=learner.classifier
+            )
         assert revoked == 2  # kept in storage, marked undone
         live = server.app.state.engine.learner
         assert (len(rebuilt.style), len(rebuilt.action_type)) == (

@@ -1,0 +1,37 @@
+"""Issue 16 on a small simulated run: the timing learner beats the paper's on *when*."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from app.sessions.models import Condition
+from app.simulation.compare import compare
+from app.simulation.run import run
+
+
+@pytest.mark.parametrize("expert", ["coach"])
+def test_the_timing_learner_acts_nearer_the_experts_moments_than_knn(tmp_path: Path, expert):
+    # Two people, three supervised sessions each then one alone: the least that teaches a
+    # week-1 run (about 20 s a learner on an idle machine). Measured: within 10 s 0.95 against
+    # 0.75, rate 1.18x against 1.51x, acceptance in round 3 0.79 against 0.47.
+    rows, text = compare(
+        ["knn", "timing"],
+        out=tmp_path,
+        run=run,
+        participants_n=2,
+        sessions=3,
+        condition=Condition.SUPERVISED,
+        seed=0,
+        autonomous=1,
+        expert_name=expert,
+        quiet=True,
+    )
+    knn, timing = rows
+    assert "| timing |" in text and "| knn |" in text
+    assert (tmp_path / "timing" / "summary.json").exists()
+    # Closer to the expert's own moments, closer to the expert's rate, and accepted more.
+    assert timing["within_10_s"] > knn["within_10_s"] + 0.1
+    assert abs(timing["rate_ratio"] - 1) < abs(knn["rate_ratio"] - 1)
+    assert timing["acceptance_by_round"][-1] > knn["acceptance_by_round"][-1] + 0.2
