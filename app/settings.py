@@ -45,10 +45,27 @@ class SessionSettings(BaseModel):
     simulated_sensors: bool = True
 
 
+class RosSettings(BaseModel):
+    """A ROS robot over rosbridge (app/robot/ros.py); sensor topics are off unless named."""
+
+    url: str = "ws://localhost:9090"  # rosbridge_server's default port
+    heart_rate_topic: str | None = None  # std_msgs/Float32, beats a minute
+    speed_topic: str | None = None  # std_msgs/Float32, m/s (REP-103: SI units)
+    face_topic: str | None = None  # hri_msgs/FacialActionUnits, e.g. /humans/faces/<id>/facs
+    # The face node's top intensity: ROS4HRI's are normalised to 1; a node that forwards
+    # OpenFace's own 0-5 as they are needs 5.
+    face_intensity_max: float = Field(default=1.0, gt=0)
+
+
 class RobotSettings(BaseModel):
-    kind: Literal["virtual", "mock", "espeak", "pepper"] = "virtual"
+    # Another name: an adapter a package registers under the `insitu.robots` entry point.
+    kind: str = Field(default="virtual", pattern=r"^[a-z0-9_-]{1,32}$")
     url: str = "tcp://pepper.local:9559"  # for pepper: the NAOqi address
     timeout_s: float = Field(default=3.0, gt=0)
+    # Its animations, eye colours and leans: seeds/robots/<profile>.json or a file's path
+    # (None: the file named like the kind, e.g. pepper.json).
+    profile: str | None = None
+    ros: RosSettings = RosSettings()
 
 
 class NonogramSettings(BaseModel):

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import asyncio
-from typing import Protocol
+from collections.abc import Callable
+from typing import Any, Protocol, runtime_checkable
 
 SAY, ANIMATE, LEAN, EYE_COLOUR = "say", "animate", "lean", "eye_colour"
 ALL_CAPABILITIES = frozenset({SAY, ANIMATE, LEAN, EYE_COLOUR})
@@ -23,6 +24,13 @@ class Robot(Protocol):
         """`forward` (get closer) or `back` (back off)."""
 
     async def eye_colour(self, colour: str) -> None: ...
+
+
+@runtime_checkable
+class Sensing(Protocol):
+    """A robot that carries sensors (a ROS robot's topics): it feeds a session its readings."""
+
+    def sense(self, submit: Callable[[Any], object]) -> None: ...
 
 
 async def command(

@@ -1,7 +1,8 @@
 """Pepper or NAO through NAOqi's `qi` (optional: `pip install qi`, imported only when used).
 
 Speech goes to ALAnimatedSpeech (falling back to ALTextToSpeech), eye colour to
-ALLeds.fadeRGB on FaceLeds, lean to ALMotion on the hip pitch, animations to ALAnimationPlayer.
+ALLeds.fadeRGB on FaceLeds, lean to ALMotion on the hip pitch, animations to ALAnimationPlayer;
+the animation paths, colours and angles come from the robot's profile (seeds/robots/pepper.json).
 qi calls block, so each runs in a worker thread; speech is started asynchronously (`_async`).
 """
 
@@ -12,15 +13,11 @@ import importlib
 from typing import Any
 
 from app.robot.base import ALL_CAPABILITIES
+from app.robot.profile import RobotProfile, profile
 
-EYE_RGB = {"green": 0x00FF00, "yellow": 0xFFD000, "blue": 0x0060FF, "white": 0xFFFFFF}
-# Radians of hip pitch: a small lean reads as attention, a large one as a bow.
-LEAN_RADIANS = {"forward": -0.15, "back": 0.1, "upright": 0.0}
-ANIMATIONS = {
-    "cheer": "animations/Stand/Gestures/Enthusiastic_4",
-    "wave": "animations/Stand/Gestures/Hey_1",
-}
 FADE_S = 0.3
+# 0.1 of the maximum joint speed: a small, slow lean reads as attention, a fast one as a lurch.
+LEAN_SPEED = 0.1
 
 
 def connect(url: str) -> Any:
@@ -35,8 +32,9 @@ class PepperRobot:
     name = "pepper"
     capabilities = ALL_CAPABILITIES
 
-    def __init__(self, session: Any) -> None:
+    def __init__(self, session: Any, behaviour: RobotProfile | None = None) -> None:
         self._session = session
+        self.profile = behaviour or profile("pepper")
         try:
             self._speech = session.service("ALAnimatedSpeech")
         except RuntimeError:
@@ -49,15 +47,14 @@ class PepperRobot:
         await asyncio.to_thread(self._speech.say, text, _async=True)
 
     async def animate(self, name: str) -> None:
-        path = ANIMATIONS.get(name, name)
+        path = self.profile.animation(name)
         await asyncio.to_thread(self._animations.run, path, _async=True)
 
     async def lean(self, direction: str) -> None:
-        if direction not in LEAN_RADIANS:
-            raise ValueError(f"lean forward, back or upright, not {direction!r}")
-        await asyncio.to_thread(
-            self._motion.setAngles, ["HipPitch"], [LEAN_RADIANS[direction]], 0.1
-        )
+        angle = self.profile.lean(direction)
+        await asyncio.to_thread(self._motion.setAngles, ["HipPitch"], [angle], LEAN_SPEED)
 
     async def eye_colour(self, colour: str) -> None:
-        await asyncio.to_thread(self._leds.fadeRGB, "FaceLeds", EYE_RGB[colour], FADE_S)
+        red, green, blue = self.profile.rgb(colour)
+        rgb = red << 16 | green << 8 | blue  # ALLeds takes 0x00RRGGBB
+        await asyncio.to_thread(self._leds.fadeRGB, "FaceLeds", rgb, FADE_S)

@@ -2,13 +2,15 @@
 
 Commands go out on the hub channel `robot:<session id>`; the page subscribes over the
 websocket and acts them out with the Web Speech API. It is the robot when no physical one is
-connected; if no page is open, commands are logged and nothing waits.
+connected; if no page is open, commands are logged and nothing waits. Animations go by the
+names of its profile (seeds/robots/virtual.json), so a page that acts more of them is a file.
 """
 
 from __future__ import annotations
 
 from app.realtime.hub import Hub
 from app.robot.base import ALL_CAPABILITIES
+from app.robot.profile import RobotProfile, profile
 
 ALL = "robot:all"
 
@@ -21,7 +23,8 @@ class VirtualRobot:
     name = "virtual"
     capabilities = ALL_CAPABILITIES
 
-    def __init__(self, hub: Hub, session_id: int) -> None:
+    def __init__(self, hub: Hub, session_id: int, behaviour: RobotProfile | None = None) -> None:
+        self.profile = behaviour or profile("virtual")
         self._hub = hub
         self._channel = channel(session_id)
         self._session_id = session_id
@@ -35,10 +38,12 @@ class VirtualRobot:
         self._send("say", text)
 
     async def animate(self, name: str) -> None:
-        self._send("animate", name)
+        self._send("animate", self.profile.animation(name))
 
     async def lean(self, direction: str) -> None:
+        self.profile.lean(direction)  # refuses a direction the page cannot act
         self._send("lean", direction)
 
     async def eye_colour(self, colour: str) -> None:
+        self.profile.rgb(colour)  # refuses a colour outside Table II's four
         self._send("eye_colour", colour)

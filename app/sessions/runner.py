@@ -73,6 +73,8 @@ class SessionRunner:
             sensors = SimulatedSensors(resting_heart_rate=participant.resting_heart_rate, seed=seed)
         self.analyser = StateAnalyser(record=user_record(participant), sensors=sensors)
         self.robot = engine.robot_for(session.id)
+        if isinstance(self.robot, robot.Sensing):  # its readings pass the same checks as a device's
+            self.robot.sense(self.submit)
         self.robot_online = True
         self.heard = heard
         self.log = EventLog(
