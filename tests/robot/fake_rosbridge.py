@@ -125,5 +125,6 @@ async def until(found: Any, limit_s: float = 3.0) -> None:
     """Wait (real time, on loopback) until `found()` is truthy: a publish has no reply to await,
     and what it changes (a subscription, a session's reading) signals nothing either."""
     async with asyncio.timeout(limit_s):
-        while not found():
+        # Nothing here to wait on but time: the conditions are other objects' state.
+        while not found():  # noqa: ASYNC110
             await asyncio.sleep(0.005)
