@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import asyncio
 import json
 import os
+import shutil
 import tempfile
 import zipfile
 from datetime import UTC, datetime
@@ -16,7 +18,8 @@ from starlette.background import BackgroundTask
 
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
-from app.kit.ids import QueryId
+from app.kit.ids import PathId, QueryId
+from app.research import recording
 from app.research.export import DATASETS, Filters, csv_lines, jsonl_lines, rows
 
 router = APIRouter(prefix="/api/export", tags=["research"])
@@ -66,6 +69,15 @@ async def bundle(
                 records = rows(request.app.state.sessionmaker, dataset, filters)
                 async for chunk in csv_lines(records, list(dataset.columns)):
                     member.write(chunk.encode())
+        # One MCAP recording per session the filters chose (Foxglove opens them).
+        async for row in rows(request.app.state.sessionmaker, DATASETS["sessions"], filters):
+            with tempfile.TemporaryFile() as spool:  # MCAP seeks back; a zip member cannot
+                await recording.write_session(
+                    request.app.state.sessionmaker, row["session_id"], spool
+                )
+                spool.seek(0)
+                with archive.open(f"recordings/session-{row['session_id']}.mcap", "w") as member:
+                    shutil.copyfileobj(spool, member)
         dictionary = {name: d.columns for name, d in DATASETS.items()}
         archive.writestr("dictionary.json", json.dumps(dictionary, indent=2))
         archive.writestr("README.md", _readme(dictionary, filters))
@@ -87,6 +99,24 @@ def _readme(dictionary: dict[str, dict[str, str]], filters: Filters) -> str:
         lines += [f"| `{column}` | {meaning} |" for column, meaning in columns.items()]
         lines.append("")
     return "\n".join(lines)
+
+
+@router.get("/sessions/{session_id}/mcap")
+async def session_mcap(session_id: PathId, request: Request, _staff: ResearcherDep) -> FileResponse:
+    """One session's log as an MCAP recording: a channel per kind of event, the log's times."""
+    descriptor, name = tempfile.mkstemp(prefix="insitu-session-", suffix=".mcap")
+    path = Path(name)
+    with os.fdopen(descriptor, "wb") as output:
+        written = await recording.write_session(request.app.state.sessionmaker, session_id, output)
+    if written is None:
+        await asyncio.to_thread(path.unlink, missing_ok=True)
+        raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no session {session_id}")
+    return FileResponse(
+        path,
+        media_type="application/x-mcap",
+        filename=f"insitu-session-{session_id}.mcap",
+        background=BackgroundTask(path.unlink, missing_ok=True),
+    )
 
 
 @router.get("/{dataset}")
