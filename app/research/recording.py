@@ -9,7 +9,9 @@ are scrubbed by the export's own function, as in every other export.
 
 from __future__ import annotations
 
+import asyncio
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from typing import IO, Any
@@ -162,6 +164,11 @@ class RecordingWriter:
             readings |= {name: body.get(name) for name in READING_FIELDS}
             self._add(READINGS, time, seq, readings)
 
+    def add_all(self, events: Sequence[Any]) -> None:
+        """(seq, at, type, payload) rows, as the database gives them."""
+        for seq, at, kind, payload in events:
+            self.add(seq, at, kind, payload)
+
     def finish(self) -> Recording:
         # mcap 1.6 leaves finish() unannotated
         self.writer.finish()  # type: ignore[no-untyped-call]
@@ -217,6 +224,8 @@ async def write_session(
             .order_by(SessionEvent.seq)
             .execution_options(yield_per=BATCH)
         )
-        async for seq, at, kind, payload in result:
-            writer.add(seq, at, kind, payload)
-    return writer.finish()
+        # Encoding is the cost (about 0.7 ms an event, mostly JSON): each batch is written in a
+        # worker thread, so live sessions' 2 Hz loops keep ticking while a recording is made.
+        async for batch in result.partitions(BATCH):
+            await asyncio.to_thread(writer.add_all, batch)
+    return await asyncio.to_thread(writer.finish)
