@@ -26,6 +26,7 @@ from app.realtime.endpoints import registry
 from app.realtime.endpoints import router as realtime_router
 from app.realtime.hub import Hub
 from app.realtime.redis_hub import RedisHub
+from app.realtime.schema import router as protocol_router
 from app.research.analyses import router as research_router
 from app.research.endpoints import router as export_router
 from app.robot.base import Robot
@@ -187,6 +188,7 @@ def create_app(
     app.include_router(readings_router)
     app.include_router(pairing_router)
     app.include_router(realtime_router)
+    app.include_router(protocol_router)
     app.include_router(actions_router)
     app.include_router(export_router)
     app.include_router(research_router)

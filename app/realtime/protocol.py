@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import json
 import logging
-from collections.abc import Awaitable, Callable
+from collections.abc import Awaitable, Callable, Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any, cast
 
 from pydantic import BaseModel, ConfigDict, ValidationError
@@ -67,6 +68,10 @@ class Registry:
             return handler
 
         return register
+
+    def registered(self) -> Mapping[str, Registered]:
+        """Every command by type, read-only (for the machine-readable protocol)."""
+        return MappingProxyType(self._commands)
 
     async def dispatch(self, context: Context, raw: str) -> None:
         """Parse, check and run one client message; answer with a result or an error."""

@@ -1,0 +1,119 @@
+"""GET /api/protocol.json: the websocket protocol as JSON Schema, made from the registry.
+
+The root schema validates any client command: `oneOf` the registered commands, each its
+Pydantic model's schema with `type` fixed to the command's name, and `x-roles` the roles it is
+for (null: anyone, even before auth). `x-server-messages` holds the shapes the server sends
+(result, error, event, alert, virtual robot command). Event payloads are not declared as models
+in the code; their fields are in docs/protocol.md's Events tables, and `event.type` is a string.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter
+from pydantic.json_schema import models_json_schema
+
+from app import __version__
+from app.realtime.endpoints import registry
+from app.realtime.protocol import Registry
+
+router = APIRouter(tags=["realtime"])
+DEFS = "#/$defs/"
+_ID = {"type": ["integer", "null"]}
+SERVER_MESSAGES: dict[str, dict[str, Any]] = {
+    "result": {
+        "type": "object",
+        "required": ["id", "type", "success", "result"],
+        "properties": {
+            "id": {"type": "integer"},
+            "type": {"const": "result"},
+            "success": {"const": True},
+            "result": {},
+        },
+    },
+    "error": {
+        "type": "object",
+        "required": ["id", "type", "error"],
+        "properties": {
+            "id": _ID,
+            "type": {"const": "error"},
+            "error": {
+                "type": "object",
+                "required": ["code", "message"],
+                "properties": {"code": {"type": "string"}, "message": {"type": "string"}},
+            },
+        },
+    },
+    "event": {
+        "type": "object",
+        "required": ["type", "seq", "event"],
+        "properties": {
+            "type": {"const": "event"},
+            "seq": {"type": "integer", "minimum": 1},
+            "event": {
+                "type": "object",
+                "required": ["session_id", "type", "at"],
+                "properties": {
+                    "session_id": {"type": "integer"},
+                    "type": {"type": "string"},
+                    "at": {"type": "string", "format": "date-time"},
+                },
+            },
+        },
+    },
+    "alert": {
+        "type": "object",
+        "required": ["type", "alert", "session_id"],
+        "properties": {
+            "type": {"const": "alert"},
+            "alert": {"enum": ["session_stalled", "session_recovered"]},
+            "session_id": {"type": "integer"},
+            "lag_s": {"type": "number"},
+        },
+    },
+    "robot": {
+        "type": "object",
+        "required": ["type", "session_id", "command", "argument"],
+        "properties": {
+            "type": {"const": "robot"},
+            "session_id": {"type": "integer"},
+            "command": {"enum": ["say", "animate", "lean", "eye_colour"]},
+            "argument": {"type": "string"},
+        },
+    },
+}
+
+
+def document(registry: Registry) -> dict[str, Any]:
+    """The protocol of the commands registered now."""
+    commands = dict(sorted(registry.registered().items()))
+    models = list({id(r.schema): r.schema for r in commands.values()}.values())
+    refs, shared = models_json_schema(
+        [(model, "validation") for model in models], ref_template=DEFS + "{model}"
+    )
+    defs: dict[str, Any] = dict(shared.get("$defs", {}))
+    one_of = []
+    for name, registered in commands.items():
+        ref = refs[(registered.schema, "validation")]["$ref"]
+        defs[f"command:{name}"] = {
+            "allOf": [{"$ref": ref}, {"properties": {"type": {"const": name}}}],
+            "x-roles": None if registered.roles is None else sorted(registered.roles),
+            "description": (registered.handler.__doc__ or "").strip(),
+        }
+        one_of.append({"$ref": f"{DEFS}command:{name}"})
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": "/api/protocol.json",
+        "title": f"insitu websocket protocol {__version__} (docs/protocol.md)",
+        "description": "A client command; the server's messages are in x-server-messages.",
+        "oneOf": one_of,
+        "$defs": defs,
+        "x-server-messages": SERVER_MESSAGES,
+    }
+
+
+@router.get("/api/protocol.json")
+async def protocol() -> dict[str, Any]:
+    """The websocket commands and server messages as JSON Schema (public, as /openapi.json)."""
+    return document(registry)
