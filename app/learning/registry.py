@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from importlib.metadata import entry_points
 from typing import Protocol
 
 import numpy as np
@@ -52,9 +53,13 @@ CLASSIFIERS: dict[str, Callable[[int, int], Classifier]] = {"knn": _knn, "mlp": 
 
 
 def make_classifier(name: str, *, n_features: int, seed: int = 0) -> Classifier:
-    """A new, empty classifier of the named kind."""
-    try:
-        factory = CLASSIFIERS[name]
-    except KeyError:
-        raise ValueError(f"unknown classifier {name!r}; known: {', '.join(CLASSIFIERS)}") from None
+    """A new, empty classifier of the named kind: shipped, or a plug-in's (the `insitu.learners`
+    entry points, each a callable of (n_features, seed))."""
+    factory = CLASSIFIERS.get(name)
+    if factory is None:
+        plugins = {point.name: point for point in entry_points(group="insitu.learners")}
+        if name not in plugins:
+            known = ", ".join(sorted({*CLASSIFIERS, *plugins}))
+            raise ValueError(f"unknown classifier {name!r}; known: {known}")
+        factory = plugins[name].load()
     return factory(n_features, seed)
