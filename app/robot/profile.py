@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Callable
 from functools import lru_cache
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints
 
@@ -51,15 +52,29 @@ class Service(BaseModel):
     type: RosType
 
 
+def _naoqi_joint(angle: float, joint: str) -> dict[str, Any]:
+    # naoqi_driver's /joint_angles: 0.1 of the joint's top speed, an absolute angle
+    return {"joint_names": [joint], "joint_angles": [angle], "speed": 0.1, "relative": 0}
+
+
+# A lean's message, by the lean topic's type: a bare angle, or naoqi_driver's joint command.
+LEAN_MESSAGES: dict[str, Callable[[float, str], dict[str, Any]]] = {
+    "std_msgs/Float32": lambda angle, joint: {"data": angle},
+    "naoqi_bridge_msgs/JointAnglesWithSpeed": _naoqi_joint,
+}
+
+
 class RosProfile(BaseModel):
     """Where a ROS robot's driver listens. Defaults: naoqi_driver's `/speech` (std_msgs/String),
-    the same plain-string convention for animations, std_msgs/ColorRGBA for the eyes and a
-    std_msgs/Float32 hip angle in radians (REP-103: SI units) for the lean."""
+    the plain-string convention of its `/play_animation` for animations, std_msgs/ColorRGBA for
+    the eyes (ROS has no standard LED topic) and a std_msgs/Float32 hip angle in radians
+    (REP-103: SI units) for the lean."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
     say: Topic = Topic(topic="/speech", type="std_msgs/String")
     animate: Topic = Topic(topic="/animation", type="std_msgs/String")
     lean: Topic = Topic(topic="/lean", type="std_msgs/Float32")
+    lean_joint: Annotated[str, StringConstraints(pattern=r"^[A-Za-z0-9_]{1,32}$")] = "HipPitch"
     eye_colour: Topic = Topic(topic="/eye_colour", type="std_msgs/ColorRGBA")
     # The robot's done signal for speech, if it gives one: a std_msgs/Bool that is false once
     # it has stopped speaking (the "speaking"/"talking" topic most TTS nodes publish).
@@ -67,6 +82,11 @@ class RosProfile(BaseModel):
     # Animations as a service call instead (the reply is the done signal), e.g. a player whose
     # request is one string, the animation's name.
     animation_service: Service | None = None
+
+    def model_post_init(self, context: object) -> None:
+        if self.lean.type not in LEAN_MESSAGES:
+            known = ", ".join(LEAN_MESSAGES)
+            raise ValueError(f"a lean is published as one of {known}, not {self.lean.type}")
 
 
 class RobotProfile(BaseModel):

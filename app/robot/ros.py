@@ -21,8 +21,9 @@ from collections.abc import Callable
 
 from pydantic import ValidationError
 
+from app.kit.tasks import never_silent
 from app.robot.base import ALL_CAPABILITIES
-from app.robot.profile import RobotProfile, RosProfile
+from app.robot.profile import LEAN_MESSAGES, RobotProfile, RosProfile
 from app.robot.rosbridge import Message, Rosbridge
 from app.sensors.readings import FaceIn, HeartRateIn, ReadingRejected, SpeedIn
 from app.settings import RosSettings
@@ -63,12 +64,9 @@ class RosRobot:
             await self._publish(self.topics.say.topic, self.topics.say.type, {"data": text})
             return
         await self.bridge.subscribe(speaking.topic, speaking.type, _ignore)
-        done = self.bridge.waiter(speaking.topic, lambda msg: msg.get("data") is False)
-        try:
+        with self.bridge.expecting(speaking.topic, lambda msg: msg.get("data") is False) as done:
             await self._publish(self.topics.say.topic, self.topics.say.type, {"data": text})
             await done
-        finally:
-            done.cancel()
 
     async def animate(self, name: str) -> None:
         animation = self.profile.animation(name)  # refuses one the robot does not have
@@ -82,7 +80,8 @@ class RosRobot:
 
     async def lean(self, direction: str) -> None:
         angle = self.profile.lean(direction)
-        await self._publish(self.topics.lean.topic, self.topics.lean.type, {"data": angle})
+        message = LEAN_MESSAGES[self.topics.lean.type](angle, self.topics.lean_joint)
+        await self._publish(self.topics.lean.topic, self.topics.lean.type, message)
 
     async def eye_colour(self, colour: str) -> None:
         red, green, blue = self.profile.rgb(colour)
@@ -102,6 +101,7 @@ class RosRobot:
             self._sinks.append(lambda: submit)
         if self._sensing is None and self._topics():
             self._sensing = asyncio.create_task(self._keep_sensing(), name="ros-sensing")
+            self._sensing.add_done_callback(never_silent)
 
     def _topics(self) -> dict[str, tuple[str, str]]:
         s = self.sensors
@@ -173,7 +173,7 @@ def _reading(kind: str, msg: Message, face_max: float) -> Reading:
 
 
 def _ignore(msg: Message) -> None:
-    """The speaking topic is read by `next_message`; nothing else need see it."""
+    """The speaking topic is read by `expecting`; nothing else need see it."""
 
 
 def connect(settings: RosSettings, behaviour: RobotProfile, *, timeout_s: float) -> RosRobot:

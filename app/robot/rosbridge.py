@@ -18,7 +18,7 @@ import contextlib
 import itertools
 import json
 import logging
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import websockets
@@ -101,6 +101,8 @@ class Rosbridge:
 
     async def subscribe(self, topic: str, type_: str, callback: Callable[[Message], None]) -> None:
         """Have every message on a topic passed to `callback` (from the reader; keep it short)."""
+        if self._subscribed.get(topic) == (type_, callback) and self.connected:
+            return
         self._subscribed[topic] = (type_, callback)
         if self._socket is None:
             await self._connect()  # subscribes to everything in _subscribed
@@ -124,23 +126,24 @@ class Rosbridge:
         finally:
             self._calls.pop(call_id, None)
 
-    async def next_message(self, topic: str, matches: Callable[[Message], bool]) -> Message:
-        """Wait for the next message on a subscribed topic that `matches` (the caller bounds it)."""
-        future: asyncio.Future[Message] = asyncio.get_running_loop().create_future()
-        waiting = self._waits.setdefault(topic, [])
+    @contextlib.contextmanager
+    def expecting(
+        self, topic: str, matches: Callable[[Message], bool]
+    ) -> Iterator[asyncio.Future[Message]]:
+        """A future for the next message on a subscribed topic that `matches`, registered at
+        once (a reply that comes before anyone awaits is not missed) and dropped on leaving;
+        the caller bounds the wait."""
         if sum(len(w) for w in self._waits.values()) + len(self._calls) >= MAX_WAITERS:
             raise ConnectionError(f"{MAX_WAITERS} commands wait on rosbridge already")
+        future: asyncio.Future[Message] = asyncio.get_running_loop().create_future()
+        waiting = self._waits.setdefault(topic, [])
         entry = (matches, future)
         waiting.append(entry)
         try:
-            return await future
+            yield future
         finally:
-            with contextlib.suppress(ValueError):
-                waiting.remove(entry)
-
-    def waiter(self, topic: str, matches: Callable[[Message], bool]) -> asyncio.Task[Message]:
-        """`next_message` started now, so a reply that comes before anyone awaits is not missed."""
-        return asyncio.ensure_future(self.next_message(topic, matches))
+            waiting.remove(entry)
+            future.cancel()
 
     async def close(self) -> None:
         socket = self._socket
@@ -194,7 +197,8 @@ class Rosbridge:
                     future.set_result(message.get("values"))
         elif op == "status" and message.get("level") == "error":
             # rosbridge's error status for one of our operations (an unknown type, say).
-            log.warning("rosbridge error: %s", str(message.get("msg"))[:200])
+            # Only the id: the message may quote what we sent, and speech holds names.
+            log.warning("rosbridge answered %s with an error status", message.get("id"))
             future = self._calls.get(str(message.get("id")))
             if future is not None and not future.done():
                 future.set_exception(ServiceFailed(str(message.get("msg"))[:200]))

@@ -98,6 +98,27 @@ class TestCommands:
         assert fake.published("/animation") == [{"data": "nod"}]
         await robot.close()
 
+    async def test_pepper_over_naoqi_driver_gets_its_own_topics_and_a_joint_command(self, fake):
+        robot = await robot_on(fake, profile("pepper"))
+        for name, argument in [("lean", "forward"), ("animate", "cheer"), ("say", "Hello")]:
+            assert await command(robot, name, argument, timeout_s=TIMEOUT_S) is None
+        await until(lambda: len(fake.of("publish")) == 3)
+        assert fake.advertised["/joint_angles"] == "naoqi_bridge_msgs/JointAnglesWithSpeed"
+        # pepper.json: forward is -0.15 rad of HipPitch, at 0.1 of the joint's top speed
+        assert fake.published("/joint_angles") == [
+            {"joint_names": ["HipPitch"], "joint_angles": [-0.15], "speed": 0.1, "relative": 0}
+        ]
+        # naoqi_driver runs a path (it has a slash) with ALAnimationPlayer.run
+        assert fake.published("/play_animation") == [
+            {"data": "animations/Stand/Gestures/Enthusiastic_4"}
+        ]
+        assert fake.published("/speech") == [{"data": "Hello"}]
+        await robot.close()
+
+    def test_a_lean_topic_of_a_type_insitu_cannot_fill_is_refused(self):
+        with pytest.raises(ValueError, match="a lean is published as one of"):
+            RosProfile.model_validate({"lean": {"topic": "/lean", "type": "geometry_msgs/Twist"}})
+
 
 class TestDoneSignals:
     async def test_speech_waits_until_the_speaking_topic_turns_false(self, fake):
