@@ -88,15 +88,20 @@ class AsyncClient:
             if self._socket is not None:
                 return
             ws_url = self.url.replace("http://", "ws://").replace("https://", "wss://") + "/ws"
+            if self.device_token is None and self.token is None:
+                raise ValueError("sign in first (login) or give a device token")
             socket = await websockets.connect(ws_url, max_size=MAX_MESSAGE_BYTES)
             self._socket = socket
             self._reader = asyncio.create_task(self._read(socket), name="insitu-client")
-            if self.device_token is not None:
-                await self.call("auth", device_token=self.device_token)
-            elif self.token is not None:
-                await self.call("auth", token=self.token)
-            else:
-                raise ValueError("sign in first (login) or give a device token")
+            try:
+                if self.device_token is not None:
+                    await self.call("auth", device_token=self.device_token)
+                else:
+                    await self.call("auth", token=self.token)
+            except BaseException:  # refused: no half-open, unauthenticated socket stays behind
+                await socket.close()
+                self._socket = None
+                raise
             for session_id, queue in self._queues.items():  # resume where the script is
                 _drain(queue)
                 after = self.last_seq.get(session_id, 0)

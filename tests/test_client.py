@@ -127,3 +127,15 @@ async def test_a_device_posts_readings_and_a_refused_one_says_why(database_url: 
         await teacher.stop(sid)
         for client in (teacher, device):
             await client.close()
+
+
+async def test_a_refused_sign_in_leaves_no_socket_and_a_good_one_then_works(database_url: str):
+    async with running_server(database_url) as server:
+        client = AsyncClient(server.url, token="not-a-token")
+        with pytest.raises(CommandError) as refused:
+            await client.sessions()
+        assert refused.value.code == "unauthorized"
+        assert client._socket is None
+        await client.login(*STAFF[Role.INSTRUCTOR])
+        assert await client.sessions() == []
+        await client.close()

@@ -92,6 +92,11 @@ async def bundle(
 
 def _readme(dictionary: dict[str, dict[str, str]], filters: Filters) -> str:
     lines = ["# insitu export", "", "Participants appear by code only; names are scrubbed.", ""]
+    lines += [
+        "`recordings/session-<id>.mcap`: each session's log as an MCAP recording (Foxglove",
+        "opens it): a channel per kind of event, at the log's times.",
+        "",
+    ]
     chosen = {k: v for k, v in vars(filters).items() if v is not None}
     lines += [f"Filters: {chosen or 'none'}", ""]
     for name, columns in dictionary.items():

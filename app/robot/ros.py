@@ -19,6 +19,7 @@ import logging
 import weakref
 from collections.abc import Callable
 
+import websockets
 from pydantic import ValidationError
 
 from app.kit.tasks import never_silent
@@ -99,7 +100,8 @@ class RosRobot:
             self._sinks.append(weakref.WeakMethod(submit))
         except TypeError:  # a plain function, not a bound method
             self._sinks.append(lambda: submit)
-        if self._sensing is None and self._topics():
+        # Started again if it ended when the last session it fed went.
+        if (self._sensing is None or self._sensing.done()) and self._topics():
             self._sensing = asyncio.create_task(self._keep_sensing(), name="ros-sensing")
             self._sensing.add_done_callback(never_silent)
 
@@ -123,7 +125,7 @@ class RosRobot:
                     subscribed = True
                 elif not self.bridge.connected:
                     await self.bridge.connect()  # subscribes again to every topic
-            except (OSError, TimeoutError, ConnectionError) as error:
+            except (OSError, TimeoutError, websockets.WebSocketException) as error:
                 log.info("rosbridge at %s is not reachable: %s", self.bridge.url, error)
             await asyncio.sleep(RECONNECT_S)
 

@@ -119,7 +119,11 @@ async def test_one_bundle_holds_every_dataset_and_the_dictionary(database_url: s
         archive = zipfile.ZipFile(io.BytesIO(answer.content))
         dictionary = json.loads(archive.read("dictionary.json"))
         names = set(archive.namelist())
-        assert {f"{d}.csv" for d in dictionary} | {"dictionary.json", "README.md"} == names
+        recordings = {f"recordings/session-{sid}.mcap"}  # one MCAP per session (issue 21)
+        assert {f"{d}.csv" for d in dictionary} | {
+            "dictionary.json",
+            "README.md",
+        } | recordings == names
         for dataset, columns in dictionary.items():
             header = archive.read(f"{dataset}.csv").decode().splitlines()[0]
             assert header == ",".join(columns)

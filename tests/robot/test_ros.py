@@ -256,6 +256,22 @@ class TestSensors:
         assert fake.connections == 2
         await robot.close()
 
+    async def test_the_next_session_is_fed_after_the_last_one_went(self, fake, monkeypatch):
+        monkeypatch.setattr("app.robot.ros.RECONNECT_S", 0.02)
+        robot = await robot_on(fake, heart_rate_topic="/heart_rate")
+        first = Session()
+        robot.sense(first.submit)
+        await until(lambda: "/heart_rate" in fake.subscribed)
+        del first
+        assert robot._sensing is not None
+        await until(robot._sensing.done)  # nobody left to feed: the task ends
+        second = Session()
+        robot.sense(second.submit)
+        await fake.send("/heart_rate", {"data": 99.0})
+        await until(lambda: second.hub.fresh("heart_rate", 0.0))
+        assert not robot._sensing.done()
+        await robot.close()
+
     async def test_an_ended_session_is_not_fed(self, fake):
         robot = await robot_on(fake, heart_rate_topic="/heart_rate")
         session = Session()
