@@ -39,12 +39,19 @@ class CommandError(Exception):
 
 class AsyncClient:
     def __init__(
-        self, url: str, *, token: str | None = None, device_token: str | None = None
+        self,
+        url: str,
+        *,
+        token: str | None = None,
+        device_token: str | None = None,
+        http: httpx.AsyncClient | None = None,
     ) -> None:
         self.url = url.rstrip("/")
         self.token = token
         self.device_token = device_token
-        self._http = httpx.AsyncClient(base_url=self.url, timeout=TIMEOUT_S)
+        # An HTTP client of the caller's may be shared (its connections pooled); it stays open.
+        self._owns_http = http is None
+        self._http = http or httpx.AsyncClient(timeout=TIMEOUT_S)
         self._socket: Any = None
         self._reader: asyncio.Task[None] | None = None
         self._ids = itertools.count(1)
@@ -60,7 +67,7 @@ class AsyncClient:
     async def login(self, email: str, password: str) -> str:
         """Sign in as staff; the token is kept for the websocket."""
         answer = await self._http.post(
-            "/api/auth/login", data={"username": email, "password": password}
+            f"{self.url}/api/auth/login", data={"username": email, "password": password}
         )
         answer.raise_for_status()
         self.token = str(answer.json()["access_token"])
@@ -72,7 +79,7 @@ class AsyncClient:
         if self.device_token is None:
             raise ValueError("post_reading needs the device's token (insitu device add)")
         answer = await self._http.post(
-            f"/api/sessions/{session_id}/readings",
+            f"{self.url}/api/sessions/{session_id}/readings",
             json=reading,
             headers={"X-Device-Token": self.device_token},
         )
@@ -248,7 +255,8 @@ class AsyncClient:
         if self._reader is not None:
             with contextlib.suppress(asyncio.CancelledError):
                 await self._reader
-        await self._http.aclose()
+        if self._owns_http:
+            await self._http.aclose()
 
     async def __aenter__(self) -> AsyncClient:
         return self

@@ -18,6 +18,7 @@ from typing import Any
 
 import httpx
 
+from app.client import AsyncClient
 from app.sensors import openface
 from app.sensors.ble import (
     HEART_RATE_MEASUREMENT,
@@ -31,7 +32,7 @@ RECONNECT_S = (1, 2, 5, 10, 30)  # pauses between attempts, the last one repeati
 
 
 class Poster:
-    """Posts readings for one session with one device token."""
+    """Posts readings for one session with one device token, through the Python client."""
 
     def __init__(
         self,
@@ -42,9 +43,10 @@ class Poster:
         *,
         now: Callable[[], datetime] = lambda: datetime.now(UTC),
     ) -> None:
-        self.endpoint = f"{url.rstrip('/')}/api/sessions/{session_id}/readings"
-        self.headers = {"X-Device-Token": token}
-        self.client = client or httpx.AsyncClient(timeout=5)
+        self.session_id = session_id
+        self.client = AsyncClient(
+            url, device_token=token, http=client or httpx.AsyncClient(timeout=5)
+        )
         self.now = now  # readings carry the device's time: the server refuses old or future ones
         self.sent = 0
         self.refused = 0
@@ -52,12 +54,13 @@ class Poster:
     async def send(self, reading: dict[str, Any]) -> bool:
         body = {"at": self.now().isoformat(), **reading}
         try:
-            answer = await self.client.post(self.endpoint, json=body, headers=self.headers)
+            await self.client.post_reading(self.session_id, body)
         except httpx.TransportError as error:
             print(f"server unreachable: {error}", file=sys.stderr)
             self.refused += 1
             return False
-        if answer.status_code != 202:
+        except httpx.HTTPStatusError as error:
+            answer = error.response
             print(f"reading refused ({answer.status_code}): {answer.text}", file=sys.stderr)
             self.refused += 1
             return False
