@@ -13,7 +13,9 @@ from tests.sessions.test_session_protocol import make_participant
 
 
 async def test_undo_forgets_the_last_decision_and_only_within_the_window(database_url: str):
-    async with running_server(database_url) as server:
+    # Pinned to `knn`: the window check needs 16 s in which no learner suggestion is trained
+    # on, and the default `timing` learner offers (and lets time out) one from these exemplars.
+    async with running_server(database_url, session={"classifier": "knn"}) as server:
         token = await server.token(Role.INSTRUCTOR)
         pid = await make_participant(server, token)
         async with server.client(token=token) as tablet:
