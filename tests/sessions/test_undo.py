@@ -14,8 +14,11 @@ from tests.sessions.test_session_protocol import make_participant
 
 async def test_undo_forgets_the_last_decision_and_only_within_the_window(database_url: str):
     # No learner suggestion for a minute after an action, so nothing newer trains while the
-    # undo window runs out (before issue 22's fix, a dead loop was why nothing did).
-    async with running_server(database_url, session={"min_interval_s": 60.0}) as server:
+    # undo window runs out (before issue 22's fix, a dead loop was why nothing did). Pinned to
+    # `knn` (Algorithm 3 offers an exemplar straight back: the first suggestion is awaited).
+    async with running_server(
+        database_url, session={"min_interval_s": 60.0, "classifier": "knn"}
+    ) as server:
         token = await server.token(Role.INSTRUCTOR)
         pid = await make_participant(server, token)
         async with server.client(token=token) as tablet:
