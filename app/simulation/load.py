@@ -264,7 +264,7 @@ async def _drive(
     urls: list[str],
     *,
     token: str,
-    device_auth: dict[str, Any],
+    device_auths: list[dict[str, Any]],
     people: list[int],
     seconds: float,
     seed: int,
@@ -278,7 +278,7 @@ async def _drive(
                 urls[n % len(urls)],
                 tablet_url=urls[(n + 1) % len(urls)],
                 token=token,
-                device_auth=device_auth,
+                device_auth=device_auths[n % len(device_auths)],
                 participant_id=p,
                 seconds=seconds,
                 seed=seed * 7919 + n,
@@ -328,6 +328,20 @@ async def _drive(
     }
 
 
+async def _sensors(url: str, count: int) -> list[str]:
+    """Tokens of `count` more sensor devices, registered straight in the bench's database."""
+    from app.db import create_engine, create_sessionmaker, transaction
+    from app.sensors import service as sensors
+
+    engine = create_engine(url)
+    try:
+        async with transaction(create_sessionmaker(engine)) as db:
+            made = [await sensors.add_device(db, name=f"bench-{n + 2}") for n in range(count)]
+    finally:
+        await engine.dispose()
+    return [token for _, token in made]
+
+
 def _people(
     url: str, *, sessions: int, seed: int, staff: tuple[str, str] = STAFF
 ) -> tuple[str, list[int]]:
@@ -371,7 +385,7 @@ def run(
             _drive(
                 servers,
                 token=token,
-                device_auth={"token": token},
+                device_auths=[{"token": token}],
                 people=people,
                 seconds=seconds,
                 seed=seed,
@@ -398,7 +412,9 @@ def run(
         text=True,
         check=True,
     )
-    device_token = made.stdout.strip().splitlines()[-1]
+    # One sensor per treadmill: a sensor serves one live session at a time (issue 17).
+    tokens = [made.stdout.strip().splitlines()[-1]]
+    tokens += asyncio.run(_sensors(env["APP_DATABASE_URL"], sessions - 1))
     server, url = process.serve(env)
     try:
         token, people = _people(url, sessions=sessions, seed=seed)
@@ -407,7 +423,7 @@ def run(
             _drive(
                 [url],
                 token=token,
-                device_auth={"device_token": device_token},
+                device_auths=[{"device_token": t} for t in tokens],
                 people=people,
                 seconds=seconds,
                 seed=seed,
