@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: run test lint format bench chromium clean
+.PHONY: run test lint format bench chromium nginx clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -29,6 +29,12 @@ chromium:
 	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y chromium \
 	  || { $(SUDO) apt-get update && $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y chromium; }; }
 
+nginx:
+	@command -v nginx >/dev/null 2>&1 || [ -x /usr/sbin/nginx ] || { \
+	  echo "installing Debian's nginx for the proxy test"; \
+	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y nginx \
+	  || { $(SUDO) apt-get update && $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y nginx; }; }
+
 lint: $(VENV)/.test-installed
 	$(BIN)/ruff format --check app tests migrations
 	$(BIN)/ruff check app tests migrations
@@ -38,7 +44,7 @@ format: $(VENV)/.test-installed
 	$(BIN)/ruff format app tests migrations
 	$(BIN)/ruff check --fix app tests migrations
 
-test: $(VENV)/.test-installed chromium lint
+test: $(VENV)/.test-installed chromium nginx lint
 	$(BIN)/pytest
 
 bench: $(VENV)/.run-installed

@@ -57,7 +57,11 @@ services:
     depends_on:
       - app
     volumes:
-      - ./deploy/nginx.conf:/etc/nginx/conf.d/default.conf:ro
+      - ./deploy/nginx.conf:/etc/nginx/templates/default.conf.template:ro
+    environment:  # filled into the template (deploy/nginx.conf)
+      NGINX_RESOLVER: 127.0.0.11  # Docker's own DNS: it knows every replica of "app"
+      NGINX_PORT: "80"
+      INSITU_UPSTREAM: app:8000
     ports:
       - "8000:80"
     restart: unless-stopped

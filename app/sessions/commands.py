@@ -156,6 +156,13 @@ class ListSessions(Command):
 
 @registry.command("sessions.list", ListSessions, roles=STAFF | KIOSK)
 async def list_sessions(context: Context, command: ListSessions) -> list[dict[str, Any]]:
+    engine = _engine(context)
+    elsewhere: list[dict[str, Any]] = []
+    if engine.owner is not None:  # several processes: the others' sessions too
+        async with engine.sessionmaker() as db:
+            elsewhere = await service.running_elsewhere(
+                db, here=list(engine.live), at=engine.clock.wall()
+            )
     return [
         {
             "session_id": r.id,
@@ -168,8 +175,8 @@ async def list_sessions(context: Context, command: ListSessions) -> list[dict[st
             "elapsed_s": round(r.elapsed, 1),
             "last_seq": r.log.seq,
         }
-        for r in _engine(context).live.values()
-    ]
+        for r in engine.live.values()
+    ] + elsewhere
 
 
 class ListScenarioSessions(Command):

@@ -9,6 +9,7 @@ from typing import Any
 from sqlalchemy import func, select
 from sqlalchemy.ext.asyncio import AsyncSession
 
+from app.participants.models import Participant
 from app.programme.models import ProgrammeRun
 from app.sessions.models import Condition, Session, SessionEvent, Status
 
@@ -108,3 +109,50 @@ async def close_interrupted(db: AsyncSession, *, at: datetime) -> list[int]:
         session.status, session.end_reason, session.ended_at = Status.ABORTED.value, INTERRUPTED, at
     await db.flush()
     return [s.id for s in stranded]
+
+
+async def running_elsewhere(
+    db: AsyncSession, *, here: Sequence[int], at: datetime
+) -> list[dict[str, Any]]:
+    """The coach's running sessions that other processes own, as `sessions.list` lists them.
+
+    Behind a proxy a tablet's socket lands on any process, not on the one running its session
+    (found by the nginx test: the tablet said "No live sessions"). The mode is the condition's:
+    a switch to autonomous on the owner shows once the tablet subscribes and gets a state.
+    """
+    last = (
+        select(SessionEvent.session_id, func.max(SessionEvent.seq).label("seq"))
+        .group_by(SessionEvent.session_id)
+        .subquery()
+    )
+    rows = await db.execute(
+        select(Session, Participant.display_name, ProgrammeRun.week, ProgrammeRun.run, last.c.seq)
+        .join(Participant, Participant.id == Session.participant_id)
+        .join(ProgrammeRun, ProgrammeRun.id == Session.programme_run_id)
+        .outerjoin(last, last.c.session_id == Session.id)
+        .where(Session.status == Status.RUNNING.value, Session.id.not_in(list(here)))
+        .order_by(Session.id)
+    )
+    listed = []
+    for session, name, week, run, seq in rows:
+        started = session.started_at or at
+        if started.tzinfo is None:  # SQLite hands times back naive
+            started = started.replace(tzinfo=at.tzinfo)
+        condition = Condition(session.condition)
+        mode = {Condition.SUPERVISED: "supervised", Condition.HEURISTIC: "heuristic"}.get(
+            condition, "autonomous"
+        )
+        listed.append(
+            {
+                "session_id": session.id,
+                "participant_id": session.participant_id,
+                "display_name": name,
+                "week": week,
+                "run": run,
+                "condition": condition.value,
+                "mode": mode,
+                "elapsed_s": round(max((at - started).total_seconds(), 0.0), 1),
+                "last_seq": seq or 0,
+            }
+        )
+    return listed

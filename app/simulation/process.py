@@ -33,21 +33,30 @@ def cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def serve(env: dict[str, str], *, wait_s: float = 60.0) -> tuple[subprocess.Popen[bytes], str]:
-    """Start `insitu serve` on a free port with these variables; return it and its URL once
-    /healthz answers (or raise with what it wrote to stderr)."""
-    port = free_port()
+def serve(
+    env: dict[str, str],
+    *,
+    wait_s: float = 60.0,
+    host: str = "127.0.0.1",
+    port: int | None = None,
+    command: list[str] | None = None,
+) -> tuple[subprocess.Popen[bytes], str]:
+    """Start `insitu serve` on `host` and a free port (or this one) with these variables; return
+    it and its URL once /healthz answers (or raise with what it wrote to stderr). `command`:
+    another `insitu` than this interpreter's `-m app.cli` (an installed wheel's)."""
+    port = port or free_port()
+    program = command or [sys.executable, "-m", "app.cli"]
     # A file, not a pipe: a server that logs every request would fill a pipe nobody reads and
     # stall on it. The child keeps the file open; this process only reads it if it fails.
     descriptor, log = tempfile.mkstemp(prefix="insitu-serve-", suffix=".log")
     with os.fdopen(descriptor, "wb") as handle:
         process = subprocess.Popen(
-            [sys.executable, "-m", "app.cli", "serve", "--port", str(port)],
+            [*program, "serve", "--host", host, "--port", str(port)],
             env={**os.environ, **env},
             stdout=subprocess.DEVNULL,
             stderr=handle,
         )
-    base = f"http://127.0.0.1:{port}"
+    base = f"http://{host}:{port}"
     deadline = time.monotonic() + wait_s
     while True:
         try:
