@@ -38,7 +38,7 @@ from app.scenarios.nonogram.live import TutorDesk
 from app.sensors.endpoints import router as readings_router
 from app.sensors.pairing import router as pairing_router
 from app.sessions import commands as _commands  # noqa: F401  (registers the websocket commands)
-from app.sessions import leases
+from app.sessions import handover, leases
 from app.sessions import service as session_service
 from app.sessions.engine import EngineSettings
 from app.sessions.live import build_engine, stop_all
@@ -147,6 +147,11 @@ def create_app(
                     await asyncio.wait_for(keeper, SHUTDOWN_STEP_S)
                 except (TimeoutError, asyncio.CancelledError):
                     log.warning("the lease keeper did not stop in time")
+            if keeper is not None:  # another process carries this one's sessions on
+                try:
+                    await asyncio.wait_for(handover.hand_over(app.state.engine), SHUTDOWN_STEP_S)
+                except TimeoutError:
+                    log.warning("handing the sessions over did not finish in time")
             for step in (
                 app.state.companions.stop_all(reason="the server shut down"),
                 app.state.tutors.stop_all(reason="the server shut down"),

@@ -64,4 +64,5 @@ class Engine:
     rebuilding: asyncio.Lock = field(default_factory=asyncio.Lock)
     rebuilds_asked: int = 0
     rebuilds_served: int = 0
+    draining: bool = False  # shutting down: no new sessions, the live ones are handed over
     takeovers: int = 0  # sessions this process took over from a dead one (the metrics)

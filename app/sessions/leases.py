@@ -37,6 +37,16 @@ async def release(db: AsyncSession, *, session_id: int) -> None:
     await db.execute(delete(SessionLease).where(SessionLease.session_id == session_id))
 
 
+async def let_go(db: AsyncSession, *, session_id: int, owner: str, at: datetime) -> None:
+    """Hand a session's lease on: left lapsed, it is taken at another keeper's next round."""
+    await db.execute(
+        update(SessionLease)
+        .where(SessionLease.session_id == session_id, SessionLease.owner == owner)
+        # LEASE_S in the past: lapsed even on a machine whose clock is a few seconds behind.
+        .values(expires_at=at - timedelta(seconds=LEASE_S))
+    )
+
+
 async def keep(engine: Engine, stopping: asyncio.Event) -> None:
     """Renew this process's leases and take over lapsed ones until `stopping` is set.
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from datetime import UTC
 
-from sqlalchemy import func, select
+from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 from sqlalchemy.orm import selectinload
@@ -21,7 +21,7 @@ from app.realtime.hub import Hub
 from app.robot.base import Robot
 from app.scenarios.c25k.actions import C25K_ACTIONS
 from app.scenarios.c25k.state import C25K_SCHEMA
-from app.sessions import control, leases, relearn, service
+from app.sessions import control, handover, leases, relearn, service
 from app.sessions.engine import Engine, EngineSettings
 from app.sessions.models import Condition, Session, SessionEvent, Status
 from app.sessions.runner import SessionRunner
@@ -106,6 +106,8 @@ async def start(
     Without a condition, a participant enrolled in a study gets the one their schedule gives
     their next session (the kiosk starts the right robot); anyone else, supervised.
     """
+    if engine.draining:
+        raise SessionError("draining", "this server is shutting down: start the session again")
     # `elsewhere`: participants in another scenario's live session (the tutor, the companion).
     if participant_id in elsewhere or any(
         r.participant_id == participant_id for r in engine.live.values()
@@ -190,9 +192,14 @@ async def resume(engine: Engine, *, session_id: int) -> SessionRunner:
         participant = await db.get(Participant, session.participant_id)
         assert participant is not None and session.programme_run_id is not None
         programme_run, segments = await _programme(db, engine, run_id=session.programme_run_id)
-        last = await db.scalar(
-            select(func.max(SessionEvent.seq)).where(SessionEvent.session_id == session_id)
-        )
+        newest = (
+            await db.execute(
+                select(SessionEvent.seq, SessionEvent.type, SessionEvent.payload)
+                .where(SessionEvent.session_id == session_id)
+                .order_by(SessionEvent.seq.desc())
+                .limit(1)
+            )
+        ).first()
         heard = await service.last_utterances(db, participant_id=participant.id)
     await relearn.rebuild_learner(engine)
     runner = SessionRunner(
@@ -209,10 +216,21 @@ async def resume(engine: Engine, *, session_id: int) -> SessionRunner:
     )
     elapsed = max((engine.clock.wall() - started).total_seconds(), 0.0)
     runner.started_at = engine.clock.now() - elapsed
+    last = None if newest is None else newest.seq
     runner.log.seq = last or 0
-    runner.programme.due(elapsed)  # cues already past stay past
+    # A process that died: cues already past stay past. One that handed the session over said
+    # how far it had got; cues that came due since then are late, not lost.
+    handed = newest.payload if newest is not None and newest.type == handover.HANDED_OVER else None
+    runner.programme.due(elapsed if handed is None else handed["elapsed_s"])
     runner.segment_index = runner.programme.position(elapsed).index
-    runner.resumed = {"owner": engine.owner, "elapsed_s": round(elapsed, 1), "after_seq": last}
+    if handed is not None:
+        handover.restore(runner, handed)
+    runner.resumed = {
+        "owner": engine.owner,
+        "elapsed_s": round(elapsed, 1),
+        "after_seq": last,
+        "handed_over": handed is not None,
+    }
     engine.live[session.id] = runner
     runner.launch()
     return runner
