@@ -9,7 +9,14 @@ from typing import Literal
 from pydantic import BaseModel, Field, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-ROOT = Path(__file__).resolve().parent.parent
+_PACKAGE = Path(__file__).resolve().parent
+# Where alembic.ini, migrations/, frontend/, seeds/ and dialogues/ are: the repository's own from
+# a checkout or an editable install; copies inside the package from a wheel (setup.py ships them
+# to app/_data, since site-packages has no repository around it: issue 18).
+_SHIPPED = _PACKAGE / "_data"
+ROOT = _SHIPPED if (_SHIPPED / "alembic.ini").is_file() else _PACKAGE.parent
+# Writable files (the SQLite database): the checkout's var/, or var/ where an installed server runs.
+VAR = Path("var").resolve() if ROOT is _SHIPPED else ROOT / "var"
 
 # Refused outside development: a study's tokens must not be signed with a key from the repository.
 DEFAULT_SECRET_KEY = "insitu-development-secret-change-me"
@@ -96,7 +103,7 @@ class Settings(BaseSettings):
     )
 
     environment: Literal["development", "test", "production"] = "development"
-    database_url: str = f"sqlite+aiosqlite:///{ROOT / 'var' / 'insitu.db'}"
+    database_url: str = f"sqlite+aiosqlite:///{VAR / 'insitu.db'}"
     host: str = "127.0.0.1"
     port: int = Field(default=8000, ge=1, le=65535)
     seed_demo_data: bool = True

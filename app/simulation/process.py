@@ -40,10 +40,11 @@ def serve(
     host: str = "127.0.0.1",
     port: int | None = None,
     command: list[str] | None = None,
+    cwd: Path | None = None,
 ) -> tuple[subprocess.Popen[bytes], str]:
     """Start `insitu serve` on `host` and a free port (or this one) with these variables; return
     it and its URL once /healthz answers (or raise with what it wrote to stderr). `command`:
-    another `insitu` than this interpreter's `-m app.cli` (an installed wheel's)."""
+    another `insitu` than this interpreter's `-m app.cli` (an installed wheel's), run in `cwd`."""
     port = port or free_port()
     program = command or [sys.executable, "-m", "app.cli"]
     # A file, not a pipe: a server that logs every request would fill a pipe nobody reads and
@@ -53,6 +54,7 @@ def serve(
         process = subprocess.Popen(
             [*program, "serve", "--host", host, "--port", str(port)],
             env={**os.environ, **env},
+            cwd=cwd,
             stdout=subprocess.DEVNULL,
             stderr=handle,
         )
