@@ -200,13 +200,10 @@ async def test_a_session_taught_through_nginx_in_front_of_two_processes(database
             )
             await browser.close()
 
-        # Sign-in limits count nginx's $remote_addr, not the client's own X-Forwarded-For: 20
-        # failures per address per process. The limits are per process, so through the proxy a
-        # client is refused once one process has seen 20 of its failures: after 20 if every
-        # attempt went to one process, up to 40 when the round-robin shares them out. More than
-        # 20 shows both addresses of "app" get traffic; no refusal would mean the made-up
-        # addresses were believed.
-        refused_after = await failed_sign_ins_until_refused(url, source="127.0.0.5", limit=60)
-        assert refused_after is not None and 20 < refused_after <= 40
+        # Sign-in limits count nginx's $remote_addr, not the client's own X-Forwarded-For, and
+        # both processes count together in Redis: the 21st failure from one address is refused
+        # (per process it would take up to 2 x 20; believing the made-up addresses, never).
+        refused_after = await failed_sign_ins_until_refused(url, source="127.0.0.5", limit=41)
+        assert refused_after == 20
         # ... and only that address: another client may still try.
         assert await failed_sign_ins_until_refused(url, source="127.0.0.6", limit=1) is None

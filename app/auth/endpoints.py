@@ -11,24 +11,39 @@ from fastapi.security import OAuth2PasswordRequestForm
 
 from app.auth import service, tokens
 from app.auth.deps import StaffDep
-from app.auth.limits import LoginLimiter
+from app.auth.limits import LoginLimiter, SharedLoginLimiter
 from app.auth.schemas import StaffOut, Token
 from app.deps import DbDep, SettingsDep
+from app.realtime.redis_hub import RedisHub
 
 router = APIRouter(prefix="/api/auth", tags=["auth"])
 
 
-def _limiter(request: Request) -> LoginLimiter:
-    limiter: LoginLimiter | None = getattr(request.app.state, "login_limiter", None)
+def _limiter(request: Request) -> LoginLimiter | SharedLoginLimiter:
+    limiter: LoginLimiter | SharedLoginLimiter | None = getattr(
+        request.app.state, "login_limiter", None
+    )
     if limiter is None:
         auth = request.app.state.settings.auth
         engine = getattr(request.app.state, "engine", None)
-        limiter = LoginLimiter(
-            per_email=auth.login_attempts,
-            per_address=auth.login_attempts * 4,
-            window_s=auth.login_window_s,
-            clock=time.monotonic if engine is None else engine.clock.now,  # the injected clock
-        )
+        hub = request.app.state.hub
+        limits = {
+            "per_email": auth.login_attempts,
+            "per_address": auth.login_attempts * 4,
+            "window_s": auth.login_window_s,
+        }
+        if isinstance(hub, RedisHub):  # several processes: one count for all of them
+            limiter = SharedLoginLimiter(
+                hub.client,
+                hub.prefix,
+                clock=time.time if engine is None else lambda: engine.clock.wall().timestamp(),
+                **limits,
+            )
+        else:
+            limiter = LoginLimiter(
+                clock=time.monotonic if engine is None else engine.clock.now,  # injected clock
+                **limits,
+            )
         request.app.state.login_limiter = limiter
     return limiter
 
@@ -42,7 +57,7 @@ async def login(
 ) -> Token:
     limiter = _limiter(request)
     address = request.client.host if request.client else "unknown"
-    wait = limiter.retry_after(email=form.username, address=address)
+    wait = await limiter.retry_after(email=form.username, address=address)
     if wait is not None:
         raise HTTPException(
             status.HTTP_429_TOO_MANY_REQUESTS,
@@ -51,13 +66,13 @@ async def login(
         )
     account = await service.authenticate(db, email=form.username, password=form.password)
     if account is None:
-        limiter.failed(email=form.username, address=address)
+        await limiter.failed(email=form.username, address=address)
         raise HTTPException(
             status.HTTP_401_UNAUTHORIZED,
             detail="wrong email or password",
             headers={"WWW-Authenticate": "Bearer"},
         )
-    limiter.succeeded(email=form.username)
+    await limiter.succeeded(email=form.username)
     token = tokens.issue(
         staff_id=account.id,
         role=account.role,

@@ -58,6 +58,12 @@ class RedisHub(Hub):
             task.add_done_callback(never_silent)
         self._ready.set()
 
+    @property
+    def client(self) -> redis.Redis:
+        """The connection, for the state processes share (sign-in limits, pairing codes)."""
+        assert self._client is not None, "the hub is not started"
+        return self._client
+
     async def ping(self, *, timeout_s: float = 1.0) -> bool:
         """Whether Redis answers, within `timeout_s` (the readiness check)."""
         if self._client is None:

@@ -4,21 +4,28 @@ once and receives its own token. Codes are single-use and expire after ten minut
 Guessing is limited per address and per code, never for everyone: an address with five wrong
 codes in a minute waits for the rest of that minute (others pair on), and a code outlives at most
 `GUESSES_PER_CODE` wrong guesses from all addresses together, then it is void and staff ask
-for a new one. With one code out, a spread-out attacker wins with odds 100 in 10^6."""
+for a new one. With one code out, a spread-out attacker wins with odds 100 in 10^6.
+
+Several processes (APP_REDIS_URL) keep the codes and the counts in Redis (`SharedPairingCodes`):
+a code asked for on one replica is typed on a kiosk whose request the proxy sends to another."""
 
 from __future__ import annotations
 
+import math
 import secrets
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Annotated, Literal
 
+import redis.asyncio as redis
 from fastapi import APIRouter, HTTPException, Request, status
 from pydantic import BaseModel, Field
 
 from app.auth.deps import InstructorDep
-from app.auth.limits import LoginLimiter
+from app.auth.limits import LoginLimiter, SharedLoginLimiter
 from app.deps import DbDep
+from app.realtime.redis_hub import RedisHub
 from app.sensors import service
 
 CODE_S = 600.0  # a pairing code lives ten minutes
@@ -49,18 +56,19 @@ class PairingCodes:
             clock=self.clock,
         )
 
-    def blocked(self, address: str) -> bool:
-        return self.guesses.retry_after(email=f"pairing {address}", address=address) is not None
+    async def blocked(self, address: str) -> bool:
+        wait = await self.guesses.retry_after(email=f"pairing {address}", address=address)
+        return wait is not None
 
-    def wrong(self, address: str) -> None:
+    async def wrong(self, address: str) -> None:
         """A wrong code from `address`: it counts against the address and every live code."""
-        self.guesses.failed(email=f"pairing {address}", address=address)
+        await self.guesses.failed(email=f"pairing {address}", address=address)
         for code, pending in list(self.codes.items()):
             pending.wrong_guesses += 1
             if pending.wrong_guesses >= GUESSES_PER_CODE:
                 del self.codes[code]  # too many tries at it: void, staff ask for another
 
-    def issue(self, *, name: str, role: str) -> str:
+    async def issue(self, *, name: str, role: str) -> str:
         now = self.clock()
         self.codes = {c: p for c, p in self.codes.items() if p.expires > now}
         code = f"{secrets.randbelow(10**6):06d}"
@@ -69,17 +77,84 @@ class PairingCodes:
         self.codes[code] = Pending(name, role, now + CODE_S)
         return code
 
-    def redeem(self, code: str) -> Pending | None:
+    async def redeem(self, code: str) -> Pending | None:
         pending = self.codes.pop(code, None)
         if pending is None or pending.expires <= self.clock():
             return None
         return pending
 
 
-def _codes(request: Request) -> PairingCodes:
-    codes: PairingCodes | None = getattr(request.app.state, "pairing_codes", None)
+@dataclass
+class SharedPairingCodes:
+    """The same codes and counts in Redis: a code is redeemed once, by whichever process."""
+
+    client: redis.Redis
+    prefix: str
+    clock: Callable[[], float] = time.time  # wall-clock seconds: the processes share no other
+    guesses: SharedLoginLimiter = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.guesses = SharedLoginLimiter(
+            self.client,
+            f"{self.prefix}:pairing",
+            per_email=WRONG_PER_ADDRESS,
+            per_address=WRONG_PER_ADDRESS,
+            window_s=60.0,
+            clock=self.clock,
+        )
+
+    def _key(self, code: str) -> str:
+        return f"{self.prefix}:pairing:code:{code}"
+
+    async def blocked(self, address: str) -> bool:
+        wait = await self.guesses.retry_after(email=f"pairing {address}", address=address)
+        return wait is not None
+
+    async def wrong(self, address: str) -> None:
+        """A wrong code from `address`: it counts against the address and every live code."""
+        await self.guesses.failed(email=f"pairing {address}", address=address)
+        async for key in self.client.scan_iter(match=self._key("*")):
+            if await self.client.hincrby(key, "wrong_guesses", 1) >= GUESSES_PER_CODE:
+                await self.client.delete(key)  # too many tries at it: void
+            elif await self.client.hget(key, "role") is None:  # expired while counted
+                await self.client.delete(key)
+
+    async def issue(self, *, name: str, role: str) -> str:
+        while True:
+            code = f"{secrets.randbelow(10**6):06d}"
+            fields: dict[str, str | float] = {"name": name, "expires": self.clock() + CODE_S}
+            if await self.client.hsetnx(self._key(code), "role", role):  # a code not out yet
+                async with self.client.pipeline(transaction=True) as pipe:
+                    pipe.hset(self._key(code), mapping=fields)  # type: ignore[arg-type]
+                    pipe.expire(self._key(code), math.ceil(CODE_S))
+                    await pipe.execute()
+                return code
+
+    async def redeem(self, code: str) -> Pending | None:
+        async with self.client.pipeline(transaction=True) as pipe:
+            pipe.hgetall(self._key(code))
+            pipe.delete(self._key(code))
+            found, _ = await pipe.execute()
+        if not found or b"name" not in found:
+            return None
+        pending = Pending(
+            found[b"name"].decode(), found[b"role"].decode(), float(found[b"expires"])
+        )
+        return None if pending.expires <= self.clock() else pending
+
+
+def _codes(request: Request) -> PairingCodes | SharedPairingCodes:
+    codes: PairingCodes | SharedPairingCodes | None = getattr(
+        request.app.state, "pairing_codes", None
+    )
     if codes is None:
-        codes = request.app.state.pairing_codes = PairingCodes(request.app.state.engine.clock.now)
+        clock = request.app.state.engine.clock
+        hub = request.app.state.hub
+        if isinstance(hub, RedisHub):
+            codes = SharedPairingCodes(hub.client, hub.prefix, lambda: clock.wall().timestamp())
+        else:
+            codes = PairingCodes(clock.now)
+        request.app.state.pairing_codes = codes
     return codes
 
 
@@ -109,7 +184,7 @@ async def pairing_code(
 ) -> PairingCode:
     """A six-digit code to type on the kiosk (or robot page) being set up."""
     return PairingCode(
-        code=_codes(request).issue(name=body.name, role=body.role), expires_in_s=CODE_S
+        code=await _codes(request).issue(name=body.name, role=body.role), expires_in_s=CODE_S
     )
 
 
@@ -124,13 +199,13 @@ async def pair(body: Pair, request: Request, db: DbDep) -> Paired:
     """The device's side: a valid code becomes a device token with the role it was issued for."""
     codes = _codes(request)
     address = request.client.host if request.client else "unknown"
-    if codes.blocked(address):
+    if await codes.blocked(address):
         raise HTTPException(
             status.HTTP_429_TOO_MANY_REQUESTS, detail="too many wrong codes: wait a minute"
         )
-    pending = codes.redeem(body.code)
+    pending = await codes.redeem(body.code)
     if pending is None:
-        codes.wrong(address)
+        await codes.wrong(address)
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail="unknown or expired pairing code")
     name = pending.name
     suffix = 2
