@@ -38,7 +38,7 @@ from app.scenarios.nonogram.live import TutorDesk
 from app.sensors.endpoints import router as readings_router
 from app.sensors.pairing import router as pairing_router
 from app.sessions import commands as _commands  # noqa: F401  (registers the websocket commands)
-from app.sessions import handover, leases
+from app.sessions import handover, leases, relearn
 from app.sessions import service as session_service
 from app.sessions.engine import EngineSettings
 from app.sessions.live import build_engine, stop_all
@@ -112,10 +112,14 @@ def create_app(
             if closed:
                 log.warning("closed %d sessions a crash left running: %s", len(closed), closed)
         keeper: asyncio.Task[None] | None = None
+        follower: asyncio.Task[None] | None = None  # the others' training instances
         stopping = asyncio.Event()
         if isinstance(hub, RedisHub):  # several processes: one owner per session, by lease
             app.state.engine.owner = hub.process_id
             keeper = asyncio.create_task(leases.keep(app.state.engine, stopping), name="leases")
+            follower = asyncio.create_task(
+                relearn.follow(app.state.engine, stopping), name="relearn"
+            )
         # Open sockets lose their authority when a token expires or an account or device changes.
         watcher = asyncio.create_task(principals.watch(app, stopping), name="principals")
         app.state.tutors = TutorDesk(app.state.engine, settings.nonogram)
@@ -130,7 +134,7 @@ def create_app(
             ],
         )
         watching = asyncio.create_task(watchdog.run(stopping), name="watchdog")
-        for task in (keeper, watching, watcher):
+        for task in (keeper, follower, watching, watcher):
             if task is not None:
                 task.add_done_callback(never_silent)
         try:
@@ -142,11 +146,13 @@ def create_app(
                 await asyncio.wait_for(watcher, SHUTDOWN_STEP_S)
             except TimeoutError:
                 log.warning("the socket authority watch did not stop in time")
-            if keeper is not None:
+            for background in (keeper, follower):
+                if background is None:
+                    continue
                 try:  # let it finish the round it is in, then end
-                    await asyncio.wait_for(keeper, SHUTDOWN_STEP_S)
+                    await asyncio.wait_for(background, SHUTDOWN_STEP_S)
                 except (TimeoutError, asyncio.CancelledError):
-                    log.warning("the lease keeper did not stop in time")
+                    log.warning("%s did not stop in time", background.get_name())
             if keeper is not None:  # another process carries this one's sessions on
                 try:
                     await asyncio.wait_for(handover.hand_over(app.state.engine), SHUTDOWN_STEP_S)

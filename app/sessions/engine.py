@@ -64,5 +64,6 @@ class Engine:
     rebuilding: asyncio.Lock = field(default_factory=asyncio.Lock)
     rebuilds_asked: int = 0
     rebuilds_served: int = 0
+    instances_seen: int = 0  # the newest training instance this learner is known to include
     draining: bool = False  # shutting down: no new sessions, the live ones are handed over
     takeovers: int = 0  # sessions this process took over from a dead one (the metrics)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from datetime import UTC
 
-from sqlalchemy import select
+from sqlalchemy import func, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 from sqlalchemy.orm import selectinload
@@ -14,6 +14,7 @@ from app.behaviour.dialogues import Dialogues
 from app.behaviour.manager import BehaviourManager
 from app.kit.clock import Clock
 from app.learning import service as learning
+from app.learning.models import TrainingInstance
 from app.participants.models import Participant
 from app.programme.models import ProgrammeRun
 from app.programme.plan import Segment
@@ -48,6 +49,7 @@ async def build_engine(
     """The engine, with the learner rebuilt from every stored training instance."""
     schema = C25K_SCHEMA.without(disabled_features)
     async with sessionmaker() as db:
+        seen = await db.scalar(select(func.max(TrainingInstance.id)))  # before: none missed
         learner = await learning.rebuild(
             db, space=C25K_ACTIONS, schema=schema, classifier=classifier
         )
@@ -71,6 +73,7 @@ async def build_engine(
         settings=settings or EngineSettings(),
         include_cooldown=include_cooldown,
         programme_duration_s=float(total),
+        instances_seen=seen or 0,
     )
 
 

@@ -7,6 +7,11 @@ the read is already queued ahead of it (a tick learns and queues its commit in o
 await between), so it is in what the read returns; everything learned after is in the old
 learner's journal. The new learner is built in a worker thread, told the journal, and swapped in
 with no await between the two, so no answer is lost to the swap.
+
+Several processes (issue 18): each one's sessions teach its own learner at once; what the others
+commit reaches it by `follow`, which looks for instances newer than it has seen from sessions
+not live here, every tick, and then rebuilds: the learner every process ends with is the one
+storage gives, in storage's order, threshold included (DESIGN.md), not an order of arrival.
 """
 
 from __future__ import annotations
@@ -86,6 +91,42 @@ async def revoke_newest(engine: Engine, *, session_id: int) -> int:
 
     count: int = await group_commit(engine.database).run(revoke)
     return count
+
+
+async def follow_once(engine: Engine) -> bool:
+    """Rebuild the learner if another process stored instances since the last look; whether."""
+    seen, here = engine.instances_seen, list(engine.live)
+
+    async def foreign(connection: AsyncConnection) -> int | None:
+        found: int | None = await connection.scalar(
+            select(func.max(TrainingInstance.id)).where(
+                TrainingInstance.id > seen,
+                # a session run here taught this learner as it went; None: an import
+                TrainingInstance.session_id.is_(None) | TrainingInstance.session_id.not_in(here),
+            )
+        )
+        return found
+
+    newest = await group_commit(engine.database).run(foreign)
+    if newest is None:
+        return False
+    await rebuild_learner(engine)  # reads after this look: everything up to `newest` is in it
+    engine.instances_seen = max(engine.instances_seen, newest)
+    return True
+
+
+async def follow(engine: Engine, stopping: asyncio.Event) -> None:
+    """`follow_once` every tick until `stopping` is set: a decision waits at most one tick."""
+    while not stopping.is_set():
+        await engine.clock.sleep(engine.settings.tick_s)
+        if stopping.is_set():
+            return
+        try:
+            await follow_once(engine)
+        except asyncio.CancelledError:
+            raise
+        except Exception:  # the next tick tries again
+            log.exception("following the other processes' instances failed")
 
 
 def _loader(version: int) -> Callable[[AsyncConnection], Awaitable[list[StoredInstance]]]:
