@@ -76,7 +76,9 @@ def nginx(site: str) -> Iterator[Path]:
     (folder / "site.conf").write_text(site)
     (folder / "nginx.conf").write_text(
         f"daemon off;\npid {folder}/nginx.pid;\nerror_log {folder}/error.log info;\n"
-        "worker_processes 1;\nevents {}\nhttp {\n  access_log off;\n"
+        # Each websocket holds two connections (client, upstream): 512, the default, is 128
+        # sessions' tablet and kiosk; `insitu bench --servers` runs 200 through this.
+        "worker_processes 1;\nevents { worker_connections 4096; }\nhttp {\n  access_log off;\n"
         + "".join(
             f"  {kind}_temp_path {folder}/{kind};\n"
             for kind in ("client_body", "proxy", "fastcgi", "uwsgi", "scgi")
