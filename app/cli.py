@@ -5,30 +5,19 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
-import getpass
-import json
 import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from app import migrate
-from app.auth import service as staff
+from app import cli_accounts as accounts
+from app import cli_simulations as simulations
 from app.auth.models import Role
-from app.db import create_engine, create_sessionmaker, transaction
+from app.db import create_engine, create_sessionmaker
 from app.learning.registry import CLASSIFIERS
 from app.learning.registry import DEFAULT as DEFAULT_CLASSIFIER
 from app.settings import Settings, get_settings
-
-
-def _report(report: dict[str, Any], path: str | None) -> int:
-    """Print a JSON report, and write it to `path` too when one is given."""
-    text = json.dumps(report, indent=2)
-    if path:
-        Path(path).write_text(text + "\n")
-    print(text)
-    return 0
 
 
 def serve(args: argparse.Namespace) -> int:
@@ -94,105 +83,6 @@ def proxy(settings: Settings) -> dict[str, Any]:
     if not trusted:
         return {"proxy_headers": False}
     return {"proxy_headers": True, "forwarded_allow_ips": trusted}
-
-
-async def _add_staff(settings: Settings, *, email: str, password: str, role: Role) -> int:
-    engine = create_engine(settings.database_url)
-    try:
-        async with transaction(create_sessionmaker(engine)) as session:
-            account = await staff.create_staff(session, email=email, password=password, role=role)
-            print(f"created {account.role} {account.email} (id {account.id})")
-    finally:
-        await engine.dispose()
-    return 0
-
-
-def staff_add(args: argparse.Namespace) -> int:
-    settings = get_settings()
-    migrate.upgrade(settings.database_url)
-    password = args.password if args.password is not None else getpass.getpass("password: ")
-    try:
-        return asyncio.run(
-            _add_staff(settings, email=args.email, password=password, role=Role(args.role))
-        )
-    except staff.StaffError as error:
-        print(f"insitu staff add: {error}", file=sys.stderr)
-        return 2
-
-
-async def _change_staff(settings: Settings, *, email: str, role: Role | None) -> int:
-    """Remove the account (role None) or give it another role; its tokens end either way."""
-    engine = create_engine(settings.database_url)
-    try:
-        async with transaction(create_sessionmaker(engine)) as session:
-            if role is None:
-                account = await staff.remove_staff(session, email=email)
-                print(f"removed {account.role} {account.email}; its tokens no longer work")
-            else:
-                account = await staff.set_role(session, email=email, role=role)
-                print(f"{account.email} is now {account.role}; it signs in again")
-    finally:
-        await engine.dispose()
-    return 0
-
-
-def staff_change(args: argparse.Namespace) -> int:
-    settings = get_settings()
-    migrate.upgrade(settings.database_url)
-    role = None if args.staff_command == "remove" else Role(args.role)
-    try:
-        return asyncio.run(_change_staff(settings, email=args.email, role=role))
-    except staff.StaffError as error:
-        print(f"insitu staff {args.staff_command}: {error}", file=sys.stderr)
-        return 2
-
-
-async def _add_device(settings: Settings, *, name: str, role: str = "sensor") -> None:
-    from app.sensors import service as sensors
-
-    engine = create_engine(settings.database_url)
-    try:
-        async with transaction(create_sessionmaker(engine)) as session:
-            device, token = await sensors.add_device(session, name=name, role=role)
-        print(
-            f"{device.role} device {device.name} (id {device.id}); its token, shown only now:\n"
-            f"{token}"
-        )
-    finally:
-        await engine.dispose()
-
-
-def device_add(args: argparse.Namespace) -> int:
-    settings = get_settings()
-    migrate.upgrade(settings.database_url)
-    try:
-        asyncio.run(_add_device(settings, name=args.name, role=args.role))
-    except ValueError as error:
-        print(f"insitu device add: {error}", file=sys.stderr)
-        return 2
-    return 0
-
-
-async def _revoke_device(settings: Settings, *, name: str) -> int:
-    from app.sensors import service as sensors
-
-    engine = create_engine(settings.database_url)
-    try:
-        async with transaction(create_sessionmaker(engine)) as session:
-            device = await sensors.revoke_device(session, name=name)
-        if device is None:
-            print(f"insitu device revoke: no device called {name!r}", file=sys.stderr)
-            return 2
-        print(f"revoked {device.role} device {device.name}; its token no longer works")
-        return 0
-    finally:
-        await engine.dispose()
-
-
-def device_revoke(args: argparse.Namespace) -> int:
-    settings = get_settings()
-    migrate.upgrade(settings.database_url)
-    return asyncio.run(_revoke_device(settings, name=args.name))
 
 
 def sensor(args: argparse.Namespace) -> int:
@@ -270,136 +160,6 @@ def bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def simulate(args: argparse.Namespace) -> int:
-    import json
-
-    from app.sessions.models import Condition
-    from app.simulation import expert
-    from app.simulation.run import run as run_simulation
-
-    if args.expert not in expert.available():
-        print(
-            f"insitu simulate: no expert {args.expert!r}; shipped: {', '.join(expert.available())}",
-            file=sys.stderr,
-        )
-        return 2
-    from app.scenarios.c25k.state import C25K_SCHEMA
-
-    without = frozenset(f for f in (args.without or "").split(",") if f)
-    unknown = sorted(without - set(C25K_SCHEMA.names))
-    if unknown:
-        print(f"insitu simulate: unknown features {', '.join(unknown)}", file=sys.stderr)
-        return 2
-    if args.compare:
-        from app.simulation.compare import compare
-
-        learners = [name for name in args.compare.split(",") if name]
-        unknown = sorted(set(learners) - set(CLASSIFIERS))
-        if unknown:
-            print(f"insitu simulate: unknown learners {', '.join(unknown)}", file=sys.stderr)
-            return 2
-        rows, text = compare(
-            learners,
-            out=Path(args.out),
-            run=run_simulation,
-            participants_n=args.participants,
-            sessions=args.sessions,
-            condition=Condition(args.condition),
-            seed=args.seed,
-            autonomous=args.autonomous,
-            expert_name=args.expert,
-            min_interval_s=0.0 if args.no_rate_cap else args.min_interval,
-            without=without,
-        )
-        (Path(args.out) / "compare.json").write_text(json.dumps(rows, indent=2) + "\n")
-        (Path(args.out) / "compare.md").write_text(text + "\n")
-        print(text)
-        return 0
-    report = run_simulation(
-        participants_n=args.participants,
-        sessions=args.sessions,
-        condition=Condition(args.condition),
-        seed=args.seed,
-        out=Path(args.out),
-        autonomous=args.autonomous,
-        expert_name=args.expert,
-        classifier=args.learner,
-        min_interval_s=0.0 if args.no_rate_cap else args.min_interval,
-        without=without,
-        plots=args.plots,
-    )
-    print(
-        f"{len(report['sessions'])} sessions, {report['simulated_s']:.0f} s simulated in "
-        f"{report['wall_s']} s; {report['training_instances']} training instances; "
-        f"wrote {args.out}/summary.json and {report['database']}"
-    )
-    for key in (
-        *("acceptance_by_session", "acceptance_by_round"),
-        *("suggestions_per_minute", "expert_actions_per_minute"),
-        *("distribution_divergence", "personalisation_p", "timing"),
-    ):
-        print(f"  {key}: {json.dumps(report[key])}")
-    for plot in report.get("plots", []):
-        print(f"  plot: {plot}")
-    return 0
-
-
-def tutor_simulate(args: argparse.Namespace) -> int:
-
-    from app.scenarios.nonogram.policies import Policy
-    from app.scenarios.nonogram.simulation import compare
-    from app.scenarios.nonogram.tutor import TutorSettings
-
-    names = args.compare.split(",") if args.compare else [args.policy]
-    policies = tuple(Policy(n) for n in names if n not in ("random", "oracle"))
-    if not policies:
-        print("--compare needs at least one policy (exp3, thompson)", file=sys.stderr)
-        return 2
-    settings = TutorSettings(
-        interaction=(args.level,) * args.puzzles, gamma=args.gamma, policy=policies[0]
-    )
-
-    def progress(done: int, total: int) -> None:
-        if done % max(total // 20, 1) == 0:
-            print(f"\r  simulated people {done}/{total}", end="", file=sys.stderr, flush=True)
-
-    report = compare(seeds=args.seeds, settings=settings, policies=policies, progress=progress)
-    print(file=sys.stderr)
-    print(_tutor_table(report), file=sys.stderr)
-    return _report(report, args.json)
-
-
-def _tutor_table(report: dict[str, Any]) -> str:
-    """The policies, random selection and the oracle side by side, as a markdown table."""
-    oracle_saved = report["oracle"]["time_saved_vs_random_s"]["mean"]
-    lines = [
-        f"{report['seeds']} simulated people, {report['interaction_puzzles']} interaction puzzles",
-        "| policy | rounds | p(best) after | best ranked first | time saved vs random "
-        "| share of the oracle's saving |",
-        "|---|---|---|---|---|---|",
-    ]
-    for name, row in report["policies"].items():
-        saved = row["time_saved_vs_random_s"]["mean"]
-        share = saved / oracle_saved if oracle_saved else float("nan")
-        lines.append(
-            f"| {name} | {row['exp3_rounds']:.1f} | {row['p_best_final']:.3f} "
-            f"| {row['ranked_first_share']:.0%} | {saved:.1f} s | {share:.0%} |"
-        )
-    return "\n".join(lines)
-
-
-def companion_simulate(args: argparse.Namespace) -> int:
-
-    from app.scenarios.companion.simulation import compare
-
-    def progress(done: int, total: int) -> None:
-        print(f"\r  simulated users {done}/{total}", end="", file=sys.stderr, flush=True)
-
-    report = compare(users=args.users, sessions=args.sessions, seed=args.seed, progress=progress)
-    print(file=sys.stderr)
-    return _report(report, args.json)
-
-
 def replay(args: argparse.Namespace) -> int:
 
     from app.research import replay as replays
@@ -430,7 +190,7 @@ def replay(args: argparse.Namespace) -> int:
         print(f"\ninsitu replay: {error}", file=sys.stderr)
         return 2
     print(file=sys.stderr)
-    return _report(report, args.json)
+    return simulations.write_report(report, args.json)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -448,14 +208,14 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--role", required=True, choices=[r.value for r in Role])
     p.add_argument("--email", required=True)
     p.add_argument("--password", help="omit to be asked for it without echo")
-    p.set_defaults(run=staff_add)
+    p.set_defaults(run=accounts.staff_add)
     p = staff_sub.add_parser("remove", help="delete a staff account; its tokens end")
     p.add_argument("--email", required=True)
-    p.set_defaults(run=staff_change)
+    p.set_defaults(run=accounts.staff_change)
     p = staff_sub.add_parser("role", help="change an account's role; its tokens end")
     p.add_argument("--email", required=True)
     p.add_argument("--role", required=True, choices=[r.value for r in Role])
-    p.set_defaults(run=staff_change)
+    p.set_defaults(run=accounts.staff_change)
 
     device_cmd = commands.add_parser("device", help="sensor devices and their tokens")
     device_sub = device_cmd.add_subparsers(dest="device_command", required=True)
@@ -467,10 +227,10 @@ def parser() -> argparse.ArgumentParser:
         default="sensor",
         help="sensor (posts readings), kiosk (a participant's screen) or robot (an adapter)",
     )
-    p.set_defaults(run=device_add)
+    p.set_defaults(run=accounts.device_add)
     p = device_sub.add_parser("revoke", help="delete a device; its token ends, its sockets close")
     p.add_argument("--name", required=True)
-    p.set_defaults(run=device_revoke)
+    p.set_defaults(run=accounts.device_revoke)
 
     p = commands.add_parser("sensor", help="run a device process that posts readings")
     p.add_argument("kind", choices=["heart-rate", "treadmill", "openface", "simulated"])
@@ -512,7 +272,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--plots", action="store_true", help="also write acceptance.png and more")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="var/simulation")
-    p.set_defaults(run=simulate)
+    p.set_defaults(run=simulations.simulate)
 
     tutor_cmd = commands.add_parser("tutor", help="the nonogram tutor of paper 001")
     tutor_sub = tutor_cmd.add_subparsers(dest="tutor_command", required=True)
@@ -527,7 +287,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--policy", choices=["thompson", "exp3"], default="thompson")
     p.add_argument("--compare", help="policies side by side, e.g. exp3,random,thompson")
     p.add_argument("--json", help="also write the report to this file")
-    p.set_defaults(run=tutor_simulate)
+    p.set_defaults(run=simulations.tutor_simulate)
 
     companion_cmd = commands.add_parser("companion", help="the activity companion of paper 002")
     companion_sub = companion_cmd.add_subparsers(dest="companion_command", required=True)
@@ -538,7 +298,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--sessions", type=int, default=5, help="20-minute sessions per user")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", help="also write the report to this file")
-    p.set_defaults(run=companion_simulate)
+    p.set_defaults(run=simulations.companion_simulate)
 
     p = commands.add_parser(
         "replay", help="another learner over the logged decisions, against the live one"

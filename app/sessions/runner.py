@@ -17,26 +17,24 @@ from app.learning.quiet import QuietSampler
 from app.learning.readiness import Readiness
 from app.learning.rewards import TrainingExample, Validation, reward
 from app.moderation.moderator import ActionModerator, Candidate, Origin, Pending, Resolution
-from app.participants import service as participants
 from app.participants.models import Participant
 from app.programme.manager import Position, ProgrammeManager
 from app.programme.plan import Segment
 from app.robot import base as robot
 from app.scenarios.c25k.actions import NEUTRAL
-from app.scenarios.c25k.heuristic import HeuristicController, Moment
+from app.scenarios.c25k.heuristic import HeuristicController, moment_at
 from app.scenarios.c25k.state import C25K_SCHEMA
 from app.sensors.readings import FaceIn, HeartRateIn, SpeedIn
 from app.sensors.simulated import SimulatedSensors
-from app.sessions import leases, payloads, service
+from app.sessions import ending, payloads
 from app.sessions.analyser import StateAnalyser
 from app.sessions.engine import Engine, SensorSource
-from app.sessions.log import EventLog, channel, wire
+from app.sessions.log import EventLog
 from app.sessions.models import Condition, Session, Status
 from app.sessions.records import Batch, Stats, user_record
 
 PRE_ANSWERS = ("good", "ok", "not_great")
 OWN = ("initiated", "accepted", "restyled")  # the instructor's own choices of action
-HEART_RATE, RELATIVE_SPEED = 8, 6  # Table III positions the heuristic reads
 
 
 class SessionRunner:
@@ -268,25 +266,14 @@ class SessionRunner:
     def _policy(self, position: Position) -> Candidate | None:
         space = self.engine.learner.space
         if self.heuristic is not None:
-            moment = Moment(
-                position.segment.kind,
-                position.segment.seconds,
-                position.elapsed_in_segment,
-                self.elapsed,
-                self.state[HEART_RATE],
-                self.state[RELATIVE_SPEED],
-            )
+            moment = moment_at(position, elapsed=self.elapsed, state=self.state)
             chosen = self.heuristic.decide(moment, position.index)
             action = None if chosen is None else space.resolve(*chosen, self.rng)
             if action is None:
                 return None
+            a = action
             return Candidate(
-                action.action_type,
-                action.style,
-                action.name,
-                Origin.HEURISTIC,
-                self.state,
-                "heuristic rule",
+                a.action_type, a.style, a.name, Origin.HEURISTIC, self.state, "heuristic rule"
             )
         decision = self.engine.learner.decide(self.state, rng=self.rng)
         self.readiness.would_act(self.engine.clock.now(), decision.action is not None)
@@ -445,58 +432,7 @@ class SessionRunner:
 
     async def finish(self, status: Status, reason: str) -> None:
         """Close the session, fold the run into the user record, log its summary."""
-        await self.log.flush(
-            at=self.engine.clock.wall(), feature_schema_version=C25K_SCHEMA.version
-        )
-        summary = self.summary()
-        async with self.engine.sessionmaker() as db, db.begin():
-            if self.engine.owner is not None:
-                await leases.release(db, session_id=self.id)
-            session = await db.get(Session, self.id)
-            participant = await db.get(Participant, self.participant_id)
-            assert session is not None and participant is not None
-            running = self.analyser.running
-            if status is Status.COMPLETED and running.count:
-                await participants.record_run(
-                    db,
-                    participant=participant,
-                    seconds=self.elapsed,
-                    mean_speed_kmh=running.mean,
-                    top_speed_kmh=running.top,
-                )
-                summary["user_record"] = {
-                    "time_on_programme_s": participant.time_on_programme_s,
-                    "average_speed_kmh": participant.average_speed_kmh,
-                    "best_speed_kmh": participant.best_speed_kmh,
-                    "runs_completed": participant.runs_completed,
-                }
-            session.status = status.value
-            session.ended_at = self.engine.clock.wall()
-            session.end_reason = reason
-            session.summary = summary
-            self.log.seq += 1
-            ended = {"status": status.value, "reason": reason, "summary": summary}
-            await service.append(
-                db,
-                session_id=self.id,
-                seq=self.log.seq,
-                at=self.engine.clock.wall(),
-                type="session_ended",
-                payload=ended,
-            )
-        self.final_summary = summary
-        self.done.set()
-        self.engine.live.pop(self.id, None)
-        self.engine.hub.publish(
-            channel(self.id),
-            wire(
-                session_id=self.id,
-                seq=self.log.seq,
-                at=self.engine.clock.wall(),
-                type="session_ended",
-                payload=ended,
-            ),
-        )
+        await ending.finish(self, status, reason)
 
     def summary(self) -> dict[str, Any]:
         learner = self.engine.learner

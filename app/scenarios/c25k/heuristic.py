@@ -8,8 +8,12 @@ action every 30 s, the rate the paper matched to its heuristic system.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
+from app.programme.manager import Position
+
+HEART_RATE, RELATIVE_SPEED = 8, 6  # the Table III positions the rules read
 HEURISTIC_INTERVAL_S = 30.0
 PRE_EVERY_S = 5 * 60
 MIN_RUN_FOR_REMINDER_S = 120  # a half-way reminder on a 1-minute run is just noise
@@ -26,6 +30,19 @@ class Moment:
     session_elapsed: float
     heart_rate: float | None  # Table III feature
     relative_speed: float | None  # Table III feature (average)
+
+
+def moment_at(position: Position, *, elapsed: float, state: Sequence[float | None]) -> Moment:
+    """What the rules see of the session now: the segment, the time and two Table III features."""
+    segment = position.segment
+    return Moment(
+        segment.kind,
+        segment.seconds,
+        position.elapsed_in_segment,
+        elapsed,
+        state[HEART_RATE],
+        state[RELATIVE_SPEED],
+    )
 
 
 @dataclass

@@ -252,3 +252,22 @@ def _figures(runs: list[dict[str, Any]], random_runs: list[dict[str, Any]]) -> d
             "faster_share": sum(s > 0 for s in saved) / len(saved),
         },
     }
+
+
+def table(report: dict[str, Any]) -> str:
+    """The policies, random selection and the oracle side by side, as a markdown table."""
+    oracle_saved = report["oracle"]["time_saved_vs_random_s"]["mean"]
+    lines = [
+        f"{report['seeds']} simulated people, {report['interaction_puzzles']} interaction puzzles",
+        "| policy | rounds | p(best) after | best ranked first | time saved vs random "
+        "| share of the oracle's saving |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, row in report["policies"].items():
+        saved = row["time_saved_vs_random_s"]["mean"]
+        share = saved / oracle_saved if oracle_saved else float("nan")
+        lines.append(
+            f"| {name} | {row['exp3_rounds']:.1f} | {row['p_best_final']:.3f} "
+            f"| {row['ranked_first_share']:.0%} | {saved:.1f} s | {share:.0%} |"
+        )
+    return "\n".join(lines)
