@@ -123,12 +123,12 @@ def bench(args: argparse.Namespace) -> int:
     for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(name, "1")
     if args.target == "export":
-        from app.research import bench as export_bench
+        from app.bench import export as export_bench
 
         export_bench.main(events=args.events)
         return 0
     if args.target == "server" and args.sweep:
-        from app.simulation import sweep
+        from app.bench import sweep
 
         rows = sweep.run(
             sizes=[int(n) for n in args.sweep.split(",")],
@@ -142,7 +142,7 @@ def bench(args: argparse.Namespace) -> int:
     if args.target == "server":
         import json
 
-        from app.simulation import load
+        from app.bench import load
 
         report = load.run(
             sessions=args.sessions,
@@ -153,7 +153,7 @@ def bench(args: argparse.Namespace) -> int:
         )
         print(json.dumps(report, indent=2))
         return 0
-    from app.learning import bench as learner_bench
+    from app.bench import learner as learner_bench
 
     sizes = [int(n) for n in args.sizes.split(",")]
     learner_bench.main(sizes=sizes, queries=args.queries, seed=args.seed)

@@ -22,9 +22,9 @@ def write_report(report: dict[str, Any], path: str | None) -> int:
 
 
 def simulate(args: argparse.Namespace) -> int:
+    from app.scenarios.c25k.simulation import expert
+    from app.scenarios.c25k.simulation.run import run as run_simulation
     from app.sessions.models import Condition
-    from app.simulation import expert
-    from app.simulation.run import run as run_simulation
 
     if args.expert not in expert.available():
         print(
@@ -40,7 +40,7 @@ def simulate(args: argparse.Namespace) -> int:
         print(f"insitu simulate: unknown features {', '.join(unknown)}", file=sys.stderr)
         return 2
     if args.compare:
-        from app.simulation.compare import compare
+        from app.scenarios.c25k.simulation.compare import compare
 
         learners = [name for name in args.compare.split(",") if name]
         unknown = sorted(set(learners) - set(CLASSIFIERS))

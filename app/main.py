@@ -30,7 +30,9 @@ from app.research.analyses import router as research_router
 from app.research.endpoints import router as export_router
 from app.robot.base import Robot
 from app.robot.factory import robot_factory
+from app.scenarios.c25k import commands as _commands  # noqa: F401  (registers the websocket commands)
 from app.scenarios.c25k.endpoints import router as actions_router
+from app.scenarios.c25k.live import build_engine, stop_all
 from app.scenarios.companion import commands as _companion_commands  # noqa: F401  (registers)
 from app.scenarios.companion.endpoints import router as companion_router
 from app.scenarios.companion.live import CompanionDesk
@@ -38,11 +40,9 @@ from app.scenarios.nonogram import commands as _tutor_commands  # noqa: F401  (r
 from app.scenarios.nonogram.live import TutorDesk
 from app.sensors.endpoints import router as readings_router
 from app.sensors.pairing import router as pairing_router
-from app.sessions import commands as _commands  # noqa: F401  (registers the websocket commands)
 from app.sessions import handover, leases, relearn
 from app.sessions import service as session_service
 from app.sessions.engine import EngineSettings
-from app.sessions.live import build_engine, stop_all
 from app.sessions.watchdog import Watchdog
 from app.settings import Settings, get_settings
 from app.studies.endpoints import router as studies_router

@@ -14,10 +14,10 @@ import pytest
 import websockets
 from sqlalchemy import select
 
+from app.bench import process
 from app.db import create_engine, create_sessionmaker
 from app.sessions.models import Session, SessionEvent
 from app.sessions.service import INTERRUPTED
-from app.simulation import process
 from tests.test_cli import _env
 from tests.test_participants import participant
 

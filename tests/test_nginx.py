@@ -22,7 +22,7 @@ import pytest
 from playwright.async_api import async_playwright, expect
 
 from app.auth.models import Role
-from app.simulation import process
+from app.bench import process
 from tests.browser.chromium import ARGS, CHROMIUM
 from tests.conftest import STAFF, TEST_SECRET
 from tests.test_participants import participant

@@ -8,9 +8,9 @@ import httpx
 import pytest
 from sqlalchemy import func, select
 
+from app.bench import process
 from app.db import create_engine, create_sessionmaker
 from app.programme.models import ProgrammeRun
-from app.simulation import process
 from tests.conftest import TEST_SECRET
 
 

@@ -108,7 +108,7 @@ async def test_a_finished_schedule_is_refused(database_url: str) -> None:
             assert started["condition"] == A
             await server.advance(1)
         runner = server.app.state.engine.live[started["session_id"]]
-        from app.sessions import control
+        from app.scenarios.c25k import control
 
         await control.stop(runner, "done")
         async with server.app.state.sessionmaker() as db, db.begin():

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from app.simulation import sweep
+from app.bench import sweep
 
 
 def report(sessions: int, tick99: float) -> dict:

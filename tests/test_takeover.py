@@ -15,7 +15,7 @@ import pytest
 import websockets
 
 from app.auth.models import Role
-from app.simulation import process
+from app.bench import process
 from tests.conftest import STAFF, TEST_SECRET
 from tests.test_participants import participant
 from tests.test_redis_hub import REDIS, redis_or_skip
@@ -120,7 +120,7 @@ async def test_a_killed_owners_session_is_taken_over(database_url: str) -> None:
 
 @pytest.mark.parametrize("backend", ["postgres"], indirect=True)
 async def test_bench_across_two_processes(database_url: str) -> None:
-    from app.simulation import load
+    from app.bench import load
 
     await redis_or_skip()
     env = {

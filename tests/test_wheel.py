@@ -12,7 +12,7 @@ from pathlib import Path
 
 import httpx
 
-from app.simulation import process
+from app.bench import process
 from tests.conftest import TEST_SECRET
 
 REPO = Path(__file__).resolve().parent.parent

@@ -13,7 +13,7 @@ from app.sessions.log import channel, wire
 from app.sessions.models import Session, Status
 
 if TYPE_CHECKING:
-    from app.sessions.runner import SessionRunner
+    from app.scenarios.c25k.runner import SessionRunner
 
 
 async def finish(runner: SessionRunner, status: Status, reason: str) -> None:

@@ -25,7 +25,7 @@ class SensorSource(Protocol):
 
 
 if TYPE_CHECKING:
-    from app.sessions.runner import SessionRunner
+    from app.scenarios.c25k.runner import SessionRunner
 
 
 @dataclass(frozen=True)

@@ -17,11 +17,11 @@ import logging
 from typing import Any
 
 from app.moderation.moderator import Candidate, Origin, Pending
+from app.scenarios.c25k.runner import SessionRunner
 from app.scenarios.c25k.state import C25K_SCHEMA
 from app.sessions import leases, service
 from app.sessions.engine import Engine
 from app.sessions.log import channel, wire
-from app.sessions.runner import SessionRunner
 
 HANDED_OVER = "session_handed_over"
 log = logging.getLogger("insitu.handover")

@@ -52,7 +52,7 @@ async def keep(engine: Engine, stopping: asyncio.Event) -> None:
 
     It is stopped by the event, between rounds, never cancelled in the middle of one: a
     transaction cut off half way would keep its connection from going back to the pool."""
-    from app.sessions import live  # live imports this module's claim and release
+    from app.scenarios.c25k import live  # live imports this module's claim and release
 
     assert engine.owner is not None
     while not stopping.is_set():

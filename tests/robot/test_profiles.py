@@ -15,7 +15,7 @@ from app.robot.pepper import PepperRobot
 from app.robot.profile import PROFILES, RobotProfile, UnknownBehaviour, load, profile
 from app.robot.virtual import VirtualRobot
 from app.settings import RobotSettings
-from tests.sessions.test_robots import FakeSession
+from tests.robot.test_robots import FakeSession
 
 SHIPPED = sorted(PROFILES.glob("*.json"))
 

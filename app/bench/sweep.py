@@ -1,6 +1,6 @@
 """`insitu bench --sweep 10,50,100,200,400`: the capacity curve (issue 24).
 
-The same load as `insitu bench` (app/simulation/load.py) at each number of sessions, one after
+The same load as `insitu bench` (app/bench/load.py) at each number of sessions, one after
 another, each against a fresh server process: p50/p99 tick→tablet and suggestion→tablet, the
 server's CPU (fraction of one core) and memory per session, written as a markdown table and a
 PNG plot. On a 2-core machine the bench client shares the server's cores; the figures are for
@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from app.simulation import load
+from app.bench import load
 
 COLUMNS = (
     ("sessions", "sessions"),

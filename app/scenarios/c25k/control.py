@@ -7,10 +7,10 @@ from contextlib import asynccontextmanager
 
 from app.learning.actions import UnknownAction
 from app.moderation.moderator import Answer, Candidate, ModerationError, Origin, Resolution
+from app.scenarios.c25k.records import Batch
+from app.scenarios.c25k.runner import PRE_ANSWERS, SessionRunner
 from app.sessions import relearn
 from app.sessions.models import Status
-from app.sessions.records import Batch
-from app.sessions.runner import PRE_ANSWERS, SessionRunner
 
 UNDO_WINDOW_S = 15.0  # long enough to notice a mis-tap, short enough to mean "that one"
 

@@ -24,12 +24,12 @@ from sqlalchemy import insert, select
 from app import migrate
 from app.auth import service as staff
 from app.auth.models import Role
+from app.bench import process
 from app.db import create_engine, create_sessionmaker, transaction
 from app.participants.models import Participant
 from app.programme.models import ProgrammeRun
 from app.seeding import seed_empty
 from app.sessions.models import Session, SessionEvent
-from app.simulation import process
 
 EMAIL, PASSWORD = "bench-researcher@insitu.local", "bench-researcher-password"
 BATCH = 20_000

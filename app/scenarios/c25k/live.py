@@ -21,12 +21,13 @@ from app.programme.models import ProgrammeRun
 from app.programme.plan import Segment
 from app.realtime.hub import Hub
 from app.robot.base import Robot
+from app.scenarios.c25k import control
 from app.scenarios.c25k.actions import C25K_ACTIONS
+from app.scenarios.c25k.runner import SessionRunner
 from app.scenarios.c25k.state import C25K_SCHEMA
-from app.sessions import control, handover, leases, relearn, service
+from app.sessions import handover, leases, relearn, service
 from app.sessions.engine import Engine, EngineSettings
 from app.sessions.models import Condition, Session, SessionEvent, Status
-from app.sessions.runner import SessionRunner
 from app.studies import service as studies
 
 

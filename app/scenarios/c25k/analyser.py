@@ -12,10 +12,10 @@ from dataclasses import replace
 from datetime import datetime
 
 from app.programme.manager import Position
+from app.scenarios.c25k.records import RunningSpeed
 from app.scenarios.c25k.state import Inputs, UserRecord, build_state
 from app.sensors.readings import FaceIn, HeartRateIn, ReadingRejected, SensorHub, SpeedIn
 from app.sessions.engine import SensorSource
-from app.sessions.records import RunningSpeed
 
 
 class StateAnalyser:

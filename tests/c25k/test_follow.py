@@ -13,9 +13,9 @@ from app.learning.rewards import Validation
 from app.realtime.hub import Hub
 from app.robot.mock import MockRobot
 from app.scenarios.c25k.actions import C25K_ACTIONS
+from app.scenarios.c25k.live import build_engine
 from app.scenarios.c25k.state import C25K_SCHEMA
 from app.sessions import relearn
-from app.sessions.live import build_engine
 
 STATE = tuple([0.5] * 20)
 

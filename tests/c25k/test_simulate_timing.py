@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
+from app.scenarios.c25k.simulation.compare import compare
+from app.scenarios.c25k.simulation.run import run
 from app.sessions.models import Condition
-from app.simulation.compare import compare
-from app.simulation.run import run
 
 
 @pytest.mark.parametrize("expert", ["coach"])

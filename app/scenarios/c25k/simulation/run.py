@@ -1,6 +1,6 @@
 """`insitu simulate`: the paper's protocol headless, on the simulated clock, into DIR/insitu.db.
 
-Simulated people (`app.simulation.people`) run their programme runs: first `sessions`
+Simulated people (`app.scenarios.c25k.simulation.people`) run their programme runs: first `sessions`
 supervised sessions each, with a simulated expert (`seeds/experts/<name>.json`) at the tablet
 answering the learner and initiating its own choices, then `autonomous` sessions each with the
 learner alone (ML-A). The summary says how close the learner came to the expert: acceptance per
@@ -31,15 +31,15 @@ from app.participants import service as participants
 from app.participants.schemas import ParticipantCreate
 from app.realtime.hub import Hub
 from app.robot.mock import MockRobot
+from app.scenarios.c25k import control, live
+from app.scenarios.c25k.runner import SessionRunner
+from app.scenarios.c25k.simulation import expert as experts
+from app.scenarios.c25k.simulation.expert import ScriptedInstructor
+from app.scenarios.c25k.simulation.metrics import summarise
+from app.scenarios.c25k.simulation.people import SimulatedPerson, make_person
 from app.seeding import seed_empty
-from app.sessions import control, live
 from app.sessions.engine import EngineSettings
 from app.sessions.models import Condition, SessionEvent
-from app.sessions.runner import SessionRunner
-from app.simulation import expert as experts
-from app.simulation.expert import ScriptedInstructor
-from app.simulation.metrics import summarise
-from app.simulation.people import SimulatedPerson, make_person
 
 TICK_S = 0.5
 # Nobody watches a headless run: state-only ticks may share a commit for up to a minute.
@@ -298,7 +298,7 @@ def run(
     )
     (out / "summary.json").write_text(json.dumps(report, indent=2))
     if plots:
-        from app.simulation.plots import render
+        from app.scenarios.c25k.simulation.plots import render
 
         report["plots"] = [str(p) for p in render(report, out)]
     return report

@@ -10,10 +10,10 @@ import pytest
 
 from app.moderation.moderator import Answer
 from app.research.analysis import compare_counts, distribution, jensen_shannon
+from app.scenarios.c25k.simulation import expert as experts
+from app.scenarios.c25k.simulation.metrics import summarise
+from app.scenarios.c25k.simulation.people import make_person
 from app.scenarios.c25k.state import C25K_SCHEMA
-from app.simulation import expert as experts
-from app.simulation.metrics import summarise
-from app.simulation.people import make_person
 
 NAMES = C25K_SCHEMA.names
 
@@ -225,8 +225,8 @@ class TestSummary:
 
 
 def test_the_summary_file_names_every_measure(tmp_path: Path) -> None:
+    from app.scenarios.c25k.simulation.run import run
     from app.sessions.models import Condition
-    from app.simulation.run import run
 
     report = run(
         participants_n=2,

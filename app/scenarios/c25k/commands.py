@@ -16,14 +16,15 @@ from app.participants.models import Participant
 from app.realtime.endpoints import registry
 from app.realtime.protocol import Command, CommandError, Context
 from app.robot import virtual
+from app.scenarios.c25k import control, live
+from app.scenarios.c25k.runner import SessionRunner
 from app.sensors import binding
 from app.sensors import service as sensors
 from app.sensors.readings import ReadingIn, ReadingRejected
-from app.sessions import control, kiosks, live, service
+from app.sessions import kiosks, service
 from app.sessions.engine import Engine
 from app.sessions.log import channel, wire
 from app.sessions.models import Condition
-from app.sessions.runner import SessionRunner
 
 T = TypeVar("T")
 # A device's token gives its connection the role the device was registered or paired for.

@@ -37,7 +37,7 @@ from typing import Any
 import httpx
 import websockets
 
-from app.simulation import process
+from app.bench import process
 
 STAFF = ("instructor@insitu.local", "instructor-demo")  # the development demo account
 TICK_S = 0.5
