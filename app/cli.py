@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from app import cli_accounts as accounts
+from app import cli_research as research
 from app import cli_simulations as simulations
 from app.auth.models import Role
 from app.db import create_engine, create_sessionmaker
@@ -299,6 +300,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", help="also write the report to this file")
     p.set_defaults(run=simulations.companion_simulate)
+    research.add_commands(commands, companion_sub)
 
     p = commands.add_parser(
         "replay", help="another learner over the logged decisions, against the live one"

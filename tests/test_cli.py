@@ -160,9 +160,8 @@ def test_companion_simulate_writes_its_report(tmp_path) -> None:
     )
     report = json.loads(out.read_text())
     assert json.loads(done.stdout) == report
-    assert set(report["conditions"]) == {"explicit", "implicit", "combined"}
-    for condition in report["conditions"].values():
-        assert condition["users"] == 3
+    assert report["users"] == {"explicit": 3, "implicit": 3, "combined": 3}
+    for condition in report["pooled"].values():
         assert 0 <= condition["all"]["rmse"] <= 5
         assert -1 <= condition["all"]["spearman"] <= 1
 

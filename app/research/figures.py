@@ -51,7 +51,12 @@ async def action_counts(
 
 
 async def distributions(db: AsyncSession, *, by: str) -> dict[str, Any]:
-    counts = await action_counts(db, by=by)
+    return shape(await action_counts(db, by=by), by=by)
+
+
+def shape(counts: dict[str, dict[str, int]], *, by: str) -> dict[str, Any]:
+    """Figs. 4 and 5 from the counts per group: every group over the same labels, normalised
+    (app.research.imports gives the same from another server's events export)."""
     labels = sorted({label for group in counts.values() for label in group})
     return {
         "by": by,

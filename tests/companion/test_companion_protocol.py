@@ -102,7 +102,9 @@ async def test_a_session_of_activities_from_the_kiosk(database_url: str) -> None
             expected[u["activity"]] += 0.5 * (u["reward"] - expected[u["activity"]])
         assert person["q"] == pytest.approx(expected)
         assert person["scores"]["all"]["rmse"] is not None
-        assert report["conditions"]["explicit"]["users"] == 1
+        assert report["users"] == {"explicit": 1}
+        pooled = report["pooled"]["explicit"]["all"]  # one user: pooled is that user's score
+        assert pooled["rmse"] == pytest.approx(person["scores"]["all"]["rmse"])
         assert (
             table.splitlines()[0]
             == "participant_code,condition,activity,category,survey_rating,q_value,updates"

@@ -16,7 +16,7 @@ from app.kit.ids import PathId
 from app.participants.models import Participant
 from app.scenarios.companion import service
 from app.scenarios.companion.catalogue import ACTIVITIES, BY_NAME
-from app.scenarios.companion.evaluation import by_condition, user_scores
+from app.scenarios.companion.evaluation import Rated, evaluate, user_scores
 
 router = APIRouter(tags=["companion"])
 ResearcherDep = Annotated[StaffAccount, Depends(require(Role.RESEARCHER, Role.ADMIN))]
@@ -68,8 +68,10 @@ async def get_survey(participant_id: PathId, db: DbDep, _staff: AnyStaffDep) -> 
 async def evaluation(
     db: DbDep, _staff: ResearcherDep, format: Literal["json", "csv"] = "json"
 ) -> dict[str, Any] | Response:
-    """RMSE and Spearman between survey and learned Q per participant and per condition, the
-    engagement ANOVA and the update-count Kruskal-Wallis; as CSV, one row per activity."""
+    """RMSE and Spearman between survey and learned Q per participant, and per condition both
+    pooled (paper 002's method) and as means over users; the engagement ANOVA and the
+    update-count Kruskal-Wallis (app.scenarios.companion.evaluation); as CSV, one row per
+    activity."""
     people = await service.learned(db)
     if format == "csv":
         buffer = io.StringIO()
@@ -81,11 +83,22 @@ async def evaluation(
         writer.writeheader()
         writer.writerows(table)
         return Response(buffer.getvalue(), media_type="text/csv; charset=utf-8")
-    rated = [p for p in people if p["survey"]]
+    rated = [
+        Rated(
+            user=p["participant_code"],
+            condition=p["condition"],
+            survey=p["survey"],
+            q=p["q"],
+            updates=p["updates"],
+            seconds=p["seconds"],
+        )
+        for p in people
+        if p["survey"]
+    ]
     return {
         "participants": [
             {**p, "scores": user_scores(p["survey"], p["q"]) if p["survey"] else None}
             for p in people
         ],
-        **by_condition(rated),
+        **evaluate(rated),
     }

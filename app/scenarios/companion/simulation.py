@@ -16,7 +16,7 @@ from typing import Any
 
 from app.learning.preferences import PreferenceQ
 from app.scenarios.companion.catalogue import ACTIVITIES, BY_NAME
-from app.scenarios.companion.evaluation import by_condition
+from app.scenarios.companion.evaluation import Rated, evaluate
 from app.scenarios.companion.session import (
     Companion,
     CompanionSettings,
@@ -139,7 +139,7 @@ def compare(
                     seed=seed * 100_003 + n,
                 )
             )
-    report = by_condition(runs)
+    report = evaluate([Rated(user=str(n), **run) for n, run in enumerate(runs)])
     report |= {"users_per_condition": users, "sessions_per_user": sessions, "seed": seed}
     return report
 

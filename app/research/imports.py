@@ -1,0 +1,251 @@
+"""The papers' analyses on data that did not come from this database: files read, row by row.
+
+- Companion ratings (paper 002): CSV with `user,condition,activity,survey,q`, one row per user
+  and activity (activity names as in the catalogue; its category follows from it); extra
+  columns are ignored.
+- Events (paper 000's Figs. 4-5 and the Fisher test): another server's `events` export, CSV or
+  JSON Lines. A session counts when its `session_started` is a C25K one (it has no `scenario`,
+  or `scenario` is `c25k`); its condition is the one that event names, its executed actions are
+  its `action_executed` events but runs and walks, the programme's timing (app/research/figures).
+- Puzzles (paper 001's pre/post analysis): the `puzzles` export, or any CSV with
+  `session_id,participant_code,condition,phase,index,seconds`.
+
+A bad row is refused with its line number (the header is line 1); up to `PROBLEMS_SHOWN` are
+listed, and nothing is computed from a file that has one.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import statistics
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+from app.research import exact, figures
+from app.research.analysis import TestResult, compare_counts
+from app.scenarios.companion.catalogue import BY_NAME
+from app.scenarios.companion.evaluation import Rated
+
+PROBLEMS_SHOWN = 20
+MAX_ROWS = 1_000_000  # ratings or puzzles: 24 users x 15 activities is 360 rows
+NAME_MAX = 64  # a user's, a condition's or a participant code's length
+FIELD_MAX = 1 << 20  # one CSV field: a 2 Hz state's payload is about 2 kB
+csv.field_size_limit(FIELD_MAX)
+RATING_COLUMNS = ("user", "condition", "activity", "survey", "q")
+EVENT_COLUMNS = ("session_id", "participant_code", "seq", "type", "payload")
+PUZZLE_COLUMNS = ("session_id", "participant_code", "condition", "phase", "index", "seconds")
+
+
+@dataclass(eq=False)
+class Refused(ValueError):
+    """The file had bad rows: (line, what is wrong), the first `PROBLEMS_SHOWN` of them."""
+
+    problems: list[tuple[int, str]] = field(default_factory=list)
+    more: int = 0
+
+    def add(self, line: int, problem: str) -> None:
+        if len(self.problems) < PROBLEMS_SHOWN:
+            self.problems.append((line, problem))
+        else:
+            self.more += 1
+
+    def __str__(self) -> str:
+        listed = "; ".join(f"line {n}: {p}" for n, p in self.problems)
+        return listed + (f"; and {self.more} more" if self.more else "")
+
+
+def _rows(lines: Iterable[str], required: tuple[str, ...], refused: Refused) -> Iterator[Any]:
+    """(line number, row) for each CSV row; a missing column refuses the header."""
+    reader = csv.DictReader(iter(lines))
+    missing = [c for c in required if c not in (reader.fieldnames or [])]
+    if missing:
+        refused.add(1, f"missing columns: {', '.join(missing)}")
+        raise refused
+    for count, row in enumerate(reader, start=1):
+        if count > MAX_ROWS:
+            refused.add(reader.line_num, f"more than {MAX_ROWS} rows")
+            raise refused
+        yield reader.line_num, row
+
+
+def _number(text: str | None, low: float, high: float) -> float:
+    value = float(text or "")  # ValueError for empty or not a number
+    if not math.isfinite(value) or not low <= value <= high:
+        raise ValueError(f"{text!r} is not between {low:g} and {high:g}")
+    return value
+
+
+def _name(text: str | None, what: str) -> str:
+    name = (text or "").strip()
+    if not name or len(name) > NAME_MAX:
+        raise ValueError(f"{what} must be 1-{NAME_MAX} characters")
+    return name
+
+
+def read_ratings(lines: Iterable[str]) -> list[Rated]:
+    """Each user's survey ratings (0-5) and learned Q-values (0-5, Eq. 3's range)."""
+    refused = Refused()
+    users: dict[str, dict[str, Any]] = {}
+    for line, row in _rows(lines, RATING_COLUMNS, refused):
+        try:
+            user, condition = _name(row["user"], "user"), _name(row["condition"], "condition")
+            activity = (row["activity"] or "").strip()
+            if activity not in BY_NAME:
+                raise ValueError(f"unknown activity {activity[:NAME_MAX]!r}")
+            survey, q = _number(row["survey"], 0, 5), _number(row["q"], 0, 5)
+        except ValueError as error:
+            refused.add(line, str(error))
+            continue
+        person = users.setdefault(user, {"condition": condition, "survey": {}, "q": {}})
+        if person["condition"] != condition:
+            refused.add(line, f"user {user} is already in condition {person['condition']}")
+        elif activity in person["survey"]:
+            refused.add(line, f"user {user} rated {activity} twice")
+        else:
+            person["survey"][activity], person["q"][activity] = survey, q
+    if refused.problems:
+        raise refused
+    return [Rated(u, p["condition"], p["survey"], p["q"]) for u, p in users.items()]
+
+
+@dataclass(frozen=True)
+class Logged:
+    session_id: int
+    participant_code: str
+    type: str
+    payload: dict[str, Any]
+
+
+COUNTED = ("session_started", "action_executed")  # all Figs. 4-5 need; the rest is skipped
+
+
+def read_events(lines: Iterable[str], *, jsonl: bool) -> Iterator[Logged]:
+    """The events the figures need from an events export (its other rows are not parsed)."""
+    refused = Refused()
+    if jsonl:
+        numbered: Iterable[tuple[int, Any]] = (
+            (n, line) for n, line in enumerate(lines, start=1) if line.strip()
+        )
+    else:
+        numbered = _rows(lines, EVENT_COLUMNS, refused)
+    for line, raw in numbered:
+        try:
+            row = json.loads(raw) if jsonl else raw
+            if not isinstance(row, dict):
+                raise ValueError("not a JSON object")
+            kind = row.get("type")
+            if kind not in COUNTED:
+                continue
+            payload = row.get("payload")
+            payload = json.loads(payload) if isinstance(payload, str) else payload
+            if not isinstance(payload, dict):
+                raise ValueError("payload is not a JSON object")
+            yield Logged(
+                int(row["session_id"]),
+                _name(row.get("participant_code"), "participant_code"),
+                kind,
+                payload,
+            )
+        except (KeyError, TypeError, ValueError) as error:
+            refused.add(line, f"{type(error).__name__}: {error}"[:200])
+    if refused.problems:
+        raise refused
+
+
+def action_counts(events: Iterable[Logged], *, by: str) -> dict[str, dict[str, int]]:
+    """Executed social-support actions per condition or participant, as the server counts."""
+    condition: dict[int, str] = {}
+    code: dict[int, str] = {}
+    per_session: dict[int, dict[str, int]] = {}
+    for e in events:
+        code[e.session_id] = e.participant_code
+        if e.type == "session_started":
+            if e.payload.get("scenario", "c25k") == "c25k" and "condition" in e.payload:
+                condition[e.session_id] = str(e.payload["condition"])
+        elif str(e.payload.get("action_type")) not in figures.TASKS:
+            label = f"{e.payload.get('action_type')}/{e.payload.get('style')}"
+            mine = per_session.setdefault(e.session_id, {})
+            mine[label] = mine.get(label, 0) + 1
+    counts: dict[str, dict[str, int]] = {}
+    for sid, labels in per_session.items():
+        if sid not in condition:
+            continue  # not a C25K session (or its start is not in the file)
+        group = counts.setdefault(condition[sid] if by == "condition" else code[sid], {})
+        for label, n in labels.items():
+            group[label] = group.get(label, 0) + n
+    return counts
+
+
+def distributions(events: Iterable[Logged], *, by: str) -> dict[str, Any]:
+    """Fig. 4 (by condition) or Fig. 5 (by participant), the shape of the server's endpoint."""
+    return figures.shape(action_counts(events, by=by), by=by)
+
+
+def compare(counts: dict[str, dict[str, int]], a: str, b: str) -> TestResult:
+    """Fisher's exact test (or Freeman-Halton, exact or Monte Carlo) between two groups."""
+    missing = [x for x in (a, b) if x not in counts]
+    if missing:
+        raise KeyError(f"no executed actions for {', '.join(missing)}")
+    return compare_counts(counts[a], counts[b])
+
+
+def read_puzzles(lines: Iterable[str]) -> list[dict[str, Any]]:
+    refused = Refused()
+    found = []
+    for line, row in _rows(lines, PUZZLE_COLUMNS, refused):
+        try:
+            phase = row["phase"]
+            if phase not in ("pre", "interaction", "post"):
+                raise ValueError(f"phase {str(phase)[:NAME_MAX]!r} is not pre, interaction, post")
+            found.append(
+                {
+                    "session_id": int(row["session_id"]),
+                    "participant_code": _name(row["participant_code"], "participant_code"),
+                    "condition": _name(row["condition"], "condition"),
+                    "phase": phase,
+                    "index": int(row["index"]),
+                    "seconds": _number(row["seconds"], 0, 86_400),
+                }
+            )
+        except ValueError as error:
+            refused.add(line, str(error))
+    if refused.problems:
+        raise refused
+    return found
+
+
+def tutor(puzzles: Iterable[dict[str, Any]]) -> dict[str, Any]:
+    """Paper 001's pre/post analysis: per session the first pre and first post puzzle's solving
+    time and their difference (as the tutor's summary); per condition the mean improvement;
+    between two conditions, whether the improvements differ (Mann-Whitney U)."""
+    sessions: dict[int, dict[str, Any]] = {}
+    for p in sorted(puzzles, key=lambda p: (p["session_id"], p["index"])):
+        s = sessions.setdefault(
+            p["session_id"],
+            {k: p[k] for k in ("session_id", "participant_code", "condition")}
+            | {"pre_s": None, "post_s": None, "improvement_s": None},
+        )
+        key = f"{p['phase']}_s"
+        if key in s and s[key] is None:
+            s[key] = p["seconds"]
+    for s in sessions.values():
+        if s["pre_s"] is not None and s["post_s"] is not None:
+            s["improvement_s"] = round(s["pre_s"] - s["post_s"], 3)
+    improvements: dict[str, list[float]] = {}
+    for s in sessions.values():
+        if s["improvement_s"] is not None:
+            improvements.setdefault(s["condition"], []).append(s["improvement_s"])
+    conditions = {
+        c: {"sessions": len(v), "mean_improvement_s": statistics.fmean(v)}
+        for c, v in sorted(improvements.items())
+    }
+    test: dict[str, Any] | None = None
+    if len(improvements) == 2 and all(len(v) >= 2 for v in improvements.values()):
+        (a, xs), (b, ys) = sorted(improvements.items())
+        result = exact.mann_whitney(xs, ys)
+        test = {"a": a, "b": b, "u": result.statistic, "p": result.p_value}
+        test["method"] = result.method
+    return {"sessions": list(sessions.values()), "conditions": conditions, "test": test}
