@@ -14,12 +14,13 @@ from pydantic import BaseModel, Field, field_validator
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
 from app.deps import DbDep
-from app.research import figures
+from app.research import figures, uploads
 from app.research import replay as replays
 from app.research.analysis import TooLong, compare_counts
 from app.scenarios.c25k.state import C25K_SCHEMA
 
 router = APIRouter(prefix="/api/research", tags=["research"])
+router.include_router(uploads.router)  # analyses of uploaded files, under the same prefix
 ResearcherDep = Annotated[StaffAccount, Depends(require(Role.RESEARCHER, Role.ADMIN))]
 Format = Literal["json", "csv"]
 # A test runs in a worker thread, never on the event loop that ticks the live sessions at 2 Hz,

@@ -47,10 +47,21 @@ LIMITS: tuple[BodyLimit, ...] = (
     ),
     BodyLimit(re.compile(r"^/api/devices/"), 16 * KIB, "a device name or a 6-digit code"),
     BodyLimit(
+        re.compile(r"^/api/research/(companion/evaluate|tutor)$"),
+        1024 * KIB,
+        "an uploaded ratings or puzzles CSV: a study's 24 users x 15 activities is 12 KiB",
+    ),
+    BodyLimit(
+        re.compile(r"^/api/research/distributions$"),
+        16 * 1024 * KIB,
+        "an uploaded events export: a few sessions of 2 Hz states (about 5 MB each); a whole "
+        "study goes through `insitu research distributions`, which streams (app/research/uploads)",
+    ),
+    BodyLimit(
         re.compile(r""),
         256 * KIB,
         "everything else is a small JSON document (a study's description is at most 2000 "
-        "characters); nothing here takes uploads",
+        "characters); only the research uploads above take files",
     ),
 )
 
