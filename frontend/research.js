@@ -172,20 +172,23 @@ async function loadTutor() {
 
 async function loadCompanion() {
   const report = await json("/api/companion/evaluation");
-  const conditions = Object.keys(report.conditions || {});
+  const conditions = Object.keys(report.users || {});
   const groups = ["all", "photos", "videos", "music"];
-  const anova = report.engagement_anova;
+  const anova = report.tests?.engagement_anova;
+  // Both summaries, labelled: pooled is paper 002's (all pairs of a condition's users together).
+  const ways = [["pooled", "pooled (paper 002)"], ["per_user", "mean over users"]];
   $("companion-table").replaceChildren(...(conditions.length ? [
-    table(["condition", "users", ...groups.flatMap((g) => [`RMSE ${g}`, `Spearman ${g}`])],
-      conditions.map((c) => { const r = report.conditions[c]; return [el("b", { text: c }), r.users, ...groups.flatMap((g) => [fmt(r[g].rmse), fmt(r[g].spearman)])]; })),
+    table(["condition", "users", "method", ...groups.flatMap((g) => [`RMSE ${g}`, `Spearman ${g}`])],
+      conditions.flatMap((c) => ways.map(([way, label]) => { const r = report[way][c]; return [el("b", { text: c }), report.users[c], label, ...groups.flatMap((g) => [fmt(r[g].rmse), fmt(r[g].spearman)])]; }))),
+    el("p", { class: "muted", text: `Pooled: ${report.methods.pooled}. Mean over users: ${report.methods.per_user}.` }),
     anova ? el("p", { class: "muted", text: `Engagement (one-way ANOVA on time with the robot): F = ${fmt(anova.f)}, p = ${fmt(anova.p, 3)}` }) : null,
   ].filter(Boolean) : [el("div", { class: "muted", text: "No companion sessions with a survey yet." })]));
   $("companion-chart").classList.toggle("hidden", !conditions.length);
   if (!conditions.length) return;
   groupedBars("companion-chart", {
-    title: "RMSE between survey and learned Q-values (lower is closer)",
+    title: "RMSE between survey and learned Q-values, pooled as paper 002 (lower is closer)",
     labels: groups, names: conditions,
-    values: conditions.map((c) => groups.map((g) => report.conditions[c][g].rmse)), yLabel: "RMSE", yRange: [0, 5],
+    values: conditions.map((c) => groups.map((g) => report.pooled[c][g].rmse)), yLabel: "RMSE", yRange: [0, 5],
   });
 }
 

@@ -165,6 +165,7 @@ async def test_the_research_page(database_url: str) -> None:
         await page.screenshot(path=SHOTS / "research-tutor-1280x800.png")
         await page.click('nav [data-view="companion"]')
         await expect(page.locator("#companion-table")).to_contain_text("explicit")
+        await expect(page.locator("#companion-table")).to_contain_text("pooled (paper 002)")
         await page.screenshot(path=SHOTS / "research-companion-1280x800.png")
 
         await page.click('nav [data-view="exports"]')
