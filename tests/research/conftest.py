@@ -12,7 +12,7 @@ import pytest
 from app.auth import service as staff_service
 from app.db import create_engine, create_sessionmaker, transaction
 from app.sessions.models import Condition
-from app.simulation.run import run
+from app.scenarios.c25k.simulation.run import run
 from tests.conftest import STAFF
 
 
