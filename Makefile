@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: run test lint format bench chromium nginx clean
+.PHONY: run test test-fast lint format bench chromium nginx clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -46,6 +46,10 @@ format: $(VENV)/.test-installed
 
 test: $(VENV)/.test-installed chromium nginx lint
 	$(BIN)/pytest
+
+# The inner loop: everything but the tests marked slow (browsers, processes, long runs).
+test-fast: $(VENV)/.test-installed
+	$(BIN)/pytest -m 'not slow'
 
 bench: $(VENV)/.run-installed
 	$(BIN)/insitu bench learner

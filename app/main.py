@@ -15,6 +15,7 @@ from fastapi.staticfiles import StaticFiles
 from app import __version__
 from app.auth import principals
 from app.auth.endpoints import router as auth_router
+from app.auth.pairing import router as pairing_router
 from app.db import create_engine, create_sessionmaker
 from app.errors import validation_error
 from app.kit.clock import Clock, RealClock
@@ -31,6 +32,8 @@ from app.research.endpoints import router as export_router
 from app.robot.base import Robot
 from app.robot.factory import robot_factory
 from app.scenarios.c25k import commands as _commands  # noqa: F401  (registers the websocket commands)
+from app.scenarios.c25k import handover
+from app.scenarios.c25k import keeper as keeper_loop
 from app.scenarios.c25k.endpoints import router as actions_router
 from app.scenarios.c25k.live import build_engine, stop_all
 from app.scenarios.companion import commands as _companion_commands  # noqa: F401  (registers)
@@ -39,8 +42,7 @@ from app.scenarios.companion.live import CompanionDesk
 from app.scenarios.nonogram import commands as _tutor_commands  # noqa: F401  (registers them)
 from app.scenarios.nonogram.live import TutorDesk
 from app.sensors.endpoints import router as readings_router
-from app.sensors.pairing import router as pairing_router
-from app.sessions import handover, leases, relearn
+from app.sessions import relearn
 from app.sessions import service as session_service
 from app.sessions.engine import EngineSettings
 from app.sessions.watchdog import Watchdog
@@ -117,7 +119,9 @@ def create_app(
         stopping = asyncio.Event()
         if isinstance(hub, RedisHub):  # several processes: one owner per session, by lease
             app.state.engine.owner = hub.process_id
-            keeper = asyncio.create_task(leases.keep(app.state.engine, stopping), name="leases")
+            keeper = asyncio.create_task(
+                keeper_loop.keep(app.state.engine, stopping), name="leases"
+            )
             follower = asyncio.create_task(
                 relearn.follow(app.state.engine, stopping), name="relearn"
             )

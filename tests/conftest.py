@@ -166,3 +166,10 @@ async def sign_in(client: httpx.AsyncClient, role: Role) -> dict[str, str]:
     answer = await client.post("/api/auth/login", data={"username": email, "password": password})
     assert answer.status_code == 200, answer.text
     return {"Authorization": f"Bearer {answer.json()['access_token']}"}
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """A browser test is a slow one: `make test-fast` leaves both out."""
+    for item in items:
+        if item.get_closest_marker("browser") is not None:
+            item.add_marker(pytest.mark.slow)

@@ -13,6 +13,7 @@ from contextlib import asynccontextmanager
 from typing import Any
 
 import httpx
+import pytest
 import uvicorn
 import websockets
 from sqlalchemy import select
@@ -26,6 +27,8 @@ from app.sessions.models import Session, SessionEvent
 from tests.conftest import STAFF, make_settings
 from tests.sessions.live import _free_port
 from tests.test_participants import participant
+
+pytestmark = pytest.mark.slow  # `make test-fast` leaves it out; `make test` runs it
 
 SECONDS = 20.0  # per database: long enough for ~40 ticks a session and hundreds of commands
 SESSIONS = 3

@@ -21,6 +21,8 @@ from app.sessions.service import INTERRUPTED
 from tests.test_cli import _env
 from tests.test_participants import participant
 
+pytestmark = pytest.mark.slow  # `make test-fast` leaves it out; `make test` runs it
+
 INSTRUCTOR = ("instructor@insitu.local", "instructor-demo")
 
 

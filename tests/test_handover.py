@@ -23,6 +23,8 @@ from tests.test_participants import participant
 from tests.test_redis_hub import REDIS, redis_or_skip
 from tests.test_takeover import Tablet, sign_in
 
+pytestmark = pytest.mark.slow  # `make test-fast` leaves it out; `make test` runs it
+
 
 def of(tablet: Tablet, sid: int, kind: str | None = None) -> list[dict]:
     return [

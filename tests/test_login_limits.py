@@ -19,10 +19,10 @@ import pytest
 import uvicorn
 
 from app import cli
+from app.auth import pairing
 from app.auth.models import Role
 from app.auth.service import normalise_email
 from app.main import create_app
-from app.sensors import pairing
 from app.settings import get_settings
 from tests.conftest import STAFF, TEST_SECRET, make_settings
 from tests.sessions.live import running_server

@@ -10,7 +10,7 @@ import pytest
 import redis.asyncio as redis
 
 from app.auth.limits import SharedLoginLimiter
-from app.sensors.pairing import GUESSES_PER_CODE, WRONG_PER_ADDRESS, SharedPairingCodes
+from app.auth.pairing import GUESSES_PER_CODE, WRONG_PER_ADDRESS, SharedPairingCodes
 from tests.test_redis_hub import REDIS, redis_or_skip
 
 

@@ -20,6 +20,8 @@ from tests.conftest import STAFF, TEST_SECRET
 from tests.test_participants import participant
 from tests.test_redis_hub import REDIS, redis_or_skip
 
+pytestmark = pytest.mark.slow  # `make test-fast` leaves it out; `make test` runs it
+
 
 class Tablet:
     def __init__(self, ws) -> None:

@@ -11,9 +11,12 @@ import sys
 from pathlib import Path
 
 import httpx
+import pytest
 
 from app.bench import process
 from tests.conftest import TEST_SECRET
+
+pytestmark = pytest.mark.slow  # `make test-fast` leaves it out; `make test` runs it
 
 REPO = Path(__file__).resolve().parent.parent
 # What a build reads: the package, the data it ships and the files that say how.

@@ -1,4 +1,5 @@
-"""The injected clock (DESIGN.md): every timer reads one, real for live use, simulated in tests.
+"""The injected clock (docs/architecture.md): every timer reads one, real for live use,
+simulated in tests.
 
 A simulated clock moves only when told (`advance`); each sleeper it wakes runs until it sleeps
 again or ends before time moves on, so a 30-minute session runs headless in about a second and

@@ -5,12 +5,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from sqlalchemy import select
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.participants.models import Participant
 from app.participants.record import DynamicRecord, after_run
 from app.participants.schemas import ParticipantCreate, ParticipantUpdate
-from app.sessions import models as sessions
 
 
 class DuplicateCode(ValueError):
@@ -64,16 +64,14 @@ async def update(
 
 
 async def delete(session: AsyncSession, *, participant: Participant) -> None:
-    """Remove a participant who has no sessions."""
-    has_sessions = await session.scalar(
-        select(sessions.Session.id)
-        .where(sessions.Session.participant_id == participant.id)
-        .limit(1)
-    )
-    if has_sessions is not None:
-        raise HasSessions(participant.code)
-    await session.delete(participant)
-    await session.flush()
+    """Remove a participant who has no sessions: the sessions' `RESTRICT` foreign key refuses
+    the others, so this part need not know what a session is."""
+    try:
+        async with session.begin_nested():  # a refused delete undoes only itself
+            await session.delete(participant)
+            await session.flush()
+    except IntegrityError as error:
+        raise HasSessions(participant.code) from error
 
 
 async def record_run(

@@ -14,9 +14,9 @@ from pydantic import BaseModel, Field, field_validator
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
 from app.deps import DbDep
+from app.kit.statistics import TooLong, compare_counts
 from app.research import figures
 from app.research import replay as replays
-from app.research.analysis import TooLong, compare_counts
 from app.scenarios.c25k.state import C25K_SCHEMA
 
 router = APIRouter(prefix="/api/research", tags=["research"])

@@ -15,8 +15,8 @@ from typing import Any
 from sqlalchemy import func, select
 from sqlalchemy.ext.asyncio import AsyncSession
 
+from app.kit.statistics import distribution
 from app.participants.models import Participant
-from app.research.analysis import distribution
 from app.sessions.models import Scenario, Session, SessionEvent
 
 TASKS = ("run", "walk")

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import random
 from dataclasses import dataclass
+from typing import Protocol
 
 TIME_CONSTANT_S = 30.0  # how fast heart rate follows effort
 
@@ -30,6 +31,12 @@ class Reading:
     heart_rate_bpm: float
     speed_kmh: float
     face: FaceFrame | None = None  # a simulated person's face; None: no camera
+
+
+class SensorSource(Protocol):
+    """What feeds a session its heart rate and speed when no device does."""
+
+    def read(self, now: float, *, kind: str, elapsed_in_segment: float) -> Reading: ...
 
 
 class SimulatedSensors:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import asyncio
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
 from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
 
@@ -15,17 +15,16 @@ from app.learning.dual import DualLearner
 from app.learning.registry import DEFAULT as DEFAULT_CLASSIFIER
 from app.realtime.hub import Hub
 from app.robot.base import Robot
-from app.sensors.simulated import Reading
+from app.sensors.simulated import SensorSource
 
 
-class SensorSource(Protocol):
-    """What feeds a session its heart rate and speed when no device does."""
+class LiveSession(Protocol):
+    """What the shared parts (leases, relearn, the watchdog, the busy check) need of a live
+    session, whichever scenario runs it."""
 
-    def read(self, now: float, *, kind: str, elapsed_in_segment: float) -> Reading: ...
-
-
-if TYPE_CHECKING:
-    from app.scenarios.c25k.runner import SessionRunner
+    id: int
+    participant_id: int
+    last_tick_at: float
 
 
 @dataclass(frozen=True)
@@ -55,7 +54,7 @@ class Engine:
     settings: EngineSettings = field(default_factory=EngineSettings)
     include_cooldown: bool = True
     programme_duration_s: float = 0.0  # the whole programme, for Table III's programme progress
-    live: dict[int, SessionRunner] = field(default_factory=dict)
+    live: dict[int, LiveSession] = field(default_factory=dict)  # the coach's sessions
     # Headless runs: a simulated person per participant id, in place of the simulated sensors.
     sensors_for: Callable[[int], SensorSource] | None = None
     # Several server processes: this process's id, under which it holds session leases.

@@ -3,20 +3,19 @@
 The process that starts a session writes its lease; every `RENEW_S` it extends the leases of
 the sessions it runs. A process that dies stops renewing: once a lease has lapsed for
 `LEASE_S`, the first process whose compare-and-set on `expires_at` succeeds takes the session
-over (`live.resume`): it rebuilds the learner from the stored instances, carries on the log
-from its last `seq` and announces `session_resumed`.
+over (the loop is `app/scenarios/c25k/keeper.py`, next to the `live.resume` it calls): it
+rebuilds the learner from the stored instances, carries on the log from its last `seq` and
+announces `session_resumed`.
 """
 
 from __future__ import annotations
 
-import asyncio
 import logging
 from datetime import datetime, timedelta
 
 from sqlalchemy import delete, select, update
 from sqlalchemy.ext.asyncio import AsyncSession
 
-from app.sessions.engine import Engine
 from app.sessions.models import Session, SessionLease, Status
 
 LEASE_S = 5.0  # a lease not renewed for this long means its process is gone
@@ -47,55 +46,31 @@ async def let_go(db: AsyncSession, *, session_id: int, owner: str, at: datetime)
     )
 
 
-async def keep(engine: Engine, stopping: asyncio.Event) -> None:
-    """Renew this process's leases and take over lapsed ones until `stopping` is set.
+async def renew(db: AsyncSession, *, owner: str, session_ids: list[int], at: datetime) -> None:
+    """Extend the leases `owner` holds on these sessions by another `LEASE_S`."""
+    if session_ids:
+        await db.execute(
+            update(SessionLease)
+            .where(SessionLease.owner == owner, SessionLease.session_id.in_(session_ids))
+            .values(expires_at=_until(at))
+        )
 
-    It is stopped by the event, between rounds, never cancelled in the middle of one: a
-    transaction cut off half way would keep its connection from going back to the pool."""
-    from app.scenarios.c25k import live  # live imports this module's claim and release
 
-    assert engine.owner is not None
-    while not stopping.is_set():
-        await engine.clock.sleep(RENEW_S)
-        if stopping.is_set():
-            return
-        try:
-            now = engine.clock.wall()
-            async with engine.sessionmaker() as db, db.begin():
-                if engine.live:
-                    await db.execute(
-                        update(SessionLease)
-                        .where(
-                            SessionLease.owner == engine.owner,
-                            SessionLease.session_id.in_(list(engine.live)),
-                        )
-                        .values(expires_at=_until(now))
-                    )
-                lapsed = (
-                    await db.scalars(
-                        select(SessionLease.session_id)
-                        .join(Session, Session.id == SessionLease.session_id)
-                        .where(
-                            SessionLease.expires_at < now,
-                            Session.status == Status.RUNNING.value,
-                        )
-                    )
-                ).all()
-            for session_id in lapsed:
-                async with engine.sessionmaker() as db, db.begin():
-                    won = await db.execute(
-                        update(SessionLease)
-                        .where(
-                            SessionLease.session_id == session_id,
-                            SessionLease.expires_at < now,
-                        )
-                        .values(owner=engine.owner, expires_at=_until(now))
-                    )
-                if won.rowcount == 1 and session_id not in engine.live:  # type: ignore[attr-defined]
-                    await live.resume(engine, session_id=session_id)
-                    engine.takeovers += 1
-                    log.warning("took over session %s", session_id)
-        except asyncio.CancelledError:
-            raise
-        except Exception:  # the next round tries again; the server must not stop over it
-            log.exception("lease keeping failed")
+async def lapsed(db: AsyncSession, *, at: datetime) -> list[int]:
+    """The running sessions whose lease has not been renewed in time."""
+    found = await db.scalars(
+        select(SessionLease.session_id)
+        .join(Session, Session.id == SessionLease.session_id)
+        .where(SessionLease.expires_at < at, Session.status == Status.RUNNING.value)
+    )
+    return list(found.all())
+
+
+async def take(db: AsyncSession, *, session_id: int, owner: str, at: datetime) -> bool:
+    """Compare-and-set on `expires_at`: whether `owner` won the lapsed lease."""
+    won = await db.execute(
+        update(SessionLease)
+        .where(SessionLease.session_id == session_id, SessionLease.expires_at < at)
+        .values(owner=owner, expires_at=_until(at))
+    )
+    return bool(won.rowcount == 1)  # type: ignore[attr-defined]

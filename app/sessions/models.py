@@ -32,7 +32,7 @@ class Condition(enum.StrEnum):
 
 
 class Scenario(enum.StrEnum):
-    """Which of the platform's systems a session runs (DESIGN.md, "Three systems")."""
+    """Which of the platform's systems a session runs (docs/architecture.md, "Three systems")."""
 
     C25K = "c25k"
     NONOGRAM = "nonogram"

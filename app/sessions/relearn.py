@@ -11,7 +11,8 @@ with no await between the two, so no answer is lost to the swap.
 Several processes (issue 18): each one's sessions teach its own learner at once; what the others
 commit reaches it by `follow`, which looks for instances newer than it has seen from sessions
 not live here, every tick, and then rebuilds: the learner every process ends with is the one
-storage gives, in storage's order, threshold included (DESIGN.md), not an order of arrival.
+storage gives, in storage's order, threshold included (docs/architecture.md), not an order of
+arrival.
 """
 
 from __future__ import annotations

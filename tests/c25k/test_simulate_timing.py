@@ -10,6 +10,8 @@ from app.scenarios.c25k.simulation.compare import compare
 from app.scenarios.c25k.simulation.run import run
 from app.sessions.models import Condition
 
+pytestmark = pytest.mark.slow  # `make test-fast` leaves it out; `make test` runs it
+
 
 @pytest.mark.parametrize("expert", ["coach"])
 def test_the_timing_learner_acts_nearer_the_experts_moments_than_knn(tmp_path: Path, expert):

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
+from app.kit.statistics import compare_counts, distribution, jensen_shannon
 from app.moderation.moderator import Answer
-from app.research.analysis import compare_counts, distribution, jensen_shannon
 from app.scenarios.c25k.simulation import expert as experts
 from app.scenarios.c25k.simulation.metrics import summarise
 from app.scenarios.c25k.simulation.people import make_person

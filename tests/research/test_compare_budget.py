@@ -17,8 +17,9 @@ import httpx
 import pytest
 
 from app.auth.models import Role
-from app.research import analyses, analysis, figures
-from app.research.analysis import TooLong, compare_counts
+from app.kit import statistics as analysis
+from app.kit.statistics import TooLong, compare_counts
+from app.research import analyses, figures
 from tests.conftest import sign_in
 
 # One action against five of 30 each took 6.6 s before; two against eight of 100 did not end.

@@ -15,7 +15,7 @@ from app.programme.manager import Position
 from app.scenarios.c25k.records import RunningSpeed
 from app.scenarios.c25k.state import Inputs, UserRecord, build_state
 from app.sensors.readings import FaceIn, HeartRateIn, ReadingRejected, SensorHub, SpeedIn
-from app.sessions.engine import SensorSource
+from app.sensors.simulated import SensorSource
 
 
 class StateAnalyser:

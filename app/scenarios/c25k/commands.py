@@ -16,7 +16,7 @@ from app.participants.models import Participant
 from app.realtime.endpoints import registry
 from app.realtime.protocol import Command, CommandError, Context
 from app.robot import virtual
-from app.scenarios.c25k import control, live
+from app.scenarios.c25k import control, desk, live
 from app.scenarios.c25k.runner import SessionRunner
 from app.sensors import binding
 from app.sensors import service as sensors
@@ -90,7 +90,7 @@ def _engine(context: Context) -> Engine:
 
 
 def _runner(context: Context, session_id: int) -> SessionRunner:
-    runner = _engine(context).live.get(session_id)
+    runner = desk.runner(_engine(context), session_id)
     if runner is None:
         raise CommandError("not_found", f"no live session {session_id}")
     return runner
@@ -176,7 +176,7 @@ async def list_sessions(context: Context, command: ListSessions) -> list[dict[st
             "elapsed_s": round(r.elapsed, 1),
             "last_seq": r.log.seq,
         }
-        for r in engine.live.values()
+        for r in desk.runners(engine)
     ] + elsewhere
 
 

@@ -21,11 +21,11 @@ from app.programme.models import ProgrammeRun
 from app.programme.plan import Segment
 from app.realtime.hub import Hub
 from app.robot.base import Robot
-from app.scenarios.c25k import control
+from app.scenarios.c25k import control, desk, handover
 from app.scenarios.c25k.actions import C25K_ACTIONS
 from app.scenarios.c25k.runner import SessionRunner
 from app.scenarios.c25k.state import C25K_SCHEMA
-from app.sessions import handover, leases, relearn, service
+from app.sessions import leases, relearn, service
 from app.sessions.engine import Engine, EngineSettings
 from app.sessions.models import Condition, Session, SessionEvent, Status
 from app.studies import service as studies
@@ -178,7 +178,7 @@ async def start(
 
 async def stop_all(engine: Engine, *, reason: str) -> None:
     """Close every live session with a recorded reason (the server is going down)."""
-    for runner in list(engine.live.values()):
+    for runner in desk.runners(engine):
         await control.stop(runner, reason)
         if runner.task is not None:
             runner.task.cancel()

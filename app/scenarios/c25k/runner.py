@@ -21,16 +21,15 @@ from app.participants.models import Participant
 from app.programme.manager import Position, ProgrammeManager
 from app.programme.plan import Segment
 from app.robot import base as robot
-from app.scenarios.c25k import payloads
+from app.scenarios.c25k import ending, payloads
 from app.scenarios.c25k.actions import NEUTRAL
 from app.scenarios.c25k.analyser import StateAnalyser
 from app.scenarios.c25k.heuristic import HeuristicController, moment_at
 from app.scenarios.c25k.records import Batch, Stats, user_record
 from app.scenarios.c25k.state import C25K_SCHEMA
 from app.sensors.readings import FaceIn, HeartRateIn, SpeedIn
-from app.sensors.simulated import SimulatedSensors
-from app.sessions import ending
-from app.sessions.engine import Engine, SensorSource
+from app.sensors.simulated import SensorSource, SimulatedSensors
+from app.sessions.engine import Engine
 from app.sessions.log import EventLog
 from app.sessions.models import Condition, Session, Status
 

@@ -1,8 +1,8 @@
 """Live tutoring sessions: the tutor's events logged, then shown on the kiosk and said by the robot.
 
 A session's tutor runs under a lock: a move, an undo and the 2 Hz check each take it, change the
-tutor, commit what happened, and only then tell anyone (DESIGN.md: the log is the source of
-truth). The policy carries over between a participant's sessions: it is rebuilt from their
+tutor, commit what happened, and only then tell anyone (docs/architecture.md: the log is the
+source of truth). The policy carries over between a participant's sessions: it is rebuilt from their
 logged rewards, in order, so nothing but the log holds its state; a Thompson tutor's prior is
 estimated afresh from everyone else's logged rewards under that policy (empirical Bayes).
 """

@@ -14,7 +14,7 @@ from collections.abc import Mapping, Sequence
 from datetime import datetime
 from typing import Any
 
-from app.research.analysis import compare_counts, distribution, jensen_shannon
+from app.kit.statistics import compare_counts, distribution, jensen_shannon
 
 TASKS = ("run", "walk")
 OWN = ("initiated", "accepted")  # the expert's own choices: exemplars and what it accepted

@@ -17,6 +17,7 @@ import logging
 from typing import Any
 
 from app.moderation.moderator import Candidate, Origin, Pending
+from app.scenarios.c25k import desk
 from app.scenarios.c25k.runner import SessionRunner
 from app.scenarios.c25k.state import C25K_SCHEMA
 from app.sessions import leases, service
@@ -32,7 +33,7 @@ async def hand_over(engine: Engine) -> list[int]:
     assert engine.owner is not None, "only processes that hold leases hand sessions over"
     engine.draining = True
     handed = []
-    for runner in list(engine.live.values()):
+    for runner in desk.runners(engine):
         if await _hand_over(runner):
             handed.append(runner.id)
     if handed:
