@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from app.research import exact, figures
-from app.research.analysis import TestResult, compare_counts
+from app.kit.statistics import TestResult, compare_counts
 from app.scenarios.companion.catalogue import BY_NAME
 from app.scenarios.companion.evaluation import Rated
 
