@@ -1,5 +1,6 @@
 """`insitu companion evaluate`, `insitu research distributions` and `insitu research tutor`: the
-papers' analyses on files from anywhere (app/research/imports.py), printed and written."""
+papers' analyses on files from anywhere (app/research/imports.py), printed and written; and
+`insitu research bundle`, a database's export bundle without a server."""
 
 from __future__ import annotations
 
@@ -65,6 +66,27 @@ def research_tutor(args: argparse.Namespace) -> int:
     return write_report(imports.tutor(puzzles), args.json)
 
 
+def research_bundle(args: argparse.Namespace) -> int:
+    import asyncio
+
+    from app.db import create_engine, create_sessionmaker
+    from app.research.bundling import write_bundle
+    from app.research.export import Filters
+    from app.settings import get_settings
+
+    async def write() -> None:
+        engine = create_engine(args.database or get_settings().database_url)
+        try:
+            filters = Filters(participant=args.participant, condition=args.condition)
+            await write_bundle(create_sessionmaker(engine), filters, Path(args.out))
+        finally:
+            await engine.dispose()
+
+    asyncio.run(write())
+    print(f"wrote {args.out}")
+    return 0
+
+
 def add_commands(commands: Any, companion: Any) -> None:
     """The commands above, under `insitu research` and `insitu companion`."""
     p = companion.add_parser(
@@ -82,6 +104,12 @@ def add_commands(commands: Any, companion: Any) -> None:
     p.add_argument("--compare", help="two groups (codes or conditions) to test, e.g. S001,S002")
     p.add_argument("--json", help="also write the report to this file")
     p.set_defaults(run=research_distributions)
+    p = sub.add_parser("bundle", help="the export bundle of a database, as GET /api/export/bundle")
+    p.add_argument("--database", help="an SQLAlchemy URL (default: APP_DATABASE_URL)")
+    p.add_argument("--out", required=True, help="the zip to write")
+    p.add_argument("--participant", help="only this participant's rows (a code)")
+    p.add_argument("--condition", help="only sessions of this condition")
+    p.set_defaults(run=research_bundle)
     p = sub.add_parser("tutor", help="paper 001's pre/post analysis of a puzzles CSV")
     p.add_argument("--puzzles", required=True, help="the puzzles export, or a CSV like it")
     p.add_argument("--json", help="also write the report to this file")

@@ -1,1 +1,5 @@
-"""Research: exports for the researchers' own tools (analyses and replay are still to come)."""
+"""Research: exports, the papers' analyses, replay; `load_bundle` reads an export into pandas."""
+
+from app.research.bundle import load_bundle
+
+__all__ = ["load_bundle"]

@@ -3,11 +3,8 @@
 from __future__ import annotations
 
 import asyncio
-import json
 import os
-import shutil
 import tempfile
-import zipfile
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -19,8 +16,9 @@ from starlette.background import BackgroundTask
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
 from app.kit.ids import PathId, QueryId
-from app.research import recording
-from app.research.export import DATASETS, Filters, csv_lines, jsonl_lines, rows
+from app.research import bundling, recording
+from app.research.datapackage import DATASETS
+from app.research.export import Filters, csv_lines, jsonl_lines, rows
 
 router = APIRouter(prefix="/api/export", tags=["research"])
 ResearcherDep = Annotated[StaffAccount, Depends(require(Role.RESEARCHER, Role.ADMIN))]
@@ -54,7 +52,8 @@ async def bundle(
     until: datetime | None = None,
     study: QueryId = None,
 ) -> FileResponse:
-    """Every dataset as CSV, the data dictionary (JSON and Markdown), in one zip.
+    """Every dataset as CSV, described by a Frictionless `datapackage.json` (types, units,
+    allowed values, keys), the data dictionary (JSON and Markdown), in one zip.
 
     Rows are written to a temporary file as they stream from the database, so memory stays
     flat however large the study; the file goes when the response has been sent.
@@ -63,24 +62,7 @@ async def bundle(
     descriptor, name = tempfile.mkstemp(prefix="insitu-bundle-", suffix=".zip")
     os.close(descriptor)
     path = Path(name)
-    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as archive:
-        for name, dataset in DATASETS.items():
-            with archive.open(f"{name}.csv", "w") as member:
-                records = rows(request.app.state.sessionmaker, dataset, filters)
-                async for chunk in csv_lines(records, list(dataset.columns)):
-                    member.write(chunk.encode())
-        # One MCAP recording per session the filters chose (Foxglove opens them).
-        async for row in rows(request.app.state.sessionmaker, DATASETS["sessions"], filters):
-            with tempfile.TemporaryFile() as spool:  # MCAP seeks back; a zip member cannot
-                await recording.write_session(
-                    request.app.state.sessionmaker, row["session_id"], spool
-                )
-                spool.seek(0)
-                with archive.open(f"recordings/session-{row['session_id']}.mcap", "w") as member:
-                    shutil.copyfileobj(spool, member)
-        dictionary = {name: d.columns for name, d in DATASETS.items()}
-        archive.writestr("dictionary.json", json.dumps(dictionary, indent=2))
-        archive.writestr("README.md", _readme(dictionary, filters))
+    await bundling.write_bundle(request.app.state.sessionmaker, filters, path)
     stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
     return FileResponse(
         path,
@@ -88,22 +70,6 @@ async def bundle(
         filename=f"insitu-bundle-{stamp}.zip",
         background=BackgroundTask(path.unlink, missing_ok=True),
     )
-
-
-def _readme(dictionary: dict[str, dict[str, str]], filters: Filters) -> str:
-    lines = ["# insitu export", "", "Participants appear by code only; names are scrubbed.", ""]
-    lines += [
-        "`recordings/session-<id>.mcap`: each session's log as an MCAP recording (Foxglove",
-        "opens it): a channel per kind of event, at the log's times.",
-        "",
-    ]
-    chosen = {k: v for k, v in vars(filters).items() if v is not None}
-    lines += [f"Filters: {chosen or 'none'}", ""]
-    for name, columns in dictionary.items():
-        lines += [f"## {name}.csv", "", "| column | meaning |", "|---|---|"]
-        lines += [f"| `{column}` | {meaning} |" for column, meaning in columns.items()]
-        lines.append("")
-    return "\n".join(lines)
 
 
 @router.get("/sessions/{session_id}/mcap")
@@ -126,7 +92,18 @@ async def session_mcap(session_id: PathId, request: Request, _staff: ResearcherD
 
 @router.get("/{dataset}")
 async def export(
-    dataset: Literal["sessions", "events", "instances", "participants", "programme", "puzzles"],
+    dataset: Literal[
+        "sessions",
+        "events",
+        "instances",
+        "participants",
+        "programme",
+        "puzzles",
+        "states",
+        "decisions",
+        "ratings",
+        "supports",
+    ],
     request: Request,
     _staff: ResearcherDep,
     format: Literal["csv", "jsonl"] = "csv",

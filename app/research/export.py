@@ -9,7 +9,7 @@ from __future__ import annotations
 import csv
 import io
 import json
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncIterator, Awaitable, Callable
 from dataclasses import dataclass
 from datetime import datetime
 from typing import Any
@@ -40,6 +40,9 @@ class Filters:
     study: int | None = None
 
 
+Step = Callable[[Any], dict[str, Any] | None]
+
+
 @dataclass(frozen=True)
 class Dataset:
     columns: dict[str, str]  # name -> meaning: the data dictionary
@@ -48,6 +51,11 @@ class Dataset:
     scrub: Callable[..., dict[str, Any]] | None = None
     # Rows whose columns come out of an event's payload: the raw row in, the record out.
     expand: Callable[[Any], dict[str, Any]] | None = None
+    # Rows that need what came before them (a decision, its suggestion and the last state): a
+    # fresh step per export takes each raw row in order and gives a record or nothing.
+    fold: Callable[[], Step] | None = None
+    # Rows no single query gives (the companion's Q-values, replayed from the log): all at once.
+    source: Callable[[AsyncSession, Filters], Awaitable[list[dict[str, Any]]]] | None = None
 
 
 def _scrub_payload(
@@ -263,6 +271,11 @@ async def rows(
     """The dataset's rows, a batch at a time, each with its own short database session."""
     names = list(dataset.columns)
     async with sessionmaker() as db:
+        if dataset.source is not None:
+            for record in await dataset.source(db, filters):
+                yield record
+            return
+        step = None if dataset.fold is None else dataset.fold()
         people = None
         if dataset.scrub is not None:
             people = await scrub.names_of(db, participant_code=filters.participant)
@@ -270,6 +283,10 @@ async def rows(
         async for row in result:
             if dataset.expand is not None:
                 yield dataset.expand(row)
+                continue
+            if step is not None:
+                if (found := step(row)) is not None:
+                    yield found
                 continue
             record = {name: _cell(value) for name, value in zip(names, row, strict=False)}
             if dataset.scrub is not None:

@@ -121,6 +121,7 @@ async def test_one_bundle_holds_every_dataset_and_the_dictionary(database_url: s
         names = set(archive.namelist())
         recordings = {f"recordings/session-{sid}.mcap"}  # one MCAP per session (issue 21)
         assert {f"{d}.csv" for d in dictionary} | {
+            "datapackage.json",
             "dictionary.json",
             "README.md",
         } | recordings == names
