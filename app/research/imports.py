@@ -32,8 +32,6 @@ from app.scenarios.companion.evaluation import Rated
 PROBLEMS_SHOWN = 20
 MAX_ROWS = 1_000_000  # ratings or puzzles: 24 users x 15 activities is 360 rows
 NAME_MAX = 64  # a user's, a condition's or a participant code's length
-FIELD_MAX = 1 << 20  # one CSV field: a 2 Hz state's payload is about 2 kB
-csv.field_size_limit(FIELD_MAX)
 RATING_COLUMNS = ("user", "condition", "activity", "survey", "q")
 EVENT_COLUMNS = ("session_id", "participant_code", "seq", "type", "payload")
 PUZZLE_COLUMNS = ("session_id", "participant_code", "condition", "phase", "index", "seconds")
@@ -64,11 +62,21 @@ def _rows(lines: Iterable[str], required: tuple[str, ...], refused: Refused) -> 
     if missing:
         refused.add(1, f"missing columns: {', '.join(missing)}")
         raise refused
-    for count, row in enumerate(reader, start=1):
+    count = 0
+    while True:
+        line = reader.line_num + 1  # where the row starts (a quoted field may span lines)
+        try:  # csv's own refusals (a field past its 128 KiB limit) are a bad row too
+            row = next(reader)
+        except StopIteration:
+            return
+        except csv.Error as error:
+            refused.add(line, f"not CSV: {error}")
+            raise refused from error
+        count += 1
         if count > MAX_ROWS:
-            refused.add(reader.line_num, f"more than {MAX_ROWS} rows")
+            refused.add(line, f"more than {MAX_ROWS} rows")
             raise refused
-        yield reader.line_num, row
+        yield line, row
 
 
 def _number(text: str | None, low: float, high: float) -> float:

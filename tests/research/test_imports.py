@@ -105,6 +105,13 @@ class TestEventsFile:
             list(imports.read_events(lines, jsonl=True))
         assert [line for line, _ in refused.value.problems] == [3]
 
+    def test_a_field_past_the_csv_limit_is_a_bad_row(self) -> None:
+        huge = "x" * (128 * 1024 + 1)  # past csv's 128 KiB field limit
+        lines = ["session_id,participant_code,seq,at,type,payload\n", f'1,P1,1,t,state,"{huge}"\n']
+        with pytest.raises(imports.Refused) as refused:
+            list(imports.read_events(lines, jsonl=False))
+        assert refused.value.problems[0][0] == 2 and "not CSV" in refused.value.problems[0][1]
+
 
 class TestTutorFile:
     # Two sessions per condition. Personalised: pre 300, post 200 (improvement 100) and pre 280,
