@@ -86,8 +86,8 @@ def _number(text: str | None, low: float, high: float) -> float:
     return value
 
 
-def _name(text: str | None, what: str) -> str:
-    name = (text or "").strip()
+def _name(text: object, what: str) -> str:
+    name = "" if text is None else str(text).strip()
     if not name or len(name) > NAME_MAX:
         raise ValueError(f"{what} must be 1-{NAME_MAX} characters")
     return name
@@ -104,7 +104,7 @@ def read_ratings(lines: Iterable[str]) -> list[Rated]:
             if activity not in BY_NAME:
                 raise ValueError(f"unknown activity {activity[:NAME_MAX]!r}")
             survey, q = _number(row["survey"], 0, 5), _number(row["q"], 0, 5)
-        except ValueError as error:
+        except (TypeError, ValueError) as error:
             refused.add(line, str(error))
             continue
         person = users.setdefault(user, {"condition": condition, "survey": {}, "q": {}})
@@ -157,7 +157,7 @@ def read_events(lines: Iterable[str], *, jsonl: bool) -> Iterator[Logged]:
                 kind,
                 payload,
             )
-        except (KeyError, TypeError, ValueError) as error:
+        except (KeyError, TypeError, ValueError, OverflowError, RecursionError) as error:
             refused.add(line, f"{type(error).__name__}: {error}"[:200])
     if refused.problems:
         raise refused
@@ -218,7 +218,7 @@ def read_puzzles(lines: Iterable[str]) -> list[dict[str, Any]]:
                     "seconds": _number(row["seconds"], 0, 86_400),
                 }
             )
-        except ValueError as error:
+        except (TypeError, ValueError) as error:  # TypeError: a short row's missing cells
             refused.add(line, str(error))
     if refused.problems:
         raise refused

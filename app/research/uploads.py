@@ -14,6 +14,7 @@ from collections.abc import Callable
 from typing import Annotated, Any, Literal, TypeVar
 
 from fastapi import APIRouter, Depends, HTTPException, Request, status
+from pydantic import BaseModel
 
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
@@ -26,13 +27,35 @@ CSV_BODY = {"content": {"text/csv": {"schema": {"type": "string"}}}, "required":
 T = TypeVar("T")
 
 
+class BadRow(BaseModel):
+    loc: list[str | int]  # ["body", line]
+    msg: str
+    type: str
+
+
+class Refusal(BaseModel):
+    """FastAPI's validation-error shape (app/errors.py), one entry per bad row."""
+
+    detail: list[BadRow]
+
+
+RESPONSES: dict[int | str, dict[str, Any]] = {
+    413: {"description": "the file is over the route's limit (app/web/limits.py)"},
+    422: {"model": Refusal, "description": "bad rows, each with its line (the header is 1)"},
+}
+
+
+def _refuse(problems: list[dict[str, Any]]) -> HTTPException:
+    return HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, detail=problems)
+
+
 async def _lines(request: Request) -> list[str]:
     body = await request.body()  # bounded by the body limit before it is read
     try:
         text = body.decode("utf-8-sig")
     except UnicodeDecodeError as error:
-        raise HTTPException(
-            status.HTTP_422_UNPROCESSABLE_CONTENT, detail="the file is not UTF-8"
+        raise _refuse(
+            [{"loc": ["body"], "msg": "the file is not UTF-8", "type": "encoding"}]
         ) from error
     return text.splitlines(keepends=True)
 
@@ -42,14 +65,17 @@ async def _analyse(work: Callable[[], T]) -> T:
     try:
         return await asyncio.to_thread(work)
     except imports.Refused as refused:
-        problems = [{"line": line, "problem": p} for line, p in refused.problems]
-        raise HTTPException(
-            status.HTTP_422_UNPROCESSABLE_CONTENT,
-            detail={"problems": problems, "more": refused.more},
-        ) from refused
+        problems = [
+            {"loc": ["body", line], "msg": problem, "type": "bad_row"}
+            for line, problem in refused.problems
+        ]
+        if refused.more:
+            more = f"and {refused.more} more bad rows"
+            problems.append({"loc": ["body"], "msg": more, "type": "too_many_errors"})
+        raise _refuse(problems) from refused
 
 
-@router.post("/companion/evaluate", openapi_extra={"requestBody": CSV_BODY})
+@router.post("/companion/evaluate", openapi_extra={"requestBody": CSV_BODY}, responses=RESPONSES)
 async def companion_evaluate(request: Request, _staff: ResearcherDep) -> dict[str, Any]:
     """Paper 002's evaluation of an uploaded CSV (`user,condition,activity,survey,q`): pooled
     (the paper's method) and per user, as `insitu companion evaluate`."""
@@ -57,7 +83,7 @@ async def companion_evaluate(request: Request, _staff: ResearcherDep) -> dict[st
     return await _analyse(lambda: evaluate(imports.read_ratings(lines)))
 
 
-@router.post("/distributions", openapi_extra={"requestBody": CSV_BODY})
+@router.post("/distributions", openapi_extra={"requestBody": CSV_BODY}, responses=RESPONSES)
 async def distributions(
     request: Request,
     _staff: ResearcherDep,
@@ -73,7 +99,7 @@ async def distributions(
     )
 
 
-@router.post("/tutor", openapi_extra={"requestBody": CSV_BODY})
+@router.post("/tutor", openapi_extra={"requestBody": CSV_BODY}, responses=RESPONSES)
 async def tutor(request: Request, _staff: ResearcherDep) -> dict[str, Any]:
     """Paper 001's pre/post analysis of an uploaded puzzles CSV, as `insitu research tutor`."""
     lines = await _lines(request)

@@ -3,6 +3,9 @@ server's own numbers; uploads are bounded and bad rows refused by line."""
 
 from __future__ import annotations
 
+import contextlib
+import csv
+import io
 import json
 import subprocess
 import sys
@@ -10,6 +13,8 @@ from pathlib import Path
 
 import httpx
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from app.auth.models import Role
 from app.research import imports
@@ -174,6 +179,70 @@ async def test_uploads_for_researchers(database_url: str) -> None:
     assert answer.json()["pooled"]["C1"]["photos"]["spearman"] == pytest.approx(0.826, abs=5e-4)
     assert forbidden.status_code == 403
     assert refused.status_code == 422
-    assert refused.json()["detail"]["problems"][0]["line"] == 3
+    assert refused.json()["detail"] == [
+        {"loc": ["body", 3], "msg": "'9' is not between 0 and 5", "type": "bad_row"}
+    ]
     assert too_large.status_code == 413  # 1.2 MB against the 1 MiB limit
     assert tutor.json()["test"]["p"] == pytest.approx(2 / 6)
+
+
+CELLS = st.one_of(
+    st.text(max_size=8),
+    st.sampled_from(["1e400", "-0", "nan", "5", "animals", "pre", "C1", ""]),
+    st.integers().map(str),
+)
+HEADERS = [
+    "user,condition,activity,survey,q",
+    "session_id,participant_code,seq,at,type,payload",
+    "session_id,participant_code,condition,phase,index,seconds",
+]
+PAYLOADS = st.one_of(
+    st.text(max_size=10),
+    st.sampled_from(
+        [
+            *('{"action_type": "time", "style": "positive"}', '{"condition": []}', "[1]", "{"),
+            *('{"scenario": {}}', "[" * 5000, '{"action_type": 1e400}'),
+        ]
+    ),
+)
+EVENT_ROWS = st.tuples(
+    st.one_of(st.integers(-2, 3).map(str), CELLS),
+    CELLS,
+    CELLS,
+    CELLS,
+    st.sampled_from(["session_started", "action_executed", "state"]),
+    PAYLOADS,
+).map(list)
+
+
+def _csv(header: str, rows: list[list[str]]) -> list[str]:
+    buffer = io.StringIO()
+    writer = csv.writer(buffer)
+    writer.writerow(header.split(","))
+    writer.writerows(rows)
+    return buffer.getvalue().splitlines(keepends=True)
+
+
+@settings(max_examples=200, deadline=None)
+@given(header=st.sampled_from(HEADERS), rows=st.lists(st.lists(CELLS, max_size=8), max_size=6))
+def test_any_table_is_read_or_refused_never_a_crash(header: str, rows: list[list[str]]) -> None:
+    """What an upload may hold: every reader gives its rows or a Refused, nothing else."""
+    lines = _csv(header, rows)
+    for read in (imports.read_ratings, imports.read_puzzles):
+        with contextlib.suppress(imports.Refused):
+            read(lines)
+
+
+@settings(max_examples=200, deadline=None)
+@given(rows=st.lists(EVENT_ROWS, max_size=6), jsonl=st.lists(st.text(max_size=30), max_size=3))
+def test_any_events_file_is_counted_or_refused(rows: list[list[str]], jsonl: list[str]) -> None:
+    lines = _csv(HEADERS[1], rows)
+    for by in ("condition", "participant"):
+        with contextlib.suppress(imports.Refused):
+            imports.distributions(imports.read_events(lines, jsonl=False), by=by)
+    objects = [
+        json.dumps({"session_id": r[0], "participant_code": r[1], "type": r[4], "payload": r[5]})
+        for r in rows
+    ]
+    with contextlib.suppress(imports.Refused):
+        imports.distributions(imports.read_events([*objects, *jsonl], jsonl=True), by="condition")
