@@ -4,7 +4,7 @@ DataFrames, one per dataset, each column typed from the bundle's `datapackage.js
 Table Schema type to dtype: integer to nullable `Int64`, number to `float64` (empty is NaN),
 boolean to nullable `boolean`, string to `string`, a string with allowed values to a
 `category` with those values in the schema's order (so a count per category keeps the ones that
-never happened), datetime to `datetime64[ns, UTC]`, object and array (JSON) to Python dicts and
+never happened), datetime to `datetime64` in UTC, object and array (JSON) to Python dicts and
 lists. pandas is an optional extra (`pip install 'insitu[analysis]'`).
 """
 
