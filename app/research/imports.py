@@ -65,7 +65,7 @@ def _rows(lines: Iterable[str], required: tuple[str, ...], refused: Refused) -> 
     count = 0
     while True:
         line = reader.line_num + 1  # where the row starts (a quoted field may span lines)
-        try:  # csv's own refusals (a field past its 128 KiB limit) are a bad row too
+        try:  # csv's own refusals (a field past its limit, 128 KiB unless raised) are bad rows
             row = next(reader)
         except StopIteration:
             return

@@ -111,10 +111,15 @@ class TestEventsFile:
         assert [line for line, _ in refused.value.problems] == [3]
 
     def test_a_field_past_the_csv_limit_is_a_bad_row(self) -> None:
-        huge = "x" * (128 * 1024 + 1)  # past csv's 128 KiB field limit
-        lines = ["session_id,participant_code,seq,at,type,payload\n", f'1,P1,1,t,state,"{huge}"\n']
-        with pytest.raises(imports.Refused) as refused:
-            list(imports.read_events(lines, jsonl=False))
+        # The limit is the process's (frictionless raises it when imported): set it here.
+        before = csv.field_size_limit(1000)
+        try:
+            lines = ["session_id,participant_code,seq,at,type,payload\n"]
+            lines.append(f'1,P1,1,t,state,"{"x" * 1001}"\n')
+            with pytest.raises(imports.Refused) as refused:
+                list(imports.read_events(lines, jsonl=False))
+        finally:
+            csv.field_size_limit(before)
         assert refused.value.problems[0][0] == 2 and "not CSV" in refused.value.problems[0][1]
 
 
