@@ -17,7 +17,7 @@ import pytest
 from frictionless import Package
 
 from app.auth.models import Role
-from app.research import load_bundle
+from app.research import imports, load_bundle
 from app.research.datapackage import DATASETS, descriptor
 from app.scenarios.c25k.state import C25K_SCHEMA
 from tests.research.conftest import LEARNED, SURVEY
@@ -41,7 +41,8 @@ async def _export(study_url: str, folder: Path) -> dict:
         fig4 = (await get(server, "/api/research/distributions", researcher)).json()
         fig5 = await get(server, "/api/research/distributions", researcher, by="participant")
         fisher = await get(server, "/api/research/compare", researcher, a="S001", b="S002")
-    return {"fig4": fig4, "fig5": fig5.json(), "fisher": fisher.json()}
+        tutor = await get(server, "/api/research/tutor", researcher)
+    return {"fig4": fig4, "fig5": fig5.json(), "fisher": fisher.json(), "tutor": tutor.json()}
 
 
 def _script() -> str:
@@ -103,6 +104,15 @@ async def test_the_bundle_validates_loads_and_gives_the_servers_figures(
     kinds = {"support_given", "support_declined", "support_rewarded"}
     assert len(frames["supports"]) == events["type"].isin(kinds).sum() > 0
     assert len(frames["puzzles"]) == (events["type"] == "puzzle_solved").sum() > 0
+
+    # The tutor's pre/post analysis of the exported puzzles CSV: the server's own per session.
+    with (unpacked / "puzzles.csv").open(newline="") as lines:
+        imported = imports.tutor(imports.read_puzzles(lines))["sessions"]
+    keys = ("session_id", "participant_code", "condition", "pre_s", "post_s", "improvement_s")
+    assert [{k: s[k] for k in keys} for s in imported] == [
+        {k: s[k] for k in keys} for s in server["tutor"]
+    ]
+    assert imported[0]["pre_s"] is not None and imported[0]["improvement_s"] is not None
 
     # docs/research.md's script, run as the page says, on this bundle.
     monkeypatch.setenv("INSITU_BUNDLE", str(bundle))
