@@ -32,8 +32,6 @@ from app.scenarios.companion.evaluation import Rated
 PROBLEMS_SHOWN = 20
 MAX_ROWS = 1_000_000  # ratings or puzzles: 24 users x 15 activities is 360 rows
 NAME_MAX = 64  # a user's, a condition's or a participant code's length
-FIELD_MAX = 1 << 20  # one CSV field: a 2 Hz state's payload is about 2 kB
-csv.field_size_limit(FIELD_MAX)
 RATING_COLUMNS = ("user", "condition", "activity", "survey", "q")
 EVENT_COLUMNS = ("session_id", "participant_code", "seq", "type", "payload")
 PUZZLE_COLUMNS = ("session_id", "participant_code", "condition", "phase", "index", "seconds")
@@ -64,11 +62,21 @@ def _rows(lines: Iterable[str], required: tuple[str, ...], refused: Refused) -> 
     if missing:
         refused.add(1, f"missing columns: {', '.join(missing)}")
         raise refused
-    for count, row in enumerate(reader, start=1):
+    count = 0
+    while True:
+        line = reader.line_num + 1  # where the row starts (a quoted field may span lines)
+        try:  # csv's own refusals (a field past its limit, 128 KiB unless raised) are bad rows
+            row = next(reader)
+        except StopIteration:
+            return
+        except csv.Error as error:
+            refused.add(line, f"not CSV: {error}")
+            raise refused from error
+        count += 1
         if count > MAX_ROWS:
-            refused.add(reader.line_num, f"more than {MAX_ROWS} rows")
+            refused.add(line, f"more than {MAX_ROWS} rows")
             raise refused
-        yield reader.line_num, row
+        yield line, row
 
 
 def _number(text: str | None, low: float, high: float) -> float:
@@ -78,8 +86,8 @@ def _number(text: str | None, low: float, high: float) -> float:
     return value
 
 
-def _name(text: str | None, what: str) -> str:
-    name = (text or "").strip()
+def _name(text: object, what: str) -> str:
+    name = "" if text is None else str(text).strip()
     if not name or len(name) > NAME_MAX:
         raise ValueError(f"{what} must be 1-{NAME_MAX} characters")
     return name
@@ -96,7 +104,7 @@ def read_ratings(lines: Iterable[str]) -> list[Rated]:
             if activity not in BY_NAME:
                 raise ValueError(f"unknown activity {activity[:NAME_MAX]!r}")
             survey, q = _number(row["survey"], 0, 5), _number(row["q"], 0, 5)
-        except ValueError as error:
+        except (TypeError, ValueError) as error:
             refused.add(line, str(error))
             continue
         person = users.setdefault(user, {"condition": condition, "survey": {}, "q": {}})
@@ -149,7 +157,7 @@ def read_events(lines: Iterable[str], *, jsonl: bool) -> Iterator[Logged]:
                 kind,
                 payload,
             )
-        except (KeyError, TypeError, ValueError) as error:
+        except (KeyError, TypeError, ValueError, OverflowError, RecursionError) as error:
             refused.add(line, f"{type(error).__name__}: {error}"[:200])
     if refused.problems:
         raise refused
@@ -210,7 +218,7 @@ def read_puzzles(lines: Iterable[str]) -> list[dict[str, Any]]:
                     "seconds": _number(row["seconds"], 0, 86_400),
                 }
             )
-        except ValueError as error:
+        except (TypeError, ValueError) as error:  # TypeError: a short row's missing cells
             refused.add(line, str(error))
     if refused.problems:
         raise refused
