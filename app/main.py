@@ -47,6 +47,7 @@ from app.sessions.watchdog import Watchdog
 from app.settings import Settings, get_settings
 from app.studies.endpoints import router as studies_router
 from app.web import security
+from app.web.docs import router as docs_router
 from app.web.health import router as health_router
 from app.web.pages import FRONTEND
 from app.web.pages import router as pages_router
@@ -172,7 +173,9 @@ def create_app(
             if isinstance(hub, RedisHub):
                 await hub.stop()
 
-    app = FastAPI(title="insitu", version=__version__, lifespan=lifespan)
+    app = FastAPI(
+        title="insitu", version=__version__, lifespan=lifespan, docs_url=None, redoc_url=None
+    )  # /docs and /redoc are served from vendored assets (app/web/docs.py)
     app.add_exception_handler(RequestValidationError, validation_error)
     security.install(app, settings)  # hosts, headers, body limits, odd text (app/web/)
     app.state.settings = settings
@@ -194,5 +197,6 @@ def create_app(
     app.include_router(studies_router)
     app.include_router(companion_router)
     app.include_router(pages_router)
+    app.include_router(docs_router)
     app.mount("/static", StaticFiles(directory=FRONTEND), name="static")
     return app

@@ -30,17 +30,16 @@ PAGE_POLICY = "; ".join(
     ]
 )
 
-# FastAPI's /docs and /redoc load Swagger UI and ReDoc from jsDelivr and start them with an inline
-# script. That script is allowed by its hash, computed from the page as it is sent, so no inline
-# script is allowed wholesale even there; their stylesheets do need inline styles.
+# /docs and /redoc (app/web/docs.py) load Swagger UI and ReDoc from /static/vendor and start them
+# with an inline script. That script is allowed by its hash, computed from the page as it is sent,
+# so no inline script is allowed wholesale even there; their stylesheets do need inline styles.
 DOCS_PATHS = frozenset({"/docs", "/docs/oauth2-redirect", "/redoc"})
 DOCS_POLICY = "; ".join(
     [
         "default-src 'self'",
-        "script-src 'self' https://cdn.jsdelivr.net {hashes}",
-        "style-src 'self' 'unsafe-inline' https://cdn.jsdelivr.net https://fonts.googleapis.com",
-        "font-src 'self' https://fonts.gstatic.com",
-        "img-src 'self' data: https://fastapi.tiangolo.com https://cdn.redoc.ly",
+        "script-src 'self' {hashes}",
+        "style-src 'self' 'unsafe-inline'",
+        "img-src 'self' data:",
         "worker-src 'self' blob:",  # ReDoc's search runs in a worker
         "connect-src 'self'",
         "object-src 'none'",
