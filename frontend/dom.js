@@ -34,3 +34,29 @@ export function table(head, rows) {
 }
 export const th = (props, ...children) => el("th", props, ...children);
 export const td = (props, ...children) => el("td", props, ...children);
+
+// Write text only when it differs: a repaint that changes nothing touches no node.
+export function setText(node, text) {
+  const value = text == null ? "" : String(text);
+  if (node.textContent !== value) node.textContent = value;
+}
+
+// Keep `container`'s children one per item, by key: a kept node is updated in place (so focus
+// and hover survive a repaint), a new key gets `create(item)`, a gone key is removed.
+export function keyed(container, items, key, create, update) {
+  const old = new Map([...container.children].map((n) => [n.dataset.key, n]));
+  let at = 0;
+  for (const item of items) {
+    const k = String(key(item));
+    let node = old.get(k);
+    if (!node) {
+      node = create(item);
+      node.dataset.key = k;
+    }
+    old.delete(k);
+    update(node, item);
+    if (container.children[at] !== node) container.insertBefore(node, container.children[at] ?? null);
+    at += 1;
+  }
+  for (const node of old.values()) node.remove();
+}

@@ -97,10 +97,10 @@ MARKUP_SINKS = re.compile(
 
 class TestPagesParseNoMarkup:
     def test_no_page_script_turns_text_into_markup(self) -> None:
-        scripts = sorted(FRONTEND.glob("*.js"))
+        scripts = sorted(p for p in FRONTEND.rglob("*.js") if "vendor" not in p.parts)
         assert len(scripts) >= 10
         found = [
-            f"{script.name}:{n}: {line.strip()}"
+            f"{script.relative_to(FRONTEND)}:{n}: {line.strip()}"
             for script in scripts
             for n, line in enumerate(script.read_text().splitlines(), 1)
             if MARKUP_SINKS.search(line)

@@ -140,7 +140,7 @@ async def test_several_sessions_side_by_side(database_url: str):
         cards = tablet.locator("#overview button")
         await expect(cards).to_have_count(2)
         await expect(tablet.locator("#overview")).to_contain_text("Robin")
-        await expect(tablet.locator("#overview")).to_contain_text("W5R3")
+        await expect(tablet.locator("#overview")).to_contain_text("week 5, run 3")
         await expect(cards.first).to_have_class("waiting")  # the warm-up walk awaits its style
         SHOTS.mkdir(exist_ok=True)
         await tablet.screenshot(path=SHOTS / "teach-overview-1280x800.png")

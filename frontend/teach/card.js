@@ -1,0 +1,84 @@
+// The suggestion card: what the robot would do, in whose words why, and Accept / Refuse / Not now.
+// Its box keeps one size whether it holds a suggestion or not (issue 23, item 5): the initiate
+// grid under it never moves under the instructor's thumb.
+import { el, setText } from "/static/dom.js";
+import { LABEL } from "/static/socket.js";
+import { store, shown, touch, onPaint } from "/static/teach/store.js";
+import { declared } from "/static/teach/scenarios.js";
+
+const $ = (id) => document.getElementById(id);
+
+// What the card says when it holds no suggestion: in the first minutes nothing has been taught,
+// and nothing else would tell the instructor that the robot learns from the grid below.
+function idle(s) {
+  if (s.ended) return "The session has ended.";
+  if (s.mode === "heuristic") return "Heuristic session: the robot follows its fixed rules.";
+  if (s.mode !== "supervised") return `Running ${s.mode}: the robot acts on its own.`;
+  const taught = s.decisions.some((d) => d.origin !== "programme" && d.outcome !== "passive_accepted");
+  if (!taught) {
+    return "The robot has not been taught yet, so it suggests nothing of its own. " +
+      "Show it what to do: tap an action in the initiate grid below when the moment is right.";
+  }
+  return "No suggestion right now. Initiate an action below when you want one.";
+}
+
+function paint(parts) {
+  const s = shown();
+  if (!s || declared(s.scenario)?.panel !== "coach" || !parts.has("card")) return;
+  const g = s.suggestion;
+  $("card-empty").classList.toggle("hidden", !!g);
+  $("card-body").classList.toggle("hidden", !g);
+  $("card").classList.toggle("waiting", !!g);
+  setText($("card-empty"), idle(s));
+  if (!g) return;
+  setText($("card-what"), `${LABEL(g.action)} · ${g.style}`);
+  setText($("card-say"), g.utterance ? `“${g.utterance}”` : "(no speech)");
+  // The learner's figures stay one tap away; the card says why in the instructor's words.
+  setText($("card-why"), g.task ? "From the programme: it keeps its time, you choose its style." : g.words ?? "The robot learned this from your earlier choices.");
+  $("card-numbers").classList.toggle("hidden", g.task || !g.why);
+  setText($("card-numbers-text"), g.task ? "" : g.why ?? "");
+  $("notnow").classList.toggle("hidden", g.task);
+  $("answers").classList.toggle("task", g.task);
+  $("restyle").classList.toggle("hidden", !g.task);
+  if (g.task && store.space) {
+    $("restyle").replaceChildren(...store.space.styles.filter((st) => st !== g.style).map((st) =>
+      Object.assign(el("button", { text: `as ${st}` }), { onclick: () => answer("accept", st) })));
+  }
+  tick();
+}
+
+// Four times a second: the bar shows what is left of the timeout (the server's clock decides).
+export function tick() {
+  const s = shown();
+  const g = s?.suggestion;
+  if (!g) return;
+  const elapsed = (performance.now() - g.shownAt) / 1000;
+  const fromState = s.state ? g.expires_at_elapsed_s - s.state.elapsed_s : g.expires_in_s - elapsed;
+  const left = Math.max(0, Math.min(fromState, g.expires_in_s));
+  setText($("card-left"), `${Math.ceil(left)} s`);
+  $("countdown").firstElementChild.style.width = `${(left / g.expires_in_s) * 100}%`;
+}
+
+let socket = null;
+let flash = () => {};
+
+export async function answer(reply, style) {
+  const s = shown();
+  if (!s?.suggestion) return;
+  const body = { session_id: s.id, suggestion_id: s.suggestion.id, answer: reply };
+  if (style) body.style = style;
+  s.suggestion = null;
+  touch(s.id, "card", "list");
+  try { await socket.call("suggestion.answer", body); } catch (error) { flash(error.message); }
+}
+
+export function wireCard(theSocket, theFlash) {
+  socket = theSocket;
+  flash = theFlash;
+  $("accept").onclick = () => answer("accept");
+  $("refuse").onclick = () => answer("refuse");
+  $("notnow").onclick = () => answer("not_now");
+  setInterval(tick, 250);
+}
+
+onPaint(paint);

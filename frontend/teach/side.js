@@ -1,0 +1,87 @@
+// The side panel of a coached session: mode and its two-tap switch, the learner's figures,
+// readiness, the decision log with undo, and stopping the session (issue 23, item 1).
+import { el, keyed, setText } from "/static/dom.js";
+import { LABEL } from "/static/socket.js";
+import { drawReadiness } from "/static/readiness.js";
+import { store, shown, touch, onPaint } from "/static/teach/store.js";
+import { declared } from "/static/teach/scenarios.js";
+
+const $ = (id) => document.getElementById(id);
+const CONFIRM_MS = 4000; // a second tap within this confirms a switch, a stop or a sign-out
+let socket = null;
+let flash = () => {};
+
+// A button that acts on the second tap only, saying what the second tap will do.
+export function twoTap(button, { ask, act, idle }) {
+  let timer = null;
+  const reset = () => { button.classList.remove("confirm"); timer = null; idle(); };
+  button.onclick = async () => {
+    if (!button.classList.contains("confirm")) {
+      button.classList.add("confirm");
+      button.textContent = ask();
+      timer = setTimeout(reset, CONFIRM_MS);
+      return;
+    }
+    clearTimeout(timer);
+    reset();
+    await act();
+  };
+  return () => button.classList.contains("confirm");
+}
+
+function paint(parts) {
+  const s = shown();
+  if (!s || declared(s.scenario)?.panel !== "coach" || !parts.has("side")) return;
+  // After a crash the restarted server closes the session and says so: the tablet shows why.
+  setText($("mode-now"), s.ended ? `ended: ${s.endReason ?? "stopped"}` : s.mode);
+  $("switch").classList.toggle("hidden", s.mode === "heuristic" || s.ended);
+  if (!switching()) setText($("switch"), s.mode === "supervised" ? "Switch to autonomous" : "Back to supervised");
+  $("stop").classList.toggle("hidden", s.ended);
+  if (!stopping()) setText($("stop"), "Stop the session");
+  const count = (o) => s.decisions.filter((d) => d.outcome === o).length;
+  const t = s.state?.thresholds;
+  const rows = [["suggested", s.decisions.filter((d) => d.origin === "learner").length],
+    ["accepted", count("accepted")], ["refused", count("refused")], ["not now", count("not_now")],
+    ["timed out", count("passive_accepted")], ["initiated", count("initiated")],
+    ["threshold (style)", t ? t.style.toFixed(2) : "–"], ["threshold (action)", t ? t.action_type.toFixed(2) : "–"]];
+  keyed($("stats"), rows, ([k]) => k, ([k]) => el("div", { class: "stat" }, el("span", { class: "muted", text: k }), el("span")),
+    (row, [k, v]) => { const b = row.lastElementChild; b.dataset.stat = k; setText(b, v); });
+  keyed($("history"), s.decisions, (d) => `${d.id}/${d.at ?? ""}/${d.outcome}`, () => el("div"), (div, d) => {
+    div.className = d.undone ? `${d.outcome} undone` : d.outcome;
+    setText(div, `${LABEL(d.outcome)} · ${LABEL(d.action)} (${d.style})${d.undone ? " · undone" : ""}`);
+  });
+  $("undo").disabled = !(s.undoUntil > performance.now()) || s.mode !== "supervised" || s.ended;
+  drawReadiness($("readiness"), s.state?.readiness, s.mode);
+}
+
+let switching = () => false;
+let stopping = () => false;
+
+export function wireSide(theSocket, theFlash) {
+  socket = theSocket;
+  flash = theFlash;
+  switching = twoTap($("switch"), {
+    ask: () => (shown()?.mode === "supervised" ? "Tap again: run on its own" : "Tap again: supervise"),
+    act: async () => {
+      const s = shown();
+      const mode = s.mode === "supervised" ? "autonomous" : "supervised";
+      try { await socket.call("session.mode", { session_id: s.id, mode }); } catch (error) { flash(error.message); }
+    },
+    idle: () => touch(null, "side"),
+  });
+  stopping = twoTap($("stop"), {
+    ask: () => `Tap again: stop ${shown()?.info?.display_name ?? "this"}'s run`,
+    act: async () => {
+      const s = shown();
+      try { await socket.call(declared(s.scenario).stop.type, { session_id: s.id, reason: "stopped by the instructor" }); }
+      catch (error) { flash(error.message); }
+    },
+    idle: () => touch(null, "side"),
+  });
+  $("undo").onclick = async () => {
+    try { await socket.call("decision.undo", { session_id: store.current }); } catch (error) { flash(error.message); }
+  };
+  setInterval(() => touch(null, "side"), 1000); // the undo window closes with no event
+}
+
+onPaint(paint);
