@@ -15,7 +15,7 @@ function build() {
   const space = store.space;
   const grid = $("grid");
   const social = space.action_types.filter((t) => !space.task_types.includes(t));
-  grid.append(el("span", { class: "head" }));
+  grid.append(el("h2", { class: "head corner label", text: "initiate" }));
   for (const st of space.styles) {
     grid.append(el("span", { class: "head" }, el("span", { class: "dot", style: { background: COLOURS[space.eye_colours[st]] } }), ` ${st}`));
   }

@@ -1,0 +1,144 @@
+"""The instructor's tablet as issue 23 found it, in Chromium at the three sizes, with axe-core.
+
+One server and one browser for the whole walk: sign in, an empty tablet, a C25K session with its
+first suggestion, the overview beside a puzzle session, stopping the run, and after it ended.
+"""
+
+from __future__ import annotations
+
+import pytest
+from playwright.async_api import Page, async_playwright, expect
+
+from app.auth.models import Role
+from tests.browser.axe import serious_violations
+from tests.browser.chromium import ARGS, CHROMIUM, SHOTS
+from tests.browser.test_pages import local_only
+from tests.conftest import STAFF
+from tests.sessions.live import running_server
+from tests.sessions.test_session_protocol import make_participant
+
+pytestmark = pytest.mark.browser
+
+SIZES = {"1280x800": (1280, 800), "1024x600": (1024, 600), "390x844": (390, 844)}
+SMALL = {"pre_level": "easy", "interaction": ["easy"], "post_level": "easy"}
+
+
+async def at_every_size(page: Page, state: str) -> dict[str, list[str]]:
+    """Screenshot the page in `state` at each size; axe's serious findings per size."""
+    found: dict[str, list[str]] = {}
+    for name, (width, height) in SIZES.items():
+        await page.set_viewport_size({"width": width, "height": height})
+        await page.wait_for_timeout(100)  # the layout settles
+        await page.screenshot(path=SHOTS / f"teach-{state}-{name}.png")
+        found[name] = await serious_violations(page)
+        overflow = await page.evaluate("document.documentElement.scrollWidth - innerWidth")
+        if overflow > 0:
+            found[name].append(f"the page is {overflow} px wider than the {width} px screen")
+    await page.set_viewport_size({"width": 1280, "height": 800})
+    return {k: v for k, v in found.items() if v}
+
+
+async def sign_in(tablet: Page, url: str) -> None:
+    await tablet.goto(f"{url}/teach")
+    email, password = STAFF[Role.INSTRUCTOR]
+    await tablet.get_by_label("Email").fill(email)  # labelled fields, not placeholders (item 18)
+    await tablet.get_by_label("Password").fill(password)
+    await tablet.click("#login button")
+
+
+@pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
+async def test_the_tablet_through_a_session(database_url: str) -> None:
+    async with (
+        running_server(database_url, nonogram=SMALL) as server,
+        async_playwright() as playwright,
+    ):
+        token = await server.token(Role.INSTRUCTOR)
+        jo = await make_participant(server, token, code="T01", display_name="Jo")
+        kim = await make_participant(server, token, code="T02", display_name="Kim")
+        browser = await playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        tablet = await browser.new_page(viewport={"width": 1280, "height": 800})
+        outside: list[str] = []
+        local_only(tablet, server.url, outside)
+        SHOTS.mkdir(exist_ok=True)
+
+        await tablet.goto(f"{server.url}/teach")
+        assert await at_every_size(tablet, "sign-in") == {}
+        await sign_in(tablet, server.url)
+        await expect(tablet.locator("#empty")).to_be_visible()
+        # Who is signed in, and sign-out asks twice (item 8).
+        await expect(tablet.locator("#whoami")).to_contain_text("instructor")
+        await tablet.click("#signout")
+        await expect(tablet.locator("#signout")).to_have_text("Tap again: sign out")
+        await expect(tablet.locator("#empty")).to_be_visible()  # still signed in
+        assert await at_every_size(tablet, "empty") == {}
+
+        async with server.client(token=token) as control:
+            started = await control.call("session.start", participant_id=jo)
+            jo_session = started["session_id"]
+        await server.advance(1)
+        await expect(tablet.locator("#who")).to_have_text("Jo")
+        # Nothing taught yet: the card says so and points at the grid (item 4).
+        await tablet.click("#accept")  # the warm-up walk's style
+        await server.advance(1)
+        await expect(tablet.locator("#card-empty")).to_contain_text("has not been taught yet")
+        await expect(tablet.locator("#card-empty")).to_contain_text("initiate grid")
+        empty_card = await tablet.locator("#card").bounding_box()
+        grid_empty = await tablet.locator("#grid").bounding_box()
+        assert await at_every_size(tablet, "live") == {}
+
+        # A suggestion arrives: the card keeps its size and the grid stays put (item 5).
+        await tablet.click('[data-action="time/positive"]')
+        for _ in range(120):
+            await server.advance(1)
+            if await tablet.locator("#card-body").is_visible():
+                break
+        await expect(tablet.locator("#card-body")).to_be_visible()
+        full_card = await tablet.locator("#card").bounding_box()
+        grid_full = await tablet.locator("#grid").bounding_box()
+        assert empty_card and full_card and grid_empty and grid_full
+        assert full_card["height"] == empty_card["height"]
+        assert grid_full["y"] == grid_empty["y"]
+        back_off = await tablet.locator('[data-action="back_off/neutral"]').bounding_box()
+        assert back_off and back_off["y"] + back_off["height"] <= 800  # the last row is on screen
+        # Why, in the instructor's words; the learner's figures one tap away (item 4).
+        await expect(tablet.locator("#card-why")).not_to_contain_text("threshold")
+        await expect(tablet.locator("#card-numbers-text")).to_be_hidden()
+        await tablet.click("#card-numbers summary")
+        await expect(tablet.locator("#card-numbers-text")).to_contain_text("threshold")
+        assert await at_every_size(tablet, "suggestion") == {}
+
+        # Keyboard focus on a tab survives five seconds of 2 Hz updates (item 18).
+        await tablet.locator("#tabs button").first.focus()
+        focused = await tablet.evaluate_handle("document.activeElement")
+        await server.advance(5)
+        assert await tablet.evaluate("(el) => el === document.activeElement && el.isConnected", focused)
+
+        # A puzzle session beside it: its overview card has a name and says what it is (item 7).
+        async with server.client(token=token) as control:
+            await control.call("nonogram.start", participant_id=kim)
+        await server.advance(1)
+        await tablet.click("#overview-toggle")
+        cards = tablet.locator("#overview button")
+        await expect(cards).to_have_count(2)
+        kim_card = tablet.locator("#overview button", has_text="Kim")
+        await expect(kim_card).to_contain_text("puzzles")
+        await expect(kim_card).not_to_contain_text("bpm")
+        await expect(kim_card).not_to_contain_text("supervised")
+        assert await at_every_size(tablet, "overview") == {}
+
+        # The C25K run can be stopped from the tablet, with a second tap (item 1).
+        await tablet.click("#overview button >> text=Jo")
+        await tablet.click("#stop")
+        await expect(tablet.locator("#stop")).to_have_text("Tap again: stop Jo's run")
+        await tablet.click("#stop")
+        await server.advance(1)
+        await expect(tablet.locator("#mode-now")).to_contain_text("ended")
+        # An ended session offers nothing to initiate (item 8).
+        await expect(tablet.locator('[data-action="time/positive"]')).to_be_disabled()
+        await expect(tablet.locator("#grid-note")).to_have_text(
+            "The session has ended: nothing to initiate."
+        )
+        assert jo_session not in server.app.state.engine.live
+        assert await at_every_size(tablet, "ended") == {}
+        await browser.close()
+        assert outside == []
