@@ -111,7 +111,9 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         await tablet.locator("#tabs button").first.focus()
         focused = await tablet.evaluate_handle("document.activeElement")
         await server.advance(5)
-        assert await tablet.evaluate("(el) => el === document.activeElement && el.isConnected", focused)
+        assert await tablet.evaluate(
+            "(el) => el === document.activeElement && el.isConnected", focused
+        )
 
         # A puzzle session beside it: its overview card has a name and says what it is (item 7).
         async with server.client(token=token) as control:
