@@ -10,11 +10,13 @@ from playwright.async_api import Page
 AXE_URL = "/static/vendor/axe/axe.min.js"
 TAGS = ["wcag2a", "wcag2aa", "wcag21a", "wcag21aa", "wcag22aa"]
 RUN = """async (tags) => {
-  const found = await axe.run(document, { runOnly: { type: "tag", values: tags }, resultTypes: ["violations"] });
+  const only = { type: "tag", values: tags };
+  const found = await axe.run(document, { runOnly: only, resultTypes: ["violations"] });
+  const where = (v) => v.nodes.slice(0, 4).map((n) => n.target.join(" ")).join(", ");
+  const why = (v) => v.nodes[0]?.failureSummary?.split("\\n").slice(1, 2).join("") ?? "";
   return found.violations
     .filter((v) => v.impact === "serious" || v.impact === "critical")
-    .map((v) => `${v.id} (${v.impact}): ${v.nodes.slice(0, 4).map((n) => n.target.join(" ")).join(", ")}`
-      + ` ${v.nodes[0]?.failureSummary?.split("\\n").slice(1, 2).join("") ?? ""}`);
+    .map((v) => `${v.id} (${v.impact}): ${where(v)} ${why(v)}`);
 }"""
 
 
