@@ -55,7 +55,14 @@ async def test_what_each_role_may_do(database_url: str) -> None:
             server.client(token=instructor) as tablet,
         ):
             people = await kiosk.call("participants.list")
-            assert set(people[0]) == {"id", "display_name", "icon"}  # nothing else of anyone
+            assert set(people[0]) == {
+                "id",
+                "display_name",
+                "icon",
+                "busy",
+                "week",
+                "run",
+            }  # nothing else
             sid = (await kiosk.call("session.start", participant_id=pid))["session_id"]
             assert (
                 await refused(

@@ -7,11 +7,11 @@ from typing import Annotated
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, field_validator
 
 from app.kit.utc import UtcDateTime
+from app.participants.icons import IconName as Icon
 
 Unit = Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False)]
 Code = Annotated[str, StringConstraints(strip_whitespace=True, pattern=r"^[A-Za-z0-9_-]{1,32}$")]
 DisplayName = Annotated[str, StringConstraints(strip_whitespace=True, min_length=1, max_length=64)]
-Icon = Annotated[str, StringConstraints(pattern=r"^[a-z0-9-]{1,32}$")]
 # Resting heart rates of healthy adults lie well inside this; outside it is a typing error.
 RestingHeartRate = Annotated[int, Field(ge=25, le=150)]
 

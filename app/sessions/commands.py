@@ -13,6 +13,7 @@ from app.kit.ids import Id
 from app.learning.actions import UnknownAction
 from app.moderation.moderator import Answer, ModerationError
 from app.participants.models import Participant
+from app.programme.models import ProgrammeRun
 from app.realtime.endpoints import registry
 from app.realtime.protocol import Command, CommandError, Context
 from app.robot import virtual
@@ -209,12 +210,30 @@ class ListParticipants(Command):
 @registry.command("participants.list", ListParticipants, roles=STAFF | KIOSK)
 async def list_participants(context: Context, command: ListParticipants) -> list[dict[str, Any]]:
     async with context.app.state.sessionmaker() as db:
-        rows = await db.execute(
-            select(Participant.id, Participant.display_name, Participant.icon).order_by(
-                Participant.display_name
-            )
+        query = select(
+            Participant.id, Participant.display_name, Participant.icon, Participant.runs_completed
         )
-        return [{"id": i, "display_name": name, "icon": icon} for i, name, icon in rows]
+        rows = (await db.execute(query.order_by(Participant.display_name))).all()
+        # The run each would start, for the kiosk's "Week 2, run 1" (issue 23, item 12).
+        positions = {r.position: (r.week, r.run) for r in await db.scalars(select(ProgrammeRun))}
+    # Who is in a session now, in any scenario: the kiosk does not offer them (issue 23, item 11).
+    state = context.app.state
+    desks = (_engine(context), state.tutors, state.companions)
+    busy = {r.participant_id for desk in desks for r in desk.live.values()}
+    listed = []
+    for i, name, icon, done in rows:
+        week, run = positions.get(min(done + 1, service.LAST_POSITION), (None, None))
+        listed.append(
+            {
+                "id": i,
+                "display_name": name,
+                "icon": icon,
+                "busy": i in busy,
+                "week": week,
+                "run": run,
+            }
+        )
+    return listed
 
 
 class Subscribe(Command):

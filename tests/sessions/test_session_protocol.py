@@ -56,8 +56,10 @@ async def test_a_week_one_session_end_to_end(database_url: str):
         pid = await make_participant(server, token)
         async with server.client(token=token) as tablet, server.client(kiosk=True) as kiosk:
             people = await kiosk.call("participants.list")
-            assert people == [{"id": pid, "display_name": "Robin", "icon": "fox"}]
+            robin = {"id": pid, "display_name": "Robin", "icon": "fox", "week": 1, "run": 1}
+            assert people == [robin | {"busy": False}]
             started = await kiosk.call("session.start", participant_id=pid)
+            assert await kiosk.call("participants.list") == [robin | {"busy": True}]
             assert (started["week"], started["run"]) == (1, 1)
             sid = started["session_id"]
             await tablet.call("session.subscribe", session_id=sid)
