@@ -3,7 +3,8 @@
 import { deviceAuth, askToPair, needsPairing } from "/static/pairing.js";
 import { Socket } from "/static/socket.js";
 import { el } from "/static/dom.js";
-import { showPeople as listPeople } from "/static/people.js";
+import { showPeople as listPeople, askToStart, tell } from "/static/people.js";
+import { plainWords } from "/static/words.js";
 import { render, stopMedia } from "/static/media.js";
 
 const $ = (id) => document.getElementById(id);
@@ -28,7 +29,11 @@ function only(id) {
 
 async function showPeople() {
   only("pick");
-  await listPeople(socket, $("people"), begin);
+  await listPeople(socket, $("people"), (person) => askToStart(person, {
+    question: `Start the activities, ${person.display_name}?`,
+    detail: ["Pick photos, videos or music, or let the robot choose. Afterwards, say how much you liked it."],
+    onStart: () => begin(person),
+  }));
 }
 
 async function begin(person) {
@@ -39,7 +44,8 @@ async function begin(person) {
     socket.subscribed.set(sessionId, 0);
     await socket.subscribe(sessionId);
   } catch (error) {
-    $("pick").querySelector("h1").textContent = error.message;
+    tell(person, plainWords(error, person.display_name));
+    showPeople();
   }
 }
 

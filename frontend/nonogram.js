@@ -3,7 +3,8 @@
 import { el } from "/static/dom.js";
 import { deviceAuth, askToPair, needsPairing } from "/static/pairing.js";
 import { Socket } from "/static/socket.js";
-import { showPeople as listPeople } from "/static/people.js";
+import { showPeople as listPeople, askToStart, tell } from "/static/people.js";
+import { plainWords } from "/static/words.js";
 
 const $ = (id) => document.getElementById(id);
 const MARK = { 0: "clear", 1: "fill", 2: "empty" };
@@ -23,8 +24,18 @@ const socket = new Socket(deviceAuth("kiosk"), {
   },
 });
 
+// How to play, said before the first puzzle and kept beside the board (issue 23, item 14).
+export const HOW_TO = [
+  "Each number says how many squares in a row (or column) are filled, side by side, in that order.",
+  "Tap a square to fill it. Choose “Mark empty” to mark a square you know stays empty. Undo takes back a tap.",
+];
+
 async function showPeople() {
-  await listPeople(socket, $("people"), begin);
+  await listPeople(socket, $("people"), (person) => askToStart(person, {
+    question: `Start the puzzles, ${person.display_name}?`,
+    detail: HOW_TO,
+    onStart: () => begin(person),
+  }));
 }
 
 async function begin(person) {
@@ -37,7 +48,8 @@ async function begin(person) {
     show(view);
     $("subtitle").textContent = `Hello ${person.display_name}! The first puzzle is yours alone.`;
   } catch (error) {
-    $("pick").querySelector("h1").textContent = error.message;
+    tell(person, plainWords(error, person.display_name));
+    showPeople();
   }
 }
 
@@ -58,6 +70,7 @@ function show(view) {
   if (view.finished) return finish();
   $("pick").classList.add("hidden");
   $("play").classList.remove("hidden");
+  $("how-to-text").textContent = HOW_TO.join(" ");
   render(view);
 }
 

@@ -35,7 +35,8 @@ async def test_a_session_on_the_kiosk(database_url: str) -> None:
         SHOTS.mkdir(exist_ok=True)
         await robot.goto(f"{server.url}/robot")
         await kiosk.goto(f"{server.url}/companion?condition=explicit")
-        await kiosk.click("#people button >> text=Robin")
+        await kiosk.click("#people button >> text=R.")
+        await kiosk.click("#go")  # the start is confirmed (issue 23, item 14)
 
         # The menu, by category; choose photos of animals: eight generated photos.
         await expect(kiosk.locator("#choose")).to_be_visible()

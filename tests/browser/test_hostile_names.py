@@ -66,7 +66,7 @@ async def test_hostile_names_are_shown_as_text_and_never_run(database_url: str) 
         async_playwright() as playwright,
     ):
         token = await server.token(Role.INSTRUCTOR)
-        await make_participant(server, token, code="H01", display_name=IMG)
+        img = await make_participant(server, token, code="H01", display_name=IMG)
         svg = await make_participant(server, token, code="H02", display_name=SVG)
         script = await make_participant(server, token, code="H03", display_name=SCRIPT)
         browser = await playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
@@ -83,12 +83,13 @@ async def test_hostile_names_are_shown_as_text_and_never_run(database_url: str) 
             return page
 
         robot = await visit("/robot")
-        # The kiosk: the picker and the confirmation show the name; starting the run speaks it.
+        # The kiosk: the picker shows pictures and initials (issue 23, item 9), the confirmation
+        # the name; starting the run speaks it.
         kiosk = await visit("/kiosk")
-        await expect(kiosk.locator("#people")).to_contain_text(IMG)
-        await expect(kiosk.locator("#people")).to_contain_text(SVG)
-        await kiosk.locator("#people button").filter(has_text=IMG).click()
-        await expect(kiosk.locator("#confirm-text")).to_have_text(f"Start your next run, {IMG}?")
+        await expect(kiosk.locator("#people")).to_contain_text(f"{IMG[0]}.")
+        await expect(kiosk.locator("#people")).not_to_contain_text(IMG)
+        await kiosk.click(f'#people [data-participant="{img}"]')
+        await expect(kiosk.locator("#confirm-text")).to_have_text(f"Start week 1, run 1, {IMG}?")
         await kiosk.click("#go")
         await expect(kiosk.locator("#subtitle")).to_contain_text("Week 1, run 1")
         async with server.client(token=token) as control, server.client(kiosk=True) as screen:
@@ -118,10 +119,11 @@ async def test_hostile_names_are_shown_as_text_and_never_run(database_url: str) 
             await server.advance(3)
             await robot.screenshot(path=SHOTS / "xss-robot.png")
 
-            for path in ("/nonogram", "/companion"):  # the other kiosks' pickers
+            for path in ("/nonogram", "/companion"):  # the other kiosks' pickers: initials
                 picker = await visit(path)
+                await expect(picker.locator("#people button")).to_have_count(3)
                 for name in (IMG, SVG):
-                    await expect(picker.locator("#people")).to_contain_text(name)
+                    await expect(picker.locator("#people")).not_to_contain_text(name)
 
             research = await visit("/research")
             await sign_in(research, Role.RESEARCHER)

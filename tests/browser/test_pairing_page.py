@@ -47,6 +47,6 @@ async def test_pairing_a_kiosk(database_url: str) -> None:
         assert code is not None
         await kiosk.fill("#pairing-code", code)
         await kiosk.click("#pairing button")
-        await expect(kiosk.locator("#people button >> text=Robin")).to_be_visible()
+        await expect(kiosk.locator("#people button >> text=R.")).to_be_visible()
         await expect(kiosk.locator("#pairing")).to_have_count(0)
         await browser.close()
