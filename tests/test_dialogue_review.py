@@ -1,0 +1,79 @@
+"""Issue 23, item 13: every utterance rendered with sample values reads as a sentence should, in
+a tone for an anxious beginner.
+
+The robot once told a week-1 walker "You can call me Terminator, because I'm going to make you
+run for your life!" and said "Lovely steady work, Jo. a minute and 35 seconds left on this one."
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+import string
+
+import pytest
+
+from app.behaviour.dialogues import Dialogues, spoken_duration
+
+DIALOGUES = Dialogues()
+# Every value a placeholder takes: segment lengths of the programme and what is left of one
+# (20 s to 5 min, so "a minute and a half" and "a minute and 35 seconds" both come up), names,
+# and the nonogram's cells.
+SAMPLES = {
+    "name": ["Jo", "Priya"],
+    "duration": [spoken_duration(s) for s in (60, 90, 120, 150, 180, 300)],
+    "remaining": [spoken_duration(s) for s in (20, 45, 60, 90, 95, 150, 300)],
+    "row": ["3"],
+    "column": ["7"],
+}
+# Words a nervous beginner should never hear from their coach.
+HARSH = ("terminator", "for your life", "kill", "die", "lazy", "weak", "pathetic", "no excuses",
+         "prove me", "don't hold back", "everything you've got", "no easing off")  # fmt: skip
+SENTENCE_START = re.compile(r"(?:^|[.!?]\s+)(\S)")
+
+
+def rendered(line: str) -> list[str]:
+    """The line with every combination of sample values its placeholders take."""
+    names = sorted({f for _, f, _, _ in string.Formatter().parse(line) if f})
+    if not names:
+        return [line]
+    choices = [SAMPLES[n] for n in names]
+    return [line.format(**dict(zip(names, v, strict=True))) for v in itertools.product(*choices)]
+
+
+ALL = [
+    (f"{action}.{style}", text)
+    for action, style in DIALOGUES.pairings()
+    for line in DIALOGUES.lines(action, style)
+    for text in rendered(line)
+]
+
+
+def test_every_pairing_has_several_lines_and_every_line_renders() -> None:
+    assert len(DIALOGUES.pairings()) == 26
+    for action, style in DIALOGUES.pairings():
+        assert len(DIALOGUES.lines(action, style)) >= 5, (action, style)
+    lines = sum(len(DIALOGUES.lines(a, s)) for a, s in DIALOGUES.pairings())
+    # each line at least once, and the ones with placeholders once per combination of values
+    assert len(ALL) > lines >= 26 * 5
+
+
+@pytest.mark.parametrize(("pairing", "text"), ALL)
+def test_a_sentence_starts_with_a_capital_and_ends_with_a_stop(pairing: str, text: str) -> None:
+    for first in SENTENCE_START.findall(text):
+        assert first.isupper() or first.isdigit() or first in "“\"'", (pairing, text)
+    assert text[-1] in ".!?", (pairing, text)
+    assert "  " not in text and " ," not in text and " ." not in text, (pairing, text)
+    assert not re.search(r"\bok\b", text), (pairing, text)  # "OK"
+
+
+@pytest.mark.parametrize(("pairing", "text"), ALL)
+def test_nothing_harsh_for_an_anxious_beginner(pairing: str, text: str) -> None:
+    lowered = text.lower()
+    assert not [w for w in HARSH if re.search(rf"\b{re.escape(w)}\b", lowered)], (pairing, text)
+
+
+def test_the_review_catches_what_the_robot_once_said() -> None:
+    once = "Lovely steady work, Jo. a minute and 35 seconds left on this one."
+    assert [c for c in SENTENCE_START.findall(once) if not c.isupper()] == ["a"]
+    assert re.search(r"\bterminator\b", "You can call me Terminator".lower())
