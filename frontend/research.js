@@ -3,25 +3,50 @@ import uPlot from "/static/vendor/uplot/uPlot.esm.js";
 import { el, table, td, th } from "/static/dom.js";
 
 const $ = (id) => document.getElementById(id);
-const PALETTE = ["#2563eb", "#f97316", "#16a34a", "#dc2626", "#9333ea", "#0891b2", "#ca8a04", "#db2777"];
+// Dark enough on the charts' light ground for 3:1 (lines) and 4.5:1 (legend text, WCAG AA).
+const PALETTE = ["#1d4ed8", "#c2410c", "#15803d", "#b91c1c", "#7e22ce", "#0e7490", "#a16207", "#be185d"];
+// Groups with fewer actions than this are too small to trust a test on: the chi-squared test
+// wants an expected count of 5 or more in a cell (Cochran), and the actions spread over about
+// six kinds, so 30 per group is the least that can give that.
+const MIN_ACTIONS = 30;
+const TYPE_NAMES = { check_user: "Check in", get_closer: "Get closer", back_off: "Back off" };
+// "check_user/sympathetic" as a reader says it: "Check in (sympathetic)".
+function actionName(label) {
+  const [type, style] = label.split("/");
+  const name = TYPE_NAMES[type] ?? type.charAt(0).toUpperCase() + type.slice(1).replaceAll("_", " ");
+  return style ? `${name} (${style})` : name;
+}
+let totals = {}; // compare: group name -> its number of actions
 let token = sessionStorage.getItem("research-token");
 const charts = {};
 
 async function api(path, options = {}) {
   const answer = await fetch(path, { ...options, headers: { ...(options.headers || {}), Authorization: `Bearer ${token}` } });
-  if (answer.status === 401 || answer.status === 403) { signOut(); throw new Error("sign in as a researcher"); }
+  if (answer.status === 401) { signOut(); throw new Error("sign in again"); }
+  if (answer.status === 403) {
+    signOut("This page is for researchers and admins: that account cannot see it. Sign in with a researcher account.");
+    throw new Error("not a researcher");
+  }
   if (!answer.ok) throw new Error((await answer.json()).detail ?? answer.statusText);
   return answer;
 }
 const json = async (path, options) => (await api(path, options)).json();
 
-function signOut() { sessionStorage.removeItem("research-token"); token = null; show(); }
+function signOut(why = "") {
+  sessionStorage.removeItem("research-token");
+  token = null;
+  $("login-error").textContent = why; // said on the form, not only in the console (item 15)
+  show();
+}
 
 async function signIn(event) {
   event.preventDefault();
   const form = new URLSearchParams({ username: $("email").value, password: $("password").value });
   const answer = await fetch("/api/auth/login", { method: "POST", body: form });
-  if (!answer.ok) { $("login-error").textContent = "Wrong email or password."; return; }
+  if (!answer.ok) {
+    $("login-error").textContent = answer.status === 429 ? "Too many tries: wait a minute, then sign in again." : "Wrong email or password.";
+    return;
+  }
   token = (await answer.json()).access_token;
   sessionStorage.setItem("research-token", token);
   show();
@@ -72,7 +97,7 @@ async function loadDistributions() {
   if (!report.labels.length) return;
   groupedBars("dist-chart", {
     title: `Normalised action distributions by ${by}`,
-    labels: report.labels, names: groups,
+    labels: report.labels.map(actionName), names: groups,
     legend: groups.map((name) => `${name} (${report.groups[name].total} actions)`),
     values: groups.map((name) => report.labels.map((l) => report.groups[name].distribution[l])),
     yLabel: "share of actions", yRange: [0, 1],
@@ -82,20 +107,31 @@ async function loadDistributions() {
 
 async function fillChoices(codes) {
   if (!codes) codes = Object.keys((await json("/api/research/distributions?by=participant")).groups);
-  for (const id of ["curve-who", "rp-who"]) {
-    const everyone = el("option", { value: "", text: id === "rp-who" ? "all" : "everyone" });
-    $(id).replaceChildren(everyone, ...codes.map((c) => el("option", { text: c })));
-  }
+  $("rp-who").replaceChildren(el("option", { value: "", text: "all" }), ...codes.map((c) => el("option", { text: c })));
+  // The curves are one person's at a time: different people's sessions are not one line (item 16).
+  const picked = $("curve-who").value;
+  $("curve-who").replaceChildren(...codes.map((c) => el("option", { text: c })));
+  if (codes.includes(picked)) $("curve-who").value = picked;
   await fillCompare();
 }
 
 async function fillCompare() {
   const by = $("cmp-by").value;
-  const names = Object.keys((await json(`/api/research/distributions?by=${by}`)).groups);
+  const groups = (await json(`/api/research/distributions?by=${by}`)).groups;
+  totals = Object.fromEntries(Object.entries(groups).map(([n, g]) => [n, g.total]));
+  const names = Object.keys(groups);
   for (const [id, pick] of [["cmp-a", 0], ["cmp-b", 1]]) {
     $(id).replaceChildren(...names.map((n) => el("option", { text: n })));
     $(id).selectedIndex = Math.min(pick, names.length - 1);
   }
+  checkCompare();
+}
+
+// The same group twice is no comparison (it gave p = 1.00): Test stays off and says why (item 17).
+function checkCompare() {
+  const same = $("cmp-a").value === $("cmp-b").value;
+  $("cmp-go").disabled = same || !$("cmp-a").value;
+  $("cmp-note").textContent = same ? "Pick two different groups to compare." : "";
 }
 
 async function runCompare() {
@@ -104,33 +140,51 @@ async function runCompare() {
     const r = await json(`/api/research/compare?by=${by}&a=${encodeURIComponent(a)}&b=${encodeURIComponent(b)}`);
     const verdict = r.p_value < 0.01 ? "differ (p < 0.01)" : r.p_value < 0.05 ? "differ (p < 0.05)" : "do not differ significantly";
     $("cmp-result").classList.remove("muted");
+    const few = [a, b].filter((name) => (totals[name] ?? 0) < MIN_ACTIONS);
+    const warning = few.length
+      ? el("p", { class: "warning", text: `Too few actions to trust this: ${few.map((n) => `${n} has ${totals[n] ?? 0}`).join(", ")} (at least ${MIN_ACTIONS} each are needed).` })
+      : null;
     $("cmp-result").replaceChildren(el("b", { text: a }), " and ", el("b", { text: b }),
-      ` ${verdict}: p = ${r.p_value.toPrecision(3)}`, el("br"), el("span", { class: "muted", text: r.method }));
-    $("cmp-table").replaceChildren(table(["", ...r.columns], [a, b].map((name, i) => [th({}, name), ...r.table[i]])));
+      ` ${verdict}: p = ${r.p_value.toPrecision(3)}`, el("br"), el("span", { class: "muted", text: r.method }), warning);
+    $("cmp-table").replaceChildren(table(["", ...r.columns.map(actionName)], [a, b].map((name, i) => [th({}, name), ...r.table[i]])));
   } catch (error) { $("cmp-result").textContent = error.message; }
 }
 
+// One person's sessions, in order; one quantity per chart, each axis titled with its unit.
 async function loadCurves() {
   const who = $("curve-who").value;
-  const points = await json(`/api/research/curves${who ? `?participant=${encodeURIComponent(who)}` : ""}`);
+  if (!who) return;
+  const points = await json(`/api/research/curves?participant=${encodeURIComponent(who)}`);
   const xs = points.map((p) => p.session);
-  const axis = { splits: () => xs, values: (_, ticks) => ticks.map((t) => `#${t}`) };
+  const x = { splits: () => xs, values: (_, ticks) => ticks.map((t) => `${t}`), label: `${who}'s sessions, in order`, labelSize: 30 };
+  const line = (label, colour, extra = {}) => ({ label, stroke: colour, width: 2, points: { show: true, size: 7, fill: colour }, ...extra });
   place("curve-rate", {
-    title: "Suggestions per minute, acceptance and thresholds, session by session",
-    scales: { x: { time: false }, y: { range: [0, 1.05] }, rate: { auto: true } },
-    axes: [axis, { label: "share / threshold" }, { scale: "rate", side: 1, label: "per minute", grid: { show: false } }],
-    series: [{ label: "session" }, { label: "suggestions / min", scale: "rate", stroke: "#2563eb", width: 2 },
-             { label: "acceptance", stroke: "#16a34a", width: 2 },
-             { label: "threshold (style)", stroke: "#9333ea", dash: [6, 4] },
-             { label: "threshold (action)", stroke: "#db2777", dash: [2, 3] }],
-  }, [xs, points.map((p) => p.suggestions_per_minute), points.map((p) => p.acceptance), points.map((p) => p.threshold_style), points.map((p) => p.threshold_action_type)]);
+    title: `How often the learner suggested: ${who}`,
+    scales: { x: { time: false }, y: { auto: true, range: (_, lo, hi) => [0, Math.max(1, hi * 1.1)] } },
+    axes: [x, { label: "suggestions per minute", labelSize: 30 }],
+    series: [{ label: "session" }, line("suggestions per minute", PALETTE[0])],
+  }, [xs, points.map((p) => p.suggestions_per_minute)]);
+  place("curve-acceptance", {
+    title: `How many of them the instructor accepted: ${who}`,
+    scales: { x: { time: false }, y: { range: [0, 1] } },
+    axes: [x, { label: "accepted (% answered)", labelSize: 30, size: 60, values: (_, t) => t.map((v) => `${Math.round(v * 100)} %`) }],
+    series: [{ label: "session" }, line("acceptance", PALETTE[2])],
+  }, [xs, points.map((p) => p.acceptance)]);
+  // The two thresholds are often equal: the second is dashed with hollow points, so it shows.
+  place("curve-thresholds", {
+    title: `The learners' confidence thresholds after each session: ${who}`,
+    scales: { x: { time: false }, y: { range: [0, 1] } },
+    axes: [x, { label: "threshold (similarity × reward)", labelSize: 30 }],
+    series: [{ label: "session" }, line("style learner", PALETTE[4], { width: 3 }),
+             line("action learner", PALETTE[5], { dash: [8, 5], points: { show: true, size: 11, fill: "#f8fafc", stroke: PALETTE[5], width: 2 } })],
+  }, [xs, points.map((p) => p.threshold_style), points.map((p) => p.threshold_action_type)]);
+  const answers = [["accepted", PALETTE[2]], ["refused", PALETTE[3]], ["not_now", "#475569"], ["timeouts", PALETTE[6]], ["initiated", PALETTE[0]]];
   place("curve-answers", {
-    title: "The expert's answers to the learner's suggestions",
+    title: `The instructor's answers to the learner, and their own exemplars: ${who}`,
     scales: { x: { time: false } },
-    axes: [axis, { label: "suggestions" }],
-    series: [{ label: "session" }, ...[["accepted", "#16a34a"], ["refused", "#dc2626"], ["not_now", "#64748b"], ["timeouts", "#f59e0b"], ["initiated", "#2563eb"]]
-      .map(([k, c]) => ({ label: k.replace("_", " "), stroke: c, width: 2 }))],
-  }, [xs, ...["accepted", "refused", "not_now", "timeouts", "initiated"].map((k) => points.map((p) => p[k]))]);
+    axes: [x, { label: "actions in the session (count)", labelSize: 30 }],
+    series: [{ label: "session" }, ...answers.map(([k, c]) => line(k === "timeouts" ? "timed out, ran" : k.replace("_", " "), c))],
+  }, [xs, ...answers.map(([k]) => points.map((p) => p[k]))]);
 }
 
 async function runReplay() {
@@ -225,6 +279,8 @@ for (const button of document.querySelectorAll("nav button")) {
 }
 $("by").onchange = () => loadDistributions().catch(report);
 $("cmp-by").onchange = () => fillCompare().catch(report);
+$("cmp-a").onchange = checkCompare;
+$("cmp-b").onchange = checkCompare;
 $("cmp-go").onclick = runCompare;
 $("curve-who").onchange = () => loadCurves().catch(report);
 $("rp-go").onclick = runReplay;

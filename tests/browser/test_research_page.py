@@ -6,6 +6,7 @@ import pytest
 from playwright.async_api import async_playwright, expect
 
 from app.auth.models import Role
+from tests.browser.axe import at_every_size
 from tests.browser.chromium import ARGS, CHROMIUM, SHOTS
 from tests.browser.test_pages import local_only
 from tests.conftest import STAFF
@@ -122,6 +123,17 @@ async def test_the_research_page(database_url: str) -> None:
         local_only(page, server.url, outside)
         SHOTS.mkdir(exist_ok=True)
         await page.goto(f"{server.url}/research")
+        assert await at_every_size(page, "research-sign-in") == {}
+        # An instructor is told why the page stays shut, not dropped back silently (item 15).
+        email, password = STAFF[Role.INSTRUCTOR]
+        await page.get_by_label("Email").fill(email)
+        await page.get_by_label("Password").fill(password)
+        await page.click("#login button")
+        await expect(page.locator("#login-error")).to_have_text(
+            "This page is for researchers and admins: that account cannot see it."
+            " Sign in with a researcher account."
+        )
+        await expect(page.locator("#login")).to_be_visible()
         email, password = STAFF[Role.RESEARCHER]
         await page.fill("#email", email)
         await page.fill("#password", password)
@@ -132,20 +144,42 @@ async def test_the_research_page(database_url: str) -> None:
         await expect(page.locator("#dist-chart .u-legend")).to_contain_text(
             "autonomous (8 actions)"
         )
-        await page.screenshot(path=SHOTS / "research-distributions-1280x800.png")
+        assert await at_every_size(page, "research-distributions") == {}
 
         await page.click('nav [data-view="compare"]')
+        # The same group twice is refused (item 17).
         await page.select_option("#cmp-a", "T01")
+        await page.select_option("#cmp-b", "T01")
+        await expect(page.locator("#cmp-go")).to_be_disabled()
+        await expect(page.locator("#cmp-note")).to_have_text(
+            "Pick two different groups to compare."
+        )
         await page.select_option("#cmp-b", "T02")
         await page.click("#cmp-go")
         await expect(page.locator("#cmp-result")).to_contain_text("differ (p < 0.01)")
         await expect(page.locator("#cmp-result")).to_contain_text("Fisher-Freeman-Halton")
-        await page.screenshot(path=SHOTS / "research-compare-1280x800.png")
+        # Fewer than 30 actions a group: said beside the p-value (item 17).
+        await expect(page.locator("#cmp-result .warning")).to_contain_text("Too few actions")
+        # Actions as a reader says them, not identifiers (item 16).
+        await expect(page.locator("#cmp-table")).not_to_contain_text("check_user")
+        assert await at_every_size(page, "research-compare") == {}
 
         await page.click('nav [data-view="curves"]')
+        # One person at a time: nobody's sessions are joined to another's (item 16).
+        options = await page.locator("#curve-who option").all_text_contents()
+        assert options == ["T01", "T02"]
+        await page.select_option("#curve-who", "T02")
         await page.select_option("#curve-who", "T01")
-        await expect(page.locator("#curve-rate .u-title")).to_contain_text("Suggestions per minute")
-        await page.screenshot(path=SHOTS / "research-curves-1280x800.png")
+        for chart, title in (
+            ("curve-rate", "How often the learner suggested: T01"),
+            ("curve-acceptance", "How many of them the instructor accepted: T01"),
+            ("curve-thresholds", "confidence thresholds after each session: T01"),
+            ("curve-answers", "answers to the learner, and their own exemplars: T01"),
+        ):
+            await expect(page.locator(f"#{chart} .u-title")).to_contain_text(title)
+            # one y axis a chart: uPlot draws an axis per scale, the x and one y
+            assert await page.locator(f"#{chart} .u-axis").count() == 2
+        assert await at_every_size(page, "research-curves") == {}
 
         await page.click('nav [data-view="replay"]')
         await page.check("#rp-face")
