@@ -48,8 +48,8 @@ async def test_teaching_a_session_from_the_tablet_and_the_kiosk(database_url: st
         # Start a session from the kiosk.
         await robot.goto(f"{server.url}/robot")
         await kiosk.goto(f"{server.url}/kiosk")
-        await kiosk.click("#people button >> text=Robin")
-        await expect(kiosk.locator("#confirm-text")).to_have_text("Start your next run, Robin?")
+        await kiosk.click("#people button >> text=R.")
+        await expect(kiosk.locator("#confirm-text")).to_have_text("Start week 1, run 1, Robin?")
         await kiosk.screenshot(path=SHOTS / "kiosk-confirm-1024x600.png")
         await kiosk.click("#go")
         await expect(kiosk.locator("#subtitle")).to_contain_text("Week 1, run 1")
@@ -140,7 +140,7 @@ async def test_several_sessions_side_by_side(database_url: str):
         cards = tablet.locator("#overview button")
         await expect(cards).to_have_count(2)
         await expect(tablet.locator("#overview")).to_contain_text("Robin")
-        await expect(tablet.locator("#overview")).to_contain_text("W5R3")
+        await expect(tablet.locator("#overview")).to_contain_text("week 5, run 3")
         await expect(cards.first).to_have_class("waiting")  # the warm-up walk awaits its style
         SHOTS.mkdir(exist_ok=True)
         await tablet.screenshot(path=SHOTS / "teach-overview-1280x800.png")
