@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from app.learning.registry import CLASSIFIERS
+from app.simulation.oracle import NAME as ORACLE
 
 
 def write_report(report: dict[str, Any], path: str | None) -> int:
@@ -43,7 +44,7 @@ def simulate(args: argparse.Namespace) -> int:
         from app.simulation.compare import compare
 
         learners = [name for name in args.compare.split(",") if name]
-        unknown = sorted(set(learners) - set(CLASSIFIERS))
+        unknown = sorted(set(learners) - {*CLASSIFIERS, ORACLE})
         if unknown:
             print(f"insitu simulate: unknown learners {', '.join(unknown)}", file=sys.stderr)
             return 2

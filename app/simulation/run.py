@@ -39,6 +39,8 @@ from app.sessions.runner import SessionRunner
 from app.simulation import expert as experts
 from app.simulation.expert import ScriptedInstructor
 from app.simulation.metrics import summarise
+from app.simulation.oracle import NAME as ORACLE
+from app.simulation.oracle import ExpertOracle
 from app.simulation.people import SimulatedPerson, make_person
 
 TICK_S = 0.5
@@ -159,15 +161,20 @@ async def simulate(
     settings = EngineSettings(seed=seed, flush_every=FLUSH_EVERY)
     if min_interval_s is not None:
         settings = replace(settings, min_interval_s=min_interval_s)
+    oracle = classifier == ORACLE
     engine = await live.build_engine(
         sessionmaker,
         hub=Hub(),
         clock=clock,
         robot_for=lambda sid: robots.setdefault(sid, MockRobot()),
         settings=settings,
-        classifier=classifier,
+        classifier="knn" if oracle else classifier,
         disabled_features=without,
     )
+    if oracle:  # the expert in the learner's seat: the ceiling of every figure
+        active = engine.learner.schema.active
+        engine.learner.action_type = ExpertOracle(policy, active, part=0)
+        engine.learner.style = ExpertOracle(policy, active, part=1)
     engine.sensors_for = lambda pid: persons[pid]
     started = time.perf_counter()
     results: list[dict[str, Any]] = []
