@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from app.learning.knn import Explanation
 from app.scenarios.c25k.state import C25K_SCHEMA
-from app.simulation.expert import ExpertPolicy
+from app.scenarios.c25k.simulation.expert import ExpertPolicy
 
 NAME = "expert"
 
