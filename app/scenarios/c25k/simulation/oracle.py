@@ -18,8 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.learning.knn import Explanation
-from app.scenarios.c25k.state import C25K_SCHEMA
 from app.scenarios.c25k.simulation.expert import ExpertPolicy
+from app.scenarios.c25k.state import C25K_SCHEMA
 
 NAME = "expert"
 
