@@ -262,7 +262,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--compare",
         help="learners to run side by side on the same people, expert and seeds, e.g. "
-        "knn,mlp,timing: one table (and OUT/compare.md, OUT/<learner>/summary.json)",
+        "knn,mlp,timing (`expert`: the simulated expert in the learner's seat, the ceiling): "
+        "one table (and OUT/compare.md, OUT/<learner>/summary.json)",
     )
     p.add_argument("--min-interval", type=float, help="seconds between suggestions (default 10)")
     p.add_argument("--no-rate-cap", action="store_true", help="no minimum interval at all")

@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from app.learning.knn import AdaptedKNN, Explanation
 from app.learning.mlp import OnlineMLP
+from app.learning.onset import OnsetLearner
 from app.learning.timing import TimingLearner
 
 
@@ -54,10 +55,15 @@ def _timing(n_features: int, seed: int) -> Classifier:
     return TimingLearner(n_features)  # deterministic: needs no seed
 
 
+def _onset(n_features: int, seed: int) -> Classifier:
+    return OnsetLearner(n_features)  # deterministic: needs no seed
+
+
 CLASSIFIERS: dict[str, Callable[[int, int], Classifier]] = {
     "knn": _knn,
     "mlp": _mlp,
     "timing": _timing,
+    "onset": _onset,
 }
 DEFAULT = "timing"  # the learner that learns *when* (issue 16); `knn` is the paper's
 

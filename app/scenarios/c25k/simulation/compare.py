@@ -9,6 +9,9 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from app.research.analysis import jensen_shannon
+from app.scenarios.c25k.simulation.oracle import NAME as ORACLE
+
 COLUMNS = (
     "learner",
     "rate / expert",
@@ -18,6 +21,8 @@ COLUMNS = (
     "personalisation p",
     "acceptance by round",
 )
+# With the expert in the learner's seat among the learners, against its autonomous sessions.
+SEAT_COLUMNS = ("rate / expert in seat", "JS to expert in seat")
 
 
 def row(report: dict[str, Any]) -> dict[str, Any]:
@@ -37,7 +42,22 @@ def row(report: dict[str, Any]) -> dict[str, Any]:
         "divergence": report["distribution_divergence"],
         "personalisation_p": report["personalisation_p"],
         "acceptance_by_round": report["acceptance_by_round"],
+        "autonomous_distribution": report["autonomous_distribution"],
     }
+
+
+def against_seat(rows: Sequence[dict[str, Any]]) -> None:
+    """Each row against the expert's own autonomous sessions, when the expert was run: the
+    rate as a multiple of the expert's in the same weeks and JS to what the expert did there
+    (the plain columns compare with the taught weeks, whose runs are shorter)."""
+    seat = next((r for r in rows if r["learner"] == ORACLE), None)
+    for r in rows:
+        if seat is None or not seat["autonomous_per_min"] or r["autonomous_per_min"] is None:
+            r["rate_vs_seat"] = r["divergence_vs_seat"] = None
+            continue
+        r["rate_vs_seat"] = round(r["autonomous_per_min"] / seat["autonomous_per_min"], 3)
+        ours, theirs = r["autonomous_distribution"], seat["autonomous_distribution"]
+        r["divergence_vs_seat"] = round(jensen_shannon(theirs, ours), 4) if ours else None
 
 
 def _fmt(value: Any, digits: int = 2) -> str:
@@ -50,11 +70,13 @@ def _fmt(value: Any, digits: int = 2) -> str:
 
 def table(rows: Sequence[dict[str, Any]], *, expert: str) -> str:
     """A Markdown table: one line per learner."""
+    seat = any(r.get("rate_vs_seat") is not None for r in rows)
+    columns = COLUMNS + SEAT_COLUMNS if seat else COLUMNS
     lines = [
         f"expert `{expert}`: {_fmt(rows[0]['expert_per_min'])} actions/min while teaching",
         "",
-        "| " + " | ".join(COLUMNS) + " |",
-        "|" + "---|" * len(COLUMNS),
+        "| " + " | ".join(columns) + " |",
+        "|" + "---|" * len(columns),
     ]
     for r in rows:
         rounds = ", ".join(_fmt(a) for a in r["acceptance_by_round"])
@@ -63,6 +85,11 @@ def table(rows: Sequence[dict[str, Any]], *, expert: str) -> str:
             f"| {_fmt(r['moments_met'])} of {r['expert_moments']} "
             f"| {_fmt(r['within_10_s'])} of {r['autonomous_actions']} "
             f"| {_fmt(r['divergence'], 3)} | {_fmt(r['personalisation_p'], 3)} | {rounds} |"
+            + (
+                f" {_fmt(r.get('rate_vs_seat'))}x | {_fmt(r.get('divergence_vs_seat'), 3)} |"
+                if seat
+                else ""
+            )
         )
     return "\n".join(lines)
 
@@ -80,4 +107,5 @@ def compare(
     for learner in learners:
         report = run(classifier=learner, out=out / learner, **options)
         rows.append(row(report))
+    against_seat(rows)
     return rows, table(rows, expert=expert)

@@ -54,8 +54,12 @@ def summarise(
         ]
         if s["mode"] == "supervised":
             supervised_s += s["elapsed_s"]
-            answered = [d for d in decisions if d["origin"] == "learner"]
-            learner_suggestions += len(answered)
+            # Answered by the instructor (accepted, refused, not now) or by silence (timed
+            # out and ran); a suggestion withdrawn for the programme's cue was never answered.
+            answered = [
+                d for d in decisions if d["origin"] == "learner" and d["outcome"] != "withdrawn"
+            ]
+            learner_suggestions += sum(d["origin"] == "learner" for d in decisions)
             accepted = sum(d["outcome"] == "accepted" for d in answered)
             acceptance.append(round(accepted / len(answered), 4) if answered else None)
             if answered and "round" in s:
