@@ -29,6 +29,7 @@ from app.learning.rewards import (
     training_examples,
 )
 from app.learning.timing import TimingExplanation, TimingLearner
+from app.learning.tree import TreeExplanation, ranges
 
 WHEN_FEATURES = 2  # the *when* features an explanation names: the two that weigh most
 
@@ -73,6 +74,12 @@ def _describe(kind: str, why: Explanation) -> str:
 
 def _describe_when(why: TimingExplanation, names: Sequence[str], state: np.ndarray) -> str:
     """The evidence for *when*: the vote of the nearest moments, and where the instructor acted."""
+    if isinstance(why, TreeExplanation):
+        verdict = "acts" if why.suggestion is not None else "waits"
+        text = f"when: {verdict}: here the instructor acted {why.leaf_acted:g} times "
+        text += f"against {why.leaf_still:g} quiet"
+        where = ranges(why.path, names)
+        return text + (f" ({', '.join(where)})" if where else "")
     acted, quiet, not_now = why.moments
     verdict = ">" if why.p_act > why.act_threshold else "<="
     text = f"when: acts {why.p_act:.2f} {verdict} {why.act_threshold:.2f} ({acted} of the nearest "

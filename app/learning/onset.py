@@ -13,9 +13,13 @@ weighted instances in each (feature, bin). The log odds of label L against doing
 state x are
 
     log (n_L + α) / (n_still + α) + Σ_f log p(b_f | L) / p(b_f | still),
-    p(b | c) = (count(c, f, b) + α) / (n_c + α (BINS + 1)),
+    p(b | c) = (count(c, f, b) + M p(b)) / (n_c + M),
+    p(b) = (count(f, b) + α) / (n + α (BINS + 1)) over every class,
 
-naive Bayes over the binned state. A product of per-feature ratios behaves like the
+naive Bayes over the binned state, each class's bin shares shrunk towards the feature's own
+(an m-estimate): a feature whose bins say nothing about the class adds nothing, however few
+the label's moments (shrinking towards uniform bins would count every such feature against
+a rare label). A product of per-feature ratios behaves like the
 conjunction of ranges instructors use: every feature must be where that label's moments were.
 A bin neither class has seen says nothing (its term is 0), so a participant the learner has not
 met is not taken for a moment by the smoothing alone. The label with the largest odds acts if
@@ -47,7 +51,8 @@ from app.learning.timing import (
 )
 
 BINS = 20  # 0.05 wide: an instructor's edges (0.45, 0.85) fall on them or within 0.025
-ALPHA = 0.5  # Jeffreys' smoothing of every (class, feature, bin) count
+ALPHA = 0.5  # Jeffreys' smoothing of the class weights and of the pooled bins
+M = 2.0  # how many instances' worth of the pooled bins each class's bins start from
 # Odds of acting against doing nothing, in the sampled evidence (one idle tick in 20 is kept):
 # above 4, the state looks like this label's moments four times more than like quiet.
 ACT_ODDS = 4.0
@@ -93,18 +98,20 @@ class OnsetTable:
             self.sums = np.delete(self.sums, cls, axis=0)
             self.present = np.delete(self.present, cls, axis=0)
 
-    def log_odds(self, b: NDArray[np.intp], classes: Sequence[int]) -> tuple[FloatArray, FloatArray]:
+    def log_odds(
+        self, b: NDArray[np.intp], classes: Sequence[int]
+    ) -> tuple[FloatArray, FloatArray]:
         """Per class in `classes`: its log odds against STILL at bins `b`, and each feature's
         term (rows: classes, columns: features)."""
         f = np.arange(self.n_features)
-        if STILL >= len(self.counts) or not classes:
+        if len(self.counts) <= STILL or not classes:
             return np.zeros(len(classes)), np.zeros((len(classes), self.n_features))
         n = self.counts[:, 0, :].sum(axis=1)  # weight per class
         at = self.counts[:, f, b]  # class × feature: the count in this state's bin
         cls = np.asarray(classes, dtype=np.intp)
-        k = BINS + 1
-        p_class = (at[cls] + ALPHA) / (n[cls, None] + ALPHA * k)
-        p_still = (at[STILL] + ALPHA) / (n[STILL] + ALPHA * k)
+        pooled = (at.sum(axis=0) + ALPHA) / (n.sum() + ALPHA * (BINS + 1))
+        p_class = (at[cls] + M * pooled) / (n[cls, None] + M)
+        p_still = (at[STILL] + M * pooled) / (n[STILL] + M)
         terms = np.log(p_class) - np.log(p_still)[None, :]
         unseen = (at[cls] + at[STILL][None, :]) == 0  # a bin nobody has: no evidence
         terms[unseen] = 0.0

@@ -13,6 +13,7 @@ from app.learning.knn import AdaptedKNN, Explanation
 from app.learning.mlp import OnlineMLP
 from app.learning.onset import OnsetLearner
 from app.learning.timing import TimingLearner
+from app.learning.tree import TreeLearner
 
 
 class Classifier(Protocol):
@@ -59,11 +60,16 @@ def _onset(n_features: int, seed: int) -> Classifier:
     return OnsetLearner(n_features)  # deterministic: needs no seed
 
 
+def _tree(n_features: int, seed: int) -> Classifier:
+    return TreeLearner(n_features)  # deterministic: needs no seed
+
+
 CLASSIFIERS: dict[str, Callable[[int, int], Classifier]] = {
     "knn": _knn,
     "mlp": _mlp,
     "timing": _timing,
     "onset": _onset,
+    "tree": _tree,
 }
 DEFAULT = "timing"  # the learner that learns *when* (issue 16); `knn` is the paper's
 

@@ -1,0 +1,388 @@
+"""*When* as the instructor's own rules: a classification tree over the binned state (issue 16).
+
+Instructors act by rules of thumb that are conjunctions of ranges: in a run, halfway through,
+30 s or more since the last action, for an extrovert. `timing` asks *when* by distance, and a
+squared distance cannot draw such edges (at the instructor's own moments, left out one at a
+time, its *when* reading is 0.3-0.45 against the 0.6 it needs, on a coach run). A tree draws
+exactly those edges, and its path is the explanation in the instructor's words.
+
+The classes are doing nothing (quiet ticks, weight 1; "not now", weight 2) and each action type
+acted on (initiated or accepted, 1; passively accepted, 1/2). Each feature is cut into `BINS`
+bins plus one for "missing" (no PRE answer yet: ask), placed first, so one threshold also says
+"missing or not". A split is the (feature, threshold) with the largest weighted Gini gain; ties
+go to the first feature in the schema and the lowest threshold, so the same instances give the
+same tree.
+
+Online. Each node keeps the weights of the classes that reached it, so an answer changes the
+counts along its path at once and the next tick decides with it (O(depth)). The splits are
+refitted from every stored instance when the memory has grown by `REFIT_GROWTH` since the last
+fit (at least `REFIT_MIN` instances), so the schedule depends only on the count: a rebuild that
+adds the same instances in order refits at the same moments and gives the same tree. An undo
+is exact while no refit has happened since the instance came (its path's counts go back);
+after one, `forget_last` says so and the caller rebuilds from storage.
+
+Deciding. At the leaf a state reaches, the action type with the most weight (acted, less
+refused there) acts if that weight is at least `ACT_SUPPORT` and above `ACT_ODDS` times the
+weight of doing nothing. *What* style goes with it stays `timing`'s (the style learner, voting
+among the styles learned for that action type).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from app.learning.knn import as_state
+from app.learning.timing import (
+    ACT_WEIGHT,
+    WHAT_THRESHOLD,
+    WHEN_WEIGHT,
+    FloatArray,
+    TimingExplanation,
+    TimingLearner,
+)
+
+BINS = 40  # 0.025 wide: an instructor's edge (0.45, 0.85, 30 s) is met within half a bin
+CODES = BINS + 1  # code 0: missing; 1..BINS: the value bins in order
+MAX_DEPTH = 12
+MIN_LEAF = 1.0  # weight on each side of a split
+MIN_GAIN = 1e-9
+REFIT_MIN = 16  # refit after this many new instances at least...
+REFIT_GROWTH = 0.05  # ...or 5 % of the memory, whichever is more
+ACT_ODDS = 1.0  # acted weight above the weight of doing nothing at the leaf
+ACT_SUPPORT = 1.0  # and at least one moment's worth
+
+
+def codes(x: FloatArray, present: NDArray[np.bool_]) -> NDArray[np.intp]:
+    """Bin codes of states (any shape ending in features): 0 missing, 1..BINS values."""
+    b = np.minimum((np.where(present, x, 0.0) * BINS).astype(np.intp), BINS - 1) + 1
+    return np.where(present, b, 0)
+
+
+def edge(code: int) -> float:
+    """The upper edge of a bin code as a feature value (code 0, missing: −1)."""
+    return -1.0 if code == 0 else code / BINS
+
+
+@dataclass(frozen=True, slots=True)
+class Condition:
+    """One step of a path: feature `feature` at most (`below`) or above `threshold`'s edge."""
+
+    feature: int
+    threshold: int  # the highest code on the "below" side
+    below: bool
+
+
+@dataclass(frozen=True, slots=True)
+class TreeExplanation(TimingExplanation):
+    """`timing`'s explanation plus the leaf's path and counts."""
+
+    path: tuple[Condition, ...] = ()
+    leaf_acted: float = 0.0  # weight of the chosen action type at the leaf
+    leaf_still: float = 0.0  # weight of doing nothing there
+
+
+class _Tree:
+    """Split arrays and per-node class weights: still, acted per label, refused per label."""
+
+    def __init__(self, n_labels: int) -> None:
+        self.feature = np.full(1, -1, dtype=np.intp)  # −1: a leaf
+        self.threshold = np.zeros(1, dtype=np.intp)
+        self.left = np.zeros(1, dtype=np.intp)
+        self.right = np.zeros(1, dtype=np.intp)
+        self.still = np.zeros(1)
+        self.acted = np.zeros((1, n_labels))
+        self.refused = np.zeros((1, n_labels))
+
+    def path(self, b: NDArray[np.intp]) -> list[int]:
+        node, nodes = 0, [0]
+        while self.feature[node] >= 0:
+            go_left = b[self.feature[node]] <= self.threshold[node]
+            node = int(self.left[node] if go_left else self.right[node])
+            nodes.append(node)
+        return nodes
+
+    def leaves(self, b: NDArray[np.intp]) -> NDArray[np.intp]:
+        """The leaf of each row of `b` (rows × features), level by level."""
+        node = np.zeros(len(b), dtype=np.intp)
+        rows = np.arange(len(b))
+        for _ in range(MAX_DEPTH + 1):
+            f = self.feature[node]
+            inner = f >= 0
+            if not inner.any():
+                break
+            i, fi = rows[inner], f[inner]
+            go_left = b[i, fi] <= self.threshold[node[inner]]
+            node[inner] = np.where(go_left, self.left[node[inner]], self.right[node[inner]])
+        return node
+
+    def ancestors(self) -> NDArray[np.intp]:
+        """parent of each node (−1 for the root)."""
+        parent = np.full(len(self.feature), -1, dtype=np.intp)
+        inner = np.flatnonzero(self.feature >= 0)
+        parent[self.left[inner]] = inner
+        parent[self.right[inner]] = inner
+        return parent
+
+
+def _gini_gain(hist: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """For class weights per (feature, code, class): the Gini gain of every threshold, and the
+    weights left and right of it."""
+    left = np.cumsum(hist, axis=1)  # codes ≤ t
+    total = left[:, -1:, :]
+    right = total - left
+    wl, wr, w = left.sum(axis=2), right.sum(axis=2), total.sum(axis=2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gl = 1.0 - np.where(wl > 0, (left**2).sum(axis=2) / wl**2, 1.0)
+        gr = 1.0 - np.where(wr > 0, (right**2).sum(axis=2) / wr**2, 1.0)
+        g = 1.0 - (total**2).sum(axis=2) / w**2
+        gain = g - (wl * gl + wr * gr) / w
+    return np.nan_to_num(gain, nan=0.0), wl, wr
+
+
+def fit(b: NDArray[np.intp], y: NDArray[np.intp], w: FloatArray, n_classes: int) -> _Tree:
+    """Grow a tree on bin codes `b`, classes `y` (0: still) and weights `w`; splits only."""
+    n_features = b.shape[1]
+    feature: list[int] = [-1]
+    threshold: list[int] = [0]
+    left: list[int] = [0]
+    right: list[int] = [0]
+    stack: list[tuple[int, NDArray[np.intp], int]] = [(0, np.arange(len(y)), 0)]
+    offsets = (np.arange(n_features) * CODES)[None, :]
+    while stack:
+        node, rows, depth = stack.pop()
+        if depth >= MAX_DEPTH or len(rows) < 2 or len(np.unique(y[rows])) < 2:
+            continue
+        flat = ((offsets + b[rows]) * n_classes + y[rows][:, None]).ravel()
+        weights = np.repeat(w[rows], n_features)
+        hist = np.bincount(flat, weights, minlength=n_features * CODES * n_classes)
+        gain, wl, wr = _gini_gain(hist.reshape(n_features, CODES, n_classes))
+        gain[(wl < MIN_LEAF) | (wr < MIN_LEAF)] = 0.0
+        best = int(np.argmax(gain))  # first of equals: schema order, lowest threshold
+        f, t = divmod(best, CODES)
+        if gain[f, t] <= MIN_GAIN:
+            continue
+        go_left = b[rows, f] <= t
+        feature[node], threshold[node] = f, t
+        for side, chosen in ((left, rows[go_left]), (right, rows[~go_left])):
+            side[node] = len(feature)
+            feature.append(-1)
+            threshold.append(0)
+            left.append(0)
+            right.append(0)
+            stack.append((side[node], chosen, depth + 1))
+    tree = _Tree(0)
+    tree.feature = np.array(feature, dtype=np.intp)
+    tree.threshold = np.array(threshold, dtype=np.intp)
+    tree.left = np.array(left, dtype=np.intp)
+    tree.right = np.array(right, dtype=np.intp)
+    return tree
+
+
+class TreeLearner(TimingLearner):
+    """`timing` with *when* (and the action type) from a tree of the instructor's own edges."""
+
+    name = "tree"
+
+    def __init__(self, n_features: int) -> None:
+        super().__init__(n_features)
+        self._tree = _Tree(0)
+        self._fitted = 0  # instances the splits were fitted on (all rows below this one)
+        self._next_fit = REFIT_MIN
+        self._b: NDArray[np.intp] = np.zeros((0, n_features), dtype=np.intp)
+
+    # -- memory ---------------------------------------------------------------------------------
+
+    def _columns(self) -> int:
+        return len(self._labels)
+
+    def _weights_of(self, label: str, reward: float) -> tuple[float, float, float]:
+        """(still, acted, refused) weight of one instance."""
+        if label in WHEN_WEIGHT:
+            return WHEN_WEIGHT[label], 0.0, 0.0
+        if reward < 0:
+            return 0.0, 0.0, 1.0
+        return 0.0, ACT_WEIGHT.get(reward, 0.0), 0.0
+
+    def _count(self, row: int, sign: float) -> None:
+        """Add (1) or take back (−1) one stored row's weights along its path."""
+        label = self._labels[self._label[row]]
+        still, acted, refused = self._weights_of(label, float(self._reward[row]))
+        tree = self._tree
+        width = self._columns()
+        if tree.acted.shape[1] < width:
+            pad = width - tree.acted.shape[1]
+            tree.acted = np.pad(tree.acted, ((0, 0), (0, pad)))
+            tree.refused = np.pad(tree.refused, ((0, 0), (0, pad)))
+        nodes = tree.path(self._b[row])
+        col = int(self._label[row])
+        tree.still[nodes] += sign * still
+        tree.acted[nodes, col] += sign * acted
+        tree.refused[nodes, col] += sign * refused
+
+    def add(
+        self,
+        state: Sequence[float] | FloatArray,
+        label: str,
+        reward: float,
+        *,
+        context: str | None = None,
+    ) -> None:
+        super().add(state, label, reward, context=context)
+        row = self._size - 1
+        if len(self._b) < len(self._reward):
+            grown = np.zeros((len(self._reward), self.n_features), dtype=np.intp)
+            grown[: len(self._b)] = self._b
+            self._b = grown
+        f = self.n_features
+        self._b[row] = codes(self._x[row], self._z[row, 2 * f :].astype(bool))
+        if self.has_when and self._size >= self._next_fit:
+            self._refit()
+        else:
+            self._count(row, 1.0)
+
+    def _refit(self) -> None:
+        n = self._size
+        labels = self._label[:n]
+        still = self._still[:n]
+        reward = self._reward[:n]
+        y = np.where(still, 0, labels + 1)
+        w = self._vote[:n]  # refused instances have no vote: they only count at the leaves
+        fitting = w > 0
+        b = self._b[:n]
+        tree = fit(b[fitting], y[fitting], w[fitting], self._columns() + 1)
+        width = self._columns()
+        nodes = len(tree.feature)
+        tree.still = np.zeros(nodes)
+        tree.acted = np.zeros((nodes, width))
+        tree.refused = np.zeros((nodes, width))
+        leaf = tree.leaves(b)
+        parent = tree.ancestors()
+        acted_w = np.where(~still & (reward >= 0), self._vote[:n], 0.0)
+        refused_w = (~still & (reward < 0)).astype(np.float64)
+        still_w = np.where(still, self._vote[:n], 0.0)
+        node = leaf
+        while True:  # every node on each row's path, leaf to root
+            np.add.at(tree.still, node, still_w)
+            np.add.at(tree.acted, (node, labels), acted_w)
+            np.add.at(tree.refused, (node, labels), refused_w)
+            node = parent[node]
+            keep = node >= 0
+            if not keep.any():
+                break
+            node, labels, acted_w, refused_w, still_w = (
+                node[keep],
+                labels[keep],
+                acted_w[keep],
+                refused_w[keep],
+                still_w[keep],
+            )
+        self._tree = tree
+        self._fitted = n
+        self._next_fit = n + max(REFIT_MIN, math.ceil(REFIT_GROWTH * n))
+
+    def forget_last(self, label: str) -> bool:
+        """Exact while no refit has happened since that instance came; else False (rebuild)."""
+        rows = self._rows.get(label)
+        if rows is None or not self._counts.get(label):
+            return False
+        row = int(rows.view()[-1])
+        if row < self._fitted:
+            return False
+        self._count(row, -1.0)
+        index = int(self._label[row])
+        n = self._size
+        self._b[row : n - 1] = self._b[row + 1 : n]
+        forgot = super().forget_last(label)
+        if forgot and label not in self._counts:  # the label went: its columns go too
+            self._tree.acted = np.delete(self._tree.acted, index, axis=1)
+            self._tree.refused = np.delete(self._tree.refused, index, axis=1)
+        return forgot
+
+    # -- asking ---------------------------------------------------------------------------------
+
+    def explain(
+        self, state: Sequence[float] | FloatArray, *, context: str | None = None
+    ) -> TimingExplanation:
+        labels = self._what_labels()
+        if not labels or not self.has_when:
+            return super().explain(state, context=context)
+        x, present = as_state(state, self.n_features)
+        tree = self._tree
+        if tree.acted.shape[1] < self._columns():
+            pad = self._columns() - tree.acted.shape[1]
+            tree.acted = np.pad(tree.acted, ((0, 0), (0, pad)))
+            tree.refused = np.pad(tree.refused, ((0, 0), (0, pad)))
+        b = codes(x, present)
+        nodes = tree.path(b)
+        leaf = nodes[-1]
+        net = tree.acted[leaf] - tree.refused[leaf]
+        scores = {label: float(net[self._labels.index(label)]) for label in labels}
+        best = max(labels, key=lambda label: scores[label])  # first of equals: stored first
+        still = float(tree.still[leaf])
+        acted = scores[best]
+        act = acted >= ACT_SUPPORT and acted > ACT_ODDS * still
+        chosen = best if act and acted > WHAT_THRESHOLD else None
+        path = tuple(
+            Condition(
+                int(tree.feature[a]),
+                int(tree.threshold[a]),
+                bool(b[tree.feature[a]] <= tree.threshold[a]),
+            )
+            for a in nodes[:-1]
+        )
+        used = np.zeros(self.n_features)
+        for c in path:
+            used[c.feature] += 1.0
+        quiet = self._counts.get("quiet", 0)
+        return TreeExplanation(
+            chosen,
+            best,
+            WHAT_THRESHOLD,
+            scores,
+            (),
+            p_act=acted / (acted + still) if acted + still > 0 else 0.0,
+            moments=(int(round(acted)), quiet, self._counts.get("wait", 0)),
+            acted_at=(),
+            when_weights=tuple(float(v) for v in used / max(used.sum(), 1.0)),
+            has_when=True,
+            act_threshold=ACT_ODDS / (1.0 + ACT_ODDS),
+            path=path,
+            leaf_acted=acted,
+            leaf_still=still,
+        )
+
+
+def ranges(path: Sequence[Condition], names: Sequence[str]) -> list[str]:
+    """The leaf's conditions as one range per feature, in the order the path first names them:
+    "action_progress 0.450-0.600", "time_since_last_action ≥ 0.500", "motivation missing"."""
+    bounds: dict[int, list[float]] = {}
+    missing: dict[int, bool] = {}
+    for c in path:
+        lo, hi = bounds.setdefault(c.feature, [0.0, 1.0])
+        if c.threshold == 0:  # code 0 alone on the "below" side: missing or not
+            missing[c.feature] = c.below
+            continue
+        if c.below:
+            bounds[c.feature][1] = min(hi, edge(c.threshold))
+        else:
+            bounds[c.feature][0] = max(lo, edge(c.threshold))
+            missing[c.feature] = False
+    out = []
+    for f, (lo, hi) in bounds.items():
+        name = names[f]
+        if missing.get(f):
+            out.append(f"{name} missing")
+        elif lo > 0 and hi < 1:
+            out.append(f"{name} {lo:.3f}-{hi:.3f}")
+        elif lo > 0:
+            out.append(f"{name} ≥ {lo:.3f}")
+        elif hi < 1:
+            out.append(f"{name} < {hi:.3f}")
+        else:
+            out.append(f"{name} present")
+    return out
