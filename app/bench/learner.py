@@ -20,6 +20,7 @@ from app.learning.dual import DualLearner, StoredInstance
 from app.learning.knn import INITIAL_THRESHOLD, WAIT, AdaptedKNN
 from app.learning.literal import LiteralKNN
 from app.learning.rewards import QUIET, Validation
+from app.learning.tree import TreeLearner
 from app.scenarios.c25k.actions import C25K_ACTIONS, STYLES
 from app.scenarios.c25k.state import C25K_SCHEMA
 
@@ -177,12 +178,14 @@ def _study(rng: np.random.Generator, sessions: int) -> list[StoredInstance]:
     return out
 
 
-def bench_timing(*, queries: int, seed: int, sessions: int = STUDY_SESSIONS) -> None:
-    """The timing learner at a whole study's instances: rebuild, one decision, one answer."""
+def bench_timing(
+    *, queries: int, seed: int, sessions: int = STUDY_SESSIONS, classifier: str = "timing"
+) -> None:
+    """A learner of *when* at a whole study's instances: rebuild, one decision, one answer."""
     rng = np.random.default_rng(seed + 2)
     stored = _study(rng, sessions)
     start = time.perf_counter()
-    dual = DualLearner.rebuild(C25K_ACTIONS, C25K_SCHEMA, stored, classifier="timing")
+    dual = DualLearner.rebuild(C25K_ACTIONS, C25K_SCHEMA, stored, classifier=classifier)
     rebuild_s = time.perf_counter() - start
     qs = _queries(rng)
     decision = _timings(lambda: dual.decide(next(qs).tolist()), queries)
@@ -200,13 +203,18 @@ def bench_timing(*, queries: int, seed: int, sessions: int = STUDY_SESSIONS) -> 
 
     learned = _timings(answer, queries)
     quiet = _timings(lambda: dual.learn_quiet(next(qs).tolist()), queries)
+    refit = ""
+    if isinstance(dual.action_type, TreeLearner):  # the periodic refit, on its own
+        start = time.perf_counter()
+        dual.action_type.refit()
+        refit = f" | one refit {1000 * (time.perf_counter() - start):.0f} ms"
     print(
-        f"timing learner, {sessions} supervised sessions (27 x 9, the paper's study): "
+        f"{classifier} learner, {sessions} supervised sessions (27 x 9, the paper's study): "
         f"{len(dual.action_type):,} action-type + {len(dual.style):,} style instances "
         f"({QUIET_PER_SESSION} quiet ticks, {ACTIONS_PER_SESSION} actions, "
         f"{NOT_NOW_PER_SESSION} not-nows, {TASKS_PER_SESSION} runs/walks a session)\n"
         f"  dual decision {_fmt(decision)} ms | one answer learned {_fmt(learned)} ms | "
-        f"one quiet tick {_fmt(quiet)} ms | rebuild from storage {rebuild_s:6.2f} s",
+        f"one quiet tick {_fmt(quiet)} ms | rebuild from storage {rebuild_s:6.2f} s{refit}",
         flush=True,
     )
 
@@ -231,3 +239,4 @@ def main(*, sizes: list[int], queries: int, seed: int) -> None:
             bench_dual(n, queries=queries, seed=seed)
     print()
     bench_timing(queries=queries, seed=seed)
+    bench_timing(queries=queries, seed=seed, classifier="tree")

@@ -29,6 +29,7 @@ among the styles learned for that action type).
 
 from __future__ import annotations
 
+import heapq
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -49,10 +50,12 @@ from app.learning.timing import (
 BINS = 40  # 0.025 wide: an instructor's edge (0.45, 0.85, 30 s) is met within half a bin
 CODES = BINS + 1  # code 0: missing; 1..BINS: the value bins in order
 MAX_DEPTH = 12
-MIN_LEAF = 1.0  # weight on each side of a split
+MAX_LEAVES = 64  # an instructor's handful of rules, each a few ranges, with room to spare
+MIN_LEAF = 2.0  # weight on each side of a split: one moment alone is not a rule
+FIT_QUIET = 4000  # quiet ticks a fit uses at most (thinned evenly, each then weighing more)
 MIN_GAIN = 1e-9
 REFIT_MIN = 16  # refit after this many new instances at least...
-REFIT_GROWTH = 0.05  # ...or 5 % of the memory, whichever is more
+REFIT_GROWTH = 0.1  # ...or 10 % of the memory, whichever is more
 ACT_ODDS = 1.0  # acted weight above the weight of doing nothing at the leaf
 ACT_SUPPORT = 1.0  # and at least one moment's worth
 
@@ -144,28 +147,48 @@ def _gini_gain(hist: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     return np.nan_to_num(gain, nan=0.0), wl, wr
 
 
-def fit(b: NDArray[np.intp], y: NDArray[np.intp], w: FloatArray, n_classes: int) -> _Tree:
-    """Grow a tree on bin codes `b`, classes `y` (0: still) and weights `w`; splits only."""
+def _best_split(
+    b: NDArray[np.intp], y: NDArray[np.intp], w: FloatArray, rows: NDArray[np.intp], n_classes: int
+) -> tuple[float, int, int]:
+    """(weighted gain, feature, threshold) of the best split of `rows`; gain 0 if none."""
+    if len(rows) < 2 or len(np.unique(y[rows])) < 2:
+        return 0.0, -1, 0
     n_features = b.shape[1]
+    offsets = (np.arange(n_features) * CODES)[None, :]
+    flat = ((offsets + b[rows]) * n_classes + y[rows][:, None]).ravel()
+    hist = np.bincount(flat, np.repeat(w[rows], n_features), n_features * CODES * n_classes)
+    gain, wl, wr = _gini_gain(hist.astype(np.float64).reshape(n_features, CODES, n_classes))
+    gain[(wl < MIN_LEAF) | (wr < MIN_LEAF)] = 0.0
+    best = int(np.argmax(gain))  # first of equals: schema order, lowest threshold
+    f, t = divmod(best, CODES)
+    if gain[f, t] <= MIN_GAIN:
+        return 0.0, -1, 0
+    return float(gain[f, t] * w[rows].sum()), f, t
+
+
+def fit(b: NDArray[np.intp], y: NDArray[np.intp], w: FloatArray, n_classes: int) -> _Tree:
+    """Grow a tree on bin codes `b`, classes `y` (0: still) and weights `w`; splits only.
+
+    Best first: the leaf whose split gains the most weighted Gini is split next (ties: the
+    older leaf), up to `MAX_LEAVES` leaves and `MAX_DEPTH` levels."""
     feature: list[int] = [-1]
     threshold: list[int] = [0]
     left: list[int] = [0]
     right: list[int] = [0]
-    stack: list[tuple[int, NDArray[np.intp], int]] = [(0, np.arange(len(y)), 0)]
-    offsets = (np.arange(n_features) * CODES)[None, :]
-    while stack:
-        node, rows, depth = stack.pop()
-        if depth >= MAX_DEPTH or len(rows) < 2 or len(np.unique(y[rows])) < 2:
-            continue
-        flat = ((offsets + b[rows]) * n_classes + y[rows][:, None]).ravel()
-        weights = np.repeat(w[rows], n_features)
-        hist = np.bincount(flat, weights, minlength=n_features * CODES * n_classes)
-        gain, wl, wr = _gini_gain(hist.reshape(n_features, CODES, n_classes))
-        gain[(wl < MIN_LEAF) | (wr < MIN_LEAF)] = 0.0
-        best = int(np.argmax(gain))  # first of equals: schema order, lowest threshold
-        f, t = divmod(best, CODES)
-        if gain[f, t] <= MIN_GAIN:
-            continue
+    root = np.arange(len(y))
+    frontier: list[tuple[float, int, int, int, NDArray[np.intp], int]] = []
+
+    def push(node: int, rows: NDArray[np.intp], depth: int) -> None:
+        if depth >= MAX_DEPTH:
+            return
+        gain, f, t = _best_split(b, y, w, rows, n_classes)
+        if f >= 0:
+            heapq.heappush(frontier, (-gain, node, f, t, rows, depth))
+
+    push(0, root, 0)
+    leaves = 1
+    while frontier and leaves < MAX_LEAVES:
+        _, node, f, t, rows, depth = heapq.heappop(frontier)
         go_left = b[rows, f] <= t
         feature[node], threshold[node] = f, t
         for side, chosen in ((left, rows[go_left]), (right, rows[~go_left])):
@@ -174,13 +197,26 @@ def fit(b: NDArray[np.intp], y: NDArray[np.intp], w: FloatArray, n_classes: int)
             threshold.append(0)
             left.append(0)
             right.append(0)
-            stack.append((side[node], chosen, depth + 1))
+            push(side[node], chosen, depth + 1)
+        leaves += 1
     tree = _Tree(0)
     tree.feature = np.array(feature, dtype=np.intp)
     tree.threshold = np.array(threshold, dtype=np.intp)
     tree.left = np.array(left, dtype=np.intp)
     tree.right = np.array(right, dtype=np.intp)
     return tree
+
+
+def thinned(quiet: NDArray[np.bool_], cap: int) -> tuple[NDArray[np.bool_], float]:
+    """Which rows a fit uses, and the weight a kept quiet tick carries: every quiet tick up
+    to `cap` of them, else every k-th in storage order (k = ⌈quiet / cap⌉) weighing k. Set by
+    the instances alone, so a rebuild thins the same way."""
+    count = int(quiet.sum())
+    if count <= cap:
+        return np.ones(len(quiet), dtype=bool), 1.0
+    k = math.ceil(count / cap)
+    order = np.cumsum(quiet) - 1  # each quiet tick's number among the quiet ticks
+    return ~quiet | (order % k == 0), float(k)
 
 
 class TreeLearner(TimingLearner):
@@ -241,46 +277,42 @@ class TreeLearner(TimingLearner):
         f = self.n_features
         self._b[row] = codes(self._x[row], self._z[row, 2 * f :].astype(bool))
         if self.has_when and self._size >= self._next_fit:
-            self._refit()
+            self.refit()
         else:
             self._count(row, 1.0)
 
-    def _refit(self) -> None:
+    def refit(self) -> None:
+        """Fit the splits again on the stored instances and count every one at its nodes."""
         n = self._size
         labels = self._label[:n]
         still = self._still[:n]
-        reward = self._reward[:n]
-        y = np.where(still, 0, labels + 1)
-        w = self._vote[:n]  # refused instances have no vote: they only count at the leaves
-        fitting = w > 0
+        quiet = self._quiet[:n]
+        vote = self._vote[:n].copy()  # refused instances have no vote: they count at leaves
         b = self._b[:n]
+        keep, k = thinned(quiet, FIT_QUIET)
+        fitting = keep & (vote > 0)
+        w = np.where(quiet, vote * k, vote)
+        y = np.where(still, 0, labels + 1)
         tree = fit(b[fitting], y[fitting], w[fitting], self._columns() + 1)
         width = self._columns()
         nodes = len(tree.feature)
+        acted_w = np.where(~still & (self._reward[:n] >= 0), vote, 0.0)
+        refused_w = (~still & (self._reward[:n] < 0)).astype(np.float64)
+        still_w = np.where(still, vote, 0.0)
         tree.still = np.zeros(nodes)
         tree.acted = np.zeros((nodes, width))
         tree.refused = np.zeros((nodes, width))
-        leaf = tree.leaves(b)
+        node = tree.leaves(b)
         parent = tree.ancestors()
-        acted_w = np.where(~still & (reward >= 0), self._vote[:n], 0.0)
-        refused_w = (~still & (reward < 0)).astype(np.float64)
-        still_w = np.where(still, self._vote[:n], 0.0)
-        node = leaf
-        while True:  # every node on each row's path, leaf to root
-            np.add.at(tree.still, node, still_w)
-            np.add.at(tree.acted, (node, labels), acted_w)
-            np.add.at(tree.refused, (node, labels), refused_w)
-            node = parent[node]
-            keep = node >= 0
-            if not keep.any():
-                break
-            node, labels, acted_w, refused_w, still_w = (
-                node[keep],
-                labels[keep],
-                acted_w[keep],
-                refused_w[keep],
-                still_w[keep],
-            )
+        rows = np.arange(n)
+        while len(rows):  # every node on each row's path, leaf to root
+            at = node[rows]
+            tree.still += np.bincount(at, still_w[rows], nodes)
+            cell = at * width + labels[rows]
+            tree.acted += np.bincount(cell, acted_w[rows], nodes * width).reshape(nodes, width)
+            tree.refused += np.bincount(cell, refused_w[rows], nodes * width).reshape(nodes, width)
+            node[rows] = parent[at]
+            rows = rows[node[rows] >= 0]
         self._tree = tree
         self._fitted = n
         self._next_fit = n + max(REFIT_MIN, math.ceil(REFIT_GROWTH * n))
@@ -346,7 +378,7 @@ class TreeLearner(TimingLearner):
             scores,
             (),
             p_act=acted / (acted + still) if acted + still > 0 else 0.0,
-            moments=(int(round(acted)), quiet, self._counts.get("wait", 0)),
+            moments=(round(acted), quiet, self._counts.get("wait", 0)),
             acted_at=(),
             when_weights=tuple(float(v) for v in used / max(used.sum(), 1.0)),
             has_when=True,

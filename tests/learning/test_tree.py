@@ -7,6 +7,7 @@ Expected numbers are worked by hand from `app/learning/tree.py`: codes 0 (missin
 
 from __future__ import annotations
 
+import itertools
 import random
 
 import numpy as np
@@ -123,9 +124,9 @@ class TestContract:
             )
             if learner._fitted != before:
                 seen.append(learner._fitted)
-        # 16 new instances at least, or 5 % of the memory: 16, 32, ..., 336 would pass 300.
+        # 16 new instances at least, or 10 % of the memory: 16, 32, ..., 160, 176, 194, ...
         assert seen[:3] == [16, 32, 48]
-        assert all(b - a == max(16, -(-a * 5 // 100)) for a, b in zip(seen, seen[1:], strict=False))
+        assert all(b - a == max(16, -(-a * 10 // 100)) for a, b in itertools.pairwise(seen))
 
     def test_forget_last_before_a_refit_gives_back_the_learner_that_never_had_it(self):
         rng = random.Random(5)
