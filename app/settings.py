@@ -55,8 +55,9 @@ class SessionSettings(BaseModel):
     timeout_s: float = Field(default=6.0, gt=0)  # then the suggestion is passively accepted
     lead_s: float = Field(default=15.0, ge=0)  # runs and walks are announced this early
     learn_when_autonomous: bool = False
-    # timing learns *when* (issue 16); knn is the paper's Algorithm 3, mlp its trial
-    classifier: Literal["knn", "mlp", "timing"] = "timing"
+    # tree learns *when* (issue 16; timing was its first try); knn is the paper's Algorithm 3,
+    # mlp its trial
+    classifier: Literal["knn", "mlp", "timing", "tree"] = "tree"
     disabled_features: list[str] = []  # e.g. ["lip_pull", "mouth_open"]
     simulated_sensors: bool = True
 

@@ -61,7 +61,7 @@ def test_the_shipped_robots_and_learners_are_entry_points():
         "ros": "app.robot.factory:ros",
     }
     learners = {point.name for point in entry_points(group="insitu.learners")}
-    assert learners == {"knn", "mlp", "timing"}
+    assert learners == {"knn", "mlp", "timing", "tree"}
 
 
 def test_a_robot_a_package_registers_is_chosen_by_its_name(installed: Path):

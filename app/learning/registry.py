@@ -11,7 +11,6 @@ from numpy.typing import NDArray
 
 from app.learning.knn import AdaptedKNN, Explanation
 from app.learning.mlp import OnlineMLP
-from app.learning.onset import OnsetLearner
 from app.learning.timing import TimingLearner
 from app.learning.tree import TreeLearner
 
@@ -56,10 +55,6 @@ def _timing(n_features: int, seed: int) -> Classifier:
     return TimingLearner(n_features)  # deterministic: needs no seed
 
 
-def _onset(n_features: int, seed: int) -> Classifier:
-    return OnsetLearner(n_features)  # deterministic: needs no seed
-
-
 def _tree(n_features: int, seed: int) -> Classifier:
     return TreeLearner(n_features)  # deterministic: needs no seed
 
@@ -68,10 +63,9 @@ CLASSIFIERS: dict[str, Callable[[int, int], Classifier]] = {
     "knn": _knn,
     "mlp": _mlp,
     "timing": _timing,
-    "onset": _onset,
     "tree": _tree,
 }
-DEFAULT = "timing"  # the learner that learns *when* (issue 16); `knn` is the paper's
+DEFAULT = "tree"  # the learner that learns *when* (issue 16); `knn` is the paper's
 
 
 def samples_quiet(classifier: Classifier) -> bool:

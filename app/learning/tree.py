@@ -224,6 +224,11 @@ class TreeLearner(TimingLearner):
 
     name = "tree"
 
+    @property
+    def threshold(self) -> float:
+        """Act where more than this share of the leaf's weight acted."""
+        return ACT_ODDS / (1.0 + ACT_ODDS)
+
     def __init__(self, n_features: int) -> None:
         super().__init__(n_features)
         self._tree = _Tree(0)

@@ -143,7 +143,7 @@ async def tutor(
 
 
 class ReplayRequest(BaseModel):
-    learner: Literal["knn", "mlp", "timing"] = "timing"
+    learner: Literal["knn", "mlp", "timing", "tree"] = "tree"
     without: list[str] = Field(default_factory=list, max_length=20)
     participant: str | None = Field(default=None, max_length=32)
 

@@ -35,3 +35,25 @@ def test_the_timing_learner_acts_nearer_the_experts_moments_than_knn(tmp_path: P
     assert timing["within_10_s"] > knn["within_10_s"] + 0.1
     assert abs(timing["rate_ratio"] - 1) < abs(knn["rate_ratio"] - 1)
     assert timing["acceptance_by_round"][-1] > knn["acceptance_by_round"][-1] + 0.2
+
+
+def test_the_tree_learner_meets_more_of_the_experts_moments_than_knn(tmp_path: Path):
+    # The same small run as above: the default learner (tree) against the paper's (knn).
+    rows, text = compare(
+        ["knn", "tree"],
+        out=tmp_path,
+        run=run,
+        participants_n=2,
+        sessions=3,
+        condition=Condition.SUPERVISED,
+        seed=0,
+        autonomous=1,
+        expert_name="coach",
+        quiet=True,
+    )
+    knn, tree = rows
+    assert "| tree |" in text
+    assert tree["within_10_s"] > knn["within_10_s"] + 0.1
+    assert tree["moments_met"] > knn["moments_met"]
+    assert abs(tree["rate_ratio"] - 1) < abs(knn["rate_ratio"] - 1)
+    assert tree["acceptance_by_round"][-1] > knn["acceptance_by_round"][-1] + 0.2
