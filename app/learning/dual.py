@@ -29,9 +29,12 @@ from app.learning.rewards import (
     training_examples,
 )
 from app.learning.timing import TimingExplanation, TimingLearner
-from app.learning.tree import TreeExplanation, ranges
+from app.learning.tree import TreeExplanation, TreeLearner, ranges
 
 WHEN_FEATURES = 2  # the *when* features an explanation names: the two that weigh most
+
+# How long since the robot last acted: the tree learner reads the instructor's gap off it.
+GAP_FEATURE = "time_since_last_action"
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,7 +82,10 @@ def _describe_when(why: TimingExplanation, names: Sequence[str], state: np.ndarr
         text = f"when: {verdict}: here the instructor acted {why.leaf_acted:g} times "
         text += f"against {why.leaf_still:g} quiet"
         where = ranges(why.path, names)
-        return text + (f" ({', '.join(where)})" if where else "")
+        text += f" ({', '.join(where)})" if where else ""
+        if why.gap is not None:
+            text += f"; gap {why.gap:.3f}" + (" not yet passed" if why.within_gap else " passed")
+        return text
     acted, quiet, not_now = why.moments
     verdict = ">" if why.p_act > why.act_threshold else "<="
     text = f"when: acts {why.p_act:.2f} {verdict} {why.act_threshold:.2f} ({acted} of the nearest "
@@ -118,6 +124,8 @@ class DualLearner:
         n = len(schema.active)
         self.style: Classifier = make_classifier(classifier, n_features=n, seed=seed)
         self.action_type: Classifier = make_classifier(classifier, n_features=n, seed=seed + 1)
+        if isinstance(self.action_type, TreeLearner) and GAP_FEATURE in schema.active:
+            self.action_type.gap_feature = schema.active.index(GAP_FEATURE)
         self._rng = random.Random(seed)
         # The examples given most recently, as objects: an undo takes back exactly these, never
         # another session's newer instance of the same label (the learner is engine-wide).

@@ -50,12 +50,14 @@ from app.learning.timing import (
 BINS = 40  # 0.025 wide: an instructor's edge (0.45, 0.85, 30 s) is met within half a bin
 CODES = BINS + 1  # code 0: missing; 1..BINS: the value bins in order
 MAX_DEPTH = 12
-MAX_LEAVES = 64  # an instructor's handful of rules, each a few ranges, with room to spare
+MAX_LEAVES = int(__import__("os").environ.get("TREE_LEAVES", "64"))
 MIN_LEAF = 2.0  # weight on each side of a split: one moment alone is not a rule
-FIT_QUIET = 4000  # quiet ticks a fit uses at most (thinned evenly, each then weighing more)
+FIT_QUIET = int(__import__("os").environ.get("TREE_QUIET", "4000"))
 MIN_GAIN = 1e-9
 REFIT_MIN = 16  # refit after this many new instances at least...
 REFIT_GROWTH = 0.1  # ...or 10 % of the memory, whichever is more
+GAP_QUANTILE = 0.05  # the instructor's gap: this share of its own actions came sooner
+GAP_MIN = 10  # actions needed before a gap is read off them
 ACT_ODDS = 1.0  # acted weight above the weight of doing nothing at the leaf
 ACT_SUPPORT = 1.0  # and at least one moment's worth
 
@@ -87,6 +89,8 @@ class TreeExplanation(TimingExplanation):
     path: tuple[Condition, ...] = ()
     leaf_acted: float = 0.0  # weight of the chosen action type at the leaf
     leaf_still: float = 0.0  # weight of doing nothing there
+    gap: float | None = None  # the instructor's learned gap (feature value), if known
+    within_gap: bool = False  # this state is sooner than that after the last action
 
 
 class _Tree:
@@ -235,6 +239,10 @@ class TreeLearner(TimingLearner):
         self._fitted = 0  # instances the splits were fitted on (all rows below this one)
         self._next_fit = REFIT_MIN
         self._b: NDArray[np.intp] = np.zeros((0, n_features), dtype=np.intp)
+        # The feature that says how long since the robot last acted, if the state has one (the
+        # dual learner sets it): the instructor's own gap between actions is read off it.
+        self.gap_feature: int | None = None
+        self._gap = np.zeros(CODES)  # weight of the instructor's +1 actions per code of it
 
     # -- memory ---------------------------------------------------------------------------------
 
@@ -281,10 +289,25 @@ class TreeLearner(TimingLearner):
             self._b = grown
         f = self.n_features
         self._b[row] = codes(self._x[row], self._z[row, 2 * f :].astype(bool))
+        self._count_gap(row, 1.0)
         if self.has_when and self._size >= self._next_fit:
             self.refit()
         else:
             self._count(row, 1.0)
+
+    def _count_gap(self, row: int, sign: float) -> None:
+        if self.gap_feature is not None and not self._still[row] and self._reward[row] > 0:
+            self._gap[self._b[row, self.gap_feature]] += sign
+
+    def gap(self) -> float | None:
+        """The instructor's gap between actions: the lower edge of the code below which
+        `GAP_QUANTILE` of its own (+1) actions fall; None before `GAP_MIN` of them."""
+        present = self._gap[1:]
+        total = float(present.sum())
+        if self.gap_feature is None or total < GAP_MIN:
+            return None
+        code = int(np.searchsorted(np.cumsum(present), GAP_QUANTILE * total, side="right")) + 1
+        return (code - 1) / BINS
 
     def refit(self) -> None:
         """Fit the splits again on the stored instances and count every one at its nodes."""
@@ -331,6 +354,7 @@ class TreeLearner(TimingLearner):
         if row < self._fitted:
             return False
         self._count(row, -1.0)
+        self._count_gap(row, -1.0)
         index = int(self._label[row])
         n = self._size
         self._b[row : n - 1] = self._b[row + 1 : n]
@@ -362,7 +386,10 @@ class TreeLearner(TimingLearner):
         best = max(labels, key=lambda label: scores[label])  # first of equals: stored first
         still = float(tree.still[leaf])
         acted = scores[best]
-        act = acted >= ACT_SUPPORT and acted > ACT_ODDS * still
+        gap = self.gap()
+        g = self.gap_feature
+        soon = gap is not None and g is not None and bool(present[g]) and x[g] < gap
+        act = acted >= ACT_SUPPORT and acted > ACT_ODDS * still and not soon
         chosen = best if act and acted > WHAT_THRESHOLD else None
         path = tuple(
             Condition(
@@ -391,6 +418,8 @@ class TreeLearner(TimingLearner):
             path=path,
             leaf_acted=acted,
             leaf_still=still,
+            gap=gap,
+            within_gap=soon,
         )
 
 

@@ -63,6 +63,7 @@ class Candidate:
     state: tuple[float | None, ...]
     why: str = ""
     segment: int | None = None  # for task actions: the segment they introduce
+    words: str = ""  # the why in the instructor's words, for the tablet's card
 
 
 @dataclass(frozen=True, slots=True)

@@ -27,6 +27,7 @@ from app.scenarios.c25k.analyser import StateAnalyser
 from app.scenarios.c25k.heuristic import HeuristicController, moment_at
 from app.scenarios.c25k.records import Batch, Stats, user_record
 from app.scenarios.c25k.state import C25K_SCHEMA
+from app.scenarios.c25k.words import describe
 from app.sensors.readings import FaceIn, HeartRateIn, SpeedIn
 from app.sensors.simulated import SimulatedSensors
 from app.sessions import ending
@@ -281,8 +282,9 @@ class SessionRunner:
         if decision.action is None:
             return None
         a = decision.action
+        words = describe(decision, self.engine.learner.schema.active, person=self.name)
         return Candidate(
-            a.action_type, a.style, a.name, Origin.LEARNER, self.state, decision.reason
+            a.action_type, a.style, a.name, Origin.LEARNER, self.state, decision.reason, words=words
         )
 
     # -- suggestions, decisions, execution -----------------------------------------------------
