@@ -50,9 +50,9 @@ from app.learning.timing import (
 BINS = 40  # 0.025 wide: an instructor's edge (0.45, 0.85, 30 s) is met within half a bin
 CODES = BINS + 1  # code 0: missing; 1..BINS: the value bins in order
 MAX_DEPTH = 12
-MAX_LEAVES = int(__import__("os").environ.get("TREE_LEAVES", "64"))
+MAX_LEAVES = 128  # an instructor's handful of rules, each a few ranges, with room to spare
 MIN_LEAF = 2.0  # weight on each side of a split: one moment alone is not a rule
-FIT_QUIET = int(__import__("os").environ.get("TREE_QUIET", "4000"))
+FIT_QUIET = 8000  # quiet ticks a fit uses at most (thinned evenly, each then weighing more)
 MIN_GAIN = 1e-9
 REFIT_MIN = 16  # refit after this many new instances at least...
 REFIT_GROWTH = 0.1  # ...or 10 % of the memory, whichever is more
