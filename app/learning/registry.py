@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 from app.learning.knn import AdaptedKNN, Explanation
 from app.learning.mlp import OnlineMLP
 from app.learning.timing import TimingLearner
+from app.learning.tree import TreeLearner
 
 
 class Classifier(Protocol):
@@ -54,12 +55,17 @@ def _timing(n_features: int, seed: int) -> Classifier:
     return TimingLearner(n_features)  # deterministic: needs no seed
 
 
+def _tree(n_features: int, seed: int) -> Classifier:
+    return TreeLearner(n_features)  # deterministic: needs no seed
+
+
 CLASSIFIERS: dict[str, Callable[[int, int], Classifier]] = {
     "knn": _knn,
     "mlp": _mlp,
     "timing": _timing,
+    "tree": _tree,
 }
-DEFAULT = "timing"  # the learner that learns *when* (issue 16); `knn` is the paper's
+DEFAULT = "tree"  # the learner that learns *when* (issue 16); `knn` is the paper's
 
 
 def samples_quiet(classifier: Classifier) -> bool:
