@@ -9,7 +9,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from app.research.analysis import jensen_shannon
+from app.kit.statistics import jensen_shannon
 from app.scenarios.c25k.simulation.oracle import NAME as ORACLE
 
 COLUMNS = (
