@@ -34,7 +34,7 @@ function paint(parts) {
   setText($("card-what"), `${LABEL(g.action)} · ${g.style}`);
   setText($("card-say"), g.utterance ? `“${g.utterance}”` : "(no speech)");
   // The learner's figures stay one tap away; the card says why in the instructor's words.
-  setText($("card-why"), g.task ? "From the programme: it keeps its time, you choose its style." : g.words ?? "The robot learned this from your earlier choices.");
+  setText($("card-why"), g.task ? "From the programme: it keeps its time, you choose its style." : g.why_words || "The robot learned this from your earlier choices.");
   $("card-numbers").classList.toggle("hidden", g.task || !g.why);
   setText($("card-numbers-text"), g.task ? "" : g.why ?? "");
   $("notnow").classList.toggle("hidden", g.task);
