@@ -15,12 +15,12 @@ from sqlalchemy import insert, select
 from app.auth import service as staff_service
 from app.db import create_engine, create_sessionmaker, transaction
 from app.participants.models import Participant
+from app.scenarios.c25k.simulation.run import run
 from app.scenarios.companion.models import SurveyRating
 from app.scenarios.nonogram.puzzles import EMPTY
 from app.scenarios.nonogram.simulation import STEP_S, make_solver
 from app.scenarios.nonogram.tutor import Tutor, TutorCondition
 from app.sessions.models import Condition, Session, SessionEvent
-from app.simulation.run import run
 from tests.conftest import STAFF
 
 T0 = datetime(2026, 2, 2, 10, tzinfo=UTC)
