@@ -15,6 +15,8 @@ from fastapi import Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 
+from app.kit.errors import DomainError
+
 EXCERPT = 100  # characters of an input, a location part or a message: enough to recognise it
 MAX_ERRORS = 20  # a form has at most a dozen fields; past 20 the client is not a form
 
@@ -65,3 +67,12 @@ async def validation_error(request: Request, error: Exception) -> JSONResponse:
             }
         )
     return JSONResponse(status_code=422, content={"detail": detail})
+
+
+async def domain_error(request: Request, error: Exception) -> JSONResponse:
+    """Any part's refusal (app/kit/errors.py) that an endpoint lets through: a 409 with its code
+    and message, the websocket envelope's pair, instead of a 500."""
+    assert isinstance(error, DomainError)
+    return JSONResponse(
+        status_code=409, content={"detail": {"code": error.code, "message": str(error)}}
+    )

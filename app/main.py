@@ -13,37 +13,46 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.staticfiles import StaticFiles
 
 from app import __version__
+from app.auth import commands as auth_commands
 from app.auth import principals
 from app.auth.endpoints import router as auth_router
 from app.auth.pairing import router as pairing_router
 from app.db import create_engine, create_sessionmaker
-from app.errors import validation_error
+from app.errors import domain_error, validation_error
 from app.kit.clock import Clock, RealClock
+from app.kit.errors import DomainError
 from app.kit.tasks import never_silent
+from app.participants import commands as participants_commands
 from app.participants.endpoints import router as participants_router
 from app.programme.endpoints import router as programme_router
 from app.realtime.endpoints import registry
 from app.realtime.endpoints import router as realtime_router
 from app.realtime.hub import Hub
+from app.realtime.protocol import Registry
 from app.realtime.redis_hub import RedisHub
 from app.realtime.schema import router as protocol_router
 from app.research.analyses import router as research_router
 from app.research.endpoints import router as export_router
+from app.robot import commands as robot_commands
 from app.robot.base import Robot
 from app.robot.factory import robot_factory
-from app.scenarios.c25k import commands as _commands  # noqa: F401  (registers the websocket commands)
+from app.scenarios.c25k import commands as c25k_commands
 from app.scenarios.c25k import handover
 from app.scenarios.c25k import keeper as keeper_loop
+from app.scenarios.c25k.coach import CoachDesk
 from app.scenarios.c25k.endpoints import router as actions_router
-from app.scenarios.c25k.live import build_engine, stop_all
-from app.scenarios.companion import commands as _companion_commands  # noqa: F401  (registers)
+from app.scenarios.c25k.live import build_engine
+from app.scenarios.companion import commands as companion_commands
 from app.scenarios.companion.endpoints import router as companion_router
 from app.scenarios.companion.live import CompanionDesk
-from app.scenarios.nonogram import commands as _tutor_commands  # noqa: F401  (registers them)
+from app.scenarios.nonogram import commands as nonogram_commands
 from app.scenarios.nonogram.live import TutorDesk
+from app.sensors import commands as sensors_commands
 from app.sensors.endpoints import router as readings_router
+from app.sessions import commands as sessions_commands
 from app.sessions import relearn
 from app.sessions import service as session_service
+from app.sessions.desk import Desks
 from app.sessions.engine import EngineSettings
 from app.sessions.watchdog import Watchdog
 from app.settings import Settings, get_settings
@@ -70,6 +79,21 @@ def engine_settings(settings: Settings, *, seed: int = 0) -> EngineSettings:
     )
 
 
+def register_commands(registry: Registry) -> None:
+    """Each part adds its own websocket commands (and a scenario its kiosk's events)."""
+    for part in (
+        auth_commands,
+        participants_commands,
+        sensors_commands,
+        robot_commands,
+        sessions_commands,
+        c25k_commands,
+        nonogram_commands,
+        companion_commands,
+    ):
+        part.register(registry)
+
+
 def create_app(
     settings: Settings | None = None,
     *,
@@ -78,6 +102,7 @@ def create_app(
 ) -> FastAPI:
     """The app; its session engine starts with the app's lifespan and stops every live session."""
     settings = settings or get_settings()
+    register_commands(registry)
     database = create_engine(settings.database_url)
     hub: Hub = (
         Hub()
@@ -127,9 +152,13 @@ def create_app(
             )
         # Open sockets lose their authority when a token expires or an account or device changes.
         watcher = asyncio.create_task(principals.watch(app, stopping), name="principals")
-        app.state.tutors = TutorDesk(app.state.engine, settings.nonogram)
-        app.state.companions = CompanionDesk(app.state.engine, settings.companion)
-        app.state.tutors.companions_busy = app.state.companions.busy
+        # Every scenario's desk, in one place: one live session per participant across them.
+        desks = app.state.desks = Desks()
+        CoachDesk(app.state.engine, desks)
+        app.state.tutors = TutorDesk(app.state.engine, settings=settings.nonogram, desks=desks)
+        app.state.companions = CompanionDesk(
+            app.state.engine, settings=settings.companion, desks=desks
+        )
         watchdog = app.state.watchdog = Watchdog(
             app.state.engine,
             lambda: [
@@ -163,11 +192,8 @@ def create_app(
                     await asyncio.wait_for(handover.hand_over(app.state.engine), SHUTDOWN_STEP_S)
                 except TimeoutError:
                     log.warning("handing the sessions over did not finish in time")
-            for step in (
-                app.state.companions.stop_all(reason="the server shut down"),
-                app.state.tutors.stop_all(reason="the server shut down"),
-                stop_all(app.state.engine, reason="the server shut down"),
-            ):
+            for _, desk in reversed(list(desks)):  # the companion's, the tutor's, the coach's
+                step = desk.stop_all(reason="the server shut down")
                 try:  # a stuck step must not keep the process from exiting
                     await asyncio.wait_for(step, SHUTDOWN_STEP_S)
                 except TimeoutError:
@@ -178,6 +204,7 @@ def create_app(
 
     app = FastAPI(title="insitu", version=__version__, lifespan=lifespan)
     app.add_exception_handler(RequestValidationError, validation_error)
+    app.add_exception_handler(DomainError, domain_error)
     security.install(app, settings)  # hosts, headers, body limits, odd text (app/web/)
     app.state.settings = settings
     app.state.database = database

@@ -8,7 +8,9 @@ import re
 import jsonschema_rs
 import pytest
 
+from app.main import register_commands
 from app.realtime.endpoints import registry
+from app.realtime.protocol import Registry
 from app.realtime.schema import document
 from app.settings import ROOT
 
@@ -84,7 +86,11 @@ async def test_the_schema_accepts_what_the_registry_accepts_and_refuses_what_it_
 
 
 def test_every_registered_command_is_written_down_in_protocol_md():
+    fresh = Registry()
+    register_commands(fresh)
+    assert set(fresh.registered()) == set(registry.registered()) or not registry.registered()
     text = (ROOT / "docs" / "protocol.md").read_text()
     written = set(re.findall(r"`([a-z_]+(?:\.[a-z_]+)*)`", text))
-    missing = sorted(set(registry.registered()) - written)
+    missing = sorted(set(fresh.registered()) - written)
+    assert len(fresh.registered()) > 20  # every part's commands, not an empty registry
     assert missing == []

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import enum
 import secrets
 from datetime import datetime
 
@@ -10,12 +9,7 @@ from sqlalchemy import CheckConstraint, DateTime, Integer, String
 from sqlalchemy.orm import Mapped, mapped_column
 
 from app.db import Base, utcnow
-
-
-class Role(enum.StrEnum):
-    INSTRUCTOR = "instructor"
-    RESEARCHER = "researcher"
-    ADMIN = "admin"
+from app.kit.roles import Role as Role  # the account's role, named here for its importers
 
 
 def new_token_key() -> str:

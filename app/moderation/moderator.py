@@ -14,6 +14,7 @@ import heapq
 import itertools
 from dataclasses import dataclass, field
 
+from app.kit.errors import DomainError
 from app.learning.rewards import Validation
 
 # Lower runs first: programme instructions, then what concerns the participant's wellbeing.
@@ -46,12 +47,8 @@ class Answer(enum.StrEnum):
     NOT_NOW = "not_now"
 
 
-class ModerationError(ValueError):
+class ModerationError(DomainError):
     """A command the moderator cannot apply; the message says why."""
-
-    def __init__(self, code: str, message: str) -> None:
-        super().__init__(message)
-        self.code = code
 
 
 @dataclass(frozen=True, slots=True)

@@ -10,12 +10,14 @@ from __future__ import annotations
 import json
 import logging
 from collections.abc import Awaitable, Callable, Mapping
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, cast
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
+from app.kit.errors import DomainError
 from app.realtime.connection import Connection
 
 log = logging.getLogger("insitu.realtime")
@@ -32,12 +34,8 @@ class Command(BaseModel):
     type: str
 
 
-class CommandError(Exception):
+class CommandError(DomainError):
     """A command refused with a code the client can act on."""
-
-    def __init__(self, code: str, message: str) -> None:
-        super().__init__(message)
-        self.code = code
 
 
 @dataclass
@@ -59,13 +57,35 @@ class Registered:
     roles: frozenset[str] | None  # None: anyone, even before auth
 
 
+class Commands:
+    """One part's websocket commands, gathered by decorator where they are written and added to
+    the app's registry by the part's own `register(registry)`, which the app calls at start."""
+
+    def __init__(self) -> None:
+        self._gathered: list[tuple[str, type[Command], AbstractSet[str] | None, Handler]] = []
+
+    def command(
+        self, type_: str, schema: type[Command], *, roles: AbstractSet[str] | None
+    ) -> Callable[[Handler], Handler]:
+        def gather(handler: Handler) -> Handler:
+            self._gathered.append((type_, schema, roles, handler))
+            return handler
+
+        return gather
+
+    def register(self, registry: Registry) -> None:
+        """Add them all (again: the same handlers, so an app made twice is the same)."""
+        for type_, schema, roles, handler in self._gathered:
+            registry.command(type_, schema, roles=roles)(handler)
+
+
 class Registry:
     def __init__(self) -> None:
         self._commands: dict[str, Registered] = {}
         self.guard: Guard | None = None
 
     def command(
-        self, type_: str, schema: type[Command], *, roles: set[str] | None
+        self, type_: str, schema: type[Command], *, roles: AbstractSet[str] | None
     ) -> Callable[[Handler], Handler]:
         def register(handler: Handler) -> Handler:
             self._commands[type_] = Registered(
@@ -111,7 +131,7 @@ class Registry:
                 where = ".".join(str(p) for p in first["loc"])
                 raise CommandError("invalid_format", f"{where}: {first['msg']}") from error
             result = await registered.handler(context, command)
-        except CommandError as error:
+        except DomainError as error:  # any part's refusal: its code and message, as they are
             relay = getattr(context.app.state.hub, "relay", None)
             if (
                 error.code == "not_found"

@@ -15,6 +15,8 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from app.kit.errors import DomainError
+
 KMH_PER_MPH = 1.609344
 HEART_RATE_RANGE = (25.0, 250.0)
 SPEED_RANGE_KMH = (0.0, 30.0)
@@ -57,10 +59,8 @@ class FaceIn(BaseModel):
 ReadingIn = Annotated[HeartRateIn | SpeedIn | FaceIn, Field(discriminator="kind")]
 
 
-class ReadingRejected(ValueError):
-    def __init__(self, code: str, message: str) -> None:
-        super().__init__(message)
-        self.code = code
+class ReadingRejected(DomainError):
+    """A refusal with its code (app/kit/errors.py)."""
 
 
 def _within(name: str, value: float, bounds: tuple[float, float], unit: str) -> None:

@@ -9,6 +9,7 @@ view of its events); only the session's own kiosk may answer its PRE question, m
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -96,3 +97,44 @@ def own(context: Context, session_id: int) -> None:
         raise CommandError(
             "forbidden", f"session {session_id} is another kiosk's: a kiosk answers only its own"
         )
+
+
+@dataclass
+class KioskView:
+    """Which events a kiosk may read, as each scenario declares them at its `register`: what
+    the robot says and where the task is, never anyone's data or the answers."""
+
+    shown: set[str] = field(default_factory=set)
+    hidden: dict[str, tuple[str, ...]] = field(default_factory=dict)  # fields left out
+    kept: dict[str, tuple[str, ...]] = field(default_factory=dict)  # only these fields
+
+    def show(
+        self,
+        events: Iterable[str],
+        *,
+        hiding: Mapping[str, tuple[str, ...]] | None = None,
+        keeping: Mapping[str, tuple[str, ...]] | None = None,
+    ) -> None:
+        """A scenario's events a kiosk may see (`hiding` some fields, or `keeping` only some)."""
+        self.shown.update(events)
+        self.hidden.update(hiding or {})
+        self.kept.update(keeping or {})
+
+    def __call__(self, message: dict[str, Any]) -> dict[str, Any] | None:
+        """The message as the kiosk may see it, or None."""
+        event = message["event"]
+        kind = event["type"]
+        if kind in self.shown:
+            hidden = self.hidden.get(kind)
+            if hidden:
+                return {**message, "event": {k: v for k, v in event.items() if k not in hidden}}
+            return message
+        kept = self.kept.get(kind)
+        if kept is not None:
+            return {**message, "event": {k: event[k] for k in kept}}
+        return None
+
+
+view = KioskView()
+# Every scenario's runner ends its session and speaks through app/sessions/: those two are shown.
+view.show({"subtitle", "session_ended"}, hiding={"session_ended": ("summary",)})

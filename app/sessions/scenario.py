@@ -17,6 +17,7 @@ from typing import Any
 
 from app.kit import logs
 from app.robot.base import SAY, command
+from app.sessions.close import close
 from app.sessions.engine import Engine
 from app.sessions.log import EventLog
 from app.sessions.models import Session, Status
@@ -151,19 +152,19 @@ class ScenarioRunner:
                 await self._close(Status.ABORTED, reason)
 
     async def _close(self, status: Status, reason: str) -> None:
-        summary = self.summary()
-        await self.log.commit(
-            [("session_ended", {"status": status.value, "reason": reason, "summary": summary}, ())],
-            at=self.engine.clock.wall(),
+        def closed(summary: dict[str, Any]) -> None:
+            self.done.set()
+            self._on_close(self.id)
+
+        await close(
+            self.engine,
+            self.log,
+            status=status,
+            reason=reason,
+            summary=self.summary,
             feature_schema_version=0,
+            closed=closed,
         )
-        async with self.engine.sessionmaker() as db, db.begin():
-            session = await db.get(Session, self.id)
-            assert session is not None
-            session.status, session.end_reason = status.value, reason
-            session.ended_at, session.summary = self.engine.clock.wall(), summary
-        self.done.set()
-        self._on_close(self.id)
 
 
 async def stop_every(runners: Sequence[ScenarioRunner], *, reason: str) -> None:

@@ -1,16 +1,17 @@
-"""The end of a live C25K session: the log flushed, the run folded into the user record, the
-session row closed and `session_ended` appended in one transaction, and only then published."""
+"""The end of a live C25K session: the shared close (app/sessions/close.py), with the run
+folded into the user record in its transaction."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
+
+from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.participants import service as participants
 from app.participants.models import Participant
 from app.scenarios.c25k.state import C25K_SCHEMA
-from app.sessions import leases, service
-from app.sessions.log import channel, wire
-from app.sessions.models import Session, Status
+from app.sessions.close import close
+from app.sessions.models import Status
 
 if TYPE_CHECKING:
     from app.scenarios.c25k.runner import SessionRunner
@@ -18,16 +19,10 @@ if TYPE_CHECKING:
 
 async def finish(runner: SessionRunner, status: Status, reason: str) -> None:
     """Close the session, fold the run into the user record, log its summary."""
-    await runner.log.flush(
-        at=runner.engine.clock.wall(), feature_schema_version=C25K_SCHEMA.version
-    )
-    summary = runner.summary()
-    async with runner.engine.sessionmaker() as db, db.begin():
-        if runner.engine.owner is not None:
-            await leases.release(db, session_id=runner.id)
-        session = await db.get(Session, runner.id)
+
+    async def fold_the_run(db: AsyncSession, summary: dict[str, Any]) -> None:
         participant = await db.get(Participant, runner.participant_id)
-        assert session is not None and participant is not None
+        assert participant is not None
         running = runner.analyser.running
         if status is Status.COMPLETED and running.count:
             await participants.record_run(
@@ -43,30 +38,19 @@ async def finish(runner: SessionRunner, status: Status, reason: str) -> None:
                 "best_speed_kmh": participant.best_speed_kmh,
                 "runs_completed": participant.runs_completed,
             }
-        session.status = status.value
-        session.ended_at = runner.engine.clock.wall()
-        session.end_reason = reason
-        session.summary = summary
-        runner.log.seq += 1
-        ended = {"status": status.value, "reason": reason, "summary": summary}
-        await service.append(
-            db,
-            session_id=runner.id,
-            seq=runner.log.seq,
-            at=runner.engine.clock.wall(),
-            type="session_ended",
-            payload=ended,
-        )
-    runner.final_summary = summary
-    runner.done.set()
-    runner.engine.live.pop(runner.id, None)
-    runner.engine.hub.publish(
-        channel(runner.id),
-        wire(
-            session_id=runner.id,
-            seq=runner.log.seq,
-            at=runner.engine.clock.wall(),
-            type="session_ended",
-            payload=ended,
-        ),
+
+    def closed(summary: dict[str, Any]) -> None:
+        runner.final_summary = summary
+        runner.done.set()
+        runner.engine.live.pop(runner.id, None)
+
+    await close(
+        runner.engine,
+        runner.log,
+        status=status,
+        reason=reason,
+        summary=runner.summary,
+        feature_schema_version=C25K_SCHEMA.version,
+        closing=fold_the_run,
+        closed=closed,
     )

@@ -13,6 +13,7 @@ from sqlalchemy.orm import selectinload
 from app.behaviour.dialogues import Dialogues
 from app.behaviour.manager import BehaviourManager
 from app.kit.clock import Clock
+from app.kit.errors import DomainError
 from app.learning import service as learning
 from app.learning.models import TrainingInstance
 from app.learning.registry import DEFAULT as DEFAULT_CLASSIFIER
@@ -31,10 +32,8 @@ from app.sessions.models import Condition, Session, SessionEvent, Status
 from app.studies import service as studies
 
 
-class SessionError(ValueError):
-    def __init__(self, code: str, message: str) -> None:
-        super().__init__(message)
-        self.code = code
+class SessionError(DomainError):
+    """A refusal with its code (app/kit/errors.py)."""
 
 
 async def build_engine(

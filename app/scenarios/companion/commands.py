@@ -6,22 +6,36 @@ adapter that reports touches sends it, and it does what the kiosk's stop button 
 
 from __future__ import annotations
 
-from collections.abc import Awaitable
-from typing import Any, TypeVar
+from typing import Any
 
 from pydantic import Field
 
 from app.kit.ids import Id
-from app.realtime.endpoints import registry
-from app.realtime.protocol import Command, CommandError, Context
+from app.kit.roles import KIOSK, ROBOT, TEACHERS, Role
+from app.realtime.protocol import Command, Commands, Context, Registry
 from app.scenarios.companion.live import CompanionDesk, CompanionRunner
-from app.scenarios.companion.session import CompanionError, FeedbackCondition
+from app.scenarios.companion.session import FeedbackCondition
 from app.sessions import kiosks
 
-T = TypeVar("T")
+PLAYERS = KIOSK | TEACHERS
+commands = Commands()
 
-TEACHERS = {"instructor", "admin"}
-PLAYERS = {"kiosk"} | TEACHERS
+
+def register(registry: Registry) -> None:
+    """Add the companion's commands to the app's registry, and show a kiosk the companion's
+    events it may see: what runs and what is asked, not the Q-values."""
+    commands.register(registry)
+    kiosks.view.show(
+        {
+            *("session_started", "menu_opened", "activity_announced", "activity_started"),
+            *("item_shown", "activity_paused", "activity_resumed", "activity_finished"),
+            *("rating_requested", "companion_finished"),
+        },
+        hiding={
+            "activity_announced": ("probability", "probabilities"),
+            "companion_finished": ("q", "updates"),
+        },
+    )
 
 
 def _desk(context: Context) -> CompanionDesk:
@@ -30,17 +44,7 @@ def _desk(context: Context) -> CompanionDesk:
 
 
 def _runner(context: Context, session_id: int) -> CompanionRunner:
-    try:
-        return _desk(context).get(session_id)
-    except CompanionError as error:
-        raise CommandError(error.code, str(error)) from error
-
-
-async def _domain(call: Awaitable[T]) -> T:
-    try:
-        return await call
-    except CompanionError as error:
-        raise CommandError(error.code, str(error)) from error
+    return _desk(context).get(session_id)  # a CompanionError is the registry's to answer
 
 
 class StartCompanion(Command):
@@ -48,15 +52,10 @@ class StartCompanion(Command):
     condition: FeedbackCondition = FeedbackCondition.COMBINED
 
 
-@registry.command("companion.start", StartCompanion, roles=PLAYERS)
+@commands.command("companion.start", StartCompanion, roles=PLAYERS)
 async def start(context: Context, command: StartCompanion) -> dict[str, Any]:
-    state = context.app.state
-    others = {r.participant_id for r in state.engine.live.values()}
-    others |= {r.participant_id for r in state.tutors.live.values()}
-    runner = await _domain(
-        _desk(context).start(
-            participant_id=command.participant_id, condition=command.condition, others=others
-        )
+    runner = await _desk(context).start(
+        participant_id=command.participant_id, condition=command.condition
     )
     kiosks.started(context, runner.id)
     return runner.view()
@@ -67,30 +66,28 @@ class Pick(Command):
     activity: str = Field(max_length=32)
 
 
-@registry.command("companion.pick", Pick, roles=PLAYERS)
+@commands.command("companion.pick", Pick, roles=PLAYERS)
 async def pick(context: Context, command: Pick) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
     kiosks.own(context, command.session_id)  # after: an unknown session is not_found
-    return await _domain(runner.act(lambda now: runner.companion.pick(now, command.activity)))
+    return await runner.act(lambda now: runner.companion.pick(now, command.activity))
 
 
 class SessionOnly(Command):
     session_id: Id
 
 
-@registry.command("companion.stop_activity", SessionOnly, roles=PLAYERS)
+@commands.command("companion.stop_activity", SessionOnly, roles=PLAYERS)
 async def stop_activity(context: Context, command: SessionOnly) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
     kiosks.own(context, command.session_id)  # after: an unknown session is not_found
-    return await _domain(runner.act(lambda now: runner.companion.request_stop(now, source="kiosk")))
+    return await runner.act(lambda now: runner.companion.request_stop(now, source="kiosk"))
 
 
-@registry.command("robot.touch", SessionOnly, roles={"robot"})
+@commands.command("robot.touch", SessionOnly, roles=ROBOT)
 async def touch(context: Context, command: SessionOnly) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
-    return await _domain(
-        runner.act(lambda now: runner.companion.request_stop(now, source="robot_touch"))
-    )
+    return await runner.act(lambda now: runner.companion.request_stop(now, source="robot_touch"))
 
 
 class Confirm(Command):
@@ -98,13 +95,11 @@ class Confirm(Command):
     stop: bool
 
 
-@registry.command("companion.confirm", Confirm, roles=PLAYERS)
+@commands.command("companion.confirm", Confirm, roles=PLAYERS)
 async def confirm(context: Context, command: Confirm) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
     kiosks.own(context, command.session_id)  # after: an unknown session is not_found
-    return await _domain(
-        runner.act(lambda now: runner.companion.confirm_stop(now, stop=command.stop))
-    )
+    return await runner.act(lambda now: runner.companion.confirm_stop(now, stop=command.stop))
 
 
 class Rate(Command):
@@ -112,14 +107,14 @@ class Rate(Command):
     rating: int = Field(ge=0, le=5)
 
 
-@registry.command("companion.rate", Rate, roles=PLAYERS)
+@commands.command("companion.rate", Rate, roles=PLAYERS)
 async def rate(context: Context, command: Rate) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
     kiosks.own(context, command.session_id)  # after: an unknown session is not_found
-    return await _domain(runner.act(lambda now: runner.companion.rate(now, command.rating)))
+    return await runner.act(lambda now: runner.companion.rate(now, command.rating))
 
 
-@registry.command("companion.view", SessionOnly, roles=PLAYERS | {"researcher"})
+@commands.command("companion.view", SessionOnly, roles=PLAYERS | {Role.RESEARCHER})
 async def view(context: Context, command: SessionOnly) -> dict[str, Any]:
     return _runner(context, command.session_id).view()
 
@@ -129,6 +124,6 @@ class End(Command):
     reason: str = Field(default="stopped by the instructor", max_length=200)
 
 
-@registry.command("companion.end", End, roles=TEACHERS)
+@commands.command("companion.end", End, roles=TEACHERS)
 async def end(context: Context, command: End) -> None:
     await _runner(context, command.session_id).stop(command.reason)

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 from sqlalchemy import select
-from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession
 
+from app.kit.errors import DomainError
 from app.learning.preferences import PreferenceQ
 from app.participants.models import Participant
 from app.scenarios.companion.catalogue import ACTIVITIES
@@ -26,9 +26,10 @@ from app.scenarios.companion.session import (
     Event,
     FeedbackCondition,
 )
+from app.sessions.desk import Desks, ScenarioDesk
 from app.sessions.engine import Engine
-from app.sessions.models import Scenario, Session, SessionEvent, Status
-from app.sessions.scenario import ScenarioRunner, stop_every
+from app.sessions.models import Scenario, Session, SessionEvent
+from app.sessions.scenario import ScenarioRunner
 from app.settings import CompanionSettings as CompanionConfig
 
 SPOKEN = {"activity_announced", "activity_paused", "rating_requested"}
@@ -91,47 +92,27 @@ class CompanionRunner(ScenarioRunner):
 
 
 @dataclass
-class CompanionDesk:
+class CompanionDesk(ScenarioDesk[CompanionRunner]):
     """Every live companion session of this server."""
 
+    scenario: ClassVar[Scenario] = Scenario.COMPANION
+    refusal: ClassVar[type[DomainError]] = CompanionError
     engine: Engine
     settings: CompanionConfig = field(default_factory=CompanionConfig)
     live: dict[int, CompanionRunner] = field(default_factory=dict)
     history_s: dict[str, list[float]] | None = None  # execution times over all users
+    desks: Desks | None = None
 
-    def busy(self) -> set[int]:
-        return {r.participant_id for r in self.live.values()}
-
-    async def start(
-        self, *, participant_id: int, condition: FeedbackCondition, others: set[int]
-    ) -> CompanionRunner:
-        if participant_id in others | self.busy():
-            raise CompanionError(
-                "already_running", f"participant {participant_id} is in a session now"
-            )
+    async def start(self, *, participant_id: int, condition: FeedbackCondition) -> CompanionRunner:
+        self.refuse_if_busy(participant_id)
         async with self.engine.sessionmaker() as db, db.begin():
-            participant = await db.get(Participant, participant_id)
-            if participant is None:
-                raise CompanionError("unknown_participant", f"no participant {participant_id}")
+            participant = await self.participant(db, participant_id)
             if self.history_s is None:
                 self.history_s = await _execution_times(db)
             learner, recent = await _learned(
                 db, participant_id=participant_id, alpha=self.settings.alpha
             )
-            session = Session(
-                participant_id=participant_id,
-                scenario=Scenario.COMPANION.value,
-                condition=condition.value,
-                status=Status.RUNNING.value,
-                started_at=self.engine.clock.wall(),
-            )
-            db.add(session)
-            try:
-                await db.flush()
-            except IntegrityError as error:  # one live session per participant (the database's)
-                raise CompanionError(
-                    "already_running", f"participant {participant_id} is in a session now"
-                ) from error
+            session = await self.open(db, participant_id=participant_id, condition=condition.value)
         companion = Companion(
             condition=condition,
             learner=learner,
@@ -147,15 +128,6 @@ class CompanionDesk:
         await runner.begin()
         runner.launch()
         return runner
-
-    def get(self, session_id: int) -> CompanionRunner:
-        runner = self.live.get(session_id)
-        if runner is None:
-            raise CompanionError("not_found", f"no live companion session {session_id}")
-        return runner
-
-    async def stop_all(self, *, reason: str) -> None:
-        await stop_every(list(self.live.values()), reason=reason)
 
 
 def _companion_events(kind: str) -> Any:

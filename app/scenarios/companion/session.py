@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from app.kit.errors import DomainError
 from app.learning.preferences import (
     PreferenceQ,
     combined_reward,
@@ -38,10 +39,8 @@ class FeedbackCondition(enum.StrEnum):
     COMBINED = "combined"  # C3: asked half the time; Eq. 6
 
 
-class CompanionError(ValueError):
-    def __init__(self, code: str, message: str) -> None:
-        super().__init__(message)
-        self.code = code
+class CompanionError(DomainError):
+    """A refusal with its code (app/kit/errors.py)."""
 
 
 @dataclass(frozen=True)

@@ -6,22 +6,29 @@ leaves out whether it was correct (that would give the solution away).
 
 from __future__ import annotations
 
-from collections.abc import Awaitable
-from typing import Any, Literal, TypeVar
+from typing import Any, Literal
 
 from pydantic import Field
 
 from app.kit.ids import Id
-from app.realtime.endpoints import registry
-from app.realtime.protocol import Command, CommandError, Context
+from app.kit.roles import KIOSK, TEACHERS, Role
+from app.realtime.protocol import Command, Commands, Context, Registry
 from app.scenarios.nonogram.live import TutorDesk, TutorRunner
-from app.scenarios.nonogram.tutor import TutorCondition, TutorError
+from app.scenarios.nonogram.tutor import TutorCondition
 from app.sessions import kiosks
 
-T = TypeVar("T")
+PLAYERS = KIOSK | TEACHERS
+commands = Commands()
 
-TEACHERS = {"instructor", "admin"}
-PLAYERS = {"kiosk"} | TEACHERS
+
+def register(registry: Registry) -> None:
+    """Add the tutor's commands to the app's registry, and show a kiosk the tutor's events
+    it may see: the puzzle and the board, never the solution (whether a move was right)."""
+    commands.register(registry)
+    kiosks.view.show(
+        {"session_started", "puzzle_started", "move", "puzzle_solved", "tutor_finished"},
+        hiding={"move": ("correct",), "tutor_finished": ("probabilities",)},
+    )
 
 
 def _desk(context: Context) -> TutorDesk:
@@ -30,17 +37,7 @@ def _desk(context: Context) -> TutorDesk:
 
 
 def _runner(context: Context, session_id: int) -> TutorRunner:
-    try:
-        return _desk(context).get(session_id)
-    except TutorError as error:
-        raise CommandError(error.code, str(error)) from error
-
-
-async def _domain(call: Awaitable[T]) -> T:
-    try:
-        return await call
-    except TutorError as error:
-        raise CommandError(error.code, str(error)) from error
+    return _desk(context).get(session_id)  # a TutorError is the registry's to answer
 
 
 def _private(view: dict[str, Any], role: str | None) -> dict[str, Any]:
@@ -55,10 +52,10 @@ class StartTutor(Command):
     condition: TutorCondition = TutorCondition.PERSONALISED
 
 
-@registry.command("nonogram.start", StartTutor, roles=PLAYERS)
+@commands.command("nonogram.start", StartTutor, roles=PLAYERS)
 async def start(context: Context, command: StartTutor) -> dict[str, Any]:
-    runner = await _domain(
-        _desk(context).start(participant_id=command.participant_id, condition=command.condition)
+    runner = await _desk(context).start(
+        participant_id=command.participant_id, condition=command.condition
     )
     kiosks.started(context, runner.id)
     return _private(runner.view(), context.connection.role) | {"last_seq": runner.log.seq}
@@ -71,11 +68,11 @@ class Move(Command):
     mark: Literal["fill", "empty", "clear"]
 
 
-@registry.command("nonogram.move", Move, roles=PLAYERS)
+@commands.command("nonogram.move", Move, roles=PLAYERS)
 async def move(context: Context, command: Move) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
     kiosks.own(context, command.session_id)  # after: an unknown session is not_found
-    result = await _domain(runner.move(row=command.row, column=command.column, mark=command.mark))
+    result = await runner.move(row=command.row, column=command.column, mark=command.mark)
     if context.connection.role == "kiosk":
         result.pop("correct", None)
     return result
@@ -85,17 +82,17 @@ class SessionOnly(Command):
     session_id: Id
 
 
-@registry.command("nonogram.undo", SessionOnly, roles=PLAYERS)
+@commands.command("nonogram.undo", SessionOnly, roles=PLAYERS)
 async def undo(context: Context, command: SessionOnly) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
     kiosks.own(context, command.session_id)  # after: an unknown session is not_found
-    result = await _domain(runner.undo())
+    result = await runner.undo()
     if context.connection.role == "kiosk":
         result.pop("correct", None)
     return result
 
 
-@registry.command("nonogram.view", SessionOnly, roles=PLAYERS | {"researcher"})
+@commands.command("nonogram.view", SessionOnly, roles=PLAYERS | {Role.RESEARCHER})
 async def view(context: Context, command: SessionOnly) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
     return _private(runner.view(), context.connection.role) | {"last_seq": runner.log.seq}
@@ -106,7 +103,7 @@ class StopTutor(Command):
     reason: str = Field(default="stopped by the instructor", max_length=200)
 
 
-@registry.command("nonogram.stop", StopTutor, roles=TEACHERS)
+@commands.command("nonogram.stop", StopTutor, roles=TEACHERS)
 async def stop(context: Context, command: StopTutor) -> None:
     runner = _runner(context, command.session_id)
     await runner.stop(command.reason)

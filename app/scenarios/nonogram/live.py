@@ -9,15 +9,14 @@ estimated afresh from everyone else's logged rewards under that policy (empirica
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 from sqlalchemy import select
-from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.behaviour.dialogues import Dialogues
+from app.kit.errors import DomainError
 from app.learning.exp3 import Exp3
 from app.learning.thompson import Thompson, population_prior
 from app.participants.models import Participant
@@ -25,9 +24,10 @@ from app.scenarios.nonogram import support
 from app.scenarios.nonogram.policies import Policy, make_learner
 from app.scenarios.nonogram.tutor import Event, Tutor, TutorCondition, TutorError, TutorSettings
 from app.scenarios.nonogram.user_model import Rules
+from app.sessions.desk import Desks, ScenarioDesk
 from app.sessions.engine import Engine
-from app.sessions.models import Scenario, Session, SessionEvent, Status
-from app.sessions.scenario import ScenarioRunner, stop_every
+from app.sessions.models import Scenario, Session, SessionEvent
+from app.sessions.scenario import ScenarioRunner
 from app.settings import NonogramSettings
 
 SPEECH = "support"  # dialogues/<category>.support.txt
@@ -115,39 +115,23 @@ class TutorRunner(ScenarioRunner):
 
 
 @dataclass
-class TutorDesk:
+class TutorDesk(ScenarioDesk[TutorRunner]):
     """Every live tutoring session of this server."""
 
+    scenario: ClassVar[Scenario] = Scenario.NONOGRAM
+    refusal: ClassVar[type[DomainError]] = TutorError
     engine: Engine
     settings: NonogramSettings = field(default_factory=NonogramSettings)
     dialogues: Dialogues = field(default_factory=Dialogues)
     live: dict[int, TutorRunner] = field(default_factory=dict)
+    desks: Desks | None = None
 
     async def start(self, *, participant_id: int, condition: TutorCondition) -> TutorRunner:
-        busy = {r.participant_id for r in self.engine.live.values()}
-        busy |= {r.participant_id for r in self.live.values()}
-        busy |= set(self.companions_busy())
-        if participant_id in busy:
-            raise TutorError("already_running", f"participant {participant_id} is in a session now")
+        self.refuse_if_busy(participant_id)
         settings = tutor_settings(self.settings)
         async with self.engine.sessionmaker() as db, db.begin():
-            participant = await db.get(Participant, participant_id)
-            if participant is None:
-                raise TutorError("unknown_participant", f"no participant {participant_id}")
-            session = Session(
-                participant_id=participant_id,
-                scenario=Scenario.NONOGRAM.value,
-                condition=condition.value,
-                status=Status.RUNNING.value,
-                started_at=self.engine.clock.wall(),
-            )
-            db.add(session)
-            try:
-                await db.flush()
-            except IntegrityError as error:  # one live session per participant (the database's)
-                raise TutorError(
-                    "already_running", f"participant {participant_id} is in a session now"
-                ) from error
+            participant = await self.participant(db, participant_id)
+            session = await self.open(db, participant_id=participant_id, condition=condition.value)
             seed = self.engine.settings.seed * 1_000_003 + session.id
             learner = await _learner_for(
                 db, participant_id=participant_id, settings=settings, seed=seed
@@ -158,17 +142,6 @@ class TutorDesk:
         await runner.begin()
         runner.launch()
         return runner
-
-    companions_busy: Callable[[], set[int]] = set  # participants in a companion session
-
-    def get(self, session_id: int) -> TutorRunner:
-        runner = self.live.get(session_id)
-        if runner is None:
-            raise TutorError("not_found", f"no live nonogram session {session_id}")
-        return runner
-
-    async def stop_all(self, *, reason: str) -> None:
-        await stop_every(list(self.live.values()), reason=reason)
 
 
 async def _learner_for(

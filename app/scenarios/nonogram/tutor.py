@@ -24,6 +24,7 @@ import random
 from dataclasses import dataclass, field
 from typing import Any
 
+from app.kit.errors import DomainError
 from app.learning.thompson import Prior
 from app.scenarios.nonogram import support
 from app.scenarios.nonogram.policies import (
@@ -53,10 +54,8 @@ class Phase(enum.StrEnum):
     POST = "post"
 
 
-class TutorError(ValueError):
-    def __init__(self, code: str, message: str) -> None:
-        super().__init__(message)
-        self.code = code
+class TutorError(DomainError):
+    """A refusal with its code (app/kit/errors.py)."""
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,85 @@
+"""What every scenario's sessions share on the websocket: subscribing to a session's events
+(after replaying those logged since a `seq`), unsubscribing, and the other scenarios' live
+sessions to watch."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import Field
+
+from app.kit.ids import Id
+from app.kit.roles import KIOSK, STAFF, DeviceRole
+from app.realtime.protocol import Command, Commands, Context, Registry
+from app.sessions import kiosks, service
+from app.sessions.desk import Desks, ScenarioDesk
+from app.sessions.log import channel, wire
+
+commands = Commands()
+
+
+def register(registry: Registry) -> None:
+    """Add these commands to the app's registry."""
+    commands.register(registry)
+
+
+class ListScenarioSessions(Command):
+    pass
+
+
+@commands.command("scenarios.list", ListScenarioSessions, roles=STAFF)
+async def list_scenario_sessions(
+    context: Context, command: ListScenarioSessions
+) -> list[dict[str, Any]]:
+    """Live sessions of the scenarios that run on `ScenarioRunner` (the tutor, the companion)."""
+    desks: Desks = context.app.state.desks
+    return [
+        {
+            "session_id": r.id,
+            "scenario": scenario,
+            "participant_id": r.participant_id,
+            "display_name": r.name,
+            "last_seq": r.log.seq,
+        }
+        for scenario, desk in desks
+        if isinstance(desk, ScenarioDesk)  # the coach's are sessions.list's
+        for r in desk.live.values()
+    ]
+
+
+class Subscribe(Command):
+    session_id: Id
+    after_seq: int = Field(default=0, ge=0)
+
+
+@commands.command("session.subscribe", Subscribe, roles=STAFF | KIOSK)
+async def subscribe(context: Context, command: Subscribe) -> dict[str, Any]:
+    """Live events of a session, after replaying those logged since `after_seq`."""
+    connection, app = context.connection, context.app
+    name = channel(command.session_id)
+    shape = kiosks.view if connection.role == DeviceRole.KIOSK else None
+    kiosks.subscribed(context, command.session_id)
+    async with app.state.sessionmaker() as db:
+        # Hold live events before reading the log: nothing falls between the two.
+        connection.hold(name, after_seq=command.after_seq, shape=shape)
+        app.state.hub.subscribe(name, connection)
+        events = await service.events_after(
+            db, session_id=command.session_id, after_seq=command.after_seq
+        )
+    messages = [
+        wire(session_id=e.session_id, seq=e.seq, at=e.at, type=e.type, payload=e.payload)
+        for e in events
+    ]
+    await connection.replay(name, messages)
+    return {"session_id": command.session_id, "replayed": len(messages)}
+
+
+class Unsubscribe(Command):
+    session_id: Id
+
+
+@commands.command("session.unsubscribe", Unsubscribe, roles=STAFF | KIOSK)
+async def unsubscribe(context: Context, command: Unsubscribe) -> None:
+    name = channel(command.session_id)
+    context.app.state.hub.unsubscribe(name, context.connection)
+    context.connection.forget(name)

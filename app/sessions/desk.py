@@ -1,0 +1,112 @@
+"""A scenario's desk: its live sessions in this process, behind one protocol (start, get,
+stop_all, busy) for the three scenarios, and `Desks`, every desk of the app, which says who is
+in a live session whichever scenario runs it (one live session per participant)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Generic, Protocol, TypeVar
+
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.ext.asyncio import AsyncSession
+
+from app.kit.errors import DomainError
+from app.participants.models import Participant
+from app.sessions.engine import Engine
+from app.sessions.models import Scenario, Session, Status
+from app.sessions.scenario import ScenarioRunner, stop_every
+
+
+class Desk(Protocol):
+    """What the app and the other scenarios need of any scenario's desk."""
+
+    def busy(self) -> set[int]:
+        """The participants in one of this desk's live sessions."""
+        ...
+
+    def get(self, session_id: int) -> Any: ...
+
+    async def stop_all(self, *, reason: str) -> None: ...
+
+
+@dataclass
+class Desks:
+    """Every scenario's desk, by scenario: what `app.state.desks` holds."""
+
+    by_scenario: dict[str, Desk] = field(default_factory=dict)
+
+    def add(self, scenario: str, desk: Desk) -> None:
+        self.by_scenario[scenario] = desk
+
+    def busy(self) -> set[int]:
+        """Participants in a live session of any scenario here."""
+        return set().union(*(desk.busy() for desk in self.by_scenario.values()))
+
+    def __iter__(self) -> Iterator[tuple[str, Desk]]:
+        return iter(self.by_scenario.items())
+
+
+R = TypeVar("R", bound=ScenarioRunner)
+
+
+class ScenarioDesk(Generic[R]):
+    """What the tutor's and the companion's desks share (each a dataclass with these fields)."""
+
+    scenario: ClassVar[Scenario]
+    refusal: ClassVar[type[DomainError]]  # the scenario's own refusal, e.g. TutorError
+    engine: Engine
+    live: dict[int, R]
+    desks: Desks | None  # the app's; None: a desk alone (its own and the coach's sessions)
+
+    def __post_init__(self) -> None:
+        if self.desks is not None:
+            self.desks.add(self.scenario.value, self)
+
+    def busy(self) -> set[int]:
+        return {r.participant_id for r in self.live.values()}
+
+    def everyone_busy(self) -> set[int]:
+        if self.desks is not None:
+            return self.desks.busy()
+        return self.busy() | {r.participant_id for r in self.engine.live.values()}
+
+    def get(self, session_id: int) -> R:
+        runner = self.live.get(session_id)
+        if runner is None:
+            raise self.refusal("not_found", f"no live {self.scenario.value} session {session_id}")
+        return runner
+
+    async def stop_all(self, *, reason: str) -> None:
+        await stop_every(list(self.live.values()), reason=reason)
+
+    def refuse_if_busy(self, participant_id: int) -> None:
+        if participant_id in self.everyone_busy():
+            raise self.refusal(
+                "already_running", f"participant {participant_id} is in a session now"
+            )
+
+    async def participant(self, db: AsyncSession, participant_id: int) -> Participant:
+        participant = await db.get(Participant, participant_id)
+        if participant is None:
+            raise self.refusal("unknown_participant", f"no participant {participant_id}")
+        return participant
+
+    async def open(self, db: AsyncSession, *, participant_id: int, condition: str) -> Session:
+        """The session's row, running from now; the database refuses a second live session
+        for the participant (issue 17's partial unique index), whichever process starts it."""
+        session = Session(
+            participant_id=participant_id,
+            scenario=self.scenario.value,
+            condition=condition,
+            status=Status.RUNNING.value,
+            started_at=self.engine.clock.wall(),
+        )
+        db.add(session)
+        try:
+            await db.flush()
+        except IntegrityError as error:  # one live session per participant (the database's)
+            raise self.refusal(
+                "already_running", f"participant {participant_id} is in a session now"
+            ) from error
+        return session
