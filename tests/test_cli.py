@@ -13,6 +13,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 import httpx
+import pytest
 
 from tests.conftest import TEST_SECRET
 
@@ -167,6 +168,7 @@ def test_companion_simulate_writes_its_report(tmp_path) -> None:
         assert -1 <= condition["all"]["spearman"] <= 1
 
 
+@pytest.mark.slow  # a benchmark process: `make test-fast` leaves it out
 def test_bench_server_measures_real_sessions_over_websockets(tmp_path) -> None:
     out = tmp_path / "bench.json"
     command = ["bench", "--sessions", "2", "--seconds", "4"]
@@ -191,6 +193,7 @@ def test_bench_server_measures_real_sessions_over_websockets(tmp_path) -> None:
     assert json.loads(done.stdout) == report
 
 
+@pytest.mark.slow  # a benchmark process: `make test-fast` leaves it out
 def test_bench_export_streams_every_row_and_samples_memory() -> None:
     done = subprocess.run(
         [sys.executable, "-m", "app.cli", "bench", "export", "--events", "3000"],
