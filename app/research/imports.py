@@ -24,8 +24,9 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
+from app.kit import exact
 from app.kit.statistics import TestResult, compare_counts
-from app.research import exact, figures
+from app.research import figures
 from app.scenarios.companion.catalogue import BY_NAME
 from app.scenarios.companion.evaluation import Rated
 

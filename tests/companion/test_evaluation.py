@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from app.research.exact import SPEARMAN_EXACT, SPEARMAN_T, spearman
+from app.kit.exact import SPEARMAN_EXACT, SPEARMAN_T, spearman
 from app.research.imports import Refused, read_ratings
 from app.scenarios.companion.evaluation import Rated, evaluate, rmse, user_scores
 from app.scenarios.companion.simulation import compare

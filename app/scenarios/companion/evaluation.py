@@ -10,7 +10,7 @@ Two ways to summarise a condition, both given and both labelled:
 
 Then whether the condition changed engagement (one-way ANOVA on each user's interaction time) or
 how often activities were updated (Kruskal-Wallis per category). Spearman's p is exact below 10
-points (app/research/exact.py); every figure says its method.
+points (app/kit/exact.py); every figure says its method.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from app.research.exact import spearman
+from app.kit.exact import spearman
 from app.scenarios.companion.catalogue import CATEGORIES, in_category
 
 GROUPS = ("all", *CATEGORIES)
