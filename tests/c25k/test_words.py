@@ -38,9 +38,9 @@ def test_a_run_halfway_in_after_the_gap():
     ]
     text = describe(decision(path, gap=0.5), NAMES, person="Jo")
     assert text == (
-        "Jo is in a run, 30 s or more after the robot last acted and between 45% and 60% "
-        "into the segment. In moments like this you chose a social remark 14 times and never "
-        "let one pass. You leave about 30 s between actions."
+        "Now for Jo: in a run; 30 s or more since the robot last acted; 45-60% into the "
+        "segment. In moments like this you chose a social remark 14 times and never let one "
+        "pass. You leave about 30 s between actions."
     )
 
 
@@ -51,7 +51,7 @@ def test_a_missing_answer_and_a_heart_rate():
     ]
     text = describe(decision(path, acted=2, still=1, action_type="check_user"), NAMES, person="Sam")
     assert text == (
-        "Sam is yet to say how they feel and with a heart rate 1.7x resting or more. In moments "
+        "Now for Sam: not yet said how they feel; heart rate 1.7x resting or more. In moments "
         "like this you chose a check-in twice and let it pass once."
     )
 
@@ -62,8 +62,15 @@ def test_a_walk_or_the_warm_up_and_a_trait():
         Condition(F["extroversion"], 24, below=False),  # ≥ 0.6
     ]
     text = describe(decision(path, acted=5, still=3), NAMES, person="Jo")
-    assert text.startswith("Jo is in the warm-up or a walk and with extroversion 0.60 or more.")
+    assert text.startswith("Now for Jo: in the warm-up or a walk; extroversion 0.60 or more.")
     assert text.endswith("you chose a social remark 5 times and let it pass 3 times.")
+
+
+def test_the_card_names_the_first_four_conditions():
+    path = [Condition(F[name], 20, below=False) for name in NAMES[:6]]
+    text = describe(decision(path), NAMES, person="Jo")
+    assert "(and 2 more)." in text
+    assert "50% or more through the session" in text
 
 
 def test_another_learner_gets_a_plain_sentence():
