@@ -107,8 +107,10 @@ function render(view) {
       if (r % 5 === 4 && r < puzzle.height - 1) b.classList.add("r5");
       b.id = `cell-${r}-${c}`;
       b.dataset.row = r; b.dataset.column = c;
-      b.setAttribute("role", "gridcell");
+      b.setAttribute("role", "button"); // a tap target, and reachable by keyboard
+      b.tabIndex = 0;
       b.onclick = () => tap(r, c);
+      b.onkeydown = (e) => { if (e.key === "Enter" || e.key === " ") { e.preventDefault(); tap(r, c); } };
       parts.push(b);
     }
   });

@@ -33,9 +33,9 @@ export function askToStart(person, { question, detail = [], onStart }) {
   document.getElementById("start-confirm")?.remove();
   const go = el("button", { id: "go", class: "go", text: "Start" });
   const back = el("button", { id: "back", class: "back", text: "Back" });
-  const box = el("div", { id: "start-confirm", role: "dialog", "aria-modal": "true", "aria-labelledby": "confirm-text" },
+  const box = el("div", { id: "start-confirm", role: "dialog", "aria-modal": "true", "aria-labelledby": "start-text" },
     el("div", { class: "panel" }, picture(person.icon, "avatar large"),
-      el("h2", { id: "confirm-text", text: question }),
+      el("h2", { id: "start-text", text: question }),
       ...detail.map((line) => el("p", { class: "detail", text: line })),
       el("div", { class: "buttons" }, go, back)));
   const close = () => box.remove();

@@ -89,7 +89,7 @@ async def test_hostile_names_are_shown_as_text_and_never_run(database_url: str) 
         await expect(kiosk.locator("#people")).to_contain_text(f"{IMG[0]}.")
         await expect(kiosk.locator("#people")).not_to_contain_text(IMG)
         await kiosk.click(f'#people [data-participant="{img}"]')
-        await expect(kiosk.locator("#confirm-text")).to_have_text(f"Start week 1, run 1, {IMG}?")
+        await expect(kiosk.locator("#start-text")).to_have_text(f"Start week 1, run 1, {IMG}?")
         await kiosk.click("#go")
         await expect(kiosk.locator("#subtitle")).to_contain_text("Week 1, run 1")
         async with server.client(token=token) as control, server.client(kiosk=True) as screen:

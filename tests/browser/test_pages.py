@@ -49,7 +49,7 @@ async def test_teaching_a_session_from_the_tablet_and_the_kiosk(database_url: st
         await robot.goto(f"{server.url}/robot")
         await kiosk.goto(f"{server.url}/kiosk")
         await kiosk.click("#people button >> text=R.")
-        await expect(kiosk.locator("#confirm-text")).to_have_text("Start week 1, run 1, Robin?")
+        await expect(kiosk.locator("#start-text")).to_have_text("Start week 1, run 1, Robin?")
         await kiosk.screenshot(path=SHOTS / "kiosk-confirm-1024x600.png")
         await kiosk.click("#go")
         await expect(kiosk.locator("#subtitle")).to_contain_text("Week 1, run 1")
