@@ -55,6 +55,14 @@ class SessionSettings(BaseModel):
     timeout_s: float = Field(default=6.0, gt=0)  # then the suggestion is passively accepted
     lead_s: float = Field(default=15.0, ge=0)  # runs and walks are announced this early
     learn_when_autonomous: bool = False
+    # The moderator's two rules against nagging (issue 23, item 2; app/moderation/moderator.py).
+    # No learner check-in within this of one: a check-in just answered is not asked again (the
+    # PRE question was asked at 132 s, answered at 141 s, suggested again at 143 s and 157 s).
+    # Two minutes is about one run and walk of the early weeks: the next comes with a new one.
+    check_in_rest_s: float = Field(default=120.0, ge=0, le=3600)
+    # Timed-out suggestions in a row lengthen the gap before the next (11 of six minutes'
+    # suggestions ran by timing out).
+    timeout_backoff: bool = True
     # timing learns *when* (issue 16); knn is the paper's Algorithm 3, mlp its trial
     classifier: Literal["knn", "mlp", "timing"] = "timing"
     disabled_features: list[str] = []  # e.g. ["lip_pull", "mouth_open"]

@@ -50,12 +50,12 @@ ALL = [
 
 
 def test_every_pairing_has_several_lines_and_every_line_renders() -> None:
-    assert len(DIALOGUES.pairings()) == 26
+    assert len(DIALOGUES.pairings()) == 34  # 26 of Table II and paper 001, 8 warm-up and cool-down
     for action, style in DIALOGUES.pairings():
         assert len(DIALOGUES.lines(action, style)) >= 5, (action, style)
     lines = sum(len(DIALOGUES.lines(a, s)) for a, s in DIALOGUES.pairings())
     # each line at least once, and the ones with placeholders once per combination of values
-    assert len(ALL) > lines >= 26 * 5
+    assert len(ALL) > lines >= 34 * 5
 
 
 @pytest.mark.parametrize(("pairing", "text"), ALL)
@@ -77,3 +77,17 @@ def test_the_review_catches_what_the_robot_once_said() -> None:
     once = "Lovely steady work, Jo. a minute and 35 seconds left on this one."
     assert [c for c in SENTENCE_START.findall(once) if not c.isupper()] == ["a"]
     assert re.search(r"\bterminator\b", "You can call me Terminator".lower())
+
+
+def test_a_length_is_never_an_adjective() -> None:
+    # "a {duration} warm-up walk" said "a 5 minutes warm-up walk"; "a walk of 5 minutes" reads
+    # right for every length spoken_duration gives ("a minute and a half" too).
+    adjective = re.compile(r"\{duration\} (?:run|walk|warm-up|cool-down)")
+    found = [
+        (f"{a}.{s}", line)
+        for a, s in DIALOGUES.pairings()
+        for line in DIALOGUES.lines(a, s)
+        if adjective.search(line)
+    ]
+    assert found == []
+    assert adjective.search("We start with a {duration} warm-up walk.")

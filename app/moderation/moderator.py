@@ -31,6 +31,14 @@ PRIORITY = {
 }
 # A learner suggestion describes the state it came from; after this it is stale.
 CANDIDATE_TTL_S = 2.0
+# Live sessions (SessionSettings) turn on two rules the paper's moderator lacked; simulations
+# that replicate the paper leave them off (EngineSettings' defaults): `rest_s`, no learner
+# suggestion of an action type for a while after one ran (a check-in, issue 23, item 2), and
+# the doubling below.
+# Each learner suggestion in a row that times out doubles the gap before the next, up to 2**3
+# (10 s -> 80 s): an instructor who is not answering is not asked ever more (issue 23: 11 of
+# six minutes' suggestions ran by timing out). An answer or an exemplar resets it.
+MAX_DOUBLINGS = 3
 
 
 class Origin(enum.StrEnum):
@@ -63,6 +71,9 @@ class Candidate:
     state: tuple[float | None, ...]
     why: str = ""
     segment: int | None = None  # for task actions: the segment they introduce
+    words: str | None = (
+        None  # why, in the instructor's words (the scenario's; `why` is the learner's)
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,6 +107,10 @@ class ActionModerator:
     _order: itertools.count[int] = field(default_factory=itertools.count)
     _ids: itertools.count[int] = field(default_factory=lambda: itertools.count(1))
     _resolved: dict[str, str] = field(default_factory=dict)
+    rest_s: dict[str, float] = field(default_factory=dict)  # action type -> rest after it ran
+    max_doublings: int = 0  # of the gap after suggestions in a row that timed out
+    unanswered: int = 0  # learner suggestions in a row that timed out
+    _ran_at: dict[str, float] = field(default_factory=dict)  # action type -> when it last ran
 
     def offer(self, candidate: Candidate, now: float) -> None:
         """Queue a candidate; the newest per action type replaces an older one."""
@@ -107,7 +122,18 @@ class ActionModerator:
     def _may_suggest(self, now: float, *, speaking: bool) -> bool:
         if self.pending is not None or speaking:
             return False
-        return self.last_suggested_at is None or now - self.last_suggested_at >= self.min_interval_s
+        gap = self.min_interval_s * 2 ** min(self.unanswered, self.max_doublings)
+        return self.last_suggested_at is None or now - self.last_suggested_at >= gap
+
+    def resting(self, action_type: str, now: float) -> bool:
+        """Whether an action of this type ran too recently for the learner to suggest it."""
+        ran = self._ran_at.get(action_type)
+        return ran is not None and now - ran < self.rest_s.get(action_type, 0.0)
+
+    def _ran(self, resolution: Resolution, now: float) -> Resolution:
+        if resolution.execute:
+            self._ran_at[resolution.candidate.action_type] = now
+        return resolution
 
     def release(self, now: float, *, speaking: bool) -> list[Pending | Resolution]:
         """Move queued candidates on: to the tablet, or (autonomous) straight to execution."""
@@ -115,7 +141,9 @@ class ActionModerator:
         while self._queue:
             _, _, offered_at, candidate = self._queue[0]
             task = candidate.origin is Origin.PROGRAMME
-            if not task and now - offered_at > CANDIDATE_TTL_S:
+            learner = candidate.origin is Origin.LEARNER
+            stale = not task and now - offered_at > CANDIDATE_TTL_S
+            if stale or (learner and self.resting(candidate.action_type, now)):
                 heapq.heappop(self._queue)
                 continue
             if (
@@ -139,7 +167,7 @@ class ActionModerator:
                 outcome = {Origin.HEURISTIC: "heuristic", Origin.PROGRAMME: "scheduled"}.get(
                     candidate.origin, "autonomous"
                 )
-                out.append(Resolution(candidate, None, True, None, outcome))
+                out.append(self._ran(Resolution(candidate, None, True, None, outcome), now))
                 continue
             self.pending = Pending(
                 f"{self.prefix}{next(self._ids)}", candidate, now, now + self.timeout_s
@@ -166,6 +194,14 @@ class ActionModerator:
             raise ModerationError(
                 "task_keeps_time", "a run or walk keeps its time; accept it or change its style"
             )
+        if not task:
+            self.unanswered = 0
+        return self._ran(self._answered(pending_id, candidate, answer, style=style), now)
+
+    def _answered(
+        self, pending_id: str, candidate: Candidate, answer: Answer, *, style: str | None
+    ) -> Resolution:
+        task = candidate.origin is Origin.PROGRAMME
         if answer is Answer.ACCEPT:
             if style is not None and style != candidate.style:
                 chosen = Candidate(
@@ -194,10 +230,19 @@ class ActionModerator:
             return None
         pending, self.pending = self.pending, None
         self._resolved[pending.id] = "passive_accepted"
-        return Resolution(
-            pending.candidate, Validation.PASSIVE_ACCEPTED, True, pending.id, "passive_accepted"
+        if pending.candidate.origin is Origin.LEARNER:
+            self.unanswered += 1
+        return self._ran(
+            Resolution(
+                pending.candidate, Validation.PASSIVE_ACCEPTED, True, pending.id, "passive_accepted"
+            ),
+            now,
         )
 
-    def initiate(self, candidate: Candidate) -> Resolution:
+    def initiate(self, candidate: Candidate, now: float | None = None) -> Resolution:
         """An action the instructor chose: an exemplar, executed at once."""
-        return Resolution(candidate, Validation.EXPERT_INITIATED, True, None, "initiated")
+        resolution = Resolution(candidate, Validation.EXPERT_INITIATED, True, None, "initiated")
+        if now is None:
+            return resolution
+        self.unanswered = 0
+        return self._ran(resolution, now)

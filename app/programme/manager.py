@@ -13,7 +13,8 @@ from itertools import accumulate
 
 from app.programme.plan import Segment
 
-# The robot says "next is a run for 5 minutes ... 3, 2, 1": 15 s is long enough to say it.
+# The robot says "next is a run for 5 minutes" 15 s ahead: time to say it, and for the instructor
+# to style it; the countdown into the segment is said apart (COUNTDOWN below).
 DEFAULT_LEAD_S = 15.0
 
 
@@ -36,6 +37,20 @@ class Cue:
     due: float  # session time at which it is due
 
 
+# "Three, two, one, run!" at a word a second, so that "run" (or "walk") lands on the change of
+# segment (issue 23, item 3: it was said with the task cue, up to 15 s early).
+COUNTDOWN = ("Three", "two", "one")
+
+
+@dataclass(frozen=True, slots=True)
+class CountWord:
+    """One word of the countdown into a segment: what the robot says, what the kiosk shows."""
+
+    said: str
+    shown: str
+    at: float  # session seconds
+
+
 def task_type(kind: str) -> str:
     return "run" if kind == "run" else "walk"
 
@@ -52,6 +67,13 @@ class ProgrammeManager:
             for i, (s, start) in enumerate(zip(segments, self.starts, strict=True))
         ]
         self._next_cue = 0
+        self.countdown: list[CountWord] = []
+        for start, s in zip(self.starts[1:], segments[1:], strict=True):
+            words = [*COUNTDOWN, f"{task_type(s.kind)}!"]
+            for k, word in enumerate(words):
+                shown = ", ".join(words[: k + 1]) + ("" if k == len(COUNTDOWN) else "…")
+                self.countdown.append(CountWord(word, shown, start - len(COUNTDOWN) + k))
+        self._next_word = 0
 
     def position(self, elapsed: float) -> Position:
         """Which segment the session is in at `elapsed` seconds (the last one past the end)."""
@@ -65,6 +87,16 @@ class ProgrammeManager:
         while self._next_cue < len(self.cues) and self.cues[self._next_cue].due <= elapsed:
             fired.append(self.cues[self._next_cue])
             self._next_cue += 1
+        return fired
+
+    def counting(self, elapsed: float) -> list[CountWord]:
+        """The countdown words that have come due since the last call, each once, in order."""
+        fired = []
+        while (
+            self._next_word < len(self.countdown) and self.countdown[self._next_word].at <= elapsed
+        ):
+            fired.append(self.countdown[self._next_word])
+            self._next_word += 1
         return fired
 
     def finished(self, elapsed: float) -> bool:

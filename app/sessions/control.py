@@ -65,7 +65,7 @@ async def initiate(runner: SessionRunner, action_type: str, style: str) -> None:
             action_type, style, action.name, Origin.INSTRUCTOR, runner.state, "instructor"
         )
         batch = Batch()
-        runner.resolve(runner.moderator.initiate(candidate), batch)
+        runner.resolve(runner.moderator.initiate(candidate, runner.engine.clock.now()), batch)
         await runner.commit(batch)
 
 

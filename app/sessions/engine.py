@@ -35,6 +35,9 @@ class EngineSettings:
     timeout_s: float = 6.0  # an unanswered suggestion is passively accepted after this
     lead_s: float = 15.0  # a run or walk is announced this long before it starts
     heuristic_interval_s: float = 30.0
+    # Off here, as in the paper's moderator; live sessions turn them on (SessionSettings).
+    check_in_rest_s: float = 0.0  # no learner check-in this soon after one ran
+    timeout_backoff: bool = False  # timed-out suggestions in a row lengthen the gap
     learn_when_autonomous: bool = False  # ML-A freezes the learner, as in the paper
     robot_timeout_s: float = 3.0
     simulated_sensors: bool = True

@@ -82,6 +82,7 @@ def _candidate(c: Candidate) -> dict[str, Any]:
         "state": list(c.state),
         "why": c.why,
         "segment": c.segment,
+        "words": c.words,
     }
 
 
@@ -94,6 +95,7 @@ def _from(data: dict[str, Any]) -> Candidate:
         tuple(data["state"]),
         data["why"],
         data["segment"],
+        data.get("words"),  # absent in a handover from before issue 23
     )
 
 

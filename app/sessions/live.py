@@ -225,7 +225,9 @@ async def resume(engine: Engine, *, session_id: int) -> SessionRunner:
     # A process that died: cues already past stay past. One that handed the session over said
     # how far it had got; cues that came due since then are late, not lost.
     handed = newest.payload if newest is not None and newest.type == handover.HANDED_OVER else None
-    runner.programme.due(elapsed if handed is None else handed["elapsed_s"])
+    resumed_at = elapsed if handed is None else handed["elapsed_s"]
+    runner.programme.due(resumed_at)
+    runner.programme.counting(resumed_at)  # nor a countdown already said
     runner.segment_index = runner.programme.position(elapsed).index
     if handed is not None:
         handover.restore(runner, handed)

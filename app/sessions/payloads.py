@@ -62,6 +62,7 @@ def suggestion(pending: Pending, *, utterance: str | None, started_at: float) ->
         "task": c.origin is Origin.PROGRAMME,
         "utterance": utterance,
         "why": c.why,
+        "words": c.words,
         "expires_in_s": round(pending.expires_at - pending.created_at, 1),
         "expires_at_elapsed_s": round(pending.expires_at - started_at, 1),
     }

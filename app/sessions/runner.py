@@ -16,11 +16,19 @@ from app.kit import logs
 from app.learning.quiet import QuietSampler
 from app.learning.readiness import Readiness
 from app.learning.rewards import TrainingExample, Validation, reward
-from app.moderation.moderator import ActionModerator, Candidate, Origin, Pending, Resolution
+from app.moderation.moderator import (
+    MAX_DOUBLINGS,
+    ActionModerator,
+    Candidate,
+    Origin,
+    Pending,
+    Resolution,
+)
 from app.participants.models import Participant
 from app.programme.manager import Position, ProgrammeManager
 from app.programme.plan import Segment
 from app.robot import base as robot
+from app.scenarios.c25k import words
 from app.scenarios.c25k.actions import NEUTRAL
 from app.scenarios.c25k.heuristic import HeuristicController, moment_at
 from app.scenarios.c25k.state import C25K_SCHEMA
@@ -64,6 +72,8 @@ class SessionRunner:
             timeout_s=settings.timeout_s,
             autonomous=self.condition is not Condition.SUPERVISED,
             prefix=f"{session.id}-",
+            rest_s={"check_user": settings.check_in_rest_s} if settings.check_in_rest_s else {},
+            max_doublings=MAX_DOUBLINGS if settings.timeout_backoff else 0,
         )
         self.heuristic = HeuristicController() if heuristic else None
         seed = settings.seed * 1_000_003 + session.id
@@ -219,6 +229,10 @@ class SessionRunner:
                 cue.index,
             )
             self.moderator.offer(task, now)
+        for word in self.programme.counting(self.elapsed):
+            batch.add("subtitle", {"text": word.shown, "style": self._task_style()})
+            batch.commands.append((robot.SAY, word.said))
+            self.speaking_until = max(self.speaking_until, now + 1.0)  # a word a second
         candidate = self._policy(position)
         if candidate is not None:
             self.moderator.offer(candidate, now)
@@ -280,21 +294,28 @@ class SessionRunner:
         if decision.action is None:
             return None
         a = decision.action
+        into = position.elapsed_in_segment
+        hr = self.analyser.heart_rate
+        said = words.why(
+            decision, name=self.name, kind=position.segment.kind, into_s=into, heart_rate=hr
+        )
         return Candidate(
-            a.action_type, a.style, a.name, Origin.LEARNER, self.state, decision.reason
+            a.action_type, a.style, a.name, Origin.LEARNER, self.state, decision.reason, words=said
         )
 
     # -- suggestions, decisions, execution -----------------------------------------------------
 
     def _plan(self, c: Candidate) -> Any:
         position = self.programme.position(self.elapsed)
-        duration = None if c.segment is None else self.programme.segments[c.segment].seconds
+        segment = None if c.segment is None else self.programme.segments[c.segment]
+        # The first cue names the warm-up, the last the cool-down (issue 23, item 3).
+        spoken = segment.kind if segment and segment.kind in ("warmup", "cooldown") else c.action
         return self.engine.behaviour.plan(
-            action=c.action,
+            action=spoken,
             style=c.style,
             last_index=self.heard.get((c.action, c.style)),
             name=self.name,
-            duration_s=duration,
+            duration_s=None if segment is None else segment.seconds,
             remaining_s=position.segment.seconds - position.elapsed_in_segment,
         )
 

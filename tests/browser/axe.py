@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from playwright.async_api import Page
 
+from tests.browser.chromium import SHOTS
+
 AXE_URL = "/static/vendor/axe/axe.min.js"
 TAGS = ["wcag2a", "wcag2aa", "wcag21a", "wcag21aa", "wcag22aa"]
 RUN = """async (tags) => {
@@ -26,3 +28,22 @@ async def serious_violations(page: Page) -> list[str]:
         await page.add_script_tag(url=AXE_URL)
     found: list[str] = await page.evaluate(RUN, TAGS)
     return found
+
+
+SIZES = {"1280x800": (1280, 800), "1024x600": (1024, 600), "390x844": (390, 844)}
+
+
+async def at_every_size(page: Page, shot: str) -> dict[str, list[str]]:
+    """Screenshot the page as it is at each size (tests/artifacts/<shot>-<size>.png); axe's
+    serious findings, and any width past the screen's, per size that has one."""
+    found: dict[str, list[str]] = {}
+    for name, (width, height) in SIZES.items():
+        await page.set_viewport_size({"width": width, "height": height})
+        await page.wait_for_timeout(100)  # the layout settles
+        await page.screenshot(path=SHOTS / f"{shot}-{name}.png")
+        found[name] = await serious_violations(page)
+        overflow = await page.evaluate("document.documentElement.scrollWidth - innerWidth")
+        if overflow > 0:
+            found[name].append(f"the page is {overflow} px wider than the {width} px screen")
+    await page.set_viewport_size({"width": 1280, "height": 800})
+    return {k: v for k, v in found.items() if v}

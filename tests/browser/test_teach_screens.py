@@ -10,7 +10,7 @@ import pytest
 from playwright.async_api import Page, async_playwright, expect
 
 from app.auth.models import Role
-from tests.browser.axe import serious_violations
+from tests.browser.axe import at_every_size
 from tests.browser.chromium import ARGS, CHROMIUM, SHOTS
 from tests.browser.test_pages import local_only
 from tests.conftest import STAFF
@@ -19,23 +19,7 @@ from tests.sessions.test_session_protocol import make_participant
 
 pytestmark = pytest.mark.browser
 
-SIZES = {"1280x800": (1280, 800), "1024x600": (1024, 600), "390x844": (390, 844)}
 SMALL = {"pre_level": "easy", "interaction": ["easy"], "post_level": "easy"}
-
-
-async def at_every_size(page: Page, state: str) -> dict[str, list[str]]:
-    """Screenshot the page in `state` at each size; axe's serious findings per size."""
-    found: dict[str, list[str]] = {}
-    for name, (width, height) in SIZES.items():
-        await page.set_viewport_size({"width": width, "height": height})
-        await page.wait_for_timeout(100)  # the layout settles
-        await page.screenshot(path=SHOTS / f"teach-{state}-{name}.png")
-        found[name] = await serious_violations(page)
-        overflow = await page.evaluate("document.documentElement.scrollWidth - innerWidth")
-        if overflow > 0:
-            found[name].append(f"the page is {overflow} px wider than the {width} px screen")
-    await page.set_viewport_size({"width": 1280, "height": 800})
-    return {k: v for k, v in found.items() if v}
 
 
 async def sign_in(tablet: Page, url: str) -> None:
@@ -62,7 +46,7 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         SHOTS.mkdir(exist_ok=True)
 
         await tablet.goto(f"{server.url}/teach")
-        assert await at_every_size(tablet, "sign-in") == {}
+        assert await at_every_size(tablet, "teach-sign-in") == {}
         await sign_in(tablet, server.url)
         await expect(tablet.locator("#empty")).to_be_visible()
         # Who is signed in, and sign-out asks twice (item 8).
@@ -70,7 +54,7 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         await tablet.click("#signout")
         await expect(tablet.locator("#signout")).to_have_text("Tap again: sign out")
         await expect(tablet.locator("#empty")).to_be_visible()  # still signed in
-        assert await at_every_size(tablet, "empty") == {}
+        assert await at_every_size(tablet, "teach-empty") == {}
 
         async with server.client(token=token) as control:
             started = await control.call("session.start", participant_id=jo)
@@ -84,7 +68,7 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         await expect(tablet.locator("#card-empty")).to_contain_text("initiate grid")
         empty_card = await tablet.locator("#card").bounding_box()
         grid_empty = await tablet.locator("#grid").bounding_box()
-        assert await at_every_size(tablet, "live") == {}
+        assert await at_every_size(tablet, "teach-live") == {}
 
         # A suggestion arrives: the card keeps its size and the grid stays put (item 5).
         await tablet.click('[data-action="time/positive"]')
@@ -105,7 +89,7 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         await expect(tablet.locator("#card-numbers-text")).to_be_hidden()
         await tablet.click("#card-numbers summary")
         await expect(tablet.locator("#card-numbers-text")).to_contain_text("threshold")
-        assert await at_every_size(tablet, "suggestion") == {}
+        assert await at_every_size(tablet, "teach-suggestion") == {}
 
         # Keyboard focus on a tab survives five seconds of 2 Hz updates (item 18).
         await tablet.locator("#tabs button").first.focus()
@@ -126,7 +110,7 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         await expect(kim_card).to_contain_text("puzzles")
         await expect(kim_card).not_to_contain_text("bpm")
         await expect(kim_card).not_to_contain_text("supervised")
-        assert await at_every_size(tablet, "overview") == {}
+        assert await at_every_size(tablet, "teach-overview") == {}
 
         # The C25K run can be stopped from the tablet, with a second tap (item 1).
         await tablet.click("#overview button >> text=Jo")
@@ -141,6 +125,6 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
             "The session has ended: nothing to initiate."
         )
         assert jo_session not in server.app.state.engine.live
-        assert await at_every_size(tablet, "ended") == {}
+        assert await at_every_size(tablet, "teach-ended") == {}
         await browser.close()
         assert outside == []

@@ -68,7 +68,8 @@ async def test_a_week_one_session_end_to_end(database_url: str):
             # The warm-up walk is a task action: it comes for style validation at once.
             warmup = await pending_suggestion(server, tablet, task=True)
             assert (warmup["action_type"], warmup["style"]) == ("walk", "neutral")
-            assert warmup["utterance"].startswith("Next is a walk for 5 minutes")
+            # its first line names the warm-up (issue 23, item 3): dialogues/warmup.neutral.txt
+            assert warmup["utterance"] == "We start with a warm-up walk of 5 minutes."
             assert warmup["expires_in_s"] == 6.0
             await tablet.call(
                 "suggestion.answer", session_id=sid, suggestion_id=warmup["id"], answer="accept"
