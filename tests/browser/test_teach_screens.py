@@ -85,6 +85,8 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         back_off = await tablet.locator('[data-action="back_off/neutral"]').bounding_box()
         assert back_off and back_off["y"] + back_off["height"] <= 800  # the last row is on screen
         # Why, in the instructor's words; the learner's figures one tap away (item 4).
+        await expect(tablet.locator("#card-why")).to_contain_text("You chose the time left in a")
+        await expect(tablet.locator("#card-why")).to_contain_text("Now Jo: ")
         await expect(tablet.locator("#card-why")).not_to_contain_text("threshold")
         await expect(tablet.locator("#card-numbers-text")).to_be_hidden()
         await tablet.click("#card-numbers summary")
