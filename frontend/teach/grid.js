@@ -47,6 +47,7 @@ function paint(parts) {
   if (!$("grid").childElementCount) build();
   const teachable = !s.ended && s.mode === "supervised";
   $("grid-note").classList.toggle("hidden", teachable);
+  $("grid").classList.toggle("hidden", !teachable); // the note takes its place: nothing moves
   $("grid-note").textContent = s.ended ? "The session has ended: nothing to initiate."
     : `Running ${s.mode}: nobody initiates.`;
   for (const b of $("grid").querySelectorAll("button")) {
