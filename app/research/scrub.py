@@ -26,8 +26,9 @@ NAME_MARK = "[name]"
 # Event fields that are the participant's name.
 NAME_FIELDS = {"session_started": ("name",)}
 DROPPED = ("display_name",)
-# Fields that hold what the robot said or showed (docs/protocol.md, "Events").
-SPOKEN_FIELDS = ("utterance", "text", "question")
+# Fields that hold what the robot said or showed, or the card told the instructor (a
+# suggestion's `words`, which name the participant; docs/protocol.md, "Events").
+SPOKEN_FIELDS = ("utterance", "text", "question", "words")
 SAY = "say"  # in `commands` ([command, argument] pairs): the argument is spoken
 
 
