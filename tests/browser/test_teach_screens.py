@@ -92,6 +92,12 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         await tablet.click("#card-numbers summary")
         await expect(tablet.locator("#card-numbers-text")).to_contain_text("threshold")
         assert await at_every_size(tablet, "teach-suggestion") == {}
+        # Down to a 360 px phone, nothing wider than the screen (item 6).
+        await tablet.set_viewport_size({"width": 360, "height": 740})
+        wider = await tablet.evaluate("document.documentElement.scrollWidth - innerWidth")
+        await tablet.screenshot(path=SHOTS / "teach-suggestion-360x740.png")
+        await tablet.set_viewport_size({"width": 1280, "height": 800})
+        assert wider <= 0
 
         # Keyboard focus on a tab survives five seconds of 2 Hz updates (item 18).
         await tablet.locator("#tabs button").first.focus()
