@@ -186,7 +186,7 @@ async def test_a_session_taught_through_nginx_in_front_of_two_processes(database
             await tablet.fill("#password", password)
             await tablet.click("#login button")
             await kiosk.goto(f"{url}/kiosk")
-            await kiosk.click("#people button >> text=Sasha")
+            await kiosk.click("#people button >> text=S.")  # a picture and an initial
             await kiosk.click("#go")
             await expect(kiosk.locator("#subtitle")).to_contain_text("Week 1, run 1")
             # The warm-up walk comes to the tablet for its style; the tablet accepts it and the
