@@ -1,19 +1,53 @@
-"""The "why" in the instructor's words (issues 16 and 23, item 4): the tree's ranges said in
-C25K's terms, with how often the instructor chose this there."""
+"""Why a suggestion was made, in the instructor's words (issue 23, item 4; issue 16): for the
+tree learner its leaf's conditions in C25K's terms and how often the instructor chose this there;
+for the nearest-example learners the closest example; and what this moment is. The learner's
+line stays one tap away."""
 
 from __future__ import annotations
 
+from app.learning.actions import Action
 from app.learning.dual import Decision
-from app.learning.knn import Explanation
+from app.learning.knn import Evidence, Explanation
 from app.learning.tree import Condition, TreeExplanation
+from app.scenarios.c25k import words
 from app.scenarios.c25k.state import C25K_SCHEMA
-from app.scenarios.c25k.words import describe
 
 NAMES = C25K_SCHEMA.names
 F = {name: i for i, name in enumerate(NAMES)}
+ACTION = Action("challenge", "social", "challenging")
 
 
-def decision(path, *, acted=14.0, still=0.0, gap=None, action_type="social") -> Decision:
+def decision(*, similarity: float, reward: float) -> Decision:
+    style = Explanation("sympathetic", "sympathetic", 0.8, {"sympathetic": similarity})
+    evidence = (Evidence("performance", 11, similarity, reward, similarity * reward),)
+    action = Explanation("performance", "performance", 0.8, {"performance": similarity}, evidence)
+    chosen = Action("speed_down", "performance", "sympathetic")
+    return Decision("sympathetic", "performance", chosen, "style: ... action: ...", style, action)
+
+
+def test_what_was_chosen_how_alike_and_this_moment() -> None:
+    said = words.why(
+        decision(similarity=0.92, reward=1), name="Jo", kind="run", into_s=40, heart_rate=151.6
+    )
+    assert said == (
+        "You chose speed down in a moment 92 % like this one. Now Jo: 0:40 into a run, 152 bpm."
+    )
+
+
+def test_no_heart_rate_is_left_out_and_the_warm_up_is_named() -> None:
+    said = words.why(
+        decision(similarity=0.85, reward=1), name="Sam", kind="warmup", into_s=125, heart_rate=None
+    )
+    assert said is not None and said.endswith("Now Sam: 2:05 into the warm-up.")
+
+
+def test_nothing_to_say_without_an_action() -> None:
+    d = decision(similarity=0.9, reward=1)
+    none = Decision(d.style, None, None, d.reason, d.style_why, d.action_why)
+    assert words.why(none, name="Jo", kind="run", into_s=1, heart_rate=None) is None
+
+
+def tree(path, *, acted=14.0, still=0.0, gap=None, action_type="social") -> Decision:
     why = TreeExplanation(
         action_type,
         action_type,
@@ -26,55 +60,55 @@ def decision(path, *, acted=14.0, still=0.0, gap=None, action_type="social") -> 
         has_when=True,
     )
     style = Explanation("challenging", "challenging", 0.0, {})
-    return Decision("challenging", action_type, None, "", style, why)
+    return Decision("challenging", action_type, ACTION, "", style, why)
 
 
-def test_a_run_halfway_in_after_the_gap():
+def say(d: Decision, name: str = "Jo") -> str | None:
+    return words.why(d, name=name, kind="run", into_s=40, heart_rate=151.6, features=NAMES)
+
+
+def test_a_run_halfway_in_after_the_gap() -> None:
     path = [
         Condition(F["task_action_type"], 30, below=False),  # ≥ 0.75: a run
         Condition(F["time_since_last_action"], 20, below=False),  # ≥ 0.5: 30 s
         Condition(F["action_progress"], 18, below=False),  # ≥ 0.45
         Condition(F["action_progress"], 24, below=True),  # < 0.6
     ]
-    text = describe(decision(path, gap=0.5), NAMES, person="Jo")
-    assert text == (
-        "Now for Jo: in a run; 30 s or more since the robot last acted; 45-60% into the "
-        "segment. In moments like this you chose a social remark 14 times and never let one "
-        "pass. You leave about 30 s between actions."
+    assert say(tree(path, gap=0.5)) == (
+        "In moments like this (in a run; 30 s or more since the robot last acted; 45-60% into "
+        "the segment) you chose a social remark 14 times and never let one pass. Now Jo: 0:40 "
+        "into a run, 152 bpm. You leave about 30 s between actions."
     )
 
 
-def test_a_missing_answer_and_a_heart_rate():
+def test_a_missing_answer_and_a_heart_rate() -> None:
     path = [
         Condition(F["motivation"], 0, below=True),  # missing
         Condition(F["heart_rate"], 34, below=False),  # ≥ 0.85: 1.7x resting
     ]
-    text = describe(decision(path, acted=2, still=1, action_type="check_user"), NAMES, person="Sam")
+    text = say(tree(path, acted=2, still=1, action_type="check_user"), "Sam")
     assert text == (
-        "Now for Sam: not yet said how they feel; heart rate 1.7x resting or more. In moments "
-        "like this you chose a check-in twice and let it pass once."
+        "In moments like this (not yet said how they feel; heart rate 1.7x resting or more) you "
+        "chose a check-in twice and let it pass once. Now Sam: 0:40 into a run, 152 bpm."
     )
 
 
-def test_a_walk_or_the_warm_up_and_a_trait():
+def test_a_walk_or_the_warm_up_and_a_trait() -> None:
     path = [
         Condition(F["task_action_type"], 30, below=True),  # < 0.75: warm-up or walk
         Condition(F["extroversion"], 24, below=False),  # ≥ 0.6
     ]
-    text = describe(decision(path, acted=5, still=3), NAMES, person="Jo")
-    assert text.startswith("Now for Jo: in the warm-up or a walk; extroversion 0.60 or more.")
-    assert text.endswith("you chose a social remark 5 times and let it pass 3 times.")
+    text = say(tree(path, acted=5, still=3))
+    assert text is not None
+    assert text.startswith(
+        "In moments like this (in the warm-up or a walk; extroversion 0.60 or more) "
+    )
+    assert "you chose a social remark 5 times and let it pass 3 times." in text
 
 
-def test_the_card_names_the_first_four_conditions():
+def test_the_card_names_the_first_four_conditions() -> None:
     path = [Condition(F[name], 20, below=False) for name in NAMES[:6]]
-    text = describe(decision(path), NAMES, person="Jo")
-    assert "(and 2 more)." in text
+    text = say(tree(path))
+    assert text is not None
+    assert "(and 2 more)) you chose" in text
     assert "50% or more through the session" in text
-
-
-def test_another_learner_gets_a_plain_sentence():
-    style = Explanation("positive", "positive", 0.0, {})
-    why = Explanation("reward", "reward", 0.0, {})
-    text = describe(Decision("positive", "reward", None, "", style, why), NAMES, person="Jo")
-    assert text == "The moments you taught that look most like this one had praise."

@@ -1,10 +1,13 @@
-"""A suggestion's "why" in the instructor's words (issues 16 and 23): the ranges of the tree
-learner's leaf said in C25K's terms ("in a run, halfway or further in, 30 s or more after the
-robot last acted"), with how often the instructor chose this there, for the tablet's card. The
-learner's own figures stay in `why`, one tap away.
+"""Why a suggestion was made, in the instructor's words (issue 23, item 4; issue 16).
 
-Only the C25K scenario knows what its features mean, so the phrasing lives here; the learner
-hands over its path as (feature, low, high, missing) ranges.
+The learner's own line stays on the card one tap away; this says the same in words: what the
+instructor chose before, in which moments, and what this moment is. For the `tree` learner
+(the default) the moments are its leaf's conditions, said in C25K's terms ("in a run; 30 s or
+more since the robot last acted; 45-60% into the segment") with how often the instructor chose
+this there and let it pass, and the gap it keeps between actions. For the nearest-example
+learners (`knn`, `timing`) it is the closest example: a suggestion above the threshold has a
+closest example with a positive reward, so "you chose" is what happened there (Algorithm 1).
+Only the C25K scenario knows what its features mean, so the phrasing lives here.
 """
 
 from __future__ import annotations
@@ -12,7 +15,38 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 
 from app.learning.dual import Decision
+from app.learning.timing import TimingExplanation
 from app.learning.tree import Condition, TreeExplanation, edge
+from app.scenarios.c25k.state import C25K_SCHEMA
+
+KINDS = {"warmup": "the warm-up", "cooldown": "the cool-down", "run": "a run", "walk": "a walk"}
+NAMES = {
+    "check_pre": "a check-in",
+    "speed_down": "speed down",
+    "speed_up": "speed up",
+    "time": "the time left",
+    "humour": "a joke",
+    "challenge": "a challenge",
+    "sympathise": "sympathy",
+    "maintain": "keep the pace",
+    "animation": "an animation",
+    "get_closer": "coming closer",
+    "back_off": "backing off",
+}
+
+
+def _clock(seconds: float) -> str:
+    s = max(0, round(seconds))
+    return f"{s // 60}:{s % 60:02d}"
+
+
+def moment(name: str, *, kind: str, into_s: float, heart_rate: float | None) -> str:
+    """This moment as the instructor sees it on the tablet."""
+    text = f"{name}: {_clock(into_s)} into {KINDS.get(kind, kind)}"
+    if heart_rate is not None:
+        text += f", {round(heart_rate)} bpm"
+    return text
+
 
 Range = tuple[float, float, bool | None]  # low, high, missing (None: not asked)
 
@@ -120,30 +154,55 @@ def ranges(path: Sequence[Condition]) -> dict[int, Range]:
     return out
 
 
-def describe(decision: Decision, names: Sequence[str], *, person: str) -> str:
-    """ "Now for Jo: in a run; 30 s or more since the robot last acted; 45-60% into the
-    segment. In moments like this you chose a social remark 14 times and let it pass twice.
-    You leave about 30 s between actions." """
-    why = decision.action_why
-    chosen = ACTION_TYPES.get(decision.action_type or "", "this")
-    if not isinstance(why, TreeExplanation) or not why.path:
-        return f"The moments you taught that look most like this one had {chosen}."
+def conditions(why: TreeExplanation, features: Sequence[str]) -> str:
+    """The leaf's ranges in C25K's terms, the first `SHOWN` of them (the tree's first split is
+    its most telling), "; "-separated."""
     parts = []
     for f, (lo, hi, missing) in ranges(why.path).items():
-        name = names[f]
+        name = features[f]
         if missing:
             parts.append(MISSING.get(name, f"no {name.replace('_', ' ')}"))
         elif lo > 0 or hi < 1:  # not only "present"
             parts.append(PHRASES.get(name, _plain(name.replace("_", " ")))(lo, hi))
     parts = list(dict.fromkeys(parts))  # in the order the learner asked, once each
     more = len(parts) - SHOWN
-    where = "; ".join(parts[:SHOWN]) + (f" (and {more} more)" if more > 0 else "")
-    waited = round(why.leaf_still)
-    passed = " and never let one pass" if waited == 0 else f" and let it pass {_times(waited)}"
-    text = f"Now for {person}: {where}. In moments like this you chose {chosen}"
-    text += f" {_times(why.leaf_acted)}{passed}."
-    if why.gap is not None and why.gap > 0:
-        text += f" You leave about {_seconds(why.gap)} s between actions."
+    return "; ".join(parts[:SHOWN]) + (f" (and {more} more)" if more > 0 else "")
+
+
+def why(
+    decision: Decision,
+    *,
+    name: str,
+    kind: str,
+    into_s: float,
+    heart_rate: float | None,
+    features: Sequence[str] = C25K_SCHEMA.active,
+) -> str | None:
+    """One to three sentences for the card, or None when the learner gives nothing to go on."""
+    if decision.action is None:
+        return None
+    action = decision.action.name
+    chosen = NAMES.get(action, action.replace("_", " "))
+    now = moment(name, kind=kind, into_s=into_s, heart_rate=heart_rate)
+    why_action = decision.action_why
+    if isinstance(why_action, TreeExplanation) and why_action.path:
+        kind_of = ACTION_TYPES.get(decision.action_type or "", chosen)
+        waited = round(why_action.leaf_still)
+        passed = " and never let one pass" if waited == 0 else f" and let it pass {_times(waited)}"
+        text = f"In moments like this ({conditions(why_action, features)}) you chose {kind_of}"
+        text += f" {_times(why_action.leaf_acted)}{passed}. Now {now}."
+        if why_action.gap is not None and why_action.gap > 0:
+            text += f" You leave about {_seconds(why_action.gap)} s between actions."
+        return text
+    closest = next((e for e in why_action.evidence if e.label == why_action.best), None)
+    if closest is not None and closest.reward > 0:
+        alike = round(closest.similarity * 100)
+        text = f"You chose {chosen} in a moment {alike} % like this one. Now {now}."
+    else:
+        text = f"You chose {chosen} in moments like this one. Now {now}."
+    if isinstance(why_action, TimingExplanation) and why_action.has_when:
+        acted, quiet, not_now = why_action.moments
+        text += f" In {acted} of the {acted + quiet + not_now} most alike moments, you acted."
     return text
 
 
