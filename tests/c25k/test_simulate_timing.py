@@ -42,11 +42,12 @@ def test_the_timing_learner_acts_nearer_the_experts_moments_than_knn(tmp_path: P
 
 def test_the_tree_learner_suggests_at_the_experts_moments_where_knn_does_not(tmp_path: Path):
     # The same small run as above, the default learner (tree) against the paper's (knn).
-    # Measured (seed 0): acceptance by round 0.62, 0.94, 0.82 against 0.12, 0.06, 0.47 (its
-    # suggestions come at the expert's own moments, so the expert takes them); rate 0.77x
-    # against 1.51x. On one week-2 session alone after three week-1 sessions its autonomous
-    # timing is no better than knn's (within 10 s: 4 of 14 against 9 of 12); over ten
-    # sessions it is (docs/learning.md).
+    # Measured (seed 0): acceptance by round 0.55, 0.94, 0.89 against 0.12, 0.06, 0.47 (its
+    # suggestions come at the expert's own moments, so the expert takes them); rate 1.43x
+    # against 1.51x; expert moments met within 10 s 16 of 16 against 6 of 18. On one week-2
+    # session alone after three of week 1 its actions are less often near a moment than
+    # knn's (0.62 of 26 against 0.75 of 12); over ten sessions they are far more often
+    # (docs/learning.md).
     rows, text = compare(
         ["knn", "tree"],
         out=tmp_path,
