@@ -22,7 +22,9 @@ def local_only(page: Page, base: str, outside: list[str]) -> None:
 @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
 async def test_teaching_a_session_from_the_tablet_and_the_kiosk(database_url: str):
     async with (
-        running_server(database_url, virtual_robot=True) as server,
+        # Algorithm 3 offers the instructor's exemplar straight back, which this walk-through
+        # answers; the tree learner waits for more than one moment and a few quiet ticks.
+        running_server(database_url, virtual_robot=True, session={"classifier": "knn"}) as server,
         async_playwright() as playwright,
     ):
         token = await server.token(Role.INSTRUCTOR)
