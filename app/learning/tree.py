@@ -29,7 +29,6 @@ among the styles learned for that action type).
 
 from __future__ import annotations
 
-import heapq
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -38,6 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.learning.knn import as_state
+from app.learning.splits import BINS, CODES, Condition, Tree, codes, edge, fit, ranges, thinned
 from app.learning.timing import (
     ACT_WEIGHT,
     WHAT_THRESHOLD,
@@ -47,39 +47,15 @@ from app.learning.timing import (
     TimingLearner,
 )
 
-BINS = 40  # 0.025 wide: an instructor's edge (0.45, 0.85, 30 s) is met within half a bin
-CODES = BINS + 1  # code 0: missing; 1..BINS: the value bins in order
-MAX_DEPTH = 12
-MAX_LEAVES = 128  # an instructor's handful of rules, each a few ranges, with room to spare
-MIN_LEAF = 2.0  # weight on each side of a split: one moment alone is not a rule
+__all__ = ["Condition", "TreeExplanation", "TreeLearner", "codes", "edge", "fit", "ranges"]
+
 FIT_QUIET = 8000  # quiet ticks a fit uses at most (thinned evenly, each then weighing more)
-MIN_GAIN = 1e-9
 REFIT_MIN = 16  # refit after this many new instances at least...
 REFIT_GROWTH = 0.1  # ...or 10 % of the memory, whichever is more
 GAP_QUANTILE = 0.05  # the instructor's gap: this share of its own actions came sooner
 GAP_MIN = 10  # actions needed before a gap is read off them
 ACT_ODDS = 1.0  # acted weight above the weight of doing nothing at the leaf
 ACT_SUPPORT = 1.0  # and at least one moment's worth
-
-
-def codes(x: FloatArray, present: NDArray[np.bool_]) -> NDArray[np.intp]:
-    """Bin codes of states (any shape ending in features): 0 missing, 1..BINS values."""
-    b = np.minimum((np.where(present, x, 0.0) * BINS).astype(np.intp), BINS - 1) + 1
-    return np.where(present, b, 0)
-
-
-def edge(code: int) -> float:
-    """The upper edge of a bin code as a feature value (code 0, missing: −1)."""
-    return -1.0 if code == 0 else code / BINS
-
-
-@dataclass(frozen=True, slots=True)
-class Condition:
-    """One step of a path: feature `feature` at most (`below`) or above `threshold`'s edge."""
-
-    feature: int
-    threshold: int  # the highest code on the "below" side
-    below: bool
 
 
 @dataclass(frozen=True, slots=True)
@@ -91,136 +67,6 @@ class TreeExplanation(TimingExplanation):
     leaf_still: float = 0.0  # weight of doing nothing there
     gap: float | None = None  # the instructor's learned gap (feature value), if known
     within_gap: bool = False  # this state is sooner than that after the last action
-
-
-class _Tree:
-    """Split arrays and per-node class weights: still, acted per label, refused per label."""
-
-    def __init__(self, n_labels: int) -> None:
-        self.feature = np.full(1, -1, dtype=np.intp)  # −1: a leaf
-        self.threshold = np.zeros(1, dtype=np.intp)
-        self.left = np.zeros(1, dtype=np.intp)
-        self.right = np.zeros(1, dtype=np.intp)
-        self.still = np.zeros(1)
-        self.acted = np.zeros((1, n_labels))
-        self.refused = np.zeros((1, n_labels))
-
-    def path(self, b: NDArray[np.intp]) -> list[int]:
-        node, nodes = 0, [0]
-        while self.feature[node] >= 0:
-            go_left = b[self.feature[node]] <= self.threshold[node]
-            node = int(self.left[node] if go_left else self.right[node])
-            nodes.append(node)
-        return nodes
-
-    def leaves(self, b: NDArray[np.intp]) -> NDArray[np.intp]:
-        """The leaf of each row of `b` (rows × features), level by level."""
-        node = np.zeros(len(b), dtype=np.intp)
-        rows = np.arange(len(b))
-        for _ in range(MAX_DEPTH + 1):
-            f = self.feature[node]
-            inner = f >= 0
-            if not inner.any():
-                break
-            i, fi = rows[inner], f[inner]
-            go_left = b[i, fi] <= self.threshold[node[inner]]
-            node[inner] = np.where(go_left, self.left[node[inner]], self.right[node[inner]])
-        return node
-
-    def ancestors(self) -> NDArray[np.intp]:
-        """parent of each node (−1 for the root)."""
-        parent = np.full(len(self.feature), -1, dtype=np.intp)
-        inner = np.flatnonzero(self.feature >= 0)
-        parent[self.left[inner]] = inner
-        parent[self.right[inner]] = inner
-        return parent
-
-
-def _gini_gain(hist: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """For class weights per (feature, code, class): the Gini gain of every threshold, and the
-    weights left and right of it."""
-    left = np.cumsum(hist, axis=1)  # codes ≤ t
-    total = left[:, -1:, :]
-    right = total - left
-    wl, wr, w = left.sum(axis=2), right.sum(axis=2), total.sum(axis=2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        gl = 1.0 - np.where(wl > 0, (left**2).sum(axis=2) / wl**2, 1.0)
-        gr = 1.0 - np.where(wr > 0, (right**2).sum(axis=2) / wr**2, 1.0)
-        g = 1.0 - (total**2).sum(axis=2) / w**2
-        gain = g - (wl * gl + wr * gr) / w
-    return np.nan_to_num(gain, nan=0.0), wl, wr
-
-
-def _best_split(
-    b: NDArray[np.intp], y: NDArray[np.intp], w: FloatArray, rows: NDArray[np.intp], n_classes: int
-) -> tuple[float, int, int]:
-    """(weighted gain, feature, threshold) of the best split of `rows`; gain 0 if none."""
-    if len(rows) < 2 or len(np.unique(y[rows])) < 2:
-        return 0.0, -1, 0
-    n_features = b.shape[1]
-    offsets = (np.arange(n_features) * CODES)[None, :]
-    flat = ((offsets + b[rows]) * n_classes + y[rows][:, None]).ravel()
-    hist = np.bincount(flat, np.repeat(w[rows], n_features), n_features * CODES * n_classes)
-    gain, wl, wr = _gini_gain(hist.astype(np.float64).reshape(n_features, CODES, n_classes))
-    gain[(wl < MIN_LEAF) | (wr < MIN_LEAF)] = 0.0
-    best = int(np.argmax(gain))  # first of equals: schema order, lowest threshold
-    f, t = divmod(best, CODES)
-    if gain[f, t] <= MIN_GAIN:
-        return 0.0, -1, 0
-    return float(gain[f, t] * w[rows].sum()), f, t
-
-
-def fit(b: NDArray[np.intp], y: NDArray[np.intp], w: FloatArray, n_classes: int) -> _Tree:
-    """Grow a tree on bin codes `b`, classes `y` (0: still) and weights `w`; splits only.
-
-    Best first: the leaf whose split gains the most weighted Gini is split next (ties: the
-    older leaf), up to `MAX_LEAVES` leaves and `MAX_DEPTH` levels."""
-    feature: list[int] = [-1]
-    threshold: list[int] = [0]
-    left: list[int] = [0]
-    right: list[int] = [0]
-    root = np.arange(len(y))
-    frontier: list[tuple[float, int, int, int, NDArray[np.intp], int]] = []
-
-    def push(node: int, rows: NDArray[np.intp], depth: int) -> None:
-        if depth >= MAX_DEPTH:
-            return
-        gain, f, t = _best_split(b, y, w, rows, n_classes)
-        if f >= 0:
-            heapq.heappush(frontier, (-gain, node, f, t, rows, depth))
-
-    push(0, root, 0)
-    leaves = 1
-    while frontier and leaves < MAX_LEAVES:
-        _, node, f, t, rows, depth = heapq.heappop(frontier)
-        go_left = b[rows, f] <= t
-        feature[node], threshold[node] = f, t
-        for side, chosen in ((left, rows[go_left]), (right, rows[~go_left])):
-            side[node] = len(feature)
-            feature.append(-1)
-            threshold.append(0)
-            left.append(0)
-            right.append(0)
-            push(side[node], chosen, depth + 1)
-        leaves += 1
-    tree = _Tree(0)
-    tree.feature = np.array(feature, dtype=np.intp)
-    tree.threshold = np.array(threshold, dtype=np.intp)
-    tree.left = np.array(left, dtype=np.intp)
-    tree.right = np.array(right, dtype=np.intp)
-    return tree
-
-
-def thinned(quiet: NDArray[np.bool_], cap: int) -> tuple[NDArray[np.bool_], float]:
-    """Which rows a fit uses, and the weight a kept quiet tick carries: every quiet tick up
-    to `cap` of them, else every k-th in storage order (k = ⌈quiet / cap⌉) weighing k. Set by
-    the instances alone, so a rebuild thins the same way."""
-    count = int(quiet.sum())
-    if count <= cap:
-        return np.ones(len(quiet), dtype=bool), 1.0
-    k = math.ceil(count / cap)
-    order = np.cumsum(quiet) - 1  # each quiet tick's number among the quiet ticks
-    return ~quiet | (order % k == 0), float(k)
 
 
 class TreeLearner(TimingLearner):
@@ -235,7 +81,7 @@ class TreeLearner(TimingLearner):
 
     def __init__(self, n_features: int) -> None:
         super().__init__(n_features)
-        self._tree = _Tree(0)
+        self._tree = Tree(0)
         self._fitted = 0  # instances the splits were fitted on (all rows below this one)
         self._next_fit = REFIT_MIN
         self._b: NDArray[np.intp] = np.zeros((0, n_features), dtype=np.intp)
@@ -421,34 +267,3 @@ class TreeLearner(TimingLearner):
             gap=gap,
             within_gap=soon,
         )
-
-
-def ranges(path: Sequence[Condition], names: Sequence[str]) -> list[str]:
-    """The leaf's conditions as one range per feature, in the order the path first names them:
-    "action_progress 0.450-0.600", "time_since_last_action ≥ 0.500", "motivation missing"."""
-    bounds: dict[int, list[float]] = {}
-    missing: dict[int, bool] = {}
-    for c in path:
-        lo, hi = bounds.setdefault(c.feature, [0.0, 1.0])
-        if c.threshold == 0:  # code 0 alone on the "below" side: missing or not
-            missing[c.feature] = c.below
-            continue
-        if c.below:
-            bounds[c.feature][1] = min(hi, edge(c.threshold))
-        else:
-            bounds[c.feature][0] = max(lo, edge(c.threshold))
-            missing[c.feature] = False
-    out = []
-    for f, (lo, hi) in bounds.items():
-        name = names[f]
-        if missing.get(f):
-            out.append(f"{name} missing")
-        elif lo > 0 and hi < 1:
-            out.append(f"{name} {lo:.3f}-{hi:.3f}")
-        elif lo > 0:
-            out.append(f"{name} ≥ {lo:.3f}")
-        elif hi < 1:
-            out.append(f"{name} < {hi:.3f}")
-        else:
-            out.append(f"{name} present")
-    return out
