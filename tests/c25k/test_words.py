@@ -75,8 +75,8 @@ def test_a_run_halfway_in_after_the_gap() -> None:
         Condition(F["action_progress"], 24, below=True),  # < 0.6
     ]
     assert say(tree(path, gap=0.5)) == (
-        "In moments like this (in a run; 30 s or more since the robot last acted; 45-60% into "
-        "the segment) you chose a social remark 14 times and never let one pass. Now Jo: 0:40 "
+        "You chose a social remark 14 times and never let one pass in moments like this: in a "
+        "run; 30 s or more since the robot last acted; 45-60% into the segment. Now Jo: 0:40 "
         "into a run, 152 bpm. You leave about 30 s between actions."
     )
 
@@ -88,8 +88,8 @@ def test_a_missing_answer_and_a_heart_rate() -> None:
     ]
     text = say(tree(path, acted=2, still=1, action_type="check_user"), "Sam")
     assert text == (
-        "In moments like this (not yet said how they feel; heart rate 1.7x resting or more) you "
-        "chose a check-in twice and let it pass once. Now Sam: 0:40 into a run, 152 bpm."
+        "You chose a check-in twice and let it pass once in moments like this: not yet said how "
+        "they feel; heart rate 1.7x resting or more. Now Sam: 0:40 into a run, 152 bpm."
     )
 
 
@@ -101,14 +101,15 @@ def test_a_walk_or_the_warm_up_and_a_trait() -> None:
     text = say(tree(path, acted=5, still=3))
     assert text is not None
     assert text.startswith(
-        "In moments like this (in the warm-up or a walk; extroversion 0.60 or more) "
+        "You chose a social remark 5 times and let it pass 3 times in moments like this: in the "
+        "warm-up or a walk; extroversion 0.60 or more."
     )
-    assert "you chose a social remark 5 times and let it pass 3 times." in text
 
 
-def test_the_card_names_the_first_four_conditions() -> None:
+def test_the_card_names_the_first_three_conditions() -> None:
     path = [Condition(F[name], 20, below=False) for name in NAMES[:6]]
     text = say(tree(path))
     assert text is not None
-    assert "(and 2 more)) you chose" in text
-    assert "50% or more through the session" in text
+    assert (
+        "50% or more through the session; 50% or more through the programme (and 3 more)." in text
+    )

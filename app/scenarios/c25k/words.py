@@ -136,7 +136,7 @@ ACTION_TYPES = {
     "get_closer": "stepping closer",
     "back_off": "backing off",
 }
-SHOWN = 4  # conditions the card names, the tree's first (its most telling) first
+SHOWN = 3  # conditions the card names, the tree's first (its most telling) first
 
 
 def ranges(path: Sequence[Condition]) -> dict[int, Range]:
@@ -189,8 +189,9 @@ def why(
         kind_of = ACTION_TYPES.get(decision.action_type or "", chosen)
         waited = round(why_action.leaf_still)
         passed = " and never let one pass" if waited == 0 else f" and let it pass {_times(waited)}"
-        text = f"In moments like this ({conditions(why_action, features)}) you chose {kind_of}"
-        text += f" {_times(why_action.leaf_acted)}{passed}. Now {now}."
+        # What was chosen comes first: the card shows two lines and the rest is one tap away.
+        text = f"You chose {kind_of} {_times(why_action.leaf_acted)}{passed} in moments like"
+        text += f" this: {conditions(why_action, features)}. Now {now}."
         if why_action.gap is not None and why_action.gap > 0:
             text += f" You leave about {_seconds(why_action.gap)} s between actions."
         return text
