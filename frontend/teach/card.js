@@ -36,7 +36,8 @@ function paint(parts) {
   // The learner's figures stay one tap away; the card says why in the instructor's words.
   setText($("card-why"), g.task ? "From the programme: it keeps its time, you choose its style." : g.words ?? "The robot learned this from your earlier choices.");
   $("card-numbers").classList.toggle("hidden", g.task || !g.why);
-  setText($("card-numbers-text"), g.task ? "" : g.why ?? "");
+  // One tap shows all of it: the words in full (the card clamps them to two lines) and the figures.
+  setText($("card-numbers-text"), g.task ? "" : [g.words, g.why].filter(Boolean).join("\n\n"));
   $("notnow").classList.toggle("hidden", g.task);
   $("answers").classList.toggle("task", g.task);
   $("restyle").classList.toggle("hidden", !g.task);
