@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from app.moderation.moderator import Origin, Pending
+from app.behaviour.manager import Performance
+from app.learning.rewards import Validation, reward
+from app.moderation.moderator import Candidate, Origin, Pending, Resolution
 from app.programme.manager import Position
 from app.scenarios.c25k.state import missing
 
@@ -65,4 +67,39 @@ def suggestion(pending: Pending, *, utterance: str | None, started_at: float) ->
         "words": c.words,
         "expires_in_s": round(pending.expires_at - pending.created_at, 1),
         "expires_at_elapsed_s": round(pending.expires_at - started_at, 1),
+    }
+
+
+def decision(
+    resolution: Resolution, validation: Validation | None, *, trained: bool
+) -> dict[str, Any]:
+    """A decision: what was suggested or initiated, how it was answered, what it taught."""
+    c = resolution.candidate
+    return {
+        "id": resolution.pending_id,
+        "action_type": c.action_type,
+        "style": c.style,
+        "action": c.action,
+        "origin": c.origin.value,
+        "outcome": resolution.outcome,
+        "validation": None if validation is None else validation.value,
+        "reward": None if validation is None else reward(validation),
+        "trained": trained,
+    }
+
+
+def executed(
+    c: Candidate, validation: Validation | None, plan: Performance, *, eye_colour: str
+) -> dict[str, Any]:
+    """An action the robot performs: what it says and the commands it is sent."""
+    return {
+        "action_type": c.action_type,
+        "style": c.style,
+        "action": c.action,
+        "origin": c.origin.value,
+        "validation": None if validation is None else validation.value,
+        "utterance": None if plan.utterance is None else plan.utterance.text,
+        "utterance_index": None if plan.utterance is None else plan.utterance.index,
+        "eye_colour": eye_colour,
+        "commands": [list(command) for command in plan.commands],
     }

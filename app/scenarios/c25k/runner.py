@@ -15,7 +15,7 @@ from typing import Any
 from app.kit import logs
 from app.learning.quiet import QuietSampler
 from app.learning.readiness import Readiness
-from app.learning.rewards import TrainingExample, Validation, reward
+from app.learning.rewards import TrainingExample, Validation
 from app.moderation.moderator import (
     MAX_DOUBLINGS,
     ActionModerator,
@@ -25,13 +25,14 @@ from app.moderation.moderator import (
     Resolution,
 )
 from app.participants.models import Participant
-from app.programme.manager import Position, ProgrammeManager
+from app.programme.manager import ProgrammeManager
 from app.programme.plan import Segment
 from app.robot import base as robot
-from app.scenarios.c25k import ending, payloads, words
+from app.scenarios.c25k import ending, payloads, policy
 from app.scenarios.c25k.actions import NEUTRAL
 from app.scenarios.c25k.analyser import StateAnalyser
-from app.scenarios.c25k.heuristic import HeuristicController, moment_at
+from app.scenarios.c25k.heuristic import HeuristicController
+from app.scenarios.c25k.perform import perform
 from app.scenarios.c25k.records import Batch, Stats, user_record
 from app.scenarios.c25k.state import C25K_SCHEMA
 from app.sensors.readings import FaceIn, HeartRateIn, SpeedIn
@@ -232,7 +233,7 @@ class SessionRunner:
             batch.add("subtitle", {"text": word.shown, "style": self._task_style()})
             batch.commands.append((robot.SAY, word.said))
             self.speaking_until = max(self.speaking_until, now + 1.0)  # a word a second
-        candidate = self._policy(position)
+        candidate = policy.candidate(self, position)
         if candidate is not None:
             self.moderator.offer(candidate, now)
         expired = self.moderator.expire(now)
@@ -275,37 +276,6 @@ class SessionRunner:
         if self.heuristic is not None:
             return NEUTRAL
         return self.engine.learner.task_style(self.state, default=NEUTRAL)
-
-    def _policy(self, position: Position) -> Candidate | None:
-        space = self.engine.learner.space
-        if self.heuristic is not None:
-            moment = moment_at(position, elapsed=self.elapsed, state=self.state)
-            chosen = self.heuristic.decide(moment, position.index)
-            action = None if chosen is None else space.resolve(*chosen, self.rng)
-            if action is None:
-                return None
-            a = action
-            return Candidate(
-                a.action_type, a.style, a.name, Origin.HEURISTIC, self.state, "heuristic rule"
-            )
-        decision = self.engine.learner.decide(self.state, rng=self.rng)
-        self.readiness.would_act(self.engine.clock.now(), decision.action is not None)
-        if decision.action is None:
-            return None
-        a = decision.action
-        into = position.elapsed_in_segment
-        hr = self.analyser.heart_rate
-        said = words.why(
-            decision,
-            name=self.name,
-            kind=position.segment.kind,
-            into_s=into,
-            heart_rate=hr,
-            features=self.engine.learner.schema.active,
-        )
-        return Candidate(
-            a.action_type, a.style, a.name, Origin.LEARNER, self.state, decision.reason, words=said
-        )
 
     # -- suggestions, decisions, execution -----------------------------------------------------
 
@@ -356,19 +326,7 @@ class SessionRunner:
         if examples:
             self.last_trained = (resolution.outcome, examples, self.engine.clock.now())
         batch.add(
-            "decision",
-            {
-                "id": resolution.pending_id,
-                "action_type": c.action_type,
-                "style": c.style,
-                "action": c.action,
-                "origin": c.origin.value,
-                "outcome": resolution.outcome,
-                "validation": None if validation is None else validation.value,
-                "reward": None if validation is None else reward(validation),
-                "trained": bool(examples),
-            },
-            examples,
+            "decision", payloads.decision(resolution, validation, trained=bool(examples)), examples
         )
         if resolution.execute:
             self._execute(c, validation, batch)
@@ -397,20 +355,8 @@ class SessionRunner:
         text = None if plan.utterance is None else plan.utterance.text
         if plan.utterance is not None:
             self.heard[(c.action, c.style)] = plan.utterance.index
-        batch.add(
-            "action_executed",
-            {
-                "action_type": c.action_type,
-                "style": c.style,
-                "action": c.action,
-                "origin": c.origin.value,
-                "validation": None if validation is None else validation.value,
-                "utterance": text,
-                "utterance_index": None if plan.utterance is None else plan.utterance.index,
-                "eye_colour": self.engine.learner.space.eye_colour(c.style),
-                "commands": [list(command) for command in plan.commands],
-            },
-        )
+        eye = self.engine.learner.space.eye_colour(c.style)
+        batch.add("action_executed", payloads.executed(c, validation, plan, eye_colour=eye))
         batch.commands += plan.commands
         if text is not None:
             batch.add("subtitle", {"text": text, "style": c.style})
@@ -431,27 +377,7 @@ class SessionRunner:
             task.add_done_callback(self._performing.discard)
 
     async def _perform(self, commands: list[tuple[str, str]]) -> None:
-        timeout = self.engine.settings.robot_timeout_s
-        for name, argument in commands:
-            error = await robot.command(self.robot, name, argument, timeout_s=timeout)
-            if error is not None:
-                async with self.lock:
-                    if self.done.is_set():
-                        return  # nothing is logged after session_ended (the chaos test's find)
-                    self.robot_online = False
-                    self.stats.robot_errors += 1
-                    failed = Batch()
-                    failed.add("robot_error", {"message": error, "command": name})
-                    await self.commit(failed)
-                return  # the rest of this action would fail the same way
-        if not self.robot_online:
-            async with self.lock:
-                if self.done.is_set():
-                    return
-                self.robot_online = True
-                back = Batch()
-                back.add("robot_online", {"robot": self.robot.name})
-                await self.commit(back)
+        await perform(self, commands)
 
     # -- the end -------------------------------------------------------------------------------
 
