@@ -6,7 +6,7 @@ import asyncio
 import logging
 import time
 import weakref
-from collections.abc import AsyncIterator, Awaitable, Callable
+from collections.abc import AsyncIterator, Awaitable, Callable, Sequence
 from contextlib import asynccontextmanager
 from datetime import UTC, datetime
 from pathlib import Path
@@ -86,6 +86,72 @@ Work = Callable[[AsyncConnection], Awaitable[Any]]
 log = logging.getLogger("insitu.db")
 
 
+async def _run_all(connection: AsyncConnection, works: Sequence[Work]) -> list[Any]:
+    """Each piece in queue order (a read such as relearn's snapshot sees exactly what was
+    queued before it). Neighbouring pieces of one class with a `run_merged(connection, pieces)`
+    classmethod run as one call of it, which answers each piece in order."""
+    results: list[Any] = []
+    start = 0
+    while start < len(works):
+        kind = type(works[start])
+        merge = getattr(kind, "run_merged", None)
+        end = start + 1
+        if merge is None:
+            results.append(await works[start](connection))
+        else:
+            while end < len(works) and type(works[end]) is kind:
+                end += 1
+            results.extend(await merge(connection, works[start:end]))
+        start = end
+    return results
+
+
+class Turns:
+    """Whose turn it is to write, in this process, on a database with one write lock (SQLite).
+
+    Without it a second writer waits for the lock in SQLite's busy handler, which polls in
+    sleeps of up to 100 ms. The group writer goes first: an `other` transaction starts only
+    while no group is being written and waits for the one in progress; between two groups the
+    writer lets the next `other` in, so neither side waits for more than one turn of the other.
+    """
+
+    def __init__(self) -> None:
+        self._others = asyncio.Lock()  # the other writers, one at a time, first come first served
+        self._writing = False
+        self._other_writing = False
+        self._turn_over = asyncio.Event()  # set whenever nobody is writing
+
+    async def _until_free(self) -> None:
+        while self._writing or self._other_writing:
+            self._turn_over.clear()
+            await self._turn_over.wait()
+
+    def _done(self) -> None:
+        self._writing = self._other_writing = False
+        self._turn_over.set()
+
+    @asynccontextmanager
+    async def writer(self) -> AsyncIterator[None]:
+        await self._until_free()
+        self._writing = True  # no await since the check: nobody else can have started
+        try:
+            yield
+        finally:
+            self._done()
+        if self._others.locked():
+            await asyncio.sleep(0)  # the next other writer, woken by _done, starts first
+
+    @asynccontextmanager
+    async def other(self) -> AsyncIterator[None]:
+        async with self._others:
+            await self._until_free()
+            self._other_writing = True
+            try:
+                yield
+            finally:
+                self._done()
+
+
 class GroupCommit:
     """One writer per database: the event logs of every live session share its transactions.
 
@@ -96,6 +162,11 @@ class GroupCommit:
     group fails (one batch breaks a constraint), each piece runs again alone, so one session's
     fault never costs another its events. Work must build its rows afresh when called.
     The writer task ends when the queue is empty and starts again with the next piece.
+
+    Consecutive pieces of one `Mergeable` kind run as one: the event logs' rows go in one
+    statement per table, not two or three statements per session (issue 24: 90 sessions' ticks
+    made ~200 round trips to the database in one group, each waiting its turn on the busy loop,
+    and the group's commit waited 19 ms at the median and 376 ms at the 99th percentile).
     """
 
     def __init__(self, database: AsyncEngine) -> None:
@@ -103,6 +174,7 @@ class GroupCommit:
         self._queue: list[tuple[Work, asyncio.Future[Any], float]] = []
         self._task: asyncio.Task[None] | None = None
         self._since: float | None = None  # when the oldest piece not yet answered was queued
+        self._turns = Turns() if database.dialect.name == "sqlite" else None
         self.groups = 0  # transactions committed, for the benchmark's figures
         self.pieces = 0
 
@@ -112,6 +184,25 @@ class GroupCommit:
         if self._since is None:
             return 0.0
         return time.monotonic() - self._since
+
+    @asynccontextmanager
+    async def exclusive(self) -> AsyncIterator[None]:
+        """Write in a transaction of one's own, between the writer's groups (on SQLite; no-op
+        elsewhere). Issue 24: a hundred sessions starting or ending in their own transactions
+        kept the group writer in SQLite's busy handler for up to a second."""
+        if self._turns is None:
+            yield
+            return
+        async with self._turns.other():
+            yield
+
+    @asynccontextmanager
+    async def _group_turn(self) -> AsyncIterator[None]:
+        if self._turns is None:
+            yield
+            return
+        async with self._turns.writer():
+            yield
 
     async def run(self, work: Work) -> Any:
         future: asyncio.Future[Any] = asyncio.get_running_loop().create_future()
@@ -129,8 +220,8 @@ class GroupCommit:
             while self._queue:
                 group, self._queue = self._queue, []
                 try:
-                    async with self.database.begin() as connection:
-                        results = [await work(connection) for work, _, _ in group]
+                    async with self._group_turn(), self.database.begin() as connection:
+                        results = await _run_all(connection, [work for work, _, _ in group])
                 except Exception:
                     for work, future, _ in group:
                         await self._alone(work, future)
@@ -159,7 +250,7 @@ class GroupCommit:
 
     async def _alone(self, work: Work, future: asyncio.Future[Any]) -> None:
         try:
-            async with self.database.begin() as connection:
+            async with self._group_turn(), self.database.begin() as connection:
                 result = await work(connection)
         except Exception as error:
             if not future.done():
@@ -180,3 +271,13 @@ def group_commit(database: AsyncEngine) -> GroupCommit:
     if writer is None:
         writer = _WRITERS[database] = GroupCommit(database)
     return writer
+
+
+@asynccontextmanager
+async def writing(sessionmaker: async_sessionmaker[AsyncSession]) -> AsyncIterator[AsyncSession]:
+    """A write transaction of its own that takes its turn with the group writer
+    (`GroupCommit.exclusive`): committed if the body returns, rolled back if it raises. Nothing
+    inside may wait for the group writer (it waits for this)."""
+    database = sessionmaker.kw["bind"]
+    async with group_commit(database).exclusive(), sessionmaker() as session, session.begin():
+        yield session

@@ -94,3 +94,143 @@ async def test_a_writer_that_is_cancelled_answers_everyone_waiting(database_url:
     assert writer.age_s() == 0.0
     assert await writer.run(quick) == 1  # the next piece starts a new writer
     await database.dispose()
+
+
+@pytest.mark.parametrize("backend", ["sqlite", "postgres"], indirect=True)
+async def test_event_logs_of_a_group_go_in_one_insert_and_instances_find_their_events(
+    database_url: str,
+) -> None:
+    """Issue 24: neighbouring sessions' batches run as one statement per table; each training
+    instance still points at the event that taught it, and each caller gets its own rows."""
+    from datetime import UTC, datetime
+
+    from sqlalchemy import event as sql_event
+
+    from app.learning.models import TrainingInstance
+    from app.learning.rewards import TrainingExample
+    from app.sessions.log import EventWrite
+
+    async with running_server(database_url) as server:
+        token = await server.token(Role.INSTRUCTOR)
+        sids = []
+        async with server.client(token=token) as tablet:
+            for n in range(3):
+                pid = await make_participant(server, token, code=f"G{n:02d}")
+                sid = (await tablet.call("session.start", participant_id=pid))["session_id"]
+                await tablet.call("session.stop", session_id=sid)
+                sids.append(sid)
+    database = create_engine(database_url)
+    writer = GroupCommit(database)
+    at = datetime(2026, 1, 5, tzinfo=UTC)
+
+    def example(label: str) -> TrainingExample:
+        return TrainingExample(learner="style", label=label, reward=1, state=(0.5,) * 20)
+
+    pieces = [
+        EventWrite(
+            session_id=sid,
+            first=1000,
+            at=at,
+            events=(
+                ("note", {"n": 0}, ()),
+                ("taught", {"n": 1}, (example(f"s{sid}a"), example(f"s{sid}b"))),
+                ("note", {"n": 2}, ()),
+                ("taught", {"n": 3}, (example(f"s{sid}c"),)),
+            ),
+            feature_schema_version=1,
+        )
+        for sid in sids
+    ]
+    inserts: list[str] = []
+
+    def seen(conn, cursor, statement, parameters, context, executemany) -> None:  # type: ignore[no-untyped-def]
+        if statement.lstrip().upper().startswith("INSERT"):
+            inserts.append(statement.split("(")[0])
+
+    sql_event.listen(database.sync_engine, "before_cursor_execute", seen)
+    groups = writer.groups
+    answers = await asyncio.gather(*(writer.run(p) for p in pieces))
+    sql_event.remove(database.sync_engine, "before_cursor_execute", seen)
+    assert writer.groups == groups + 1
+    assert len(inserts) == 2  # the events of all three sessions, then all their instances
+    for sid, rows in zip(sids, answers, strict=True):
+        assert [(r["session_id"], r["seq"], r["type"]) for r in rows] == [
+            (sid, 1000, "note"),
+            (sid, 1001, "taught"),
+            (sid, 1002, "note"),
+            (sid, 1003, "taught"),
+        ]
+    async with database.connect() as connection:
+        found = await connection.execute(
+            select(TrainingInstance.label, SessionEvent.session_id, SessionEvent.seq)
+            .join(SessionEvent, SessionEvent.id == TrainingInstance.event_id)
+            .where(SessionEvent.seq >= 1000)
+        )
+        taught = sorted(found.all())
+    assert taught == sorted(
+        (f"s{sid}{label}", sid, seq)
+        for sid in sids
+        for label, seq in (("a", 1001), ("b", 1001), ("c", 1003))
+    )
+    await database.dispose()
+
+
+async def test_turns_alternate_the_group_writer_and_the_other_writers() -> None:
+    """Issue 24: on SQLite this process's other write transactions take turns with the group
+    writer instead of polling SQLite's lock; an other waits for at most one group, and the
+    writer for at most one other."""
+    from app.db import Turns
+
+    turns = Turns()
+    order: list[str] = []
+
+    async def group(n: int) -> None:
+        async with turns.writer():
+            order.append(f"group {n} begins")
+            await asyncio.sleep(0.01)
+            order.append(f"group {n} ends")
+
+    async def other(name: str) -> None:
+        async with turns.other():
+            order.append(f"{name} begins")
+            await asyncio.sleep(0.01)
+            order.append(f"{name} ends")
+
+    async def writer() -> None:  # a writer that always has work, as under load
+        for n in range(3):
+            await group(n)
+
+    first = asyncio.create_task(writer())
+    await asyncio.sleep(0.002)  # group 0 is writing
+    await asyncio.gather(first, other("start A"), other("start B"))
+    assert order == [
+        "group 0 begins",
+        "group 0 ends",
+        "start A begins",
+        "start A ends",
+        "group 1 begins",
+        "group 1 ends",
+        "start B begins",
+        "start B ends",
+        "group 2 begins",
+        "group 2 ends",
+    ]
+    # Nobody ever writes at the same time as anybody else.
+    depth = 0
+    for step in order:
+        depth += 1 if step.endswith("begins") else -1
+        assert depth in (0, 1)
+
+
+@pytest.mark.parametrize("backend", ["postgres"], indirect=True)
+async def test_turns_are_only_taken_on_sqlite(database_url: str) -> None:
+    database = create_engine(database_url)
+    writer = GroupCommit(database)
+    async with writer.exclusive():
+        # PostgreSQL locks rows, not the database: the group writer need not wait.
+        assert await asyncio.wait_for(writer.run(_one), 5) == 1
+    await database.dispose()
+
+
+async def _one(connection) -> int:  # type: ignore[no-untyped-def]
+    return 1

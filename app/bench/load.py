@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import gc
 import json
 import os
 import random
@@ -272,6 +273,9 @@ async def _drive(
 ) -> dict[str, Any]:
     measured = Measured()
     started = asyncio.Event()
+    # The client's own full collections (up to 90 ms here) would count as the server's latency.
+    gc.collect()
+    gc.freeze()
     tasks = [
         asyncio.create_task(
             _session(

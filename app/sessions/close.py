@@ -9,6 +9,7 @@ from typing import Any
 
 from sqlalchemy.ext.asyncio import AsyncSession
 
+from app.db import writing
 from app.sessions import leases, service
 from app.sessions.engine import Engine
 from app.sessions.log import EventLog, channel, wire
@@ -36,7 +37,7 @@ async def close(
     await log.flush(at=engine.clock.wall(), feature_schema_version=feature_schema_version)
     final = summary()
     session_id = log.session_id
-    async with engine.sessionmaker() as db, db.begin():
+    async with writing(engine.sessionmaker) as db:
         if engine.owner is not None:
             await leases.release(db, session_id=session_id)
         session = await db.get(Session, session_id)

@@ -10,10 +10,11 @@ tick's budget of well under one.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
 
-from sqlalchemy import func, insert, select
+from sqlalchemy import func, insert, select, tuple_
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
 
 from app.db import group_commit
@@ -88,40 +89,88 @@ class EventLog:
         if not events:
             return
         first = self.seq + 1
-
-        async def write(connection: AsyncConnection) -> list[dict[str, Any]]:
-            rows: list[dict[str, Any]] = []
-            plain: list[dict[str, Any]] = []
-            for seq, (kind, payload, examples) in enumerate(events, start=first):
-                row: dict[str, Any] = {
-                    "session_id": self.session_id,
-                    "seq": seq,
-                    "at": at,
-                    "type": kind,
-                    "payload": payload,
-                }
-                rows.append(row)
-                if not examples:
-                    plain.append(row)
-                    continue
-                event_id = (
-                    await connection.execute(insert(SessionEvent).returning(SessionEvent.id), row)
-                ).scalar_one()
-                await connection.execute(
-                    insert(TrainingInstance),
-                    instance_rows(
-                        examples,
-                        feature_schema_version=feature_schema_version,
-                        session_id=self.session_id,
-                        event_id=event_id,
-                        at=at,
-                    ),
-                )
-            if plain:
-                await connection.execute(insert(SessionEvent), plain)
-            return rows
-
+        write = EventWrite(
+            session_id=self.session_id,
+            first=first,
+            at=at,
+            events=tuple(events),
+            feature_schema_version=feature_schema_version,
+        )
         rows = await group_commit(self.database).run(write)
         self.seq = first + len(events) - 1
         for row in rows:
             self.hub.publish(channel(self.session_id), wire(**row))
+
+
+@dataclass(frozen=True)
+class EventWrite:
+    """One session's batch of events (and the training instances they gave), as the group
+    commit runs it: with its neighbours' batches, one insert per table for the whole group."""
+
+    session_id: int
+    first: int  # the seq of the first event
+    at: datetime
+    events: tuple[tuple[str, dict[str, Any], Sequence[TrainingExample]], ...]
+    feature_schema_version: int
+
+    def rows(self) -> list[tuple[dict[str, Any], Sequence[TrainingExample]]]:
+        """The events as `session_event` rows with their examples: those that taught first,
+        then the rest, in seq order within each (the order of the ids, as before merging)."""
+        made = [
+            (
+                {
+                    "session_id": self.session_id,
+                    "seq": seq,
+                    "at": self.at,
+                    "type": kind,
+                    "payload": payload,
+                },
+                examples,
+            )
+            for seq, (kind, payload, examples) in enumerate(self.events, start=self.first)
+        ]
+        return [m for m in made if m[1]] + [m for m in made if not m[1]]
+
+    async def __call__(self, connection: AsyncConnection) -> list[dict[str, Any]]:
+        return (await self.run_merged(connection, [self]))[0]
+
+    @classmethod
+    async def run_merged(
+        cls, connection: AsyncConnection, pieces: Sequence[EventWrite]
+    ) -> list[list[dict[str, Any]]]:
+        """Every piece's events in one insert (returning their ids, in order) and every
+        instance in another; each piece answers with its rows in seq order."""
+        made = [(piece, piece.rows()) for piece in pieces]
+        rows = [row for _, piece_rows in made for row, _ in piece_rows]
+        # One executemany; the ids of the events that taught are read back by (session, seq).
+        # (Not INSERT ... RETURNING: ordered RETURNING makes SQLite insert row by row.)
+        await connection.execute(insert(SessionEvent), rows)
+        taught = [
+            (piece, row, examples)
+            for piece, piece_rows in made
+            for row, examples in piece_rows
+            if examples
+        ]
+        ids: dict[tuple[int, int], int] = {}
+        if taught:
+            keys = [(row["session_id"], row["seq"]) for _, row, _ in taught]
+            found = await connection.execute(
+                select(SessionEvent.session_id, SessionEvent.seq, SessionEvent.id).where(
+                    tuple_(SessionEvent.session_id, SessionEvent.seq).in_(keys)
+                )
+            )
+            ids = {(sid, seq): event_id for sid, seq, event_id in found}
+        instances: list[dict[str, Any]] = []
+        for piece, row, examples in taught:
+            instances += instance_rows(
+                examples,
+                feature_schema_version=piece.feature_schema_version,
+                session_id=piece.session_id,
+                event_id=ids[(row["session_id"], row["seq"])],
+                at=piece.at,
+            )
+        if instances:
+            await connection.execute(insert(TrainingInstance), instances)
+        return [
+            sorted((r for r, _ in piece_rows), key=lambda r: r["seq"]) for _, piece_rows in made
+        ]

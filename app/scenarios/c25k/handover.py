@@ -16,6 +16,7 @@ import itertools
 import logging
 from typing import Any
 
+from app.db import writing
 from app.moderation.moderator import Candidate, Origin, Pending
 from app.scenarios.c25k import desk
 from app.scenarios.c25k.runner import SessionRunner
@@ -51,7 +52,7 @@ async def _hand_over(runner: SessionRunner) -> bool:
         at = engine.clock.wall()
         await runner.log.flush(at=at, feature_schema_version=C25K_SCHEMA.version)
         payload = state(runner)
-        async with engine.sessionmaker() as db, db.begin():
+        async with writing(engine.sessionmaker) as db:
             runner.log.seq += 1
             await service.append(
                 db,

@@ -6,6 +6,7 @@ from __future__ import annotations
 import asyncio
 import logging
 
+from app.db import writing
 from app.scenarios.c25k import live
 from app.sessions import leases
 from app.sessions.engine import Engine
@@ -26,11 +27,11 @@ async def keep(engine: Engine, stopping: asyncio.Event) -> None:
             return
         try:
             now = engine.clock.wall()
-            async with engine.sessionmaker() as db, db.begin():
+            async with writing(engine.sessionmaker) as db:
                 await leases.renew(db, owner=owner, session_ids=list(engine.live), at=now)
                 lapsed = await leases.lapsed(db, at=now)
             for session_id in lapsed:
-                async with engine.sessionmaker() as db, db.begin():
+                async with writing(engine.sessionmaker) as db:
                     won = await leases.take(db, session_id=session_id, owner=owner, at=now)
                 if won and session_id not in engine.live:
                     await live.resume(engine, session_id=session_id)

@@ -12,6 +12,7 @@ from sqlalchemy.orm import selectinload
 
 from app.behaviour.dialogues import Dialogues
 from app.behaviour.manager import BehaviourManager
+from app.db import writing
 from app.kit.clock import Clock
 from app.kit.errors import DomainError
 from app.learning import service as learning
@@ -117,7 +118,7 @@ async def start(
         r.participant_id == participant_id for r in engine.live.values()
     ):
         raise SessionError("already_running", f"participant {participant_id} is in a session now")
-    async with engine.sessionmaker() as db, db.begin():
+    async with writing(engine.sessionmaker) as db:
         participant = await db.get(Participant, participant_id)
         if participant is None:
             raise SessionError("unknown_participant", f"no participant {participant_id}")

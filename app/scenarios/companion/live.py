@@ -15,6 +15,7 @@ from typing import Any, ClassVar
 from sqlalchemy import select
 from sqlalchemy.ext.asyncio import AsyncSession
 
+from app.db import writing
 from app.kit.errors import DomainError
 from app.learning.preferences import PreferenceQ
 from app.participants.models import Participant
@@ -105,7 +106,7 @@ class CompanionDesk(ScenarioDesk[CompanionRunner]):
 
     async def start(self, *, participant_id: int, condition: FeedbackCondition) -> CompanionRunner:
         self.refuse_if_busy(participant_id)
-        async with self.engine.sessionmaker() as db, db.begin():
+        async with writing(self.engine.sessionmaker) as db:
             participant = await self.participant(db, participant_id)
             if self.history_s is None:
                 self.history_s = await _execution_times(db)

@@ -16,6 +16,7 @@ from sqlalchemy import select
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.behaviour.dialogues import Dialogues
+from app.db import writing
 from app.kit.errors import DomainError
 from app.learning.exp3 import Exp3
 from app.learning.thompson import Thompson, population_prior
@@ -129,7 +130,7 @@ class TutorDesk(ScenarioDesk[TutorRunner]):
     async def start(self, *, participant_id: int, condition: TutorCondition) -> TutorRunner:
         self.refuse_if_busy(participant_id)
         settings = tutor_settings(self.settings)
-        async with self.engine.sessionmaker() as db, db.begin():
+        async with writing(self.engine.sessionmaker) as db:
             participant = await self.participant(db, participant_id)
             session = await self.open(db, participant_id=participant_id, condition=condition.value)
             seed = self.engine.settings.seed * 1_000_003 + session.id
