@@ -95,6 +95,7 @@ class SessionRunner:
         self.lock = asyncio.Lock()
         self.started_at = engine.clock.now()
         self.last_tick_at = self.started_at  # the watchdog's measure of a loop that stopped
+        self._tick_began = self.started_at  # the 2 Hz schedule counts from each tick's start
         self.restarts = 0
         self.segment_index = -1
         self.last_action_at: float | None = None
@@ -137,20 +138,28 @@ class SessionRunner:
                 intro.add("session_resumed", self.resumed)
             else:
                 intro.add("session_started", self._intro())
+            self._tick_began = self.engine.clock.now()
             await self.commit(intro)
             self.last_tick_at = self.engine.clock.now()
         while not self.done.is_set():
-            await self.engine.clock.sleep(self.engine.settings.tick_s)
+            # 2 Hz from one tick's start to the next: the tick's own time (and any wait for the
+            # lock or the writer) comes off the sleep, and a late tick does not make the rest late
+            tick_s = self.engine.settings.tick_s
+            await self.engine.clock.sleep(tick_s - min(tick_s, self._since_tick()))
             async with self.lock:
                 if self.done.is_set():
                     break
                 if self.programme.finished(self.elapsed):
                     await self.finish(Status.COMPLETED, "programme run completed")
                     break
+                self._tick_began = self.engine.clock.now()
                 await self.commit(self._tick())
                 self.last_tick_at = self.engine.clock.now()
         if self._performing:
             await asyncio.gather(*self._performing, return_exceptions=True)
+
+    def _since_tick(self) -> float:
+        return self.engine.clock.now() - self._tick_began
 
     def launch(self, *, restarted: dict[str, Any] | None = None) -> None:
         """Start (or, after a stall, start again) the 2 Hz loop as this session's task."""
