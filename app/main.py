@@ -18,16 +18,20 @@ from app.auth import principals
 from app.auth.endpoints import router as auth_router
 from app.auth.pairing import router as pairing_router
 from app.db import create_engine, create_sessionmaker
+from app.deps import CLOCK, DATABASE, SESSIONMAKER, SETTINGS
 from app.errors import domain_error, validation_error
 from app.kit.clock import Clock, RealClock
 from app.kit.errors import DomainError
+from app.kit.state import AppState
 from app.kit.tasks import never_silent
 from app.participants import commands as participants_commands
+from app.participants.commands import BUSY
 from app.participants.endpoints import router as participants_router
 from app.programme.endpoints import router as programme_router
 from app.realtime.endpoints import registry
 from app.realtime.endpoints import router as realtime_router
 from app.realtime.hub import Hub
+from app.realtime.keys import HUB
 from app.realtime.protocol import Registry
 from app.realtime.redis_hub import RedisHub
 from app.realtime.schema import router as protocol_router
@@ -37,28 +41,32 @@ from app.robot import commands as robot_commands
 from app.robot.base import Robot
 from app.robot.factory import robot_factory
 from app.scenarios.c25k import commands as c25k_commands
+from app.scenarios.c25k import desk as c25k_desk
 from app.scenarios.c25k import handover
 from app.scenarios.c25k import keeper as keeper_loop
-from app.scenarios.c25k.coach import CoachDesk
+from app.scenarios.c25k.coach import COACH, CoachDesk
 from app.scenarios.c25k.endpoints import router as actions_router
 from app.scenarios.c25k.live import build_engine
 from app.scenarios.companion import commands as companion_commands
 from app.scenarios.companion.endpoints import router as companion_router
-from app.scenarios.companion.live import CompanionDesk
+from app.scenarios.companion.live import COMPANIONS, CompanionDesk
 from app.scenarios.nonogram import commands as nonogram_commands
-from app.scenarios.nonogram.live import TutorDesk
+from app.scenarios.nonogram.live import TUTORS, TutorDesk
 from app.sensors import commands as sensors_commands
 from app.sensors.endpoints import router as readings_router
+from app.sensors.sinks import READING_SINKS
 from app.sessions import commands as sessions_commands
 from app.sessions import relearn
 from app.sessions import service as session_service
 from app.sessions.desk import Desks
 from app.sessions.engine import EngineSettings
+from app.sessions.keys import DESKS, ENGINE
 from app.sessions.watchdog import Watchdog
 from app.settings import Settings, get_settings
 from app.studies.endpoints import router as studies_router
 from app.web import security
 from app.web.docs import router as docs_router
+from app.web.health import LISTENERS, WATCHDOG
 from app.web.health import router as health_router
 from app.web.pages import FRONTEND
 from app.web.pages import router as pages_router
@@ -124,8 +132,8 @@ def create_app(
                 return await registry.run_for(app, command, role=role, staff_id=staff_id)
 
             hub.executor = execute
-        app.state.engine = await build_engine(
-            app.state.sessionmaker,
+        engine = await build_engine(
+            state[SESSIONMAKER],
             hub=hub,
             clock=clock or RealClock(),
             robot_for=robot_for or robot_factory(settings.robot, hub),
@@ -134,11 +142,13 @@ def create_app(
             disabled_features=frozenset(settings.session.disabled_features),
             include_cooldown=settings.programme.include_cooldown,
         )
+        state[ENGINE], state[CLOCK] = engine, engine.clock
+        state[READING_SINKS] = lambda session_id: c25k_desk.runner(engine, session_id)
         # One process owns every session it finds running after a crash. With several (Redis),
         # another process may be running them: leases decide, and a lapsed one is taken over.
         if settings.redis_url is None:
-            async with app.state.sessionmaker() as db, db.begin():
-                at = app.state.engine.clock.wall()
+            async with state[SESSIONMAKER]() as db, db.begin():
+                at = engine.clock.wall()
                 closed = await session_service.close_interrupted(db, at=at)
             if closed:
                 log.warning("closed %d sessions a crash left running: %s", len(closed), closed)
@@ -146,30 +156,27 @@ def create_app(
         follower: asyncio.Task[None] | None = None  # the others' training instances
         stopping = asyncio.Event()
         if isinstance(hub, RedisHub):  # several processes: one owner per session, by lease
-            app.state.engine.owner = hub.process_id
-            keeper = asyncio.create_task(
-                keeper_loop.keep(app.state.engine, stopping), name="leases"
-            )
-            follower = asyncio.create_task(
-                relearn.follow(app.state.engine, stopping), name="relearn"
-            )
+            engine.owner = hub.process_id
+            keeper = asyncio.create_task(keeper_loop.keep(engine, stopping), name="leases")
+            follower = asyncio.create_task(relearn.follow(engine, stopping), name="relearn")
         # Open sockets lose their authority when a token expires or an account or device changes.
         watcher = asyncio.create_task(principals.watch(app, stopping), name="principals")
         # Every scenario's desk, in one place: one live session per participant across them.
-        desks = app.state.desks = Desks()
-        CoachDesk(app.state.engine, desks)
-        app.state.tutors = TutorDesk(app.state.engine, settings=settings.nonogram, desks=desks)
-        app.state.companions = CompanionDesk(
-            app.state.engine, settings=settings.companion, desks=desks
-        )
-        watchdog = app.state.watchdog = Watchdog(
-            app.state.engine,
+        desks = state[DESKS] = Desks()
+        state[BUSY] = desks.busy
+        state[COACH] = CoachDesk(engine, desks)
+        tutors = state[TUTORS] = TutorDesk(engine, settings=settings.nonogram, desks=desks)
+        companions = CompanionDesk(engine, settings=settings.companion, desks=desks)
+        state[COMPANIONS] = companions
+        watchdog = Watchdog(
+            engine,
             lambda: [
-                *app.state.engine.live.values(),
-                *app.state.tutors.live.values(),
-                *app.state.companions.live.values(),
+                *c25k_desk.runners(engine),
+                *tutors.live.values(),
+                *companions.live.values(),
             ],
         )
+        state[WATCHDOG] = watchdog
         watching = asyncio.create_task(watchdog.run(stopping), name="watchdog")
         for task in (keeper, follower, watching, watcher):
             if task is not None:
@@ -192,7 +199,7 @@ def create_app(
                     log.warning("%s did not stop in time", background.get_name())
             if keeper is not None:  # another process carries this one's sessions on
                 try:
-                    await asyncio.wait_for(handover.hand_over(app.state.engine), SHUTDOWN_STEP_S)
+                    await asyncio.wait_for(handover.hand_over(engine), SHUTDOWN_STEP_S)
                 except TimeoutError:
                     log.warning("handing the sessions over did not finish in time")
             for _, desk in reversed(list(desks)):  # the companion's, the tutor's, the coach's
@@ -211,10 +218,12 @@ def create_app(
     app.add_exception_handler(RequestValidationError, validation_error)
     app.add_exception_handler(DomainError, domain_error)
     security.install(app, settings)  # hosts, headers, body limits, odd text (app/web/)
-    app.state.settings = settings
-    app.state.database = database
-    app.state.hub = hub
-    app.state.sessionmaker = create_sessionmaker(database)
+    state = AppState(app)  # every shared object, set here or when the lifespan starts
+    state[SETTINGS] = settings
+    state[DATABASE] = database
+    state[HUB] = hub
+    state[LISTENERS] = hub
+    state[SESSIONMAKER] = create_sessionmaker(database)
 
     app.include_router(health_router)
     app.include_router(auth_router)

@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 from app.auth import principals, tokens
+from app.deps import SESSIONMAKER, SETTINGS
 from app.kit.roles import DeviceRole
 from app.realtime.protocol import Command, CommandError, Commands, Context, Registry
 from app.sensors import service as sensors
@@ -34,20 +35,20 @@ async def auth(context: Context, command: Auth) -> dict[str, Any]:
     connection = context.connection
     principals.forget(context.app, connection)  # a second auth starts from nothing
     if command.token is not None:
-        claims = tokens.read(command.token, secret=context.app.state.settings.auth.secret_key)
-        async with context.app.state.sessionmaker() as db:
+        claims = tokens.read(command.token, secret=context.state[SETTINGS].auth.secret_key)
+        async with context.state[SESSIONMAKER]() as db:
             account = await principals.staff_for(db, claims)
         if account is None or claims is None:
             raise CommandError("unauthorized", "the token is invalid or expired: sign in again")
         principals.bind_staff(context.app, connection, account, claims)
     elif command.device_token is not None:
-        async with context.app.state.sessionmaker() as db:
+        async with context.state[SESSIONMAKER]() as db:
             device = await sensors.device_for(db, token=command.device_token)
         if device is None:
             raise CommandError("unauthorized", "unknown device token: pair this device again")
         principals.bind_device(context.app, connection, device, DEVICE_ROLES[device.role])
     elif command.kiosk or command.robot:
-        if not context.app.state.settings.auth.open_kiosk:
+        if not context.state[SETTINGS].auth.open_kiosk:
             raise CommandError("unpaired", "pair this screen first: staff give a pairing code")
         connection.role = DeviceRole.KIOSK if command.kiosk else DeviceRole.ROBOT
     else:

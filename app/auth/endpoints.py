@@ -13,39 +13,40 @@ from app.auth import service, tokens
 from app.auth.deps import StaffDep
 from app.auth.limits import LoginLimiter, SharedLoginLimiter
 from app.auth.schemas import StaffOut, Token
-from app.deps import DbDep, SettingsDep
+from app.deps import CLOCK, SETTINGS, DbDep, SettingsDep
+from app.kit.state import AppState, Key
+from app.realtime.keys import HUB
 from app.realtime.redis_hub import RedisHub
 
 router = APIRouter(prefix="/api/auth", tags=["auth"])
 
 
+LOGIN_LIMITER: Key[LoginLimiter | SharedLoginLimiter] = Key("login_limiter")
+
+
 def _limiter(request: Request) -> LoginLimiter | SharedLoginLimiter:
-    limiter: LoginLimiter | SharedLoginLimiter | None = getattr(
-        request.app.state, "login_limiter", None
-    )
-    if limiter is None:
-        auth = request.app.state.settings.auth
-        engine = getattr(request.app.state, "engine", None)
-        hub = request.app.state.hub
-        limits = {
-            "per_email": auth.login_attempts,
-            "per_address": auth.login_attempts * 4,
-            "window_s": auth.login_window_s,
-        }
+    state = AppState(request.app)
+
+    def make() -> LoginLimiter | SharedLoginLimiter:
+        auth, hub = state[SETTINGS].auth, state[HUB]
+        clock = state.get(CLOCK)  # None until the engine has started
         if isinstance(hub, RedisHub):  # several processes: one count for all of them
-            limiter = SharedLoginLimiter(
+            return SharedLoginLimiter(
                 hub.client,
                 hub.prefix,
-                clock=time.time if engine is None else lambda: engine.clock.wall().timestamp(),
-                **limits,
+                per_email=auth.login_attempts,
+                per_address=auth.login_attempts * 4,
+                window_s=auth.login_window_s,
+                clock=time.time if clock is None else lambda: clock.wall().timestamp(),
             )
-        else:
-            limiter = LoginLimiter(
-                clock=time.monotonic if engine is None else engine.clock.now,  # injected clock
-                **limits,
-            )
-        request.app.state.login_limiter = limiter
-    return limiter
+        return LoginLimiter(
+            per_email=auth.login_attempts,
+            per_address=auth.login_attempts * 4,
+            window_s=auth.login_window_s,
+            clock=time.monotonic if clock is None else clock.now,  # injected clock
+        )
+
+    return state.setdefault(LOGIN_LIMITER, make)
 
 
 @router.post("/login", responses={429: {"description": "too many failed sign-ins"}})

@@ -24,7 +24,9 @@ from pydantic import BaseModel, Field
 
 from app.auth.deps import InstructorDep
 from app.auth.limits import LoginLimiter, SharedLoginLimiter
-from app.deps import DbDep
+from app.deps import CLOCK, DbDep
+from app.kit.state import AppState, Key
+from app.realtime.keys import HUB
 from app.realtime.redis_hub import RedisHub
 from app.sensors import service
 
@@ -143,19 +145,19 @@ class SharedPairingCodes:
         return None if pending.expires <= self.clock() else pending
 
 
+PAIRING_CODES: Key[PairingCodes | SharedPairingCodes] = Key("pairing_codes")
+
+
 def _codes(request: Request) -> PairingCodes | SharedPairingCodes:
-    codes: PairingCodes | SharedPairingCodes | None = getattr(
-        request.app.state, "pairing_codes", None
-    )
-    if codes is None:
-        clock = request.app.state.engine.clock
-        hub = request.app.state.hub
+    state = AppState(request.app)
+
+    def make() -> PairingCodes | SharedPairingCodes:
+        clock, hub = state[CLOCK], state[HUB]
         if isinstance(hub, RedisHub):
-            codes = SharedPairingCodes(hub.client, hub.prefix, lambda: clock.wall().timestamp())
-        else:
-            codes = PairingCodes(clock.now)
-        request.app.state.pairing_codes = codes
-    return codes
+            return SharedPairingCodes(hub.client, hub.prefix, lambda: clock.wall().timestamp())
+        return PairingCodes(clock.now)
+
+    return state.setdefault(PAIRING_CODES, make)
 
 
 class PairingRequest(BaseModel):

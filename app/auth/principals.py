@@ -22,6 +22,8 @@ from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.auth.models import StaffAccount
 from app.auth.tokens import TokenClaims
+from app.deps import SESSIONMAKER
+from app.kit.state import AppState, HasState, Key
 from app.realtime.connection import REVOKED_CLOSE, UNAUTHENTICATED_CLOSE, Close, Connection
 from app.realtime.protocol import CommandError, Context, RelayConnection
 from app.sensors.models import Device
@@ -56,11 +58,11 @@ class Principals:
         self.checked: weakref.WeakKeyDictionary[Connection, float] = weakref.WeakKeyDictionary()
 
 
-def principals(app: Any) -> Principals:
-    found: Principals | None = getattr(app.state, "principals", None)
-    if found is None:
-        found = app.state.principals = Principals()
-    return found
+PRINCIPALS: Key[Principals] = Key("principals")
+
+
+def principals(app: HasState) -> Principals:
+    return AppState(app).setdefault(PRINCIPALS, Principals)
 
 
 def forget(app: Any, connection: Connection) -> None:
@@ -117,7 +119,7 @@ async def recheck(context: Context) -> None:
     now = time.monotonic()
     if not expired and now - last < CHECK_S:
         return
-    async with context.app.state.sessionmaker() as db:
+    async with context.state[SESSIONMAKER]() as db:
         ended = await verdict(db, connection)
     if ended is None:
         known[connection] = now
@@ -131,7 +133,7 @@ async def sweep(app: Any) -> int:
     """Re-check every socket of this process that has a principal; close those that lost it."""
     known = principals(app).checked
     closed = 0
-    async with app.state.sessionmaker() as db:
+    async with AppState(app)[SESSIONMAKER]() as db:
         for connection in list(known.keys()):
             ended = await verdict(db, connection)
             if ended is None:

@@ -7,7 +7,10 @@ import contextlib
 
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 
+from app.deps import SETTINGS
+from app.kit.state import AppState
 from app.realtime.connection import Connection
+from app.realtime.keys import HUB
 from app.realtime.protocol import Context, Registry
 from app.web import security
 
@@ -24,7 +27,7 @@ def _same_origin(websocket: WebSocket) -> bool:
     if origin is None:
         return True
     return security.origin_allowed(
-        origin, host=websocket.headers.get("host"), settings=websocket.app.state.settings
+        origin, host=websocket.headers.get("host"), settings=AppState(websocket.app)[SETTINGS]
     )
 
 
@@ -38,7 +41,7 @@ async def websocket(websocket: WebSocket) -> None:
     writer = asyncio.create_task(connection.writer())
     connection.writer_task = writer
     context = Context(connection, websocket.app)
-    hub = websocket.app.state.hub
+    hub = context.state[HUB]
     try:
         while not writer.done():
             received = asyncio.ensure_future(websocket.receive())

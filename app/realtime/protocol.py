@@ -18,7 +18,9 @@ from typing import Any, cast
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from app.kit.errors import DomainError
+from app.kit.state import AppState
 from app.realtime.connection import Connection
+from app.realtime.keys import HUB
 
 log = logging.getLogger("insitu.realtime")
 MAX_MESSAGE_BYTES = 64 * 1024
@@ -41,7 +43,12 @@ class CommandError(DomainError):
 @dataclass
 class Context:
     connection: Connection
-    app: Any  # the FastAPI app; handlers read what they need from app.state
+    app: Any  # the FastAPI app; handlers read what they need through `state`
+
+    @property
+    def state(self) -> AppState:
+        """The app's shared objects, by typed key (app/kit/state.py)."""
+        return AppState(self.app)
 
 
 Handler = Callable[[Context, Any], Awaitable[Any]]
@@ -132,7 +139,7 @@ class Registry:
                 raise CommandError("invalid_format", f"{where}: {first['msg']}") from error
             result = await registered.handler(context, command)
         except DomainError as error:  # any part's refusal: its code and message, as they are
-            relay = getattr(context.app.state.hub, "relay", None)
+            relay = getattr(context.state[HUB], "relay", None)  # a RedisHub's
             if (
                 error.code == "not_found"
                 and relay is not None

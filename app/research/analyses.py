@@ -8,12 +8,13 @@ import io
 import time
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response, status
+from fastapi import APIRouter, Depends, HTTPException, Query, Response, status
 from pydantic import BaseModel, Field, field_validator
 
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
-from app.deps import DbDep
+from app.deps import DbDep, StateDep
+from app.kit.state import AppState, Key
 from app.kit.statistics import TooLong, compare_counts
 from app.research import figures, uploads
 from app.research import replay as replays
@@ -31,11 +32,11 @@ COMPARE_BUDGET_S = 10.0
 ANALYSES_AT_ONCE = 2
 
 
-def _analyses(request: Request) -> asyncio.Semaphore:
-    found: asyncio.Semaphore | None = getattr(request.app.state, "analyses", None)
-    if found is None:
-        found = request.app.state.analyses = asyncio.Semaphore(ANALYSES_AT_ONCE)
-    return found
+ANALYSES: Key[asyncio.Semaphore] = Key("analyses")
+
+
+def _analyses(state: AppState) -> asyncio.Semaphore:
+    return state.setdefault(ANALYSES, lambda: asyncio.Semaphore(ANALYSES_AT_ONCE))
 
 
 def _csv(rows: list[dict[str, Any]], columns: list[str]) -> Response:
@@ -72,7 +73,7 @@ async def distributions(
 
 @router.get("/compare", responses={503: {"description": "the test ran past its time budget"}})
 async def compare(
-    request: Request,
+    state: StateDep,
     db: DbDep,
     _staff: ResearcherDep,
     a: Annotated[str, Query(max_length=32)],
@@ -86,7 +87,7 @@ async def compare(
         raise HTTPException(
             status.HTTP_404_NOT_FOUND, detail=f"no executed actions for {', '.join(missing)}"
         )
-    async with _analyses(request):
+    async with _analyses(state):
         deadline = time.monotonic() + COMPARE_BUDGET_S
         try:
             result = await asyncio.to_thread(

@@ -9,12 +9,13 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Depends, HTTPException, Query, Request, status
+from fastapi import APIRouter, Depends, HTTPException, Query, status
 from fastapi.responses import FileResponse, StreamingResponse
 from starlette.background import BackgroundTask
 
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
+from app.deps import SessionmakerDep
 from app.kit.ids import PathId, QueryId
 from app.research import bundling, recording
 from app.research.datapackage import DATASETS
@@ -44,7 +45,7 @@ ConditionFilter = Literal[
 
 @router.get("/bundle")
 async def bundle(
-    request: Request,
+    sessionmaker: SessionmakerDep,
     _staff: ResearcherDep,
     participant: Annotated[str | None, Query(max_length=32)] = None,
     condition: ConditionFilter | None = None,
@@ -62,7 +63,7 @@ async def bundle(
     descriptor, name = tempfile.mkstemp(prefix="insitu-bundle-", suffix=".zip")
     os.close(descriptor)
     path = Path(name)
-    await bundling.write_bundle(request.app.state.sessionmaker, filters, path)
+    await bundling.write_bundle(sessionmaker, filters, path)
     stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
     return FileResponse(
         path,
@@ -73,12 +74,14 @@ async def bundle(
 
 
 @router.get("/sessions/{session_id}/mcap")
-async def session_mcap(session_id: PathId, request: Request, _staff: ResearcherDep) -> FileResponse:
+async def session_mcap(
+    session_id: PathId, sessionmaker: SessionmakerDep, _staff: ResearcherDep
+) -> FileResponse:
     """One session's log as an MCAP recording: a channel per kind of event, the log's times."""
     descriptor, name = tempfile.mkstemp(prefix="insitu-session-", suffix=".mcap")
     path = Path(name)
     with os.fdopen(descriptor, "wb") as output:
-        written = await recording.write_session(request.app.state.sessionmaker, session_id, output)
+        written = await recording.write_session(sessionmaker, session_id, output)
     if written is None:
         await asyncio.to_thread(path.unlink, missing_ok=True)
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no session {session_id}")
@@ -104,7 +107,7 @@ async def export(
         "ratings",
         "supports",
     ],
-    request: Request,
+    sessionmaker: SessionmakerDep,
     _staff: ResearcherDep,
     format: Literal["csv", "jsonl"] = "csv",
     participant: Annotated[str | None, Query(max_length=32)] = None,
@@ -117,7 +120,7 @@ async def export(
     if chosen is None:
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no dataset {dataset}")
     filters = Filters(participant, condition, since, until, study)
-    records = rows(request.app.state.sessionmaker, chosen, filters)
+    records = rows(sessionmaker, chosen, filters)
     body: Any
     if format == "csv":
         body, media = csv_lines(records, list(chosen.columns)), "text/csv; charset=utf-8"

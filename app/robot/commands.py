@@ -7,6 +7,7 @@ from typing import Any
 
 from app.kit.ids import Id
 from app.kit.roles import ROBOT
+from app.realtime.keys import HUB
 from app.realtime.protocol import Command, Commands, Context, Registry
 from app.robot import virtual
 
@@ -25,5 +26,5 @@ class RobotSubscribe(Command):
 @commands.command("robot.subscribe", RobotSubscribe, roles=ROBOT)
 async def robot_subscribe(context: Context, command: RobotSubscribe) -> dict[str, Any]:
     name = virtual.ALL if command.session_id is None else virtual.channel(command.session_id)
-    context.app.state.hub.subscribe(name, context.connection)
+    context.state[HUB].subscribe(name, context.connection)
     return {"channel": name}

@@ -11,7 +11,9 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+
+from app.kit.state import AppState, HasState, Key
+from app.sensors.sinks import READING_SINKS
 
 
 @dataclass
@@ -27,20 +29,19 @@ class Bindings:
         return None
 
 
-def bindings(app: Any) -> Bindings:
-    found: Bindings | None = getattr(app.state, "sensor_bindings", None)
-    if found is None:
-        found = app.state.sensor_bindings = Bindings()
-    return found
+BINDINGS: Key[Bindings] = Key("sensor_bindings")
 
 
-def refusal(app: Any, *, device_id: int, role: str, session_id: int) -> str | None:
+def bindings(app: HasState) -> Bindings:
+    return AppState(app).setdefault(BINDINGS, Bindings)
+
+
+def refusal(app: HasState, *, device_id: int, role: str, session_id: int) -> str | None:
     """Why this device may not post readings for this session, or None if it may."""
     if role != "sensor":
         return f"a {role} device posts no readings: only sensors do"
-    bound = bindings(app).claim(
-        device_id, session_id, live=lambda sid: sid in app.state.engine.live
-    )
+    live_here = AppState(app)[READING_SINKS]
+    bound = bindings(app).claim(device_id, session_id, live=lambda sid: live_here(sid) is not None)
     if bound is not None:
         return f"this sensor serves session {bound} while it runs"
     return None

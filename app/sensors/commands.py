@@ -3,21 +3,16 @@ the treadmill's display; the REST twin is `POST /api/sessions/{id}/readings` (en
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from typing import Any
 
 from app.kit.ids import Id
 from app.kit.roles import SENSOR, TEACHERS, DeviceRole
 from app.realtime.protocol import Command, CommandError, Commands, Context, Registry
 from app.sensors import binding
-from app.sensors.readings import FaceIn, HeartRateIn, ReadingIn, SpeedIn
+from app.sensors.readings import ReadingIn
+from app.sensors.sinks import READING_SINKS, ReadingSink
 
 commands = Commands()
-
-
-class ReadingSink(Protocol):
-    """A live session that takes readings (the coach's runner); a refusal is ReadingRejected."""
-
-    def submit(self, reading: HeartRateIn | SpeedIn | FaceIn) -> dict[str, float]: ...
 
 
 def register(registry: Registry) -> None:
@@ -26,7 +21,7 @@ def register(registry: Registry) -> None:
 
 
 def _sink(context: Context, session_id: int) -> ReadingSink:
-    found: ReadingSink | None = context.app.state.engine.live.get(session_id)
+    found = context.state[READING_SINKS](session_id)
     if found is None:  # not_found: another process may run it (the registry relays it there)
         raise CommandError("not_found", f"no live session {session_id}")
     return found

@@ -6,11 +6,12 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, Header, HTTPException, Request, status
 
-from app.deps import DbDep
+from app.deps import DbDep, StateDep
 from app.kit.ids import PathId
 from app.sensors import binding, service
 from app.sensors.models import Device
 from app.sensors.readings import ReadingIn, ReadingRejected
+from app.sensors.sinks import READING_SINKS, ReadingSink
 
 router = APIRouter(prefix="/api/sessions", tags=["sensors"])
 
@@ -31,17 +32,29 @@ async def current_device(
 DeviceDep = Annotated[Device, Depends(current_device)]
 
 
+def live_session(session_id: PathId, state: StateDep) -> ReadingSink:
+    """The live session `session_id` of this process; 404 otherwise."""
+    runner = state[READING_SINKS](session_id)
+    if runner is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no live session {session_id}")
+    return runner
+
+
+LiveSessionDep = Annotated[ReadingSink, Depends(live_session)]
+
+
 @router.post(
     "/{session_id}/readings",
     status_code=status.HTTP_202_ACCEPTED,
     responses={403: {"description": "not a sensor, or a sensor serving another session"}},
 )
 async def submit_reading(
-    session_id: PathId, reading: ReadingIn, device: DeviceDep, request: Request
+    session_id: PathId,
+    reading: ReadingIn,
+    device: DeviceDep,
+    runner: LiveSessionDep,
+    request: Request,
 ) -> dict[str, Any]:
-    runner = request.app.state.engine.live.get(session_id)
-    if runner is None:
-        raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no live session {session_id}")
     refused = binding.refusal(
         request.app, device_id=device.id, role=device.role, session_id=session_id
     )

@@ -8,11 +8,14 @@ from typing import Any
 
 from pydantic import Field
 
+from app.deps import SESSIONMAKER
 from app.kit.ids import Id
 from app.kit.roles import KIOSK, STAFF, DeviceRole
+from app.realtime.keys import HUB
 from app.realtime.protocol import Command, Commands, Context, Registry
 from app.sessions import kiosks, service
-from app.sessions.desk import Desks, ScenarioDesk
+from app.sessions.desk import ScenarioDesk
+from app.sessions.keys import DESKS
 from app.sessions.log import channel, wire
 
 commands = Commands()
@@ -32,7 +35,7 @@ async def list_scenario_sessions(
     context: Context, command: ListScenarioSessions
 ) -> list[dict[str, Any]]:
     """Live sessions of the scenarios that run on `ScenarioRunner` (the tutor, the companion)."""
-    desks: Desks = context.app.state.desks
+    desks = context.state[DESKS]
     return [
         {
             "session_id": r.id,
@@ -55,14 +58,14 @@ class Subscribe(Command):
 @commands.command("session.subscribe", Subscribe, roles=STAFF | KIOSK)
 async def subscribe(context: Context, command: Subscribe) -> dict[str, Any]:
     """Live events of a session, after replaying those logged since `after_seq`."""
-    connection, app = context.connection, context.app
+    connection, state = context.connection, context.state
     name = channel(command.session_id)
     shape = kiosks.view if connection.role == DeviceRole.KIOSK else None
     kiosks.subscribed(context, command.session_id)
-    async with app.state.sessionmaker() as db:
+    async with state[SESSIONMAKER]() as db:
         # Hold live events before reading the log: nothing falls between the two.
         connection.hold(name, after_seq=command.after_seq, shape=shape)
-        app.state.hub.subscribe(name, connection)
+        state[HUB].subscribe(name, connection)
         events = await service.events_after(
             db, session_id=command.session_id, after_seq=command.after_seq
         )
@@ -81,5 +84,5 @@ class Unsubscribe(Command):
 @commands.command("session.unsubscribe", Unsubscribe, roles=STAFF | KIOSK)
 async def unsubscribe(context: Context, command: Unsubscribe) -> None:
     name = channel(command.session_id)
-    context.app.state.hub.unsubscribe(name, context.connection)
+    context.state[HUB].unsubscribe(name, context.connection)
     context.connection.forget(name)

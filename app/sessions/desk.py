@@ -15,7 +15,7 @@ from app.kit.errors import DomainError
 from app.participants.models import Participant
 from app.sessions.engine import Engine
 from app.sessions.models import Scenario, Session, Status
-from app.sessions.scenario import ScenarioRunner, stop_every
+from app.sessions.scenario import Event, ScenarioRunner, stop_every
 
 
 class Desk(Protocol):
@@ -32,7 +32,7 @@ class Desk(Protocol):
 
 @dataclass
 class Desks:
-    """Every scenario's desk, by scenario: what `app.state.desks` holds."""
+    """Every scenario's desk, by scenario: what the app shares as `DESKS` (app/sessions/keys.py)."""
 
     by_scenario: dict[str, Desk] = field(default_factory=dict)
 
@@ -47,17 +47,20 @@ class Desks:
         return iter(self.by_scenario.items())
 
 
-R = TypeVar("R", bound=ScenarioRunner)
+R = TypeVar("R", bound="DeskRunner[Any]")
 
 
+@dataclass
 class ScenarioDesk(Generic[R]):
-    """What the tutor's and the companion's desks share (each a dataclass with these fields)."""
+    """What the tutor's and the companion's desks share; each is a dataclass that adds its
+    settings."""
 
     scenario: ClassVar[Scenario]
     refusal: ClassVar[type[DomainError]]  # the scenario's own refusal, e.g. TutorError
     engine: Engine
-    live: dict[int, R]
-    desks: Desks | None  # the app's; None: a desk alone (its own and the coach's sessions)
+    live: dict[int, R] = field(default_factory=dict)
+    # The app's; None: a desk alone (its own and the coach's sessions).
+    desks: Desks | None = field(default=None, kw_only=True)
 
     def __post_init__(self) -> None:
         if self.desks is not None:
@@ -79,6 +82,13 @@ class ScenarioDesk(Generic[R]):
 
     async def stop_all(self, *, reason: str) -> None:
         await stop_every(list(self.live.values()), reason=reason)
+
+    async def run(self, runner: R) -> R:
+        """Keep the new session's runner, log its start, and set its loop going."""
+        self.live[runner.id] = runner
+        await runner.begin()
+        runner.launch()
+        return runner
 
     def refuse_if_busy(self, participant_id: int) -> None:
         if participant_id in self.everyone_busy():
@@ -110,3 +120,50 @@ class ScenarioDesk(Generic[R]):
                 "already_running", f"participant {participant_id} is in a session now"
             ) from error
         return session
+
+
+class Machine(Protocol):
+    """A scenario's pure state machine as its runner drives it: its methods return events."""
+
+    done: bool
+
+    def start(self, now: float) -> list[Event]: ...
+
+    def tick(self, now: float) -> list[Event]: ...
+
+
+M = TypeVar("M", bound=Machine)
+
+
+class DeskRunner(ScenarioRunner, Generic[M]):
+    """The runner of a session its desk keeps while it runs (the tutor's, the companion's): it
+    drives the scenario's state machine, leaves the desk when it closes, and its log opens with
+    `session_started`."""
+
+    def __init__(
+        self, desk: ScenarioDesk[Any], *, session: Session, participant: Participant, machine: M
+    ) -> None:
+        super().__init__(
+            desk.engine,
+            session=session,
+            participant_id=participant.id,
+            name=participant.display_name,
+            on_close=lambda sid: desk.live.pop(sid, None),
+        )
+        self.machine = machine
+        self.scenario = desk.scenario
+        self.refusal = desk.refusal  # the scenario's own, e.g. TutorError
+
+    def tick(self, now: float) -> list[Event]:
+        return self.machine.tick(now)
+
+    @property
+    def finished(self) -> bool:
+        return self.machine.done
+
+    def closed_error(self) -> Exception:
+        return self.refusal("not_running", "the session has ended")
+
+    async def begin(self) -> None:
+        started: Event = ("session_started", {"scenario": self.scenario.value, "name": self.name})
+        await self.apply(lambda now: [started, *self.machine.start(now)])

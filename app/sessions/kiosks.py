@@ -15,6 +15,7 @@ from typing import Any
 
 from starlette.websockets import WebSocketState
 
+from app.kit.state import AppState, HasState, Key
 from app.realtime.connection import Connection
 from app.realtime.protocol import CommandError, Context
 
@@ -56,11 +57,11 @@ class Seats:
         )
 
 
-def seats(app: Any) -> Seats:
-    found: Seats | None = getattr(app.state, "kiosk_seats", None)
-    if found is None:
-        found = app.state.kiosk_seats = Seats()
-    return found
+SEATS: Key[Seats] = Key("kiosk_seats")
+
+
+def seats(app: HasState) -> Seats:
+    return AppState(app).setdefault(SEATS, Seats)
 
 
 def refuse_overrides(context: Context, fields: set[str]) -> None:

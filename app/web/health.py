@@ -10,20 +10,55 @@ the figures say how busy a clinic is).
 from __future__ import annotations
 
 import hmac
+from collections.abc import Callable, Iterable
 from functools import lru_cache
-from typing import Any
+from typing import Any, Protocol
 
 from alembic.script import ScriptDirectory
-from fastapi import APIRouter, Header, HTTPException, Request, Response
+from fastapi import APIRouter, Header, HTTPException, Response
 from fastapi.responses import PlainTextResponse
 from sqlalchemy import text
 
 from app import __version__
 from app.db import group_commit
-from app.deps import DbDep
+from app.deps import CLOCK, DATABASE, SETTINGS, DatabaseDep, DbDep, StateDep
+from app.kit.state import Key
 from app.migrate import alembic_config
 
 router = APIRouter(tags=["health"])
+
+
+class Ticking(Protocol):
+    last_tick_at: float  # on the engine's clock
+
+
+class Takeovers(Protocol):
+    takeovers: int  # sessions this process took over from a dead one
+
+
+class Watch(Protocol):
+    """What health reads of the watchdog (`app/sessions/watchdog.py`, floors up from here)."""
+
+    restarted: int
+    ended: int
+
+    @property
+    def engine(self) -> Takeovers: ...
+
+    @property
+    def runners(self) -> Callable[[], Iterable[Ticking]]: ...
+
+    def stalled(self) -> list[int]: ...
+
+
+class Listeners(Protocol):
+    """What health reads of the hub (a RedisHub's `ping` too, when there is one)."""
+
+    def subscribers(self) -> int: ...
+
+
+WATCHDOG: Key[Watch] = Key("watchdog")  # set once the engine has started
+LISTENERS: Key[Listeners] = Key("listeners")  # the hub
 
 
 @lru_cache
@@ -32,24 +67,22 @@ def newest_migration(url: str) -> str | None:
 
 
 @router.get("/healthz")
-async def healthz(request: Request, db: DbDep) -> dict[str, str]:
+async def healthz(db: DbDep, database: DatabaseDep) -> dict[str, str]:
     await db.execute(text("SELECT 1"))
-    database = request.app.state.database
     return {"status": "ok", "database": database.dialect.name, "version": __version__}
 
 
 @router.get("/readyz", responses={503: {"description": "not ready: the failed checks"}})
-async def readyz(request: Request, db: DbDep, response: Response) -> dict[str, Any]:
+async def readyz(state: StateDep, db: DbDep, response: Response) -> dict[str, Any]:
     """Ready to serve: database at the newest migration, Redis, no stalled session."""
-    state = request.app.state
     failed: list[str] = []
     at = await db.scalar(text("SELECT version_num FROM alembic_version"))
-    if at != newest_migration(state.settings.database_url):
+    if at != newest_migration(state[SETTINGS].database_url):
         failed.append("migrations")
-    ping = getattr(state.hub, "ping", None)
+    ping = getattr(state[LISTENERS], "ping", None)
     if ping is not None and not await ping():
         failed.append("redis")
-    watchdog = getattr(state, "watchdog", None)  # set once the engine has started
+    watchdog = state.get(WATCHDOG)
     stalled = [] if watchdog is None else watchdog.stalled()
     if watchdog is None:
         failed.append("starting")
@@ -62,28 +95,23 @@ async def readyz(request: Request, db: DbDep, response: Response) -> dict[str, A
         "failed": failed,
         "migration": at,
         "stalled_sessions": stalled,
-        "writer_queue_age_s": round(group_commit(state.database).age_s(), 3),
+        "writer_queue_age_s": round(group_commit(state[DATABASE]).age_s(), 3),
         "loops_restarted": 0 if watchdog is None else watchdog.restarted,
         "sessions_ended_by_watchdog": 0 if watchdog is None else watchdog.ended,
     }
 
 
 @router.get("/metrics", response_class=PlainTextResponse, include_in_schema=False)
-async def metrics(request: Request, authorization: str | None = Header(default=None)) -> str:
-    token = request.app.state.settings.metrics_token
+async def metrics(state: StateDep, authorization: str | None = Header(default=None)) -> str:
+    token = state[SETTINGS].metrics_token
     given = (authorization or "").removeprefix("Bearer ")
     if not token or not hmac.compare_digest(given.encode(), token.encode()):
         raise HTTPException(404)
-    state = request.app.state
-    engine = state.engine
-    now = engine.clock.now()
-    runners = [
-        *engine.live.values(),
-        *state.tutors.live.values(),
-        *state.companions.live.values(),
-    ]
+    watchdog = state[WATCHDOG]
+    now = state[CLOCK].now()
+    runners = list(watchdog.runners())  # every scenario's live loops
     lag = max((now - r.last_tick_at for r in runners), default=0.0)
-    writer = group_commit(state.database)
+    writer = group_commit(state[DATABASE])
     lines = [
         ("insitu_live_sessions", "gauge", "live sessions in this process", len(runners)),
         ("insitu_tick_lag_seconds", "gauge", "longest time since a live loop ticked", lag),
@@ -91,7 +119,7 @@ async def metrics(request: Request, authorization: str | None = Header(default=N
             "insitu_websocket_clients",
             "gauge",
             "websocket clients subscribed to anything",
-            state.hub.subscribers(),
+            state[LISTENERS].subscribers(),
         ),
         ("insitu_writer_queue_age_seconds", "gauge", "oldest unanswered write", writer.age_s()),
         ("insitu_events_written_total", "counter", "batches committed", writer.pieces),
@@ -100,13 +128,13 @@ async def metrics(request: Request, authorization: str | None = Header(default=N
             "insitu_loops_restarted_total",
             "counter",
             "loops the watchdog restarted",
-            state.watchdog.restarted,
+            watchdog.restarted,
         ),
         (
             "insitu_lease_takeovers_total",
             "counter",
             "sessions taken over from a dead process",
-            engine.takeovers,
+            watchdog.engine.takeovers,
         ),
     ]
     out = []

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from app.kit.state import Key
 from app.scenarios.c25k import live
 from app.scenarios.c25k.desk import runner, runners
 from app.scenarios.c25k.runner import SessionRunner
@@ -53,3 +54,6 @@ class CoachDesk:
 
     async def stop_all(self, *, reason: str) -> None:
         await live.stop_all(self.engine, reason=reason)
+
+
+COACH: Key[CoachDesk] = Key("coach")  # the app's coach desk, set when it starts

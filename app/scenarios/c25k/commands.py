@@ -14,11 +14,12 @@ from app.learning.actions import UnknownAction
 from app.moderation.moderator import Answer
 from app.realtime.protocol import Command, CommandError, Commands, Context, Registry
 from app.scenarios.c25k import control, desk
-from app.scenarios.c25k.coach import CoachDesk
+from app.scenarios.c25k.coach import COACH
 from app.scenarios.c25k.runner import SessionRunner
 from app.sessions import kiosks, service
 from app.sessions.engine import Engine
-from app.sessions.models import Condition, Scenario
+from app.sessions.keys import ENGINE
+from app.sessions.models import Condition
 
 T = TypeVar("T")
 commands = Commands()
@@ -35,13 +36,13 @@ def register(registry: Registry) -> None:
 
 
 def _engine(context: Context) -> Engine:
-    engine: Engine = context.app.state.engine
-    return engine
+    return context.state[ENGINE]
 
 
 def _runner(context: Context, session_id: int) -> SessionRunner:
-    coach: CoachDesk = context.app.state.desks.by_scenario[Scenario.C25K]
-    return coach.get(session_id)  # not_found, relayed to another process if it runs it
+    return context.state[COACH].get(
+        session_id
+    )  # not_found, relayed to another process if it runs it
 
 
 async def _domain(call: Awaitable[T]) -> T:
@@ -92,7 +93,7 @@ class Start(Command):
 @commands.command("session.start", Start, roles=TEACHERS | KIOSK)
 async def start(context: Context, command: Start) -> dict[str, Any]:
     kiosks.refuse_overrides(context, command.model_fields_set)
-    coach: CoachDesk = context.app.state.desks.by_scenario[Scenario.C25K]
+    coach = context.state[COACH]
     runner = await _domain(
         coach.start(
             participant_id=command.participant_id,

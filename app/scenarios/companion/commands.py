@@ -13,7 +13,7 @@ from pydantic import Field
 from app.kit.ids import Id
 from app.kit.roles import KIOSK, ROBOT, TEACHERS, Role
 from app.realtime.protocol import Command, Commands, Context, Registry
-from app.scenarios.companion.live import CompanionDesk, CompanionRunner
+from app.scenarios.companion.live import COMPANIONS, CompanionDesk, CompanionRunner
 from app.scenarios.companion.session import FeedbackCondition
 from app.sessions import kiosks
 
@@ -39,8 +39,7 @@ def register(registry: Registry) -> None:
 
 
 def _desk(context: Context) -> CompanionDesk:
-    desk: CompanionDesk = context.app.state.companions
-    return desk
+    return context.state[COMPANIONS]
 
 
 def _runner(context: Context, session_id: int) -> CompanionRunner:

@@ -16,6 +16,7 @@ from sqlalchemy import select
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.kit.errors import DomainError
+from app.kit.state import Key
 from app.learning.preferences import PreferenceQ
 from app.participants.models import Participant
 from app.scenarios.companion.catalogue import ACTIVITIES
@@ -26,10 +27,8 @@ from app.scenarios.companion.session import (
     Event,
     FeedbackCondition,
 )
-from app.sessions.desk import Desks, ScenarioDesk
-from app.sessions.engine import Engine
+from app.sessions.desk import DeskRunner, ScenarioDesk
 from app.sessions.models import Scenario, Session, SessionEvent
-from app.sessions.scenario import ScenarioRunner
 from app.settings import CompanionSettings as CompanionConfig
 
 SPOKEN = {"activity_announced", "activity_paused", "rating_requested"}
@@ -39,7 +38,7 @@ def companion_settings(s: CompanionConfig) -> CompanionSettings:
     return CompanionSettings(**s.model_dump())
 
 
-class CompanionRunner(ScenarioRunner):
+class CompanionRunner(DeskRunner[Companion]):
     completed_reason = "the session time was reached"
 
     def __init__(
@@ -50,42 +49,22 @@ class CompanionRunner(ScenarioRunner):
         participant: Participant,
         companion: Companion,
     ) -> None:
-        super().__init__(
-            desk.engine,
-            session=session,
-            participant_id=participant.id,
-            name=participant.display_name,
-            on_close=lambda sid: desk.live.pop(sid, None),
-        )
-        self.companion = companion
+        super().__init__(desk, session=session, participant=participant, machine=companion)
 
     def speech(self, kind: str, payload: dict[str, Any]) -> dict[str, Any] | None:
         return {"text": payload["text"]} if kind in SPOKEN else None
 
-    def tick(self, now: float) -> list[Event]:
-        return self.companion.tick(now)
-
     @property
-    def finished(self) -> bool:
-        return self.companion.done
+    def companion(self) -> Companion:
+        return self.machine
 
     def summary(self) -> dict[str, Any]:
         return self.companion.summary(self.now)
-
-    def closed_error(self) -> Exception:
-        return CompanionError("not_running", "the session has ended")
 
     async def act(self, step: Callable[[float], list[Event]]) -> dict[str, Any]:
         """Apply one of the companion's methods now, log what it gives, and answer the view."""
         await self.apply(step)
         return self.view()
-
-    async def begin(self) -> None:
-        opening: Event = (
-            "session_started",
-            {"scenario": Scenario.COMPANION.value, "name": self.name},
-        )
-        await self.apply(lambda now: [opening, *self.companion.start(now)])
 
     def view(self) -> dict[str, Any]:
         return {"session_id": self.id, "last_seq": self.log.seq, **self.companion.view(self.now)}
@@ -97,11 +76,8 @@ class CompanionDesk(ScenarioDesk[CompanionRunner]):
 
     scenario: ClassVar[Scenario] = Scenario.COMPANION
     refusal: ClassVar[type[DomainError]] = CompanionError
-    engine: Engine
     settings: CompanionConfig = field(default_factory=CompanionConfig)
-    live: dict[int, CompanionRunner] = field(default_factory=dict)
     history_s: dict[str, list[float]] | None = None  # execution times over all users
-    desks: Desks | None = None
 
     async def start(self, *, participant_id: int, condition: FeedbackCondition) -> CompanionRunner:
         self.refuse_if_busy(participant_id)
@@ -121,13 +97,9 @@ class CompanionDesk(ScenarioDesk[CompanionRunner]):
             settings=companion_settings(self.settings),
             seed=self.engine.settings.seed * 1_000_003 + session.id,
         )
-        runner = CompanionRunner(
-            self, session=session, participant=participant, companion=companion
+        return await self.run(
+            CompanionRunner(self, session=session, participant=participant, companion=companion)
         )
-        self.live[session.id] = runner
-        await runner.begin()
-        runner.launch()
-        return runner
 
 
 def _companion_events(kind: str) -> Any:
@@ -159,3 +131,6 @@ async def _learned(
     for (payload,) in await db.execute(_companion_events("activity_started").where(mine)):
         recent.setdefault(payload["activity"], []).extend(i["number"] for i in payload["items"])
     return learner, recent
+
+
+COMPANIONS: Key[CompanionDesk] = Key("companions")  # the app's companion desk, set at start

@@ -13,7 +13,7 @@ from pydantic import Field
 from app.kit.ids import Id
 from app.kit.roles import KIOSK, TEACHERS, Role
 from app.realtime.protocol import Command, Commands, Context, Registry
-from app.scenarios.nonogram.live import TutorDesk, TutorRunner
+from app.scenarios.nonogram.live import TUTORS, TutorDesk, TutorRunner
 from app.scenarios.nonogram.tutor import TutorCondition
 from app.sessions import kiosks
 
@@ -32,8 +32,7 @@ def register(registry: Registry) -> None:
 
 
 def _desk(context: Context) -> TutorDesk:
-    desk: TutorDesk = context.app.state.tutors
-    return desk
+    return context.state[TUTORS]
 
 
 def _runner(context: Context, session_id: int) -> TutorRunner:

@@ -17,6 +17,7 @@ from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.behaviour.dialogues import Dialogues
 from app.kit.errors import DomainError
+from app.kit.state import Key
 from app.learning.exp3 import Exp3
 from app.learning.thompson import Thompson, population_prior
 from app.participants.models import Participant
@@ -24,10 +25,8 @@ from app.scenarios.nonogram import support
 from app.scenarios.nonogram.policies import Policy, make_learner
 from app.scenarios.nonogram.tutor import Event, Tutor, TutorCondition, TutorError, TutorSettings
 from app.scenarios.nonogram.user_model import Rules
-from app.sessions.desk import Desks, ScenarioDesk
-from app.sessions.engine import Engine
+from app.sessions.desk import DeskRunner, ScenarioDesk
 from app.sessions.models import Scenario, Session, SessionEvent
-from app.sessions.scenario import ScenarioRunner
 from app.settings import NonogramSettings
 
 SPEECH = "support"  # dialogues/<category>.support.txt
@@ -45,21 +44,14 @@ def tutor_settings(s: NonogramSettings) -> TutorSettings:
     )
 
 
-class TutorRunner(ScenarioRunner):
+class TutorRunner(DeskRunner[Tutor]):
     completed_reason = "the protocol finished"
 
     def __init__(
         self, desk: TutorDesk, *, session: Session, participant: Participant, tutor: Tutor
     ) -> None:
-        super().__init__(
-            desk.engine,
-            session=session,
-            participant_id=participant.id,
-            name=participant.display_name,
-            on_close=lambda sid: desk.live.pop(sid, None),
-        )
+        super().__init__(desk, session=session, participant=participant, machine=tutor)
         self.desk = desk
-        self.tutor = tutor
         self.heard: dict[str, int] = {}
 
     def speech(self, kind: str, payload: dict[str, Any]) -> dict[str, Any] | None:
@@ -72,25 +64,12 @@ class TutorRunner(ScenarioRunner):
         self.heard[category] = said.index
         return {"text": said.text, "category": category}
 
-    def tick(self, now: float) -> list[Event]:
-        return self.tutor.tick(now)
-
     @property
-    def finished(self) -> bool:
-        return self.tutor.done
+    def tutor(self) -> Tutor:
+        return self.machine
 
     def summary(self) -> dict[str, Any]:
         return self.tutor.summary()
-
-    def closed_error(self) -> Exception:
-        return TutorError("not_running", "the session has ended")
-
-    async def begin(self) -> None:
-        opening: Event = (
-            "session_started",
-            {"scenario": Scenario.NONOGRAM.value, "name": self.name},
-        )
-        await self.apply(lambda now: [opening, *self.tutor.start(now)])
 
     async def move(self, *, row: int, column: int, mark: str) -> dict[str, Any]:
         return self._result(
@@ -120,11 +99,8 @@ class TutorDesk(ScenarioDesk[TutorRunner]):
 
     scenario: ClassVar[Scenario] = Scenario.NONOGRAM
     refusal: ClassVar[type[DomainError]] = TutorError
-    engine: Engine
     settings: NonogramSettings = field(default_factory=NonogramSettings)
     dialogues: Dialogues = field(default_factory=Dialogues)
-    live: dict[int, TutorRunner] = field(default_factory=dict)
-    desks: Desks | None = None
 
     async def start(self, *, participant_id: int, condition: TutorCondition) -> TutorRunner:
         self.refuse_if_busy(participant_id)
@@ -137,11 +113,9 @@ class TutorDesk(ScenarioDesk[TutorRunner]):
                 db, participant_id=participant_id, settings=settings, seed=seed
             )
         tutor = Tutor(condition=condition, settings=settings, seed=seed, learner=learner)
-        runner = TutorRunner(self, session=session, participant=participant, tutor=tutor)
-        self.live[session.id] = runner
-        await runner.begin()
-        runner.launch()
-        return runner
+        return await self.run(
+            TutorRunner(self, session=session, participant=participant, tutor=tutor)
+        )
 
 
 async def _learner_for(
@@ -176,3 +150,6 @@ async def _learner_for(
     for payload in own:
         learner.update(int(payload["arm"]), float(payload["reward"]), p=payload["probability"])
     return learner
+
+
+TUTORS: Key[TutorDesk] = Key("tutors")  # the app's tutor desk, set when it starts
