@@ -14,8 +14,8 @@ from typing import Any
 from app import cli_accounts as accounts
 from app import cli_research as research
 from app import cli_simulations as simulations
-from app.auth.models import Role
 from app.db import create_engine, create_sessionmaker
+from app.kit.roles import DeviceKind, Role
 from app.learning.registry import CLASSIFIERS
 from app.learning.registry import DEFAULT as DEFAULT_CLASSIFIER
 from app.settings import Settings, get_settings
@@ -224,8 +224,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--name", required=True)
     p.add_argument(
         "--role",
-        choices=["sensor", "kiosk", "robot"],
-        default="sensor",
+        choices=[kind.value for kind in DeviceKind],
+        default=DeviceKind.SENSOR.value,
         help="sensor (posts readings), kiosk (a participant's screen) or robot (an adapter)",
     )
     p.set_defaults(run=accounts.device_add)

@@ -13,8 +13,8 @@ from sqlalchemy.ext.asyncio import AsyncSession
 
 from app import migrate
 from app.auth import service as staff
-from app.auth.models import Role
 from app.db import create_engine, create_sessionmaker, transaction
+from app.kit.roles import DeviceKind, Role
 from app.settings import Settings, get_settings
 
 
@@ -76,7 +76,7 @@ def staff_change(args: argparse.Namespace) -> int:
         return 2
 
 
-async def _add_device(settings: Settings, *, name: str, role: str = "sensor") -> None:
+async def _add_device(settings: Settings, *, name: str, role: str = DeviceKind.SENSOR) -> None:
     from app.sensors import service as sensors
 
     async with _transaction(settings) as session:

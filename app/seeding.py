@@ -9,7 +9,7 @@ from pathlib import Path
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.auth import service as staff
-from app.auth.models import Role
+from app.kit.roles import Role
 from app.participants import service as participants
 from app.participants.schemas import ParticipantCreate
 from app.programme import service as programme

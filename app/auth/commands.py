@@ -7,13 +7,17 @@ from typing import Any
 
 from app.auth import principals, tokens
 from app.deps import SESSIONMAKER, SETTINGS
-from app.kit.roles import DeviceRole
+from app.kit.roles import DeviceKind, DeviceRole
 from app.realtime.protocol import Command, CommandError, Commands, Context, Registry
 from app.sensors import service as sensors
 
 commands = Commands()
 # A device's token gives its connection the role the device was registered or paired for.
-DEVICE_ROLES = {"sensor": DeviceRole.SENSOR, "kiosk": DeviceRole.KIOSK, "robot": DeviceRole.ROBOT}
+DEVICE_ROLES: dict[str, DeviceRole] = {
+    DeviceKind.SENSOR: DeviceRole.SENSOR,
+    DeviceKind.KIOSK: DeviceRole.KIOSK,
+    DeviceKind.ROBOT: DeviceRole.ROBOT,
+}
 
 
 def register(registry: Registry) -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict
 
-from app.auth.models import Role
+from app.kit.roles import Role
 
 
 class Token(BaseModel):

@@ -23,9 +23,9 @@ from sqlalchemy import insert, select
 
 from app import migrate
 from app.auth import service as staff
-from app.auth.models import Role
 from app.bench import process
 from app.db import create_engine, create_sessionmaker, transaction
+from app.kit.roles import Role
 from app.participants.models import Participant
 from app.programme.models import ProgrammeRun
 from app.seeding import seed_empty

@@ -22,6 +22,15 @@ class DeviceRole(enum.StrEnum):
     SENSOR = "device"
 
 
+class DeviceKind(enum.StrEnum):
+    """What a device was registered or paired as (the `device.role` column); its token gives
+    its connection the matching `DeviceRole` (`app/auth/commands.py`)."""
+
+    SENSOR = "sensor"
+    KIOSK = "kiosk"
+    ROBOT = "robot"
+
+
 STAFF: frozenset[str] = frozenset(Role)
 TEACHERS: frozenset[str] = frozenset({Role.INSTRUCTOR, Role.ADMIN})
 KIOSK: frozenset[str] = frozenset({DeviceRole.KIOSK})

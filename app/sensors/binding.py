@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from app.kit.roles import DeviceKind
 from app.kit.state import AppState, HasState, Key
 from app.sensors.sinks import READING_SINKS
 
@@ -38,7 +39,7 @@ def bindings(app: HasState) -> Bindings:
 
 def refusal(app: HasState, *, device_id: int, role: str, session_id: int) -> str | None:
     """Why this device may not post readings for this session, or None if it may."""
-    if role != "sensor":
+    if role != DeviceKind.SENSOR:
         return f"a {role} device posts no readings: only sensors do"
     live_here = AppState(app)[READING_SINKS]
     bound = bindings(app).claim(device_id, session_id, live=lambda sid: live_here(sid) is not None)

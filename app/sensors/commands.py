@@ -6,7 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 from app.kit.ids import Id
-from app.kit.roles import SENSOR, TEACHERS, DeviceRole
+from app.kit.roles import SENSOR, TEACHERS, DeviceKind, DeviceRole
 from app.realtime.protocol import Command, CommandError, Commands, Context, Registry
 from app.sensors import binding
 from app.sensors.readings import ReadingIn
@@ -41,7 +41,7 @@ async def submit_reading(context: Context, command: SubmitReading) -> dict[str, 
         refused = binding.refusal(
             context.app,
             device_id=connection.device_id,
-            role="sensor",
+            role=DeviceKind.SENSOR,
             session_id=command.session_id,
         )
         if refused is not None:

@@ -9,13 +9,16 @@ from sqlalchemy import CheckConstraint, DateTime, Integer, String
 from sqlalchemy.orm import Mapped, mapped_column
 
 from app.db import Base, utcnow
-
-DEVICE_ROLES = ("sensor", "kiosk", "robot")
+from app.kit.roles import DeviceKind
 
 
 class Device(Base):
     __tablename__ = "device"
-    __table_args__ = (CheckConstraint("role IN ('sensor', 'kiosk', 'robot')", name="role_known"),)
+    __table_args__ = (
+        CheckConstraint(
+            "role IN (" + ", ".join(f"'{k.value}'" for k in DeviceKind) + ")", name="role_known"
+        ),
+    )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     name: Mapped[str] = mapped_column(String(64), unique=True)
@@ -23,5 +26,7 @@ class Device(Base):
     token_hash: Mapped[str] = mapped_column(String(64), unique=True)
     # What the token may do: post readings (sensor), be a participant's screen (kiosk), or act
     # out a robot's commands (robot).
-    role: Mapped[str] = mapped_column(String(16), default="sensor", server_default="sensor")
+    role: Mapped[str] = mapped_column(
+        String(16), default=DeviceKind.SENSOR.value, server_default=DeviceKind.SENSOR.value
+    )
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)

@@ -8,6 +8,7 @@ import secrets
 from sqlalchemy import select
 from sqlalchemy.ext.asyncio import AsyncSession
 
+from app.kit.roles import DeviceKind
 from app.sensors.models import Device
 
 
@@ -16,7 +17,7 @@ def _hash(token: str) -> str:
 
 
 async def add_device(
-    session: AsyncSession, *, name: str, role: str = "sensor"
+    session: AsyncSession, *, name: str, role: str = DeviceKind.SENSOR
 ) -> tuple[Device, str]:
     """A new device and its token (only its hash is stored)."""
     if await session.scalar(select(Device.id).where(Device.name == name)) is not None:

@@ -15,6 +15,7 @@ from typing import Any
 
 from starlette.websockets import WebSocketState
 
+from app.kit.roles import DeviceRole
 from app.kit.state import AppState, HasState, Key
 from app.realtime.connection import Connection
 from app.realtime.protocol import CommandError, Context
@@ -67,7 +68,7 @@ def seats(app: HasState) -> Seats:
 def refuse_overrides(context: Context, fields: set[str]) -> None:
     """A kiosk starts the scheduled condition and the next run; the fields are for staff."""
     chosen = STAFF_ONLY_START & fields
-    if context.connection.role == "kiosk" and chosen:
+    if context.connection.role == DeviceRole.KIOSK and chosen:
         raise CommandError(
             "forbidden",
             f"a kiosk starts the study's condition and the next run; {', '.join(sorted(chosen))}"
@@ -77,21 +78,21 @@ def refuse_overrides(context: Context, fields: set[str]) -> None:
 
 def started(context: Context, session_id: int) -> None:
     """The kiosk that started a session is its screen."""
-    if context.connection.role == "kiosk":
+    if context.connection.role == DeviceRole.KIOSK:
         seats(context.app).take(session_id, context.connection)
 
 
 def subscribed(context: Context, session_id: int) -> None:
     """The first kiosk to subscribe to a session nobody's kiosk holds becomes its screen."""
     table = seats(context.app)
-    if context.connection.role == "kiosk" and table.free(session_id):
+    if context.connection.role == DeviceRole.KIOSK and table.free(session_id):
         table.take(session_id, context.connection)
 
 
 def own(context: Context, session_id: int) -> None:
     """Refuse a kiosk's command for a session that is not its own (staff pass)."""
     connection = context.connection
-    if connection.role != "kiosk":
+    if connection.role != DeviceRole.KIOSK:
         return
     table = seats(context.app)
     if not table.holds(session_id, connection):

@@ -11,7 +11,7 @@ from typing import Any, Literal
 from pydantic import Field
 
 from app.kit.ids import Id
-from app.kit.roles import KIOSK, TEACHERS, Role
+from app.kit.roles import KIOSK, TEACHERS, DeviceRole, Role
 from app.realtime.protocol import Command, Commands, Context, Registry
 from app.scenarios.nonogram.live import TUTORS, TutorDesk, TutorRunner
 from app.scenarios.nonogram.tutor import TutorCondition
@@ -41,7 +41,7 @@ def _runner(context: Context, session_id: int) -> TutorRunner:
 
 def _private(view: dict[str, Any], role: str | None) -> dict[str, Any]:
     """The summary names the learner's probabilities: staff only."""
-    if role == "kiosk" and "summary" in view:
+    if role == DeviceRole.KIOSK and "summary" in view:
         return {k: v for k, v in view.items() if k != "summary"}
     return view
 
@@ -72,7 +72,7 @@ async def move(context: Context, command: Move) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
     kiosks.own(context, command.session_id)  # after: an unknown session is not_found
     result = await runner.move(row=command.row, column=command.column, mark=command.mark)
-    if context.connection.role == "kiosk":
+    if context.connection.role == DeviceRole.KIOSK:
         result.pop("correct", None)
     return result
 
@@ -86,7 +86,7 @@ async def undo(context: Context, command: SessionOnly) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
     kiosks.own(context, command.session_id)  # after: an unknown session is not_found
     result = await runner.undo()
-    if context.connection.role == "kiosk":
+    if context.connection.role == DeviceRole.KIOSK:
         result.pop("correct", None)
     return result
 
