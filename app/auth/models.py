@@ -5,10 +5,10 @@ from __future__ import annotations
 import secrets
 from datetime import datetime
 
-from sqlalchemy import CheckConstraint, DateTime, Integer, String
+from sqlalchemy import CheckConstraint, Integer, String
 from sqlalchemy.orm import Mapped, mapped_column
 
-from app.db import Base, utcnow
+from app.db import Base, UTCDateTime, utcnow
 from app.kit.roles import Role as Role  # the account's role, named here for its importers
 
 
@@ -29,7 +29,7 @@ class StaffAccount(Base):
     email: Mapped[str] = mapped_column(String(254), unique=True)
     password_hash: Mapped[str] = mapped_column(String(255))
     role: Mapped[str] = mapped_column(String(16))
-    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
     # Every token carries this key and is valid only while it matches: a new role or removing
     # the account ends its tokens, and an id reused on SQLite cannot take over an old token.
     token_key: Mapped[str] = mapped_column(String(32), default=new_token_key, server_default="")

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
+from datetime import datetime
 from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, field_validator
 
-from app.kit.utc import UtcDateTime
 from app.participants.icons import IconName as Icon
 
 Unit = Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False)]
@@ -76,5 +76,5 @@ class ParticipantOut(StaticRecord):
     average_speed_kmh: float | None
     best_speed_kmh: float | None
     runs_completed: int
-    created_at: UtcDateTime
-    updated_at: UtcDateTime
+    created_at: datetime
+    updated_at: datetime

@@ -20,7 +20,7 @@ from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 from app.learning.models import TrainingInstance
 from app.participants.models import UNIT_FEATURES, Participant
 from app.programme.models import ProgrammeRun, ProgrammeSegment
-from app.research import scrub
+from app.research import scrub, stamps
 from app.research.scrub import NAME_MARK
 from app.sessions.models import Session, SessionEvent
 
@@ -271,6 +271,7 @@ async def rows(
     """The dataset's rows, a batch at a time, each with its own short database session."""
     names = list(dataset.columns)
     async with sessionmaker() as db:
+        offset = stamps.with_offset(db)
         if dataset.source is not None:
             for record in await dataset.source(db, filters):
                 yield record
@@ -280,7 +281,12 @@ async def rows(
         if dataset.scrub is not None:
             people = await scrub.names_of(db, participant_code=filters.participant)
         result = await db.stream(dataset.query(filters).execution_options(yield_per=BATCH))
-        async for row in result:
+        async for found_row in result:
+            row = (
+                found_row
+                if offset
+                else tuple(stamps.as_written(v, offset=False) for v in found_row)
+            )
             if dataset.expand is not None:
                 yield dataset.expand(row)
                 continue

@@ -17,6 +17,7 @@ from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.kit.statistics import distribution
 from app.participants.models import Participant
+from app.research import stamps
 from app.sessions.models import Scenario, Session, SessionEvent
 
 TASKS = ("run", "walk")
@@ -98,6 +99,7 @@ async def curves(db: AsyncSession, *, participant: str | None = None) -> list[di
             key = "initiated" if what == "initiated" else f"{who}:{what}"
             tallies.setdefault(sid, {})[key] = tallies.get(sid, {}).get(key, 0) + int(n)
     points = []
+    offset = stamps.with_offset(db)
     for index, (sid, code, condition, started_at, summary) in enumerate(rows, start=1):
         t = tallies.get(sid, {})
         minutes = float((summary or {}).get("elapsed_s", 0.0)) / 60
@@ -113,7 +115,9 @@ async def curves(db: AsyncSession, *, participant: str | None = None) -> list[di
                 "session_id": sid,
                 "participant_code": code,
                 "condition": condition,
-                "started_at": None if started_at is None else started_at.isoformat(),
+                "started_at": None
+                if started_at is None
+                else stamps.as_written(started_at, offset=offset).isoformat(),
                 "minutes": round(minutes, 2),
                 "suggestions": suggestions,
                 "suggestions_per_minute": round(suggestions / minutes, 4) if minutes else None,

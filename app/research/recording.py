@@ -23,7 +23,7 @@ from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
 from app import __version__
 from app.participants.models import Participant
-from app.research import scrub
+from app.research import scrub, stamps
 from app.research.export import BATCH
 from app.sessions.models import Session, SessionEvent
 
@@ -131,14 +131,9 @@ def _schema(topic: str) -> bytes:
     return json.dumps(schema).encode()
 
 
-def _utc(at: datetime) -> datetime:
-    # SQLite gives back naive datetimes; the log writes UTC
-    return at.replace(tzinfo=UTC) if at.tzinfo is None else at
-
-
 def _ns(at: datetime) -> int:
     """Nanoseconds since 1970 UTC, exactly (a float timestamp would round the microseconds)."""
-    whole = _utc(at) - datetime(1970, 1, 1, tzinfo=UTC)
+    whole = at - datetime(1970, 1, 1, tzinfo=UTC)
     return (whole.days * 86_400 + whole.seconds) * 1_000_000_000 + whole.microseconds * 1_000
 
 
@@ -162,7 +157,7 @@ class RecordingWriter:
 
     def add(self, seq: int, at: datetime, kind: str, payload: dict[str, Any]) -> None:
         body = scrub.scrub(kind, payload, self.names)
-        message = {"seq": seq, "type": kind, "at": _utc(at).isoformat(), **body}
+        message = {"seq": seq, "type": kind, "at": at.isoformat(), **body}
         time = _ns(at)
         self._add(TOPICS.get(kind, OTHERS), time, seq, message)
         if kind == "state":
@@ -220,7 +215,9 @@ async def write_session(
             "scenario": session.scenario,
             "condition": session.condition,
             "status": session.status,
-            "started_at": "" if session.started_at is None else session.started_at.isoformat(),
+            "started_at": ""
+            if session.started_at is None
+            else stamps.as_written(session.started_at, offset=stamps.with_offset(db)).isoformat(),
         }
         writer = RecordingWriter(output, session_id=session_id, names=names, metadata=metadata)
         result = await db.stream(

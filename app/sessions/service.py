@@ -136,8 +136,6 @@ async def running_elsewhere(
     listed = []
     for session, name, week, run, seq in rows:
         started = session.started_at or at
-        if started.tzinfo is None:  # SQLite hands times back naive
-            started = started.replace(tzinfo=at.tzinfo)
         condition = Condition(session.condition)
         mode = {Condition.SUPERVISED: "supervised", Condition.HEURISTIC: "heuristic"}.get(
             condition, "autonomous"

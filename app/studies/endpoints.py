@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from datetime import datetime
 from typing import Annotated, Literal
 
 from fastapi import APIRouter, Depends, HTTPException, status
@@ -11,7 +12,6 @@ from app.auth.deps import AnyStaffDep, require
 from app.auth.models import Role, StaffAccount
 from app.deps import DbDep
 from app.kit.ids import PathId
-from app.kit.utc import UtcDateTime
 from app.participants.models import Participant
 from app.studies import schedule as schedules
 from app.studies import service
@@ -32,7 +32,7 @@ class StudyOut(BaseModel):
     id: int
     name: str
     description: str
-    created_at: UtcDateTime
+    created_at: datetime
 
 
 class EnrolmentIn(BaseModel):

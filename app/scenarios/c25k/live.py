@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from datetime import UTC
 
 from sqlalchemy import func, select
 from sqlalchemy.exc import IntegrityError
@@ -215,10 +214,7 @@ async def resume(engine: Engine, *, session_id: int) -> SessionRunner:
         segments=segments,
         heard=heard,
     )
-    started = (
-        session.started_at if session.started_at.tzinfo else session.started_at.replace(tzinfo=UTC)
-    )
-    elapsed = max((engine.clock.wall() - started).total_seconds(), 0.0)
+    elapsed = max((engine.clock.wall() - session.started_at).total_seconds(), 0.0)
     runner.started_at = engine.clock.now() - elapsed
     last = None if newest is None else newest.seq
     runner.log.seq = last or 0

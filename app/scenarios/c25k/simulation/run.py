@@ -16,7 +16,7 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import replace
-from datetime import UTC, datetime
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
@@ -219,7 +219,6 @@ async def simulate(
             .order_by(SessionEvent.session_id, SessionEvent.seq)
         )
         for sid, at, kind, payload in rows:
-            at = at if at.tzinfo is not None else at.replace(tzinfo=UTC)  # SQLite: naive UTC
             events.setdefault(sid, []).append((at, kind, payload))
     await database.dispose()
     ids = list(persons)
