@@ -143,9 +143,11 @@ def bench(args: argparse.Namespace) -> int:
             seconds=args.seconds,
             seed=args.seed,
             out=Path(args.out),
+            processes=args.processes,
         )
         print(sweep.table(rows))
-        print(f"  written: {args.out}/sweep.md, sweep.json, sweep.png", file=sys.stderr)
+        name = "sweep" if args.processes == 1 else f"sweep-{args.processes}"
+        print(f"  written: {args.out}/{name}.md, {name}.json, {name}.png", file=sys.stderr)
         return 0
     if args.target == "server":
         import json
@@ -335,6 +337,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--json", help="server: also write the report to this file")
     p.add_argument("--sweep", help="server: the capacity curve at these sizes, e.g. 10,50,100")
     p.add_argument("--out", default="var/sweep", help="server --sweep: folder for table and plot")
+    p.add_argument(
+        "--processes",
+        type=int,
+        default=1,
+        help="server --sweep: server processes sharing one database and Redis (scaling out)",
+    )
     p.add_argument(
         "--servers",
         help="server: URLs of running processes sharing one database (APP_REDIS_URL set); "

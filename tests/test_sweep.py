@@ -14,6 +14,7 @@ pytestmark = pytest.mark.slow  # `make test-fast` leaves it out; `make test` run
 def report(sessions: int, tick99: float) -> dict:
     return {
         "sessions": sessions,
+        "servers": 1,
         "tick_to_tablet_ms": {"p50": 5.0, "p99": tick99},
         "suggestion_to_tablet_ms": {"p50": 4.0, "p99": tick99 / 2},
         "cpu_per_session": 0.004,
@@ -24,9 +25,9 @@ def report(sessions: int, tick99: float) -> dict:
 
 def test_the_table_has_a_row_per_size_in_order():
     lines = sweep.table([report(10, 20.0), report(100, 60.0)]).splitlines()
-    assert lines[0].startswith("| sessions | tick p50 (ms) | tick p99 (ms)")
-    assert lines[2] == "| 10 | 5.0 | 20.0 | 4.0 | 10.0 | 0.004 | 0.09 | 0 |"
-    assert lines[3].startswith("| 100 | 5.0 | 60.0 |")
+    assert lines[0].startswith("| sessions | processes | tick p50 (ms) | tick p99 (ms)")
+    assert lines[2] == "| 10 | 1 | 5.0 | 20.0 | 4.0 | 10.0 | 0.004 | 0.09 | 0 |"
+    assert lines[3].startswith("| 100 | 1 | 5.0 | 60.0 |")
 
 
 def test_the_plot_is_written_as_a_png(tmp_path: Path):

@@ -376,9 +376,11 @@ def run(
     servers: list[str] | None = None,
     pids: list[int] | None = None,
     staff: tuple[str, str] = STAFF,
+    pin: bool = True,
 ) -> dict[str, Any]:
     """Against `servers` if given (already running, sharing one database; the sensors post as
-    the instructor, typing readings in), else against an `insitu serve` started here."""
+    the instructor, typing readings in), else against an `insitu serve` started here (`pin`: on
+    one core of its own, where there are two or more)."""
     if servers:
         token, people = _people(servers[0], sessions=sessions, seed=seed, staff=staff)
         print(
@@ -420,6 +422,13 @@ def run(
     tokens = [made.stdout.strip().splitlines()[-1]]
     tokens += asyncio.run(_sensors(env["APP_DATABASE_URL"], sessions - 1))
     server, url = process.serve(env)
+    # The server on one core, this client on the others: the client's bursts of decoding never
+    # take the server's core, so the figures are the server's (issue 24).
+    cpus = os.sched_getaffinity(0)
+    pinned = pin and len(cpus) >= 2
+    if pinned:
+        process.pin(server.pid, {min(cpus)})
+        os.sched_setaffinity(0, cpus - {min(cpus)})
     try:
         token, people = _people(url, sessions=sessions, seed=seed)
         print(f"  {sessions} sessions for {seconds:g} s ...", file=sys.stderr, flush=True)
@@ -436,6 +445,8 @@ def run(
         )
     finally:
         process.stop(server)
+        os.sched_setaffinity(0, cpus)
+    report["pinned"] = pinned
     report["learner"] = _decision_ms(database)
     report["seed"] = seed
     if json_path is not None:

@@ -10,14 +10,18 @@ that machine, and say so.
 from __future__ import annotations
 
 import json
+import os
 import sys
+import tempfile
+import uuid
 from pathlib import Path
 from typing import Any
 
-from app.bench import load
+from app.bench import load, process
 
 COLUMNS = (
     ("sessions", "sessions"),
+    ("processes", "servers"),
     ("tick p50 (ms)", ("tick_to_tablet_ms", "p50")),
     ("tick p99 (ms)", ("tick_to_tablet_ms", "p99")),
     ("suggestion p50 (ms)", ("suggestion_to_tablet_ms", "p50")),
@@ -78,15 +82,55 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
     plt.close(fig)
 
 
-def run(*, sizes: list[int], seconds: float, seed: int, out: Path) -> list[dict[str, Any]]:
+def run(
+    *, sizes: list[int], seconds: float, seed: int, out: Path, processes: int = 1
+) -> list[dict[str, Any]]:
+    """The curve with one server process (started by `load.run`), or `processes` of them
+    sharing one SQLite database and a Redis hub, each session's tablet on another process."""
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for sessions in sizes:
-        report = load.run(sessions=sessions, seconds=seconds, seed=seed)
+        if processes == 1:
+            report = load.run(sessions=sessions, seconds=seconds, seed=seed)
+        else:
+            report = _cluster_run(sessions=sessions, seconds=seconds, seed=seed, n=processes)
         report["sessions"] = sessions
         rows.append(report)
         print(table(rows[-1:]).splitlines()[-1], file=sys.stderr, flush=True)
-    (out / "sweep.json").write_text(json.dumps(rows, indent=2) + "\n")
-    (out / "sweep.md").write_text(table(rows) + "\n")
-    plot(rows, out / "sweep.png")
+    name = "sweep" if processes == 1 else f"sweep-{processes}"
+    (out / f"{name}.json").write_text(json.dumps(rows, indent=2) + "\n")
+    (out / f"{name}.md").write_text(table(rows) + "\n")
+    plot(rows, out / f"{name}.png")
     return rows
+
+
+def _cluster_run(*, sessions: int, seconds: float, seed: int, n: int) -> dict[str, Any]:
+    """`n` fresh `insitu serve` processes on one database and Redis (127.0.0.1:6379 unless
+    APP_REDIS_URL says otherwise), under a prefix of their own; each pinned to a core."""
+    folder = Path(tempfile.mkdtemp(prefix="insitu-sweep-"))
+    env = {
+        "APP_DATABASE_URL": f"sqlite+aiosqlite:///{folder / 'bench.db'}",
+        "APP_ENVIRONMENT": "development",
+        "APP_SEED_DEMO_DATA": "true",
+        "APP_SESSION__SIMULATED_SENSORS": "false",
+        "APP_ROBOT__KIND": "mock",
+        "APP_REDIS_URL": os.environ.get("APP_REDIS_URL", "redis://127.0.0.1:6379/0"),
+        "APP_REDIS_PREFIX": f"insitu-sweep-{uuid.uuid4().hex[:8]}",
+    }
+    servers = []
+    cpus = sorted(os.sched_getaffinity(0))
+    try:
+        for k in range(n):  # one after another: the first migrates and seeds the database
+            server, url = process.serve(env)
+            process.pin(server.pid, {cpus[k % len(cpus)]})
+            servers.append((server, url))
+        return load.run(
+            sessions=sessions,
+            seconds=seconds,
+            seed=seed,
+            servers=[url for _, url in servers],
+            pids=[server.pid for server, _ in servers],
+        )
+    finally:
+        for server, _ in servers:
+            process.stop(server)
