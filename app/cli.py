@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
-import gc
 import os
 import sys
 from collections.abc import Sequence
@@ -61,14 +60,8 @@ def serve(args: argparse.Namespace) -> int:
     )
     settings.web.allowed_hosts.extend(security.bound_names(host, settings.web.allowed_hosts))
     log_config = logs.configure(fmt=settings.log_format, level=settings.log_level)
-    application = create_app(settings)
-    # What is imported and built by now lives as long as the process: frozen out of the garbage
-    # collector's sight, a full collection scans only what the sessions made since (issue 24:
-    # the full collections over everything took 100-280 ms, holding every session's tick).
-    gc.collect()
-    gc.freeze()
     uvicorn.run(
-        application,
+        create_app(settings, freeze_startup=True),
         log_config=log_config,
         host=host,
         port=port,

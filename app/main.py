@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import gc
 import logging
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
@@ -110,8 +111,14 @@ def create_app(
     *,
     clock: Clock | None = None,
     robot_for: Callable[[int], Robot] | None = None,
+    freeze_startup: bool = False,
 ) -> FastAPI:
-    """The app; its session engine starts with the app's lifespan and stops every live session."""
+    """The app; its session engine starts with the app's lifespan and stops every live session.
+
+    `freeze_startup` (the served process, not tests' apps): once started, everything made so
+    far is moved out of the garbage collector's sight, so a full collection scans only what
+    the sessions made since (issue 24: full collections over ~190k startup objects took
+    30-300 ms, holding every session's tick)."""
     settings = settings or get_settings()
     register_commands(registry)
     database = create_engine(settings.database_url)
@@ -181,6 +188,9 @@ def create_app(
         for task in (keeper, follower, watching, watcher):
             if task is not None:
                 task.add_done_callback(never_silent)
+        if freeze_startup:
+            gc.collect()
+            gc.freeze()
         try:
             yield
         finally:
