@@ -137,6 +137,7 @@ def bench(args: argparse.Namespace) -> int:
             seed=args.seed,
             out=Path(args.out),
             processes=args.processes,
+            database=args.database,
         )
         print(sweep.table(rows))
         name = "sweep" if args.processes == 1 else f"sweep-{args.processes}"
@@ -335,6 +336,10 @@ def parser() -> argparse.ArgumentParser:
         type=int,
         default=1,
         help="server --sweep: server processes sharing one database and Redis (scaling out)",
+    )
+    p.add_argument(
+        "--database",
+        help="server --sweep --processes: the database they share (default: a new SQLite file)",
     )
     p.add_argument(
         "--servers",

@@ -83,17 +83,26 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
 
 
 def run(
-    *, sizes: list[int], seconds: float, seed: int, out: Path, processes: int = 1
+    *,
+    sizes: list[int],
+    seconds: float,
+    seed: int,
+    out: Path,
+    processes: int = 1,
+    database: str | None = None,
 ) -> list[dict[str, Any]]:
     """The curve with one server process (started by `load.run`), or `processes` of them
-    sharing one SQLite database and a Redis hub, each session's tablet on another process."""
+    sharing one database (a new SQLite file, or `database`, e.g. PostgreSQL) and a Redis hub,
+    each session's tablet on another process than its session."""
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for sessions in sizes:
         if processes == 1:
             report = load.run(sessions=sessions, seconds=seconds, seed=seed)
         else:
-            report = _cluster_run(sessions=sessions, seconds=seconds, seed=seed, n=processes)
+            report = _cluster_run(
+                sessions=sessions, seconds=seconds, seed=seed, n=processes, database=database
+            )
         report["sessions"] = sessions
         rows.append(report)
         print(table(rows[-1:]).splitlines()[-1], file=sys.stderr, flush=True)
@@ -104,12 +113,14 @@ def run(
     return rows
 
 
-def _cluster_run(*, sessions: int, seconds: float, seed: int, n: int) -> dict[str, Any]:
+def _cluster_run(
+    *, sessions: int, seconds: float, seed: int, n: int, database: str | None
+) -> dict[str, Any]:
     """`n` fresh `insitu serve` processes on one database and Redis (127.0.0.1:6379 unless
     APP_REDIS_URL says otherwise), under a prefix of their own; each pinned to a core."""
     folder = Path(tempfile.mkdtemp(prefix="insitu-sweep-"))
     env = {
-        "APP_DATABASE_URL": f"sqlite+aiosqlite:///{folder / 'bench.db'}",
+        "APP_DATABASE_URL": database or f"sqlite+aiosqlite:///{folder / 'bench.db'}",
         "APP_ENVIRONMENT": "development",
         "APP_SEED_DEMO_DATA": "true",
         "APP_SESSION__SIMULATED_SENSORS": "false",
