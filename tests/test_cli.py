@@ -190,6 +190,32 @@ def test_bench_server_measures_real_sessions_over_websockets(tmp_path) -> None:
     assert report["mb_per_session"] >= 0
     assert report["learner"]["decision_ms"]["count"] == 200
     assert json.loads(done.stdout) == report
+    # the server had a core of its own where there are two (issue 24)
+    assert report["pinned"] is (len(os.sched_getaffinity(0)) >= 2)
+
+
+@pytest.mark.slow  # two server processes and Redis: `make test-fast` leaves it out
+def test_bench_sweep_on_two_processes_relays_every_tablet_and_loses_nothing(tmp_path) -> None:
+    """Issue 24's scaled-out curve: each session's tablet on the other process, its commands
+    relayed over Redis to the process running the session."""
+    out = tmp_path / "sweep"
+    command = ["bench", "--sweep", "2,4", "--seconds", "3", "--processes", "2", "--out", str(out)]
+    done = subprocess.run(
+        [sys.executable, "-m", "app.cli", *command],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=True,
+    )
+    rows = json.loads((out / "sweep-2.json").read_text())
+    assert [(r["sessions"], r["servers"]) for r in rows] == [(2, 2), (4, 2)]
+    for row in rows:
+        assert row["events_lost"] == 0 and row["events_received"] > 0
+        assert row["command_errors"] == 0
+        assert row["tick_to_tablet_ms"]["count"] >= row["sessions"] * 4
+        assert row["cpu_per_session"] > 0  # both processes' CPU, measured from /proc
+    assert (out / "sweep-2.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "| 4 | 2 |" in done.stdout
 
 
 @pytest.mark.slow  # a benchmark process: `make test-fast` leaves it out
