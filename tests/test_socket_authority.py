@@ -224,3 +224,51 @@ class TestBeforeAuth:
                 commands._commands["ping"] = ping
             logged = [r for r in caplog.records if r.name == "insitu.realtime"]
             assert len(logged) == connection_module.LogBudget.burst
+
+
+@pytest.mark.parametrize("backend", ["sqlite", "postgres"], indirect=True)
+async def test_due_rechecks_share_one_round_of_reads(database_url: str) -> None:
+    """Issue 24: every socket due a re-check in one turn of the loop is answered by the same
+    two reads (staff accounts, devices), each socket by its own principal."""
+    from sqlalchemy import event as sql_event
+    from sqlalchemy import select
+
+    from app.auth.models import StaffAccount
+    from app.auth.principals import REVOKED, WITHDRAWN, Rounds
+    from app.db import create_engine, create_sessionmaker, transaction
+    from app.realtime.connection import REVOKED_CLOSE, Close, Connection
+    from app.sensors import service as sensors
+
+    database = create_engine(database_url)
+    sessionmaker = create_sessionmaker(database)
+    async with transaction(sessionmaker) as db:
+        accounts = list((await db.scalars(select(StaffAccount))).all())
+        made = [await sensors.add_device(db, name=f"round-{n}") for n in range(3)]
+
+    def socket(**principal: object) -> Connection:
+        connection = Connection(None)  # type: ignore[arg-type]
+        for name, value in principal.items():
+            setattr(connection, name, value)
+        return connection
+
+    holding = [socket(staff_id=a.id, role=a.role, token_key=a.token_key) for a in accounts]
+    holding += [socket(device_id=d.id, role="sensor", token_key=d.token_hash) for d, _ in made]
+    first = accounts[0]
+    stale = socket(staff_id=first.id, role=first.role, token_key="an older key")
+    revoked = socket(device_id=made[0][0].id, role="sensor", token_key="another token")
+    reads: list[str] = []
+
+    def seen(conn, cursor, statement, parameters, context, executemany) -> None:  # type: ignore[no-untyped-def]
+        if statement.lstrip().upper().startswith("SELECT"):
+            reads.append(statement)
+
+    sql_event.listen(database.sync_engine, "before_cursor_execute", seen)
+    rounds = Rounds()
+    answers = await asyncio.gather(
+        *(rounds.verdict(sessionmaker, c) for c in [*holding, stale, revoked])
+    )
+    sql_event.remove(database.sync_engine, "before_cursor_execute", seen)
+    assert len(holding) >= 5 and answers[: len(holding)] == [None] * len(holding)
+    assert answers[-2:] == [Close(REVOKED_CLOSE, WITHDRAWN), Close(REVOKED_CLOSE, REVOKED)]
+    assert len(reads) == 2
+    await database.dispose()

@@ -15,10 +15,11 @@ import asyncio
 import logging
 import time
 import weakref
+from collections.abc import Sequence
 from typing import Any
 
 from sqlalchemy import select
-from sqlalchemy.ext.asyncio import AsyncSession
+from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
 from app.auth.models import StaffAccount
 from app.auth.tokens import TokenClaims
@@ -56,6 +57,7 @@ class Principals:
 
     def __init__(self) -> None:
         self.checked: weakref.WeakKeyDictionary[Connection, float] = weakref.WeakKeyDictionary()
+        self.rounds = Rounds()
 
 
 PRINCIPALS: Key[Principals] = Key("principals")
@@ -85,25 +87,85 @@ def bind_device(app: Any, connection: Connection, device: Device, role: str) -> 
     principals(app).checked[connection] = time.monotonic()
 
 
-async def verdict(db: AsyncSession, connection: Connection) -> Close | None:
-    """Why this connection's authority has ended, or None while it holds."""
-    if connection.staff_id is not None:
-        if connection.expires_at is not None and connection.expires_at <= time.time():
-            return Close(UNAUTHENTICATED_CLOSE, EXPIRED)
-        account = await db.get(StaffAccount, connection.staff_id, populate_existing=True)
-        if account is None or account.token_key != connection.token_key:
-            return Close(REVOKED_CLOSE, WITHDRAWN)
-        if account.role != connection.role:
-            return Close(REVOKED_CLOSE, WITHDRAWN)
-    elif connection.device_id is not None:
-        found = await db.scalar(
-            select(Device.id).where(
-                Device.id == connection.device_id, Device.token_hash == connection.token_key
+async def verdicts(db: AsyncSession, connections: Sequence[Connection]) -> list[Close | None]:
+    """Why each connection's authority has ended, or None while it holds: one read of the
+    staff accounts and one of the devices, whatever the number of sockets."""
+    now = time.time()
+    staff_ids = {c.staff_id for c in connections if c.staff_id is not None}
+    device_ids = {c.device_id for c in connections if c.staff_id is None and c.device_id}
+    accounts: dict[int, tuple[str, str]] = {}
+    if staff_ids:
+        rows = await db.execute(
+            select(StaffAccount.id, StaffAccount.token_key, StaffAccount.role).where(
+                StaffAccount.id.in_(staff_ids)
             )
         )
-        if found is None:
-            return Close(REVOKED_CLOSE, REVOKED)
+        accounts = {found: (key, role) for found, key, role in rows}
+    devices: dict[int, str] = {}
+    if device_ids:
+        held = await db.execute(
+            select(Device.id, Device.token_hash).where(Device.id.in_(device_ids))
+        )
+        devices = {found: token_hash for found, token_hash in held}
+    return [_verdict(c, now=now, accounts=accounts, devices=devices) for c in connections]
+
+
+def _verdict(
+    connection: Connection,
+    *,
+    now: float,
+    accounts: dict[int, tuple[str, str]],
+    devices: dict[int, str],
+) -> Close | None:
+    if connection.staff_id is not None:
+        if connection.expires_at is not None and connection.expires_at <= now:
+            return Close(UNAUTHENTICATED_CLOSE, EXPIRED)
+        if accounts.get(connection.staff_id) != (connection.token_key, connection.role):
+            return Close(REVOKED_CLOSE, WITHDRAWN)
+    # a device: not the id alone (ids are reused on SQLite), the token's hash must match too
+    elif (
+        connection.device_id is not None
+        and devices.get(connection.device_id) != connection.token_key
+    ):
+        return Close(REVOKED_CLOSE, REVOKED)
     return None
+
+
+class Rounds:
+    """The due re-checks of this process's sockets, answered together: every socket that asks
+    while a round's reads are under way waits for the next round, so each answer is read from
+    the database after it was asked (issue 24: one read per socket per second, each in its own
+    database session, was 16% of the server's loop at 100 sessions)."""
+
+    def __init__(self) -> None:
+        self._asked: dict[Connection, asyncio.Future[Close | None]] = {}
+        self._task: asyncio.Task[None] | None = None
+
+    async def verdict(
+        self, sessionmaker: async_sessionmaker[AsyncSession], connection: Connection
+    ) -> Close | None:
+        future = self._asked.get(connection)
+        if future is None:
+            future = self._asked[connection] = asyncio.get_running_loop().create_future()
+        if self._task is None or self._task.done():
+            self._task = asyncio.create_task(self._rounds(sessionmaker), name="principal rounds")
+        return await asyncio.shield(future)
+
+    async def _rounds(self, sessionmaker: async_sessionmaker[AsyncSession]) -> None:
+        await asyncio.sleep(0)  # the sockets asking in this turn of the loop share the first
+        while self._asked:
+            asked, self._asked = self._asked, {}
+            try:
+                async with sessionmaker() as db:
+                    found = await verdicts(db, list(asked))
+            except Exception as error:  # each asker learns it; the next round tries again
+                for future in asked.values():
+                    if not future.done():
+                        future.set_exception(error)
+                continue
+            for future, ended in zip(asked.values(), found, strict=True):
+                if not future.done():
+                    future.set_result(ended)
 
 
 async def recheck(context: Context) -> None:
@@ -111,20 +173,19 @@ async def recheck(context: Context) -> None:
     connection = context.connection
     if isinstance(connection, RelayConnection):  # its own process checked it
         return
-    known = principals(context.app).checked
-    last = known.get(connection)
+    known = principals(context.app)
+    last = known.checked.get(connection)
     if last is None:
         return  # no principal to re-check: an open kiosk or robot page, or not signed in
     expired = connection.expires_at is not None and connection.expires_at <= time.time()
     now = time.monotonic()
     if not expired and now - last < CHECK_S:
         return
-    async with context.state[SESSIONMAKER]() as db:
-        ended = await verdict(db, connection)
+    ended = await known.rounds.verdict(context.state[SESSIONMAKER], connection)
     if ended is None:
-        known[connection] = now
+        known.checked[connection] = now
         return
-    known.pop(connection, None)
+    known.checked.pop(connection, None)
     connection.close(ended.code, ended.reason)
     raise CommandError("unauthorized", ended.reason)
 
@@ -132,16 +193,19 @@ async def recheck(context: Context) -> None:
 async def sweep(app: Any) -> int:
     """Re-check every socket of this process that has a principal; close those that lost it."""
     known = principals(app).checked
-    closed = 0
+    connections = list(known.keys())
     async with AppState(app)[SESSIONMAKER]() as db:
-        for connection in list(known.keys()):
-            ended = await verdict(db, connection)
-            if ended is None:
-                known[connection] = time.monotonic()
-                continue
-            known.pop(connection, None)
-            connection.close(ended.code, ended.reason)
-            closed += 1
+        found = await verdicts(db, connections)
+    closed = 0
+    now = time.monotonic()
+    for connection, ended in zip(connections, found, strict=True):
+        if ended is None:
+            if connection in known:  # not let go meanwhile
+                known[connection] = now
+            continue
+        known.pop(connection, None)
+        connection.close(ended.code, ended.reason)
+        closed += 1
     return closed
 
 
