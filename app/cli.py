@@ -154,6 +154,7 @@ def bench(args: argparse.Namespace) -> int:
             seed=args.seed,
             json_path=Path(args.json) if args.json else None,
             servers=[u.rstrip("/") for u in args.servers.split(",")] if args.servers else None,
+            pin=not args.no_pin,
         )
         print(json.dumps(report, indent=2))
         return 0
@@ -331,6 +332,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--json", help="server: also write the report to this file")
     p.add_argument("--sweep", help="server: the capacity curve at these sizes, e.g. 10,50,100")
     p.add_argument("--out", default="var/sweep", help="server --sweep: folder for table and plot")
+    p.add_argument(
+        "--no-pin",
+        action="store_true",
+        help="server: leave the server and this client on any core (default: apart, if 2+)",
+    )
     p.add_argument(
         "--processes",
         type=int,
