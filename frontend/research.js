@@ -60,16 +60,39 @@ function show() {
 
 function report(error) { console.error(error); }
 
-function place(id, options, data) {
+function place(id, options, data, words = null) {
   charts[id]?.destroy();
   const target = $(id);
   const width = Math.max(target.clientWidth - 20, 480);
   charts[id] = new uPlot({ width, height: 320, legend: { live: false }, ...options }, data, target);
+  target.setAttribute("aria-label", options.title);
+  inWords(id, options.title, words ?? plotted(options, data));
+}
+
+// What a line chart plots, as a table: a row a point, a column a series, the axes' titles said.
+function plotted(options, data) {
+  const [x, y] = options.axes;
+  const value = y.values ? (v) => y.values(null, [v])[0] : (v) => +v.toFixed(3);
+  return {
+    axes: `Across: ${x.label}. Up: ${y.label}.`,
+    head: [x.label, ...options.series.slice(1).map((s) => s.label)],
+    rows: data[0].map((v, i) => [v, ...data.slice(1).map((d) => (d[i] == null ? "—" : value(d[i])))]),
+  };
+}
+
+// A canvas says nothing to a screen reader or a test: each chart keeps its figures in the page,
+// one tap away under it, with the chart's title, its axes' titles and the actions in words.
+function inWords(id, title, { axes, head, rows }) {
+  const holder = document.getElementById(`${id}-words`) ?? $(id).insertAdjacentElement("afterend", el("details", { id: `${id}-words`, class: "in-words" }));
+  const t = table(head, rows);
+  t.prepend(el("caption", {}, el("b", { text: title }), ` ${axes}`));
+  holder.replaceChildren(el("summary", { text: `The figures as a table: ${title}` }), t);
+  holder.classList.toggle("hidden", $(id).classList.contains("hidden"));
 }
 
 // Grouped bars: one x position per (label, group); each series is valued only at its own
 // positions, so uPlot draws the groups side by side.
-function groupedBars(id, { title, labels, names, values, yLabel, yRange, legend = names }) {
+function groupedBars(id, { title, labels, names, values, xLabel, yLabel, yRange, legend = names }) {
   const G = names.length, width = 0.8 / G;
   const xs = [];
   labels.forEach((_, i) => names.forEach((__, g) => xs.push(i - 0.4 + width * (g + 0.5))));
@@ -78,13 +101,13 @@ function groupedBars(id, { title, labels, names, values, yLabel, yRange, legend 
   place(id, {
     title,
     scales: { x: { time: false, range: [-0.6, labels.length - 0.4] }, y: yRange ? { range: yRange } : { auto: true } },
-    axes: [{ splits: () => ticks, values: (_, t) => t.map((v) => labels[Math.round(v)] ?? ""), rotate: labels.length > 4 ? -25 : 0, size: labels.length > 4 ? 80 : 40 },
+    axes: [{ splits: () => ticks, values: (_, t) => t.map((v) => labels[Math.round(v)] ?? ""), rotate: labels.length > 4 ? -25 : 0, size: labels.length > 4 ? 80 : 40, label: xLabel },
            { label: yLabel }],
     series: [{ label: "" }, ...names.map((name, g) => ({
       label: legend[g], fill: PALETTE[g % PALETTE.length], stroke: PALETTE[g % PALETTE.length],
       paths: uPlot.paths.bars({ size: [0.92, 120] }), points: { show: false },
     }))],
-  }, [xs, ...data]);
+  }, [xs, ...data], { axes: `Across: ${xLabel}. Up: ${yLabel}.`, head: [xLabel, ...legend], rows: labels.map((label, i) => [label, ...values.map((v) => (v[i] == null ? "—" : +v[i].toFixed(3)))]) });
 }
 
 // Fig. 4 / Fig. 5: per action, one bar per group.
@@ -100,7 +123,7 @@ async function loadDistributions() {
     labels: report.labels.map(actionName), names: groups,
     legend: groups.map((name) => `${name} (${report.groups[name].total} actions)`),
     values: groups.map((name) => report.labels.map((l) => report.groups[name].distribution[l])),
-    yLabel: "share of actions", yRange: [0, 1],
+    xLabel: "action", yLabel: "share of actions", yRange: [0, 1],
   });
   fillChoices(by === "participant" ? groups : null);
 }
@@ -220,7 +243,7 @@ async function loadTutor() {
   groupedBars("tutor-chart", {
     title: "Solving time alone, before and after the interaction",
     labels: rows.map((r) => `${r.participant_code} · ${r.condition}`), names: ["pre", "post"],
-    values: [rows.map((r) => r.pre_s), rows.map((r) => r.post_s)], yLabel: "seconds",
+    values: [rows.map((r) => r.pre_s), rows.map((r) => r.post_s)], xLabel: "participant · condition", yLabel: "seconds",
   });
 }
 
@@ -242,7 +265,7 @@ async function loadCompanion() {
   groupedBars("companion-chart", {
     title: "RMSE between survey and learned Q-values, pooled as paper 002 (lower is closer)",
     labels: groups, names: conditions,
-    values: conditions.map((c) => groups.map((g) => report.pooled[c][g].rmse)), yLabel: "RMSE", yRange: [0, 5],
+    values: conditions.map((c) => groups.map((g) => report.pooled[c][g].rmse)), xLabel: "activities", yLabel: "RMSE", yRange: [0, 5],
   });
 }
 

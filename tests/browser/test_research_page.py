@@ -100,7 +100,8 @@ async def test_the_research_page(database_url: str) -> None:
             server,
             participant_id=second,
             condition="autonomous",
-            actions=[("social", "sympathetic")] * 6 + [("reward", "positive")] * 2,
+            actions=[("social", "sympathetic")] * 5
+            + [("check_user", "sympathetic"), ("reward", "positive"), ("reward", "positive")],
             decisions=[("autonomous", "learner")] * 8,
             minutes=12,
             threshold=0.9,
@@ -144,6 +145,18 @@ async def test_the_research_page(database_url: str) -> None:
         await expect(page.locator("#dist-chart .u-legend")).to_contain_text(
             "autonomous (8 actions)"
         )
+        # The canvas's figures in the page too: its title, its axes' and the actions in words
+        # (item 16). autonomous: T02's 8 actions, 1 a check-in: 1/8 = 0.125 of them.
+        words = page.locator("#dist-chart-words")
+        await words.locator("summary").click()
+        await expect(words.locator("caption")).to_have_text(
+            "Normalised action distributions by condition Across: action. Up: share of actions."
+        )
+        check_in = words.locator("tr", has_text="Check in (sympathetic)")
+        await expect(check_in.locator("td")).to_have_text(["Check in (sympathetic)", "0.125", "0"])
+        await expect(words).not_to_contain_text("check_user")
+        await expect(words.locator("thead th").nth(0)).to_have_text("action")
+        await expect(words.locator("thead th").nth(1)).to_have_text("autonomous (8 actions)")
         assert await at_every_size(page, "research-distributions") == {}
 
         await page.click('nav [data-view="compare"]')
@@ -179,7 +192,33 @@ async def test_the_research_page(database_url: str) -> None:
             await expect(page.locator(f"#{chart} .u-title")).to_contain_text(title)
             # one y axis a chart: uPlot draws an axis per scale, the x and one y
             assert await page.locator(f"#{chart} .u-axis").count() == 2
+        # The curves in words: titled axes with units, T01's three sessions and nobody else's.
+        # Session n (0-2) logged 4 + n learner suggestions in 10 min, 2 + n of them accepted.
+        rate = page.locator("#curve-rate-words")
+        await rate.locator("summary").click()
+        await expect(rate.locator("caption")).to_have_text(
+            "How often the learner suggested: T01"
+            " Across: T01's sessions, in order. Up: suggestions per minute."
+        )
+        await expect(rate.locator("tbody tr")).to_have_count(3)
+        await expect(rate.locator("tbody td:nth-child(2)")).to_have_text(["0.4", "0.5", "0.6"])
+        accepted = page.locator("#curve-acceptance-words")
+        await expect(accepted.locator("caption")).to_contain_text("Up: accepted (% answered).")
+        # 2/4, 3/5, 4/6 as the axis says them
+        await expect(accepted.locator("tbody td:nth-child(2)")).to_have_text(
+            ["50 %", "60 %", "67 %"]
+        )
+        await expect(page.locator("#curve-thresholds-words thead th")).to_have_text(
+            ["T01's sessions, in order", "style learner", "action learner"]
+        )
+        await expect(page.locator("#curve-answers-words thead th")).to_contain_text(
+            ["timed out, ran"]
+        )
+        await accepted.locator("summary").click()
         assert await at_every_size(page, "research-curves") == {}
+        await page.select_option("#curve-who", "T02")
+        await expect(rate.locator("caption")).to_contain_text("suggested: T02")
+        await expect(rate.locator("tbody tr")).to_have_count(2)  # T02: a logged and a live session
 
         await page.click('nav [data-view="replay"]')
         await page.check("#rp-face")
