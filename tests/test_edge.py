@@ -64,8 +64,16 @@ class TestSecurityHeaders:
                 assert INLINE_SCRIPT.search(answer.content) is None, path  # nothing the CSP blocks
                 assert b" style=" not in answer.content and b"<style" not in answer.content, path
                 assert INLINE_HANDLER.search(answer.content) is None, path
-        # the six pages and Swagger's two, found from the routes rather than listed here
-        assert {"/teach", "/kiosk", "/robot", "/nonogram", "/companion", "/research"} <= set(pages)
+        # the seven pages and Swagger's two, found from the routes rather than listed here
+        assert {
+            "/teach",
+            "/kiosk",
+            "/robot",
+            "/nonogram",
+            "/companion",
+            "/research",
+            "/participants",
+        } <= set(pages)
 
     @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
     async def test_errors_static_files_and_the_api_carry_them_too(

@@ -10,6 +10,7 @@ from fastapi import FastAPI
 
 from app.auth.models import Role
 from app.sessions.models import Condition, Session
+from app.settings import ROOT
 from tests.conftest import sign_in
 
 
@@ -199,3 +200,29 @@ class TestConflicts:
         answer = await client.delete(f"/api/participants/{pid}", headers=admin)
         assert answer.status_code == 409
         assert (await client.get(f"/api/participants/{pid}", headers=admin)).status_code == 200
+
+
+class TestPictures:
+    async def test_staff_read_the_pictures_the_picker_offers(self, client: httpx.AsyncClient):
+        researcher = await sign_in(client, Role.RESEARCHER)
+        answer = await client.get("/api/participants/icons", headers=researcher)
+        assert answer.status_code == 200
+        icons = answer.json()
+        assert len(icons) == 25 and len(set(icons)) == 25  # issue 23, item 9: 25 animals
+        assert icons[0] == "fox" and icons[-1] == "otter"
+        vendored = ROOT / "frontend" / "vendor" / "twemoji"
+        assert all((vendored / f"{icon}.svg").is_file() for icon in icons)
+        assert (await client.get("/api/participants/icons")).status_code == 401
+
+    async def test_a_picture_not_offered_is_refused(self, client, instructor):
+        pid = (
+            await client.post("/api/participants", json=participant(), headers=instructor)
+        ).json()["id"]
+        bad = await client.patch(
+            f"/api/participants/{pid}", json={"icon": "unicorn"}, headers=instructor
+        )
+        assert bad.status_code == 422 and error_fields(bad) == ["icon"]
+        good = await client.patch(
+            f"/api/participants/{pid}", json={"icon": "owl"}, headers=instructor
+        )
+        assert good.json()["icon"] == "owl"

@@ -10,6 +10,7 @@ from app.auth.deps import AdminDep, AnyStaffDep, InstructorDep
 from app.deps import DbDep
 from app.kit.ids import PathId
 from app.participants import service
+from app.participants.icons import ICONS
 from app.participants.models import Participant
 from app.participants.schemas import ParticipantCreate, ParticipantOut, ParticipantUpdate
 
@@ -33,6 +34,12 @@ def _conflict(error: service.DuplicateCode) -> HTTPException:
 @router.get("")
 async def list_participants(db: DbDep, _staff: AnyStaffDep) -> list[ParticipantOut]:
     return [ParticipantOut.model_validate(p) for p in await service.list_participants(db)]
+
+
+@router.get("/icons")
+async def list_icons(_staff: AnyStaffDep) -> list[str]:
+    """The pictures a participant can have, in the picker's order (app/participants/icons.py)."""
+    return list(ICONS)
 
 
 @router.post("", status_code=status.HTTP_201_CREATED)

@@ -1,4 +1,5 @@
-"""GET /teach, /kiosk and /robot, and the vendored assets under /static (nothing external)."""
+"""GET /teach, /kiosk, /robot, /participants and the other pages, and the vendored assets
+under /static (nothing external)."""
 
 from __future__ import annotations
 
@@ -45,6 +46,12 @@ async def nonogram() -> FileResponse:
 async def companion() -> FileResponse:
     """The activity companion's kiosk (paper 002)."""
     return _page("companion")
+
+
+@router.get("/participants")
+async def participants() -> FileResponse:
+    """Staff's participant list: each person's picture for the kiosks, picked here."""
+    return _page("participants")
 
 
 @router.get("/research")

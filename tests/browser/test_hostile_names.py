@@ -125,6 +125,14 @@ async def test_hostile_names_are_shown_as_text_and_never_run(database_url: str) 
                 for name in (IMG, SVG):
                     await expect(picker.locator("#people")).not_to_contain_text(name)
 
+            people = await visit("/participants")  # staff's list: the names as text
+            await sign_in(people, Role.INSTRUCTOR)
+            for name in (IMG, SVG, SCRIPT):
+                await expect(people.locator("#list")).to_contain_text(name)
+            await people.locator("#list button").first.click()
+            await expect(people.locator("#edit-title")).to_contain_text("'s picture")
+            await people.screenshot(path=SHOTS / "xss-participants.png")
+
             research = await visit("/research")
             await sign_in(research, Role.RESEARCHER)
             await expect(research.locator("#dist-chart .u-title")).to_be_visible()

@@ -1,0 +1,86 @@
+"""Issue 23, item 9, on a staff screen: each participant's picture, picked in the browser.
+
+The tablet links to /participants; there the instructor changes Jo's picture with radio buttons
+(the pictures with their names, 44 px targets and more, arrows to move between them), and the
+kiosk's "Tap your picture" shows the new one."""
+
+from __future__ import annotations
+
+import pytest
+from playwright.async_api import async_playwright, expect
+
+from app.auth.models import Role
+from app.participants.icons import ICONS
+from tests.browser.axe import at_every_size
+from tests.browser.chromium import ARGS, CHROMIUM, SHOTS
+from tests.browser.test_pages import local_only
+from tests.browser.test_teach_screens import sign_in
+from tests.sessions.live import running_server
+from tests.sessions.test_session_protocol import make_participant
+
+pytestmark = pytest.mark.browser
+
+TARGET_PX = 44  # WCAG 2.5.5
+
+
+@pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
+async def test_staff_pick_a_picture_the_kiosk_shows(database_url: str) -> None:
+    async with running_server(database_url) as server, async_playwright() as playwright:
+        token = await server.token(Role.INSTRUCTOR)
+        jo = await make_participant(server, token, code="T01", display_name="Jo", icon="otter")
+        await make_participant(server, token, code="T02", display_name="Kim", icon="owl")
+        browser = await playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        staff = await browser.new_page(viewport={"width": 1280, "height": 800})
+        kiosk = await browser.new_page(viewport={"width": 1024, "height": 600})
+        outside: list[str] = []
+        for page in (staff, kiosk):
+            local_only(page, server.url, outside)
+        SHOTS.mkdir(exist_ok=True)
+
+        await sign_in(staff, server.url)
+        await staff.click("#people-link")  # from the tablet, signed in already
+        await expect(staff).to_have_url(f"{server.url}/participants")
+        jo_row = staff.locator(f'#list [data-participant="{jo}"]')
+        await expect(jo_row).to_contain_text("Jo T01 · Otter")
+        assert await at_every_size(staff, "participants-list") == {}
+
+        await jo_row.get_by_role("button", name="Change Jo's picture").click()
+        pictures = staff.get_by_role("group", name="Pick Jo's picture")
+        radios = staff.get_by_role("radio")
+        await expect(radios).to_have_count(len(ICONS))  # every picture the API allows
+        await expect(staff.get_by_role("radio", name="Otter")).to_be_checked()  # hers now
+        await expect(staff.get_by_role("radio", name="Otter")).to_be_focused()
+        for label in await staff.locator("label.picture").all():
+            box = await label.bounding_box()
+            assert box and box["height"] >= TARGET_PX and box["width"] >= TARGET_PX
+        loaded = await staff.evaluate(
+            "[...document.querySelectorAll('label.picture img')].every((i) => i.naturalWidth > 0)"
+        )
+        assert loaded
+        await expect(pictures).to_be_visible()
+        # The keyboard alone: the arrows move between pictures (otter is last: on to fox), and
+        # Tab then Enter saves.
+        await staff.keyboard.press("ArrowRight")
+        await expect(staff.get_by_role("radio", name="Fox")).to_be_checked()
+        await staff.keyboard.press("ArrowRight")
+        await expect(staff.get_by_role("radio", name="Owl")).to_be_checked()
+        await staff.get_by_text("Penguin", exact=True).click()  # or a tap on the picture's name
+        await expect(staff.get_by_role("radio", name="Penguin")).to_be_checked()
+        assert await at_every_size(staff, "participants-picker") == {}
+        await staff.keyboard.press("Tab")
+        await expect(staff.get_by_role("button", name="Save the picture")).to_be_focused()
+        await staff.keyboard.press("Enter")
+        await expect(staff.locator("#saved")).to_have_text("Saved: Jo's picture is the penguin.")
+        await expect(jo_row).to_contain_text("Jo T01 · Penguin")
+        assert await at_every_size(staff, "participants-saved") == {}
+
+        # The kiosk's "Tap your picture" shows Jo's new picture, and still not her name.
+        await kiosk.goto(f"{server.url}/kiosk")
+        jo_button = kiosk.locator(f'#people [data-participant="{jo}"]')
+        await expect(jo_button.locator("img")).to_have_attribute(
+            "src", "/static/vendor/twemoji/penguin.svg"
+        )
+        await expect(jo_button).to_have_text("J.")
+        await kiosk.screenshot(path=SHOTS / "kiosk-pick-new-picture-1024x600.png")
+        await browser.close()
+        assert outside == []
