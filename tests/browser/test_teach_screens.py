@@ -20,6 +20,13 @@ from tests.sessions.test_session_protocol import make_participant
 pytestmark = pytest.mark.browser
 
 SMALL = {"pre_level": "easy", "interaction": ["easy"], "post_level": "easy"}
+# The style headers whose word takes more than one line, or sticks out of its column.
+WORDS_BROKEN = """() => [...document.querySelectorAll('#grid span.head')].filter((head) => {
+  const range = document.createRange();
+  range.selectNodeContents(head.lastChild);
+  const lines = new Set([...range.getClientRects()].map((r) => Math.round(r.top)));
+  return lines.size !== 1 || range.getBoundingClientRect().width > head.clientWidth + 0.5;
+}).map((head) => head.textContent.trim())"""
 
 
 async def sign_in(tablet: Page, url: str) -> None:
@@ -92,8 +99,11 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         await tablet.click("#card-numbers summary")
         await expect(tablet.locator("#card-numbers-text")).to_contain_text("threshold")
         assert await at_every_size(tablet, "teach-suggestion") == {}
-        # Down to a 360 px phone, nothing wider than the screen (item 6).
-        await tablet.set_viewport_size({"width": 360, "height": 740})
+        # Down to a 360 px phone, nothing wider than the screen (item 6), and the grid's style
+        # headers never break inside a word ("challengin/g" did): each on one line, in its column.
+        for width, height in ((390, 844), (360, 740)):
+            await tablet.set_viewport_size({"width": width, "height": height})
+            assert await tablet.evaluate(WORDS_BROKEN) == [], width
         wider = await tablet.evaluate("document.documentElement.scrollWidth - innerWidth")
         await tablet.screenshot(path=SHOTS / "teach-suggestion-360x740.png")
         await tablet.set_viewport_size({"width": 1280, "height": 800})
