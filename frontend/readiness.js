@@ -27,11 +27,15 @@ export function drawReadiness(root, readiness, mode) {
   if (!readiness || mode === "heuristic") { root.replaceChildren(); return; }
   const r = readiness;
   const pct = (v) => (v == null ? "–" : `${Math.round(v * 100)} %`);
+  // In words, not "instructor, per min (0 min)": what is counted, and over how long.
   const minutes = Math.round(r.window_s / 60);
+  const over = minutes < 1 ? "this first minute" : `the last ${minutes === 1 ? "minute" : `${minutes} minutes`}`;
+  const answered = r.answers === 0 ? "accepted: no answers yet"
+    : `accepted, of the last ${r.answers === 1 ? "answer" : `${r.answers} answers`}`;
   const rows = [
-    [`acceptance (last ${r.answers})`, pct(r.acceptance)],
-    [`instructor, per min (${minutes} min)`, r.instructor_per_min.toFixed(2)],
-    ["learner alone, per min", r.projected_per_min.toFixed(2)],
+    [answered, pct(r.acceptance)],
+    [`your actions a minute (${over})`, r.instructor_per_min.toFixed(2)],
+    ["the robot's on its own, a minute", r.projected_per_min.toFixed(2)],
   ];
   const [text, className] = verdict(r);
   const figures = rows.flatMap(([k, v]) => [cell(k, "muted"), cell(v)]);

@@ -102,7 +102,9 @@ async def test_teaching_a_session_from_the_tablet_and_the_kiosk(database_url: st
         await server.advance(1)
         await expect(tablet.locator("#pre")).to_have_text("good")
         # Readiness beside the learner figures: the refusal and the timeout so far.
-        await expect(tablet.locator("#readiness")).to_contain_text("acceptance (last 2)")
+        await expect(tablet.locator("#readiness")).to_contain_text(
+            "accepted, of the last 2 answers"
+        )
         await expect(tablet.locator("#readiness")).to_contain_text("25 %")
         await expect(tablet.locator("[data-readiness]")).to_have_text(
             "teach more: too few answers yet"

@@ -73,6 +73,11 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         await server.advance(1)
         await expect(tablet.locator("#card-empty")).to_contain_text("has not been taught yet")
         await expect(tablet.locator("#card-empty")).to_contain_text("initiate grid")
+        # Readiness in words: what is counted over how long, not "per min (0 min)" (item 5).
+        readiness = tablet.locator("#readiness")
+        await expect(readiness).to_contain_text("accepted: no answers yet")
+        await expect(readiness).to_contain_text("your actions a minute (this first minute)")
+        await expect(readiness).not_to_contain_text("0 min")
         empty_card = await tablet.locator("#card").bounding_box()
         grid_empty = await tablet.locator("#grid").bounding_box()
         assert await at_every_size(tablet, "teach-live") == {}
