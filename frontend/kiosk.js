@@ -24,7 +24,9 @@ const socket = new Socket(deviceAuth("kiosk"), {
     if (!sessionId) return showPeople();
     // After a server restart the session may be gone without a word: go back to the start.
     const live = await socket.call("sessions.list").catch(() => []);
-    if (!live.some((s) => s.session_id === sessionId)) ended("The session has ended.");
+    if (!live.some((s) => s.session_id === sessionId)) {
+      ended(restarted());
+    }
   },
 });
 if (sessionId) socket.subscribed.set(sessionId, 0), showRun();
@@ -70,8 +72,13 @@ function closePre() {
   preAskedAt = null;
 }
 
+// The server restarted under the run (a crash, an update): say so, and who can help.
+const restarted = () => `Sorry${name ? `, ${name}` : ""}: the run stopped because the system had to restart. The instructor can start it again.`;
+
 function ended(text) {
   $("subtitle").textContent = text;
+  $("now").style.visibility = "hidden"; // no part's clock after the end (its row stays, so
+  // nothing below moves); the whole run's bar stays where the run stopped
   closePre();
   sessionStorage.removeItem("session");
   sessionStorage.removeItem("name");
@@ -113,6 +120,7 @@ function receive(event) {
     $("subtitle").textContent = (REPLY[event.answer] ?? REPLY.ok)(name || "friend");
   } else if (event.type === "session_ended") {
     ended(event.status === "completed" ? `Well done, ${name}: that's the run complete!`
+      : event.reason?.startsWith("interrupted") ? restarted()
       : `This run has stopped. Thank you, ${name}!`);
   }
 }

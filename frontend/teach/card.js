@@ -11,7 +11,7 @@ const $ = (id) => document.getElementById(id);
 // What the card says when it holds no suggestion: in the first minutes nothing has been taught,
 // and nothing else would tell the instructor that the robot learns from the grid below.
 function idle(s) {
-  if (s.ended) return "The session has ended.";
+  if (s.ended) return s.endReason?.startsWith("interrupted") ? "The session has ended: the server stopped while it ran." : "The session has ended.";
   if (s.mode === "heuristic") return "Heuristic session: the robot follows its fixed rules.";
   if (s.mode !== "supervised") return `Running ${s.mode}: the robot acts on its own.`;
   const taught = s.decisions.some((d) => d.origin !== "programme" && d.outcome !== "passive_accepted");

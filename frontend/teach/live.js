@@ -15,8 +15,20 @@ function paint(parts) {
   const st = s.state;
   setText($("who"), s.info?.display_name ?? s.summary?.display_name ?? "");
   setText($("programme"), s.info ? `week ${s.info.week} · run ${s.info.run}` : "");
-  if (!st) for (const id of ["segment", "segment-left", "hr", "speed", "pre", "robot", "sensors"]) setText($(id), "–");
-  if (st) {
+  // An ended session's last figures are not live ones: no clock, readings or robot state stay
+  // on as if the run went on (issue 23: the panel kept its last 2 Hz state after the end).
+  const over = !!s.ended;
+  if (!st || over) for (const id of ["segment-left", "hr", "speed", "pre", "robot", "sensors"]) setText($(id), "–");
+  if (!st && !over) setText($("segment"), "–");
+  setText($("segment-note"), !over ? "until the next change"
+    : st && s.info ? `ended ${clock(st.elapsed_s)} into ${clock(s.info.duration_s)}` : "ended");
+  $("robot").classList.toggle("alarm", !over && !!st && !st.robot.online);
+  if (over) {
+    drawStall($("stalled"), null); // at once, not on the next second's check: it is not stalled
+    setText($("segment"), "ended");
+    $("segment").className = "chip ended";
+  }
+  if (st && !over) {
     setText($("segment"), LABEL(st.segment.kind));
     $("segment").className = `chip ${st.segment.kind}`;
     setText($("segment-left"), clock(st.segment.remaining_s));
@@ -25,12 +37,12 @@ function paint(parts) {
     setText($("speed"), st.speed_mph == null ? "–" : st.speed_mph.toFixed(1));
     setText($("pre"), st.pre ? LABEL(st.pre) : "–");
     setText($("robot"), !st.robot.online ? "offline" : st.robot.speaking ? "speaking" : "ready");
-    $("robot").classList.toggle("alarm", !st.robot.online);
     const stale = Object.entries(st.sensors ?? {}).filter(([k, v]) => v.stale && k !== "face").map(([k]) => LABEL(k));
     setText($("sensors"), stale.length ? `no ${stale.join(", ")}` : "all live");
   }
-  setText($("style"), s.style ?? "–");
-  $("eye").style.background = s.style ? COLOURS[STYLE_COLOUR[s.style]] : "transparent";
+  const style = over ? null : s.style;
+  setText($("style"), style ?? "–");
+  $("eye").style.background = style ? COLOURS[STYLE_COLOUR[style]] : "transparent";
   if (s.hr.length > 1) {
     const lo = Math.min(...s.hr) - 2, hi = Math.max(...s.hr) + 2;
     $("spark-line").setAttribute("points", s.hr.map((v, i) => `${(i / (s.hr.length - 1)) * 120},${42 - ((v - lo) / (hi - lo)) * 42}`).join(" "));

@@ -33,7 +33,7 @@ function paint(parts) {
   const s = shown();
   if (!s || declared(s.scenario)?.panel !== "coach" || !parts.has("side")) return;
   // After a crash the restarted server closes the session and says so: the tablet shows why.
-  setText($("mode-now"), s.ended ? `ended: ${s.endReason ?? "stopped"}` : s.mode);
+  setText($("mode-now"), s.ended ? `ended: ${(s.endReason ?? "stopped").replace(/^interrupted: /, "")}` : s.mode);
   $("switch").classList.toggle("hidden", s.mode === "heuristic" || s.ended);
   if (!switching()) setText($("switch"), s.mode === "supervised" ? "Switch to autonomous" : "Back to supervised");
   $("stop").classList.toggle("hidden", s.ended);

@@ -123,6 +123,8 @@ async def test_the_kiosks_for_a_nervous_beginner(database_url: str) -> None:
                 "This run has stopped. Thank you, Jo!"
             )
             await expect(kiosk.locator("#home")).to_be_visible()
+            await expect(kiosk.locator("#now")).to_be_hidden()  # no part's clock runs on
+            await expect(kiosk.locator("#overall-text")).to_contain_text(WEEK_1_RUN_1)
             assert await at_every_size(kiosk, "kiosk-ended") == {}
             # After a restart that took the session with it, the kiosk goes back too.
             await kiosk.evaluate("sessionStorage.setItem('session', '9999')")

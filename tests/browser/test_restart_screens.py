@@ -7,6 +7,7 @@ way back to the start, not stay on the run."""
 from __future__ import annotations
 
 import asyncio
+import re
 import signal
 import subprocess
 from urllib.parse import urlparse
@@ -91,12 +92,29 @@ async def test_the_screens_after_a_server_restart(database_url: str) -> None:
             )
             await expect(tablet.locator("#grid")).to_be_hidden()
             assert await time_left.is_disabled()
-            await expect(tablet.locator("#mode-now")).to_contain_text("ended")
-            await expect(tablet.locator("#card-empty")).to_have_text("The session has ended.")
+            await expect(tablet.locator("#mode-now")).to_have_text(
+                "ended: the server stopped while the session ran"
+            )
+            await expect(tablet.locator("#card-empty")).to_have_text(
+                "The session has ended: the server stopped while it ran."
+            )
+            # and the live panel does not go on showing the last figures as if live
+            await expect(tablet.locator("#segment")).to_have_text("ended")
+            await expect(tablet.locator("#segment-note")).to_have_text(
+                re.compile(r"^ended 0:\d\d into 30:00$")
+            )
+            await expect(tablet.locator("#stalled")).to_be_hidden()  # ended, not stalled
+            for figure in ("segment-left", "hr", "speed", "pre", "robot", "sensors", "style"):
+                await expect(tablet.locator(f"#{figure}")).to_have_text("–")
             assert await at_every_size(tablet, "teach-after-restart") == {}
 
             # The kiosk is not left on the run: it says so, with the way back (item 12).
             await expect(kiosk.locator("#home")).to_be_visible(timeout=10000)
+            await expect(kiosk.locator("#subtitle")).to_have_text(
+                "Sorry, Jo: the run stopped because the system had to restart."
+                " The instructor can start it again."
+            )
+            await expect(kiosk.locator("#now")).to_be_hidden()  # no part's clock left running
             await expect(kiosk.locator("#pre")).to_be_hidden()
             assert await at_every_size(kiosk, "kiosk-after-restart") == {}
             await kiosk.click("#home")

@@ -148,6 +148,10 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
             "The session has ended: nothing to initiate."
         )
         assert jo_session not in server.app.state.engine.live
+        # The live panel says it ended and drops its last figures (they were shown on as live).
+        await expect(tablet.locator("#segment")).to_have_text("ended")
+        for figure in ("segment-left", "hr", "speed", "robot", "sensors"):
+            await expect(tablet.locator(f"#{figure}")).to_have_text("–")
         assert await at_every_size(tablet, "teach-ended") == {}
         await browser.close()
         assert outside == []
