@@ -68,7 +68,9 @@ async def events_after(
 
 
 async def last_utterances(db: AsyncSession, *, participant_id: int) -> dict[tuple[str, str], int]:
-    """Per {action, style}: the index of the utterance this participant heard last."""
+    """Per {dialogue, style}: the index of the utterance this participant heard last. The
+    dialogue is the action's own but for the warm-up's and cool-down's cues (`dialogue` in the
+    payload; older logs lack it and count those under their walk)."""
     rows = await db.execute(
         select(SessionEvent.payload)
         .join(Session, Session.id == SessionEvent.session_id)
@@ -78,7 +80,8 @@ async def last_utterances(db: AsyncSession, *, participant_id: int) -> dict[tupl
     last: dict[tuple[str, str], int] = {}
     for (payload,) in rows:
         if payload.get("utterance_index") is not None:
-            last[(payload["action"], payload["style"])] = int(payload["utterance_index"])
+            dialogue = payload.get("dialogue") or payload["action"]
+            last[(dialogue, payload["style"])] = int(payload["utterance_index"])
     return last
 
 

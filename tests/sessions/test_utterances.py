@@ -34,7 +34,9 @@ async def test_the_last_heard_entry_is_found_across_sessions(app: FastAPI):
         await db.flush()
         for seqs in (
             [("praise", "positive", 0), ("time", "positive", 0), ("praise", "positive", 1)],
-            [("praise", "positive", 2), ("walk", "neutral", None)],
+            [("praise", "positive", 2), ("walk", "neutral", None), ("walk", "neutral", 4)],
+            # the warm-up's cue: the walk action, the warm-up's line (`dialogue`)
+            [("walk/warmup", "neutral", 3)],
         ):
             session = await service.create(
                 db, participant_id=person.id, programme_run_id=1, condition=Condition.SUPERVISED
@@ -48,9 +50,19 @@ async def test_the_last_heard_entry_is_found_across_sessions(app: FastAPI):
                     seq=seq,
                     at=at,
                     type="action_executed",
-                    payload={"action": action, "style": style, "utterance_index": index},
+                    payload={
+                        "action": action.split("/")[0],
+                        "style": style,
+                        "utterance_index": index,
+                    }
+                    | ({"dialogue": action.split("/")[1]} if "/" in action else {}),
                 )
         pid = person.id
     async with app.state.sessionmaker() as db:
         heard = await service.last_utterances(db, participant_id=pid)
-    assert heard == {("praise", "positive"): 2, ("time", "positive"): 0}
+    assert heard == {
+        ("praise", "positive"): 2,
+        ("time", "positive"): 0,
+        ("walk", "neutral"): 4,  # an older log's entry, without `dialogue`: the action's
+        ("warmup", "neutral"): 3,  # not the walk's
+    }

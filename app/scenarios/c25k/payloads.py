@@ -89,13 +89,19 @@ def decision(
 
 
 def executed(
-    c: Candidate, validation: Validation | None, plan: Performance, *, eye_colour: str
+    c: Candidate,
+    validation: Validation | None,
+    plan: Performance,
+    *,
+    eye_colour: str,
+    dialogue: str,
 ) -> dict[str, Any]:
-    """An action the robot performs: what it says and the commands it is sent."""
+    """An action the robot performs: what it says (from which dialogue) and its commands."""
     return {
         "action_type": c.action_type,
         "style": c.style,
         "action": c.action,
+        "dialogue": dialogue,
         "origin": c.origin.value,
         "validation": None if validation is None else validation.value,
         "utterance": None if plan.utterance is None else plan.utterance.text,

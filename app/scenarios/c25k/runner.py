@@ -279,15 +279,20 @@ class SessionRunner:
 
     # -- suggestions, decisions, execution -----------------------------------------------------
 
+    def _dialogue(self, c: Candidate) -> str:
+        """Whose lines the robot says: the first cue names the warm-up and the last the
+        cool-down (issue 23, item 3), so they are their own dialogues, remembered as such."""
+        segment = None if c.segment is None else self.programme.segments[c.segment]
+        return segment.kind if segment and segment.kind in ("warmup", "cooldown") else c.action
+
     def _plan(self, c: Candidate) -> Any:
         position = self.programme.position(self.elapsed)
         segment = None if c.segment is None else self.programme.segments[c.segment]
-        # The first cue names the warm-up, the last the cool-down (issue 23, item 3).
-        spoken = segment.kind if segment and segment.kind in ("warmup", "cooldown") else c.action
+        dialogue = self._dialogue(c)
         return self.engine.behaviour.plan(
-            action=spoken,
+            action=dialogue,
             style=c.style,
-            last_index=self.heard.get((c.action, c.style)),
+            last_index=self.heard.get((dialogue, c.style)),
             name=self.name,
             duration_s=None if segment is None else segment.seconds,
             remaining_s=position.segment.seconds - position.elapsed_in_segment,
@@ -353,10 +358,12 @@ class SessionRunner:
         self.speaking_until = now + plan.speaking_s
         self.stats.executed += 1
         text = None if plan.utterance is None else plan.utterance.text
-        if plan.utterance is not None:
-            self.heard[(c.action, c.style)] = plan.utterance.index
+        dialogue = self._dialogue(c)
+        if plan.utterance is not None:  # the warm-up's line under the warm-up, not the walk
+            self.heard[(dialogue, c.style)] = plan.utterance.index
         eye = self.engine.learner.space.eye_colour(c.style)
-        batch.add("action_executed", payloads.executed(c, validation, plan, eye_colour=eye))
+        executed = payloads.executed(c, validation, plan, eye_colour=eye, dialogue=dialogue)
+        batch.add("action_executed", executed)
         batch.commands += plan.commands
         if text is not None:
             batch.add("subtitle", {"text": text, "style": c.style})
