@@ -43,7 +43,7 @@ async function start() {
     return;
   }
   $("login").classList.add("hidden");
-  for (const id of ["signout", "pair", "whoami", "people-link"]) $(id).classList.remove("hidden");
+  for (const id of ["signout", "pair", "whoami"]) $(id).classList.remove("hidden");
   fetch("/api/auth/me", { headers: bearer() }).then((r) => (r.ok ? r.json() : null))
     .then((me) => { store.staff = me; touch(null, "list"); });
   socket = new Socket({ token }, {

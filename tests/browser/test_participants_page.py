@@ -1,6 +1,6 @@
 """Issue 23, item 9, on a staff screen: each participant's picture, picked in the browser.
 
-The tablet links to /participants; there the instructor changes Jo's picture with radio buttons
+The tablet, with no live session, links to /participants; there the instructor changes Jo's picture with radio buttons
 (the pictures with their names, 44 px targets and more, arrows to move between them), and the
 kiosk's "Tap your picture" shows the new one."""
 
@@ -38,7 +38,8 @@ async def test_staff_pick_a_picture_the_kiosk_shows(database_url: str) -> None:
         SHOTS.mkdir(exist_ok=True)
 
         await sign_in(staff, server.url)
-        await staff.click("#people-link")  # from the tablet, signed in already
+        await expect(staff.locator("#empty")).to_be_visible()
+        await staff.click("#people-link")  # from the empty tablet, signed in already
         await expect(staff).to_have_url(f"{server.url}/participants")
         jo_row = staff.locator(f'#list [data-participant="{jo}"]')
         await expect(jo_row).to_contain_text("Jo T01 · Otter")
