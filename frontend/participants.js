@@ -55,36 +55,84 @@ async function list() {
   }));
 }
 
+// The questionnaire's scores in Table III, each in [0, 1] (app/participants/schemas.py).
+const SCORES = ["extroversion", "agreeableness", "conscientiousness", "emotional_stability", "openness",
+  "activity_level", "elaboration_self", "elaboration_expert"];
+
+function scoreFields() {
+  const first = $("resting_heart_rate").parentElement;
+  for (const name of SCORES) {
+    const input = el("input", { id: name, type: "number", required: "", min: 0, max: 1, step: 0.01 });
+    first.before(el("div", { class: "field" }, el("label", { for: name, text: `${named(name).replaceAll("_", " ")} (0 to 1)` }), input));
+  }
+}
+
+// The pictures as radio buttons, `checked` picked; `who` names whose they are.
+function pictures(who, checked) {
+  $("pictures").replaceChildren(el("legend", { text: `Pick ${who} picture` }), ...icons.map((icon) => {
+    const radio = el("input", { type: "radio", name: "icon", value: icon, id: `icon-${icon}`, required: "" });
+    radio.checked = icon === checked;
+    return el("label", { for: `icon-${icon}`, class: "picture" }, radio, picture(icon, "avatar small"), el("span", { text: named(icon) }));
+  }));
+}
+
+function showForm(enrolling) {
+  $("record").disabled = !enrolling; // a disabled field is neither sent nor checked
+  $("record").classList.toggle("hidden", !enrolling);
+  $("save").textContent = enrolling ? "Enrol" : "Save the picture";
+  $("saved").textContent = "";
+  $("edit").classList.remove("hidden");
+}
+
 function edit(person) {
   editing = person;
   $("edit-title").textContent = `${person.display_name}'s picture`;
-  $("saved").textContent = "";
-  $("pictures").replaceChildren(el("legend", { text: `Pick ${person.display_name}'s picture` }), ...icons.map((icon) => {
-    const radio = el("input", { type: "radio", name: "icon", value: icon, id: `icon-${icon}` });
-    radio.checked = icon === person.icon;
-    return el("label", { for: `icon-${icon}`, class: "picture" }, radio, picture(icon, "avatar small"), el("span", { text: named(icon) }));
-  }));
-  $("edit").classList.remove("hidden");
+  pictures(`${person.display_name}'s`, person.icon);
+  showForm(false);
   ($("pictures").querySelector("input:checked") ?? $("pictures").querySelector("input")).focus();
+}
+
+function enrol() {
+  editing = null;
+  $("edit-title").textContent = "Enrol a participant";
+  for (const input of $("record").querySelectorAll("input")) input.value = "";
+  pictures("their", null);
+  showForm(true);
+  $("code").focus();
+}
+
+// What the API refused, in words: the field it names, or the code already taken.
+async function refusal(answer) {
+  if (answer.status === 403) return "Only an instructor or an admin can do this.";
+  const body = await answer.json().catch(() => ({}));
+  if (answer.status === 409) return `Not saved: ${body.detail ?? "that code is taken"}.`;
+  const fields = Array.isArray(body.detail) ? body.detail.map((e) => String(e.loc?.at(-1)).replaceAll("_", " ")) : [];
+  return fields.length ? `Not saved: check ${fields.join(", ")}.` : "Not saved: try again.";
 }
 
 async function save(event) {
   event.preventDefault();
   const icon = $("pictures").querySelector("input:checked")?.value;
-  if (!editing || !icon) return;
-  const answer = await api(`/api/participants/${editing.id}`, {
-    method: "PATCH", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ icon }),
-  });
+  if (!icon) return;
+  const record = { code: $("code").value, display_name: $("display-name").value, icon,
+    resting_heart_rate: Number($("resting_heart_rate").value), ...Object.fromEntries(SCORES.map((k) => [k, Number($(k).value)])) };
+  const answer = editing
+    ? await api(`/api/participants/${editing.id}`, { method: "PATCH", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ icon }) })
+    : await api("/api/participants", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(record) });
   if (!answer.ok) {
-    $("saved").textContent = answer.status === 403 ? "Only an instructor or an admin can change a picture." : "Not saved: try again.";
+    $("saved").textContent = await refusal(answer);
     return;
   }
-  $("saved").textContent = `Saved: ${editing.display_name}'s picture is the ${icon}.`;
-  editing = await answer.json();
+  const person = await answer.json();
   await list();
+  if (!editing) edit(person);
+  editing = person;
+  $("saved").textContent = `Saved: ${person.display_name}'s picture is the ${icon}.`;
 }
 
+scoreFields();
 $("login").onsubmit = signIn;
+$("enrol").onclick = enrol;
 $("edit").onsubmit = save;
 $("cancel").onclick = () => { editing = null; $("edit").classList.add("hidden"); };
 show().catch((error) => console.error(error));

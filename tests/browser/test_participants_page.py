@@ -1,4 +1,5 @@
-"""Issue 23, item 9, on a staff screen: each participant's picture, picked in the browser.
+"""Issue 23, item 9, on a staff screen: each participant's picture, picked in the browser at
+enrolment or later.
 
 The tablet, with no live session, links to /participants; there the instructor changes Jo's picture with radio buttons
 (the pictures with their names, 44 px targets and more, arrows to move between them), and the
@@ -21,6 +22,16 @@ from tests.sessions.test_session_protocol import make_participant
 pytestmark = pytest.mark.browser
 
 TARGET_PX = 44  # WCAG 2.5.5
+RECORD = [  # Table III's questionnaire scores, as the form labels them
+    "Extroversion",
+    "Agreeableness",
+    "Conscientiousness",
+    "Emotional stability",
+    "Openness",
+    "Activity level",
+    "Elaboration self",
+    "Elaboration expert",
+]
 
 
 @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
@@ -75,6 +86,28 @@ async def test_staff_pick_a_picture_the_kiosk_shows(database_url: str) -> None:
         await expect(jo_row).to_contain_text("Jo T01 · Penguin")
         assert await at_every_size(staff, "participants-saved") == {}
 
+        # Enrolling someone: the record with its labelled fields, and the picture picked there.
+        await staff.click("#enrol")
+        await expect(staff.locator("#edit-title")).to_have_text("Enrol a participant")
+        await expect(staff.get_by_label("Code (pseudonymous, e.g. P07)")).to_be_focused()
+        await staff.get_by_label("Code (pseudonymous, e.g. P07)").fill("T02")  # Kim's
+        await staff.get_by_label("First name (staff and the robot say it)").fill("Sam")
+        for score in RECORD:
+            await staff.get_by_label(f"{score} (0 to 1)").fill("0.5")
+        await staff.get_by_label("Resting heart rate (beats a minute)").fill("64")
+        await staff.get_by_role("radio", name="Bee").check()
+        assert await at_every_size(staff, "participants-enrol") == {}
+        await staff.get_by_role("button", name="Enrol", exact=True).click()
+        await expect(staff.locator("#saved")).to_have_text("Not saved: the code T02 is taken.")
+        await staff.get_by_label("Code (pseudonymous, e.g. P07)").fill("T03")
+        await staff.get_by_role("button", name="Enrol", exact=True).click()
+        await expect(staff.locator("#saved")).to_have_text("Saved: Sam's picture is the bee.")
+        await expect(staff.locator("#edit-title")).to_have_text("Sam's picture")
+        await expect(staff.locator("#list li")).to_have_count(3)
+        sam = staff.locator("#list li", has_text="Sam")
+        await expect(sam).to_contain_text("Sam T03 · Bee")
+        sam_id = int(await sam.get_attribute("data-participant") or 0)
+
         # The kiosk's "Tap your picture" shows Jo's new picture, and still not her name.
         await kiosk.goto(f"{server.url}/kiosk")
         jo_button = kiosk.locator(f'#people [data-participant="{jo}"]')
@@ -82,6 +115,10 @@ async def test_staff_pick_a_picture_the_kiosk_shows(database_url: str) -> None:
             "src", "/static/vendor/twemoji/penguin.svg"
         )
         await expect(jo_button).to_have_text("J.")
+        sam_button = kiosk.locator(f'#people [data-participant="{sam_id}"]')
+        await expect(sam_button.locator("img")).to_have_attribute(
+            "src", "/static/vendor/twemoji/bee.svg"
+        )
         await kiosk.screenshot(path=SHOTS / "kiosk-pick-new-picture-1024x600.png")
         await browser.close()
         assert outside == []
