@@ -1,9 +1,9 @@
 """Issue 23, item 9, on a staff screen: each participant's picture, picked in the browser at
 enrolment or later.
 
-The tablet, with no live session, links to /participants; there the instructor changes Jo's picture with radio buttons
-(the pictures with their names, 44 px targets and more, arrows to move between them), and the
-kiosk's "Tap your picture" shows the new one."""
+The tablet, with no live session, links to /participants; there the instructor changes Jo's
+picture with radio buttons (the pictures with their names, 44 px targets and more, arrows to move
+between them) and enrols Sam with a picture, and the kiosk's "Tap your picture" shows both."""
 
 from __future__ import annotations
 
