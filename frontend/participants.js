@@ -4,6 +4,7 @@
 // keyboard use (Tab into the group, arrows between pictures), each target at least 44 px.
 import { el } from "/static/dom.js";
 import { picture } from "/static/people.js";
+import { wireSignIn } from "/static/signin.js";
 
 const $ = (id) => document.getElementById(id);
 let icons = [];
@@ -21,18 +22,6 @@ async function api(path, options = {}) {
 function signOut(why) {
   sessionStorage.removeItem("token");
   $("login-error").textContent = why;
-  show();
-}
-
-async function signIn(event) {
-  event.preventDefault();
-  const form = new URLSearchParams({ username: $("email").value, password: $("password").value });
-  const answer = await fetch("/api/auth/login", { method: "POST", body: form });
-  if (!answer.ok) {
-    $("login-error").textContent = answer.status === 429 ? "Too many tries: wait a minute, then sign in again." : "Wrong email or password.";
-    return;
-  }
-  sessionStorage.setItem("token", (await answer.json()).access_token); // the tablet's, too
   show();
 }
 
@@ -131,7 +120,10 @@ async function save(event) {
 }
 
 scoreFields();
-$("login").onsubmit = signIn;
+wireSignIn((token) => {
+  sessionStorage.setItem("token", token); // the tablet's, too
+  show();
+});
 $("enrol").onclick = enrol;
 $("edit").onsubmit = save;
 $("cancel").onclick = () => { editing = null; $("edit").classList.add("hidden"); };

@@ -1,6 +1,7 @@
 // The researcher's page: the paper's figures from the log, tests, learning curves, replay, exports.
 import uPlot from "/static/vendor/uplot/uPlot.esm.js";
 import { el, table, td, th } from "/static/dom.js";
+import { wireSignIn } from "/static/signin.js";
 
 const $ = (id) => document.getElementById(id);
 // Dark enough on the charts' light ground for 3:1 (lines) and 4.5:1 (legend text, WCAG AA).
@@ -36,19 +37,6 @@ function signOut(why = "") {
   sessionStorage.removeItem("research-token");
   token = null;
   $("login-error").textContent = why; // said on the form, not only in the console (item 15)
-  show();
-}
-
-async function signIn(event) {
-  event.preventDefault();
-  const form = new URLSearchParams({ username: $("email").value, password: $("password").value });
-  const answer = await fetch("/api/auth/login", { method: "POST", body: form });
-  if (!answer.ok) {
-    $("login-error").textContent = answer.status === 429 ? "Too many tries: wait a minute, then sign in again." : "Wrong email or password.";
-    return;
-  }
-  token = (await answer.json()).access_token;
-  sessionStorage.setItem("research-token", token);
   show();
 }
 
@@ -310,5 +298,9 @@ $("cmp-b").onchange = checkCompare;
 $("cmp-go").onclick = runCompare;
 $("curve-who").onchange = () => loadCurves().catch(report);
 $("rp-go").onclick = runReplay;
-$("login").onsubmit = signIn;
+wireSignIn((issued) => {
+  token = issued;
+  sessionStorage.setItem("research-token", token);
+  show();
+});
 show();

@@ -1,6 +1,7 @@
 // The instructor's tablet: sign-in, the socket, and the events that fill the store. Each panel
 // (frontend/teach/) paints its own part of the page from the store when that part changes.
 import { Socket } from "/static/socket.js";
+import { wireSignIn } from "/static/signin.js";
 import { StallWatch } from "/static/stall.js";
 import { store, view, shown, touch, select } from "/static/teach/store.js";
 import { need } from "/static/teach/scenarios.js";
@@ -20,19 +21,6 @@ const stalls = new StallWatch();
 let socket = null;
 
 // -- signing in -----------------------------------------------------------------------------
-
-async function signIn(event) {
-  event.preventDefault();
-  const form = new URLSearchParams({ username: $("email").value, password: $("password").value });
-  const answered = await fetch("/api/auth/login", { method: "POST", body: form });
-  if (!answered.ok) {
-    $("login-error").textContent = answered.status === 429
-      ? "Too many tries: wait a minute, then sign in again." : "Wrong email or password.";
-    return;
-  }
-  sessionStorage.setItem("token", (await answered.json()).access_token);
-  start();
-}
 
 const bearer = () => ({ Authorization: `Bearer ${sessionStorage.getItem("token")}` });
 
@@ -148,7 +136,10 @@ function flash(text) {
 
 // -- the header -----------------------------------------------------------------------------
 
-$("login").onsubmit = signIn;
+wireSignIn((token) => {
+  sessionStorage.setItem("token", token);
+  start();
+});
 // Sign out sits apart from "Pair a screen" and asks for a second tap (issue 23, item 8).
 twoTap($("signout"), { ask: () => "Tap again: sign out", act: async () => signOut(), idle: () => { $("signout").textContent = "Sign out"; } });
 // A kiosk or robot page that is not paired asks for a code: the instructor makes one here.

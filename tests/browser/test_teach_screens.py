@@ -54,6 +54,10 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
 
         await tablet.goto(f"{server.url}/teach")
         assert await at_every_size(tablet, "teach-sign-in") == {}
+        await tablet.get_by_label("Email").fill(STAFF[Role.INSTRUCTOR][0])
+        await tablet.get_by_label("Password").fill("not the password")
+        await tablet.click("#login button")
+        await expect(tablet.locator("#login-error")).to_have_text("Wrong email or password.")
         await sign_in(tablet, server.url)
         await expect(tablet.locator("#empty")).to_be_visible()
         # Who is signed in, and sign-out asks twice (item 8).
