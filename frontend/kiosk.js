@@ -24,9 +24,7 @@ const socket = new Socket(deviceAuth("kiosk"), {
     if (!sessionId) return showPeople();
     // After a server restart the session may be gone without a word: go back to the start.
     const live = await socket.call("sessions.list").catch(() => []);
-    if (!live.some((s) => s.session_id === sessionId)) {
-      ended(restarted());
-    }
+    if (!live.some((s) => s.session_id === sessionId)) ended(restarted());
   },
 });
 if (sessionId) socket.subscribed.set(sessionId, 0), showRun();

@@ -75,7 +75,11 @@ function inWords(id, title, { axes, head, rows }) {
   const t = table(head, rows);
   t.prepend(el("caption", {}, el("b", { text: title }), ` ${axes}`));
   holder.replaceChildren(el("summary", { text: `The figures as a table: ${title}` }), t);
-  holder.classList.toggle("hidden", $(id).classList.contains("hidden"));
+}
+
+// A chart with nothing to draw is hidden, and so are its figures in words.
+function showChart(id, shown) {
+  for (const node of [$(id), document.getElementById(`${id}-words`)]) node?.classList.toggle("hidden", !shown);
 }
 
 // Grouped bars: one x position per (label, group); each series is valued only at its own
@@ -104,7 +108,7 @@ async function loadDistributions() {
   const report = await json(`/api/research/distributions?by=${by}`);
   const groups = Object.keys(report.groups);
   $("dist-empty").classList.toggle("hidden", report.labels.length > 0);
-  $("dist-chart").classList.toggle("hidden", report.labels.length === 0);
+  showChart("dist-chart", report.labels.length > 0);
   if (!report.labels.length) return;
   groupedBars("dist-chart", {
     title: `Normalised action distributions by ${by}`,
@@ -226,7 +230,7 @@ async function loadTutor() {
       rows.map((r) => [r.session_id, r.participant_code, r.condition, r.policy, fmt(r.pre_s, 1), fmt(r.post_s, 1), el("b", { text: fmt(r.improvement_s, 1) }), r.exp3_rounds ?? "—",
         ...CATEGORIES.map((_, i) => (r.probabilities ? `${Math.round(r.probabilities[i] * 100)} %` : "—"))]))
     : el("div", { class: "muted", text: "No nonogram sessions yet." }));
-  $("tutor-chart").classList.toggle("hidden", !rows.length);
+  showChart("tutor-chart", rows.length > 0);
   if (!rows.length) return;
   groupedBars("tutor-chart", {
     title: "Solving time alone, before and after the interaction",
@@ -248,7 +252,7 @@ async function loadCompanion() {
     el("p", { class: "muted", text: `Pooled: ${report.methods.pooled}. Mean over users: ${report.methods.per_user}.` }),
     anova ? el("p", { class: "muted", text: `Engagement (one-way ANOVA on time with the robot): F = ${fmt(anova.f)}, p = ${fmt(anova.p, 3)}` }) : null,
   ].filter(Boolean) : [el("div", { class: "muted", text: "No companion sessions with a survey yet." })]));
-  $("companion-chart").classList.toggle("hidden", !conditions.length);
+  showChart("companion-chart", conditions.length > 0);
   if (!conditions.length) return;
   groupedBars("companion-chart", {
     title: "RMSE between survey and learned Q-values, pooled as paper 002 (lower is closer)",
