@@ -38,8 +38,10 @@ TIMEOUT_S = 6.0  # SessionSettings.timeout_s
 
 async def initiate(tablet: Page, server: Server, action: str) -> float:
     """Tap an initiate button; the simulated time it ran."""
+    initiated = tablet.locator("#history div", has_text="initiated")
+    before = await initiated.count()
     await tablet.click(f'[data-action="{action}"]')
-    await expect(tablet.locator("#history")).to_contain_text("initiated", timeout=2000)
+    await expect(initiated).to_have_count(before + 1)  # the server took it: the time is now
     at = server.clock.now()
     await server.advance(1)
     return at
