@@ -1,6 +1,7 @@
 // The researcher's page: the paper's figures from the log, tests, learning curves, replay, exports.
 import uPlot from "/static/vendor/uplot/uPlot.esm.js";
 import { el, table, td, th } from "/static/dom.js";
+import { wireSignIn } from "/static/signin.js";
 
 const $ = (id) => document.getElementById(id);
 // Dark enough on the charts' light ground for 3:1 (lines) and 4.5:1 (legend text, WCAG AA).
@@ -39,19 +40,6 @@ function signOut(why = "") {
   show();
 }
 
-async function signIn(event) {
-  event.preventDefault();
-  const form = new URLSearchParams({ username: $("email").value, password: $("password").value });
-  const answer = await fetch("/api/auth/login", { method: "POST", body: form });
-  if (!answer.ok) {
-    $("login-error").textContent = answer.status === 429 ? "Too many tries: wait a minute, then sign in again." : "Wrong email or password.";
-    return;
-  }
-  token = (await answer.json()).access_token;
-  sessionStorage.setItem("research-token", token);
-  show();
-}
-
 function show() {
   $("login").classList.toggle("hidden", !!token);
   $("app").classList.toggle("hidden", !token);
@@ -60,16 +48,43 @@ function show() {
 
 function report(error) { console.error(error); }
 
-function place(id, options, data) {
+function place(id, options, data, words = null) {
   charts[id]?.destroy();
   const target = $(id);
   const width = Math.max(target.clientWidth - 20, 480);
   charts[id] = new uPlot({ width, height: 320, legend: { live: false }, ...options }, data, target);
+  target.setAttribute("aria-label", options.title);
+  inWords(id, options.title, words ?? plotted(options, data));
+}
+
+// What a line chart plots, as a table: a row a point, a column a series, the axes' titles said.
+function plotted(options, data) {
+  const [x, y] = options.axes;
+  const value = y.values ? (v) => y.values(null, [v])[0] : (v) => +v.toFixed(3);
+  return {
+    axes: `Across: ${x.label}. Up: ${y.label}.`,
+    head: [x.label, ...options.series.slice(1).map((s) => s.label)],
+    rows: data[0].map((v, i) => [v, ...data.slice(1).map((d) => (d[i] == null ? "—" : value(d[i])))]),
+  };
+}
+
+// A canvas says nothing to a screen reader or a test: each chart keeps its figures in the page,
+// one tap away under it, with the chart's title, its axes' titles and the actions in words.
+function inWords(id, title, { axes, head, rows }) {
+  const holder = document.getElementById(`${id}-words`) ?? $(id).insertAdjacentElement("afterend", el("details", { id: `${id}-words`, class: "in-words" }));
+  const t = table(head, rows);
+  t.prepend(el("caption", {}, el("b", { text: title }), ` ${axes}`));
+  holder.replaceChildren(el("summary", { text: `The figures as a table: ${title}` }), t);
+}
+
+// A chart with nothing to draw is hidden, and so are its figures in words.
+function showChart(id, shown) {
+  for (const node of [$(id), document.getElementById(`${id}-words`)]) node?.classList.toggle("hidden", !shown);
 }
 
 // Grouped bars: one x position per (label, group); each series is valued only at its own
 // positions, so uPlot draws the groups side by side.
-function groupedBars(id, { title, labels, names, values, yLabel, yRange, legend = names }) {
+function groupedBars(id, { title, labels, names, values, xLabel, yLabel, yRange, legend = names }) {
   const G = names.length, width = 0.8 / G;
   const xs = [];
   labels.forEach((_, i) => names.forEach((__, g) => xs.push(i - 0.4 + width * (g + 0.5))));
@@ -78,13 +93,13 @@ function groupedBars(id, { title, labels, names, values, yLabel, yRange, legend 
   place(id, {
     title,
     scales: { x: { time: false, range: [-0.6, labels.length - 0.4] }, y: yRange ? { range: yRange } : { auto: true } },
-    axes: [{ splits: () => ticks, values: (_, t) => t.map((v) => labels[Math.round(v)] ?? ""), rotate: labels.length > 4 ? -25 : 0, size: labels.length > 4 ? 80 : 40 },
+    axes: [{ splits: () => ticks, values: (_, t) => t.map((v) => labels[Math.round(v)] ?? ""), rotate: labels.length > 4 ? -25 : 0, size: labels.length > 4 ? 80 : 40, label: xLabel },
            { label: yLabel }],
     series: [{ label: "" }, ...names.map((name, g) => ({
       label: legend[g], fill: PALETTE[g % PALETTE.length], stroke: PALETTE[g % PALETTE.length],
       paths: uPlot.paths.bars({ size: [0.92, 120] }), points: { show: false },
     }))],
-  }, [xs, ...data]);
+  }, [xs, ...data], { axes: `Across: ${xLabel}. Up: ${yLabel}.`, head: [xLabel, ...legend], rows: labels.map((label, i) => [label, ...values.map((v) => (v[i] == null ? "—" : +v[i].toFixed(3)))]) });
 }
 
 // Fig. 4 / Fig. 5: per action, one bar per group.
@@ -93,14 +108,14 @@ async function loadDistributions() {
   const report = await json(`/api/research/distributions?by=${by}`);
   const groups = Object.keys(report.groups);
   $("dist-empty").classList.toggle("hidden", report.labels.length > 0);
-  $("dist-chart").classList.toggle("hidden", report.labels.length === 0);
+  showChart("dist-chart", report.labels.length > 0);
   if (!report.labels.length) return;
   groupedBars("dist-chart", {
     title: `Normalised action distributions by ${by}`,
     labels: report.labels.map(actionName), names: groups,
     legend: groups.map((name) => `${name} (${report.groups[name].total} actions)`),
     values: groups.map((name) => report.labels.map((l) => report.groups[name].distribution[l])),
-    yLabel: "share of actions", yRange: [0, 1],
+    xLabel: "action", yLabel: "share of actions", yRange: [0, 1],
   });
   fillChoices(by === "participant" ? groups : null);
 }
@@ -215,12 +230,12 @@ async function loadTutor() {
       rows.map((r) => [r.session_id, r.participant_code, r.condition, r.policy, fmt(r.pre_s, 1), fmt(r.post_s, 1), el("b", { text: fmt(r.improvement_s, 1) }), r.exp3_rounds ?? "—",
         ...CATEGORIES.map((_, i) => (r.probabilities ? `${Math.round(r.probabilities[i] * 100)} %` : "—"))]))
     : el("div", { class: "muted", text: "No nonogram sessions yet." }));
-  $("tutor-chart").classList.toggle("hidden", !rows.length);
+  showChart("tutor-chart", rows.length > 0);
   if (!rows.length) return;
   groupedBars("tutor-chart", {
     title: "Solving time alone, before and after the interaction",
     labels: rows.map((r) => `${r.participant_code} · ${r.condition}`), names: ["pre", "post"],
-    values: [rows.map((r) => r.pre_s), rows.map((r) => r.post_s)], yLabel: "seconds",
+    values: [rows.map((r) => r.pre_s), rows.map((r) => r.post_s)], xLabel: "participant · condition", yLabel: "seconds",
   });
 }
 
@@ -237,12 +252,12 @@ async function loadCompanion() {
     el("p", { class: "muted", text: `Pooled: ${report.methods.pooled}. Mean over users: ${report.methods.per_user}.` }),
     anova ? el("p", { class: "muted", text: `Engagement (one-way ANOVA on time with the robot): F = ${fmt(anova.f)}, p = ${fmt(anova.p, 3)}` }) : null,
   ].filter(Boolean) : [el("div", { class: "muted", text: "No companion sessions with a survey yet." })]));
-  $("companion-chart").classList.toggle("hidden", !conditions.length);
+  showChart("companion-chart", conditions.length > 0);
   if (!conditions.length) return;
   groupedBars("companion-chart", {
     title: "RMSE between survey and learned Q-values, pooled as paper 002 (lower is closer)",
     labels: groups, names: conditions,
-    values: conditions.map((c) => groups.map((g) => report.pooled[c][g].rmse)), yLabel: "RMSE", yRange: [0, 5],
+    values: conditions.map((c) => groups.map((g) => report.pooled[c][g].rmse)), xLabel: "activities", yLabel: "RMSE", yRange: [0, 5],
   });
 }
 
@@ -287,5 +302,9 @@ $("cmp-b").onchange = checkCompare;
 $("cmp-go").onclick = runCompare;
 $("curve-who").onchange = () => loadCurves().catch(report);
 $("rp-go").onclick = runReplay;
-$("login").onsubmit = signIn;
+wireSignIn((issued) => {
+  token = issued;
+  sessionStorage.setItem("research-token", token);
+  show();
+});
 show();

@@ -20,6 +20,13 @@ from tests.sessions.test_session_protocol import make_participant
 pytestmark = pytest.mark.browser
 
 SMALL = {"pre_level": "easy", "interaction": ["easy"], "post_level": "easy"}
+# The style headers whose word takes more than one line, or sticks out of its column.
+WORDS_BROKEN = """() => [...document.querySelectorAll('#grid span.head')].filter((head) => {
+  const range = document.createRange();
+  range.selectNodeContents(head.lastChild);
+  const lines = new Set([...range.getClientRects()].map((r) => Math.round(r.top)));
+  return lines.size !== 1 || range.getBoundingClientRect().width > head.clientWidth + 0.5;
+}).map((head) => head.textContent.trim())"""
 
 
 async def sign_in(tablet: Page, url: str) -> None:
@@ -47,6 +54,10 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
 
         await tablet.goto(f"{server.url}/teach")
         assert await at_every_size(tablet, "teach-sign-in") == {}
+        await tablet.get_by_label("Email").fill(STAFF[Role.INSTRUCTOR][0])
+        await tablet.get_by_label("Password").fill("not the password")
+        await tablet.click("#login button")
+        await expect(tablet.locator("#login-error")).to_have_text("Wrong email or password.")
         await sign_in(tablet, server.url)
         await expect(tablet.locator("#empty")).to_be_visible()
         # Who is signed in, and sign-out asks twice (item 8).
@@ -66,6 +77,11 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         await server.advance(1)
         await expect(tablet.locator("#card-empty")).to_contain_text("has not been taught yet")
         await expect(tablet.locator("#card-empty")).to_contain_text("initiate grid")
+        # Readiness in words: what is counted over how long, not "per min (0 min)" (item 5).
+        readiness = tablet.locator("#readiness")
+        await expect(readiness).to_contain_text("accepted: no answers yet")
+        await expect(readiness).to_contain_text("your actions a minute (this first minute)")
+        await expect(readiness).not_to_contain_text("0 min")
         empty_card = await tablet.locator("#card").bounding_box()
         grid_empty = await tablet.locator("#grid").bounding_box()
         assert await at_every_size(tablet, "teach-live") == {}
@@ -92,8 +108,11 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         await tablet.click("#card-numbers summary")
         await expect(tablet.locator("#card-numbers-text")).to_contain_text("threshold")
         assert await at_every_size(tablet, "teach-suggestion") == {}
-        # Down to a 360 px phone, nothing wider than the screen (item 6).
-        await tablet.set_viewport_size({"width": 360, "height": 740})
+        # Down to a 360 px phone, nothing wider than the screen (item 6), and the grid's style
+        # headers never break inside a word ("challengin/g" did): each on one line, in its column.
+        for width, height in ((390, 844), (360, 740)):
+            await tablet.set_viewport_size({"width": width, "height": height})
+            assert await tablet.evaluate(WORDS_BROKEN) == [], width
         wider = await tablet.evaluate("document.documentElement.scrollWidth - innerWidth")
         await tablet.screenshot(path=SHOTS / "teach-suggestion-360x740.png")
         await tablet.set_viewport_size({"width": 1280, "height": 800})
@@ -133,6 +152,10 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
             "The session has ended: nothing to initiate."
         )
         assert jo_session not in server.app.state.engine.live
+        # The live panel says it ended and drops its last figures (they were shown on as live).
+        await expect(tablet.locator("#segment")).to_have_text("ended")
+        for figure in ("segment-left", "hr", "speed", "robot", "sensors"):
+            await expect(tablet.locator(f"#{figure}")).to_have_text("–")
         assert await at_every_size(tablet, "teach-ended") == {}
         await browser.close()
         assert outside == []

@@ -1,0 +1,130 @@
+// Staff's list of participants and the picture each has on the kiosks (issue 23, item 9). The
+// kiosks show a picture and an initial, not a name; the picture is one of the vendored Twemoji
+// animals the API checks (GET /api/participants/icons), picked here with radio buttons: native
+// keyboard use (Tab into the group, arrows between pictures), each target at least 44 px.
+import { el } from "/static/dom.js";
+import { picture } from "/static/people.js";
+import { wireSignIn } from "/static/signin.js";
+
+const $ = (id) => document.getElementById(id);
+let icons = [];
+let editing = null; // the participant whose picture the form shows
+
+const bearer = () => ({ Authorization: `Bearer ${sessionStorage.getItem("token")}` });
+const named = (icon) => icon.charAt(0).toUpperCase() + icon.slice(1);
+
+async function api(path, options = {}) {
+  const answer = await fetch(path, { ...options, headers: { ...bearer(), ...(options.headers ?? {}) } });
+  if (answer.status === 401) { signOut("Sign in again."); throw new Error("signed out"); }
+  return answer;
+}
+
+function signOut(why) {
+  sessionStorage.removeItem("token");
+  $("login-error").textContent = why;
+  show();
+}
+
+async function show() {
+  const signedIn = !!sessionStorage.getItem("token");
+  $("login").classList.toggle("hidden", signedIn);
+  $("app").classList.toggle("hidden", !signedIn);
+  if (!signedIn) return;
+  icons = await (await api("/api/participants/icons")).json();
+  await list();
+}
+
+async function list() {
+  const people = await (await api("/api/participants")).json();
+  $("list").replaceChildren(...people.map((p) => {
+    const change = el("button", { class: "plain", text: `Change ${p.display_name}'s picture` });
+    change.onclick = () => edit(p);
+    return el("li", { data: { participant: p.id } }, picture(p.icon, "avatar small"),
+      el("span", { class: "who" }, el("b", { text: p.display_name }), el("span", { class: "muted", text: ` ${p.code} · ${named(p.icon)}` })), change);
+  }));
+}
+
+// The questionnaire's scores in Table III, each in [0, 1] (app/participants/schemas.py).
+const SCORES = ["extroversion", "agreeableness", "conscientiousness", "emotional_stability", "openness",
+  "activity_level", "elaboration_self", "elaboration_expert"];
+
+function scoreFields() {
+  const first = $("resting_heart_rate").parentElement;
+  for (const name of SCORES) {
+    const input = el("input", { id: name, type: "number", required: "", min: 0, max: 1, step: 0.01 });
+    first.before(el("div", { class: "field" }, el("label", { for: name, text: `${named(name).replaceAll("_", " ")} (0 to 1)` }), input));
+  }
+}
+
+// The pictures as radio buttons, `checked` picked; `who` names whose they are.
+function pictures(who, checked) {
+  $("pictures").replaceChildren(el("legend", { text: `Pick ${who} picture` }), ...icons.map((icon) => {
+    const radio = el("input", { type: "radio", name: "icon", value: icon, id: `icon-${icon}`, required: "" });
+    radio.checked = icon === checked;
+    return el("label", { for: `icon-${icon}`, class: "picture" }, radio, picture(icon, "avatar small"), el("span", { text: named(icon) }));
+  }));
+}
+
+function showForm(enrolling) {
+  $("record").disabled = !enrolling; // a disabled field is neither sent nor checked
+  $("record").classList.toggle("hidden", !enrolling);
+  $("save").textContent = enrolling ? "Enrol" : "Save the picture";
+  $("saved").textContent = "";
+  $("edit").classList.remove("hidden");
+}
+
+function edit(person) {
+  editing = person;
+  $("edit-title").textContent = `${person.display_name}'s picture`;
+  pictures(`${person.display_name}'s`, person.icon);
+  showForm(false);
+  ($("pictures").querySelector("input:checked") ?? $("pictures").querySelector("input")).focus();
+}
+
+function enrol() {
+  editing = null;
+  $("edit-title").textContent = "Enrol a participant";
+  for (const input of $("record").querySelectorAll("input")) input.value = "";
+  pictures("their", null);
+  showForm(true);
+  $("code").focus();
+}
+
+// What the API refused, in words: the field it names, or the code already taken.
+async function refusal(answer) {
+  if (answer.status === 403) return "Only an instructor or an admin can do this.";
+  const body = await answer.json().catch(() => ({}));
+  if (answer.status === 409) return `Not saved: ${body.detail ?? "that code is taken"}.`;
+  const fields = Array.isArray(body.detail) ? body.detail.map((e) => String(e.loc?.at(-1)).replaceAll("_", " ")) : [];
+  return fields.length ? `Not saved: check ${fields.join(", ")}.` : "Not saved: try again.";
+}
+
+async function save(event) {
+  event.preventDefault();
+  const icon = $("pictures").querySelector("input:checked")?.value;
+  if (!icon) return;
+  const record = { code: $("code").value, display_name: $("display-name").value, icon,
+    resting_heart_rate: Number($("resting_heart_rate").value), ...Object.fromEntries(SCORES.map((k) => [k, Number($(k).value)])) };
+  const answer = editing
+    ? await api(`/api/participants/${editing.id}`, { method: "PATCH", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ icon }) })
+    : await api("/api/participants", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(record) });
+  if (!answer.ok) {
+    $("saved").textContent = await refusal(answer);
+    return;
+  }
+  const person = await answer.json();
+  await list();
+  if (!editing) edit(person);
+  editing = person;
+  $("saved").textContent = `Saved: ${person.display_name}'s picture is the ${icon}.`;
+}
+
+scoreFields();
+wireSignIn((token) => {
+  sessionStorage.setItem("token", token); // the tablet's, too
+  show();
+});
+$("enrol").onclick = enrol;
+$("edit").onsubmit = save;
+$("cancel").onclick = () => { editing = null; $("edit").classList.add("hidden"); };
+show().catch((error) => console.error(error));
