@@ -7,13 +7,15 @@ import logging
 import time
 import weakref
 from collections.abc import AsyncIterator, Awaitable, Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import asynccontextmanager
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 from sqlalchemy import DateTime, Dialect, MetaData, TypeDecorator, event
-from sqlalchemy.engine import make_url
+from sqlalchemy import create_engine as create_sync_engine
+from sqlalchemy.engine import URL, make_url
 from sqlalchemy.ext.asyncio import (
     AsyncConnection,
     AsyncEngine,
@@ -22,6 +24,7 @@ from sqlalchemy.ext.asyncio import (
     create_async_engine,
 )
 from sqlalchemy.orm import DeclarativeBase
+from sqlalchemy.pool import NullPool
 
 # Named constraints so that Alembic can alter them on SQLite and PostgreSQL alike.
 NAMING_CONVENTION = {
@@ -103,6 +106,44 @@ async def transaction(
 
 Work = Callable[[AsyncConnection], Awaitable[Any]]
 log = logging.getLogger("insitu.db")
+
+
+class ThreadWriter:
+    """SQLite files: a group of mergeable pieces written in one trip to a thread of its own, on
+    a plain sqlite3 connection with the same pragmas, where aiosqlite makes three or four trips
+    to its thread per statement (cursor, execute, fetch, close) and one more to commit, each
+    waiting its turn on the busy loop (issue 24). The pieces' class gives `write_merged`."""
+
+    def __init__(self, url: URL) -> None:
+        # A connection per group, opened and closed in the thread: none outlives the async
+        # engine's (the last to close checkpoints the WAL into the database file).
+        self.engine = create_sync_engine(
+            url.set(drivername="sqlite"), hide_parameters=True, poolclass=NullPool
+        )
+        event.listen(self.engine, "connect", _sqlite_pragmas)
+        self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="group-commit")
+
+    @staticmethod
+    def takes(works: Sequence[Work]) -> bool:
+        """Whether the group is all of one kind that writes on a plain connection."""
+        kind = type(works[0])
+        return hasattr(kind, "write_merged") and all(type(w) is kind for w in works)
+
+    async def run(self, works: Sequence[Work]) -> list[Any]:
+        write_merged = type(works[0]).write_merged  # type: ignore[attr-defined]
+
+        def write() -> list[Any]:
+            with self.engine.begin() as connection:
+                return list(write_merged(connection, works))
+
+        return await asyncio.get_running_loop().run_in_executor(self._thread, write)
+
+
+def _thread_writer(database: AsyncEngine) -> ThreadWriter | None:
+    url = database.url
+    if url.get_backend_name() != "sqlite" or url.database in (None, "", ":memory:"):
+        return None
+    return ThreadWriter(url)
 
 
 async def _run_all(connection: AsyncConnection, works: Sequence[Work]) -> list[Any]:
@@ -194,6 +235,7 @@ class GroupCommit:
         self._task: asyncio.Task[None] | None = None
         self._since: float | None = None  # when the oldest piece not yet answered was queued
         self._turns = Turns() if database.dialect.name == "sqlite" else None
+        self._thread = _thread_writer(database)
         self.groups = 0  # transactions committed, for the benchmark's figures
         self.pieces = 0
 
@@ -239,8 +281,7 @@ class GroupCommit:
             while self._queue:
                 group, self._queue = self._queue, []
                 try:
-                    async with self._group_turn(), self.database.begin() as connection:
-                        results = await _run_all(connection, [work for work, _, _ in group])
+                    results = await self._run_group([work for work, _, _ in group])
                 except Exception:
                     for work, future, _ in group:
                         await self._alone(work, future)
@@ -266,6 +307,13 @@ class GroupCommit:
             if not isinstance(error, asyncio.CancelledError):
                 log.exception("the group-commit writer failed")
             raise
+
+    async def _run_group(self, works: list[Work]) -> list[Any]:
+        async with self._group_turn():
+            if self._thread is not None and ThreadWriter.takes(works):
+                return await self._thread.run(works)
+            async with self.database.begin() as connection:
+                return await _run_all(connection, works)
 
     async def _alone(self, work: Work, future: asyncio.Future[Any]) -> None:
         try:

@@ -147,10 +147,14 @@ async def test_event_logs_of_a_group_go_in_one_insert_and_instances_find_their_e
         if statement.lstrip().upper().startswith("INSERT"):
             inserts.append(statement.split("(")[0])
 
-    sql_event.listen(database.sync_engine, "before_cursor_execute", seen)
+    # On a SQLite file the group is written by the writer's own thread and connection.
+    thread = writer._thread
+    assert (thread is not None) is (database.dialect.name == "sqlite")
+    target = database.sync_engine if thread is None else thread.engine
+    sql_event.listen(target, "before_cursor_execute", seen)
     groups = writer.groups
     answers = await asyncio.gather(*(writer.run(p) for p in pieces))
-    sql_event.remove(database.sync_engine, "before_cursor_execute", seen)
+    sql_event.remove(target, "before_cursor_execute", seen)
     assert writer.groups == groups + 1
     assert len(inserts) == 2  # the events of all three sessions, then all their instances
     for sid, rows in zip(sids, answers, strict=True):

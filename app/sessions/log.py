@@ -15,6 +15,7 @@ from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy import func, insert, select, tuple_
+from sqlalchemy.engine import Connection
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
 
 from app.db import group_commit
@@ -138,13 +139,21 @@ class EventWrite:
     async def run_merged(
         cls, connection: AsyncConnection, pieces: Sequence[EventWrite]
     ) -> list[list[dict[str, Any]]]:
-        """Every piece's events in one insert (returning their ids, in order) and every
-        instance in another; each piece answers with its rows in seq order."""
+        """`write_merged` on an async connection (the group commit's thread writer, on SQLite
+        files, calls it on its own connection in one trip)."""
+        return await connection.run_sync(cls.write_merged, pieces)
+
+    @classmethod
+    def write_merged(
+        cls, connection: Connection, pieces: Sequence[EventWrite]
+    ) -> list[list[dict[str, Any]]]:
+        """Every piece's events in one insert and every instance in another; each piece
+        answers with its rows in seq order."""
         made = [(piece, piece.rows()) for piece in pieces]
         rows = [row for _, piece_rows in made for row, _ in piece_rows]
         # One executemany; the ids of the events that taught are read back by (session, seq).
         # (Not INSERT ... RETURNING: ordered RETURNING makes SQLite insert row by row.)
-        await connection.execute(insert(SessionEvent), rows)
+        connection.execute(insert(SessionEvent), rows)
         taught = [
             (piece, row, examples)
             for piece, piece_rows in made
@@ -154,7 +163,7 @@ class EventWrite:
         ids: dict[tuple[int, int], int] = {}
         if taught:
             keys = [(row["session_id"], row["seq"]) for _, row, _ in taught]
-            found = await connection.execute(
+            found = connection.execute(
                 select(SessionEvent.session_id, SessionEvent.seq, SessionEvent.id).where(
                     tuple_(SessionEvent.session_id, SessionEvent.seq).in_(keys)
                 )
@@ -170,7 +179,7 @@ class EventWrite:
                 at=piece.at,
             )
         if instances:
-            await connection.execute(insert(TrainingInstance), instances)
+            connection.execute(insert(TrainingInstance), instances)
         return [
             sorted((r for r, _ in piece_rows), key=lambda r: r["seq"]) for _, piece_rows in made
         ]

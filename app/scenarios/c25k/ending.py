@@ -49,8 +49,25 @@ async def finish(runner: SessionRunner, status: Status, reason: str) -> None:
         runner.log,
         status=status,
         reason=reason,
-        summary=runner.summary,
+        summary=lambda: summary(runner),
         feature_schema_version=C25K_SCHEMA.version,
         closing=fold_the_run,
         closed=closed,
     )
+
+
+def summary(runner: SessionRunner) -> dict[str, Any]:
+    """What the run did: the session's summary, stored with its end."""
+    learner = runner.engine.learner
+    return {
+        "elapsed_s": round(runner.elapsed, 1),
+        "suggestions": runner.stats.suggestions,
+        "outcomes": dict(sorted(runner.stats.outcomes.items())),
+        "executed": runner.stats.executed,
+        "robot_errors": runner.stats.robot_errors,
+        "instances_added": runner.stats.instances,
+        "threshold": {
+            "style": learner.style.threshold,
+            "action_type": learner.action_type.threshold,
+        },
+    }

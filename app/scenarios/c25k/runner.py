@@ -400,18 +400,3 @@ class SessionRunner:
     async def finish(self, status: Status, reason: str) -> None:
         """Close the session, fold the run into the user record, log its summary."""
         await ending.finish(self, status, reason)
-
-    def summary(self) -> dict[str, Any]:
-        learner = self.engine.learner
-        return {
-            "elapsed_s": round(self.elapsed, 1),
-            "suggestions": self.stats.suggestions,
-            "outcomes": dict(sorted(self.stats.outcomes.items())),
-            "executed": self.stats.executed,
-            "robot_errors": self.stats.robot_errors,
-            "instances_added": self.stats.instances,
-            "threshold": {
-                "style": learner.style.threshold,
-                "action_type": learner.action_type.threshold,
-            },
-        }

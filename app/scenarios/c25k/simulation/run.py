@@ -31,7 +31,7 @@ from app.participants import service as participants
 from app.participants.schemas import ParticipantCreate
 from app.realtime.hub import Hub
 from app.robot.mock import MockRobot
-from app.scenarios.c25k import control, live
+from app.scenarios.c25k import control, ending, live
 from app.scenarios.c25k.runner import SessionRunner
 from app.scenarios.c25k.simulation import expert as experts
 from app.scenarios.c25k.simulation.expert import ScriptedInstructor
@@ -191,7 +191,7 @@ async def simulate(
             await driver.run(expert)
             if runner.task is not None:
                 await runner.task
-            summary = runner.final_summary or runner.summary()
+            summary = runner.final_summary or ending.summary(runner)
             person.end_session(completed=summary.get("status", "completed") != "aborted")
             would_act[runner.id] = driver.would_act
             results.append(
