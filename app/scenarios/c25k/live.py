@@ -117,7 +117,9 @@ async def start(
         r.participant_id == participant_id for r in engine.live.values()
     ):
         raise SessionError("already_running", f"participant {participant_id} is in a session now")
-    async with writing(engine.sessionmaker) as db:
+    # What the session needs is read first, holding no write lock (on SQLite the group writer
+    # waits for every write transaction: issue 24); then a short one writes the session.
+    async with engine.sessionmaker() as db:
         participant = await db.get(Participant, participant_id)
         if participant is None:
             raise SessionError("unknown_participant", f"no participant {participant_id}")
@@ -141,6 +143,9 @@ async def start(
                 raise SessionError("unknown_run", f"no run {run} in week {week}")
             chosen = found
         programme_run, segments = await _programme(db, engine, run_id=chosen.id)
+        heard = await service.last_utterances(db, participant_id=participant.id)
+        week, run = programme_run.week, programme_run.run
+    async with writing(engine.sessionmaker) as db:
         try:
             session = await service.create(
                 db,
@@ -159,8 +164,6 @@ async def start(
             await leases.claim(
                 db, session_id=session.id, owner=engine.owner, at=engine.clock.wall()
             )
-        heard = await service.last_utterances(db, participant_id=participant.id)
-        week, run = programme_run.week, programme_run.run
     runner = SessionRunner(
         engine,
         session=session,
