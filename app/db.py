@@ -24,7 +24,7 @@ from sqlalchemy.ext.asyncio import (
     create_async_engine,
 )
 from sqlalchemy.orm import DeclarativeBase
-from sqlalchemy.pool import NullPool
+from sqlalchemy.pool import StaticPool
 
 # Named constraints so that Alembic can alter them on SQLite and PostgreSQL alike.
 NAMING_CONVENTION = {
@@ -115,13 +115,18 @@ class ThreadWriter:
     waiting its turn on the busy loop (issue 24). The pieces' class gives `write_merged`."""
 
     def __init__(self, url: URL) -> None:
-        # A connection per group, opened and closed in the thread: none outlives the async
-        # engine's (the last to close checkpoints the WAL into the database file).
+        # One connection, used and closed in the thread only (sqlite3 ties it to its thread).
         self.engine = create_sync_engine(
-            url.set(drivername="sqlite"), hide_parameters=True, poolclass=NullPool
+            url.set(drivername="sqlite"), hide_parameters=True, poolclass=StaticPool
         )
         event.listen(self.engine, "connect", _sqlite_pragmas)
         self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="group-commit")
+
+    def close(self) -> None:
+        """Close the connection (in its thread; waited for): when the async engine is disposed,
+        none may outlive its connections, since the last to close checkpoints the WAL into the
+        database file (a copy of the file alone would miss the newest events)."""
+        self._thread.submit(self.engine.dispose).result(timeout=30)
 
     @staticmethod
     def takes(works: Sequence[Work]) -> bool:
@@ -143,7 +148,9 @@ def _thread_writer(database: AsyncEngine) -> ThreadWriter | None:
     url = database.url
     if url.get_backend_name() != "sqlite" or url.database in (None, "", ":memory:"):
         return None
-    return ThreadWriter(url)
+    writer = ThreadWriter(url)
+    event.listen(database.sync_engine, "engine_disposed", lambda _engine: writer.close())
+    return writer
 
 
 async def _run_all(connection: AsyncConnection, works: Sequence[Work]) -> list[Any]:
