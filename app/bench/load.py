@@ -35,12 +35,10 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-import httpx
 import websockets
 
-from app.bench import process
+from app.bench import enrol, process
 
-STAFF = ("instructor@insitu.local", "instructor-demo")  # the development demo account
 TICK_S = 0.5
 
 
@@ -220,20 +218,6 @@ async def _answer(tablet: Socket, sid: int, suggestion_id: str, rng: random.Rand
         )
 
 
-def _participant(n: int, rng: random.Random) -> dict[str, Any]:
-    units = (
-        *("extroversion", "agreeableness", "conscientiousness", "emotional_stability"),
-        *("openness", "activity_level", "elaboration_self", "elaboration_expert"),
-    )
-    return {
-        "code": f"B{n:04d}",
-        "display_name": f"Bench {n}",
-        "icon": "hare",
-        "resting_heart_rate": rng.randint(55, 80),
-        **{u: round(rng.uniform(0.1, 0.9), 2) for u in units},
-    }
-
-
 def _decision_ms(database: Path) -> dict[str, Any]:
     """The dual learner rebuilt from the run's instances, and one decision's time."""
     from app.db import create_engine, create_sessionmaker
@@ -332,41 +316,6 @@ async def _drive(
     }
 
 
-async def _sensors(url: str, count: int) -> list[str]:
-    """Tokens of `count` more sensor devices, registered straight in the bench's database."""
-    from app.db import create_engine, create_sessionmaker, transaction
-    from app.sensors import service as sensors
-
-    engine = create_engine(url)
-    try:
-        async with transaction(create_sessionmaker(engine)) as db:
-            made = [await sensors.add_device(db, name=f"bench-{n + 2}") for n in range(count)]
-    finally:
-        await engine.dispose()
-    return [token for _, token in made]
-
-
-def _people(
-    url: str, *, sessions: int, seed: int, staff: tuple[str, str] = STAFF
-) -> tuple[str, list[int]]:
-    """Sign in as an instructor (the demo one by default) and register one participant per
-    session."""
-    with httpx.Client(base_url=url) as http:
-        answer = http.post("/api/auth/login", data={"username": staff[0], "password": staff[1]})
-        answer.raise_for_status()
-        token = answer.json()["access_token"]
-        auth = {"Authorization": f"Bearer {token}"}
-        rng = random.Random(seed)
-        people = []
-        suffix = random.Random().randrange(10**6)  # several runs against one database
-        for n in range(sessions):
-            record = {**_participant(n, rng), "code": f"B{suffix:06d}{n:04d}"[:32]}
-            answer = http.post("/api/participants", json=record, headers=auth)
-            answer.raise_for_status()
-            people.append(int(answer.json()["id"]))
-    return str(token), people
-
-
 def run(
     *,
     sessions: int,
@@ -375,14 +324,14 @@ def run(
     json_path: Path | None = None,
     servers: list[str] | None = None,
     pids: list[int] | None = None,
-    staff: tuple[str, str] = STAFF,
+    staff: tuple[str, str] = enrol.STAFF,
     pin: bool = True,
 ) -> dict[str, Any]:
     """Against `servers` if given (already running, sharing one database; the sensors post as
     the instructor, typing readings in), else against an `insitu serve` started here (`pin`: on
     one core of its own, where there are two or more)."""
     if servers:
-        token, people = _people(servers[0], sessions=sessions, seed=seed, staff=staff)
+        token, people = enrol.people(servers[0], sessions=sessions, seed=seed, staff=staff)
         print(
             f"  {sessions} sessions on {len(servers)} servers for {seconds:g} s ...",
             file=sys.stderr,
@@ -420,7 +369,7 @@ def run(
     )
     # One sensor per treadmill: a sensor serves one live session at a time (issue 17).
     tokens = [made.stdout.strip().splitlines()[-1]]
-    tokens += asyncio.run(_sensors(env["APP_DATABASE_URL"], sessions - 1))
+    tokens += asyncio.run(enrol.sensors(env["APP_DATABASE_URL"], sessions - 1))
     server, url = process.serve(env)
     # The server on one core, this client on the others: the client's bursts of decoding never
     # take the server's core, so the figures are the server's (issue 24).
@@ -430,7 +379,7 @@ def run(
         process.pin(server.pid, {min(cpus)})
         os.sched_setaffinity(0, cpus - {min(cpus)})
     try:
-        token, people = _people(url, sessions=sessions, seed=seed)
+        token, people = enrol.people(url, sessions=sessions, seed=seed)
         print(f"  {sessions} sessions for {seconds:g} s ...", file=sys.stderr, flush=True)
         report = asyncio.run(
             _drive(
