@@ -126,7 +126,10 @@ class ThreadWriter:
         """Close the connection (in its thread; waited for): when the async engine is disposed,
         none may outlive its connections, since the last to close checkpoints the WAL into the
         database file (a copy of the file alone would miss the newest events)."""
-        self._thread.submit(self.engine.dispose).result(timeout=30)
+        try:
+            self._thread.submit(self.engine.dispose).result(timeout=30)
+        except RuntimeError:  # the thread is gone (the interpreter is exiting): close here
+            self.engine.dispose()
 
     @staticmethod
     def takes(works: Sequence[Work]) -> bool:
@@ -230,8 +233,8 @@ class GroupCommit:
     fault never costs another its events. Work must build its rows afresh when called.
     The writer task ends when the queue is empty and starts again with the next piece.
 
-    Consecutive pieces of one `Mergeable` kind run as one: the event logs' rows go in one
-    statement per table, not two or three statements per session (issue 24: 90 sessions' ticks
+    Consecutive pieces of one kind that can be merged (`run_merged`) run as one: the event logs'
+    rows go in one statement per table, not two or three per session (issue 24: 90 sessions' ticks
     made ~200 round trips to the database in one group, each waiting its turn on the busy loop,
     and the group's commit waited 19 ms at the median and 376 ms at the 99th percentile).
     """
