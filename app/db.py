@@ -185,7 +185,8 @@ class Turns:
     writer lets the next `other` in, so neither side waits for more than one turn of the other.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, *, taken: bool = True) -> None:
+        self.taken = taken  # False: a database that locks rows (PostgreSQL), nobody waits here
         self._others = asyncio.Lock()  # the other writers, one at a time, first come first served
         self._writing = False
         self._other_writing = False
@@ -202,6 +203,9 @@ class Turns:
 
     @asynccontextmanager
     async def writer(self) -> AsyncIterator[None]:
+        if not self.taken:
+            yield
+            return
         await self._until_free()
         self._writing = True  # no await since the check: nobody else can have started
         try:
@@ -213,6 +217,9 @@ class Turns:
 
     @asynccontextmanager
     async def other(self) -> AsyncIterator[None]:
+        if not self.taken:
+            yield
+            return
         async with self._others:
             await self._until_free()
             self._other_writing = True
@@ -244,7 +251,7 @@ class GroupCommit:
         self._queue: list[tuple[Work, asyncio.Future[Any], float]] = []
         self._task: asyncio.Task[None] | None = None
         self._since: float | None = None  # when the oldest piece not yet answered was queued
-        self._turns = Turns() if database.dialect.name == "sqlite" else None
+        self.turns = Turns(taken=database.dialect.name == "sqlite")
         self._thread = _thread_writer(database)
         self.groups = 0  # transactions committed, for the benchmark's figures
         self.pieces = 0
@@ -255,25 +262,6 @@ class GroupCommit:
         if self._since is None:
             return 0.0
         return time.monotonic() - self._since
-
-    @asynccontextmanager
-    async def exclusive(self) -> AsyncIterator[None]:
-        """Write in a transaction of one's own, between the writer's groups (on SQLite; no-op
-        elsewhere). Issue 24: a hundred sessions starting or ending in their own transactions
-        kept the group writer in SQLite's busy handler for up to a second."""
-        if self._turns is None:
-            yield
-            return
-        async with self._turns.other():
-            yield
-
-    @asynccontextmanager
-    async def _group_turn(self) -> AsyncIterator[None]:
-        if self._turns is None:
-            yield
-            return
-        async with self._turns.writer():
-            yield
 
     async def run(self, work: Work) -> Any:
         future: asyncio.Future[Any] = asyncio.get_running_loop().create_future()
@@ -319,7 +307,7 @@ class GroupCommit:
             raise
 
     async def _run_group(self, works: list[Work]) -> list[Any]:
-        async with self._group_turn():
+        async with self.turns.writer():
             if self._thread is not None and ThreadWriter.takes(works):
                 return await self._thread.run(works)
             async with self.database.begin() as connection:
@@ -327,7 +315,7 @@ class GroupCommit:
 
     async def _alone(self, work: Work, future: asyncio.Future[Any]) -> None:
         try:
-            async with self._group_turn(), self.database.begin() as connection:
+            async with self.turns.writer(), self.database.begin() as connection:
                 result = await work(connection)
         except Exception as error:
             if not future.done():
@@ -352,9 +340,10 @@ def group_commit(database: AsyncEngine) -> GroupCommit:
 
 @asynccontextmanager
 async def writing(sessionmaker: async_sessionmaker[AsyncSession]) -> AsyncIterator[AsyncSession]:
-    """A write transaction of its own that takes its turn with the group writer
-    (`GroupCommit.exclusive`): committed if the body returns, rolled back if it raises. Nothing
-    inside may wait for the group writer (it waits for this)."""
+    """A write transaction of its own that takes its turn with the group writer (`Turns`;
+    issue 24: a hundred sessions starting or ending in their own transactions kept the group
+    writer in SQLite's busy handler for up to a second): committed if the body returns, rolled
+    back if it raises. Nothing inside may wait for the group writer (it waits for this)."""
     database = sessionmaker.kw["bind"]
-    async with group_commit(database).exclusive(), sessionmaker() as session, session.begin():
+    async with group_commit(database).turns.other(), sessionmaker() as session, session.begin():
         yield session

@@ -230,7 +230,7 @@ async def test_turns_alternate_the_group_writer_and_the_other_writers() -> None:
 async def test_turns_are_only_taken_on_sqlite(database_url: str) -> None:
     database = create_engine(database_url)
     writer = GroupCommit(database)
-    async with writer.exclusive():
+    async with writer.turns.other():
         # PostgreSQL locks rows, not the database: the group writer need not wait.
         assert await asyncio.wait_for(writer.run(_one), 5) == 1
     await database.dispose()

@@ -316,6 +316,18 @@ async def _drive(
     }
 
 
+def server_env(database_url: str) -> dict[str, str]:
+    """The variables of a bench's `insitu serve`: this database, the demo accounts, the mock
+    robot, no simulated sensors (the bench's devices post the readings)."""
+    return {
+        "APP_DATABASE_URL": database_url,
+        "APP_ENVIRONMENT": "development",
+        "APP_SEED_DEMO_DATA": "true",
+        "APP_SESSION__SIMULATED_SENSORS": "false",
+        "APP_ROBOT__KIND": "mock",
+    }
+
+
 def run(
     *,
     sessions: int,
@@ -353,13 +365,7 @@ def run(
         return report
     folder = Path(tempfile.mkdtemp(prefix="insitu-bench-"))
     database = folder / "bench.db"
-    env = {
-        "APP_DATABASE_URL": f"sqlite+aiosqlite:///{database}",
-        "APP_ENVIRONMENT": "development",
-        "APP_SEED_DEMO_DATA": "true",
-        "APP_SESSION__SIMULATED_SENSORS": "false",
-        "APP_ROBOT__KIND": "mock",
-    }
+    env = server_env(f"sqlite+aiosqlite:///{database}")
     made = subprocess.run(
         [sys.executable, "-m", "app.cli", "device", "add", "--name", "bench"],
         env={**os.environ, **env},

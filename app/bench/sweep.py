@@ -120,11 +120,7 @@ def _cluster_run(
     APP_REDIS_URL says otherwise), under a prefix of their own; each pinned to a core."""
     folder = Path(tempfile.mkdtemp(prefix="insitu-sweep-"))
     env = {
-        "APP_DATABASE_URL": database or f"sqlite+aiosqlite:///{folder / 'bench.db'}",
-        "APP_ENVIRONMENT": "development",
-        "APP_SEED_DEMO_DATA": "true",
-        "APP_SESSION__SIMULATED_SENSORS": "false",
-        "APP_ROBOT__KIND": "mock",
+        **load.server_env(database or f"sqlite+aiosqlite:///{folder / 'bench.db'}"),
         "APP_REDIS_URL": os.environ.get("APP_REDIS_URL", "redis://127.0.0.1:6379/0"),
         "APP_REDIS_PREFIX": f"insitu-sweep-{uuid.uuid4().hex[:8]}",
     }

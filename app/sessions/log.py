@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from datetime import UTC, datetime
+from datetime import datetime
 from typing import Any
 
 from sqlalchemy import func, insert, select, tuple_
@@ -34,9 +34,8 @@ def channel(session_id: int) -> str:
 def wire(
     *, session_id: int, seq: int, at: datetime, type: str, payload: dict[str, Any]
 ) -> dict[str, Any]:
-    """An event as the websocket pushes it; times in UTC (SQLite hands them back naive)."""
-    if at.tzinfo is None:
-        at = at.replace(tzinfo=UTC)
+    """An event as the websocket pushes it; times aware in UTC (the clock's, or `UTCDateTime`'s
+    from storage)."""
     return Encoded(
         type="event",
         seq=seq,
