@@ -59,14 +59,19 @@ class Refused(ValueError):
 def _rows(lines: Iterable[str], required: tuple[str, ...], refused: Refused) -> Iterator[Any]:
     """(line number, row) for each CSV row; a missing column refuses the header."""
     reader = csv.DictReader(iter(lines))
-    missing = [c for c in required if c not in (reader.fieldnames or [])]
+    try:  # csv's own refusals (a field past its limit, 128 KiB unless raised) are bad rows
+        header = reader.fieldnames or []
+    except csv.Error as error:  # the header is a row too (the fuzzer's 300 KB one-field file)
+        refused.add(1, f"not CSV: {error}")
+        raise refused from error
+    missing = [c for c in required if c not in header]
     if missing:
         refused.add(1, f"missing columns: {', '.join(missing)}")
         raise refused
     count = 0
     while True:
         line = reader.line_num + 1  # where the row starts (a quoted field may span lines)
-        try:  # csv's own refusals (a field past its limit, 128 KiB unless raised) are bad rows
+        try:
             row = next(reader)
         except StopIteration:
             return

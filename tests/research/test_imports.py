@@ -122,6 +122,16 @@ class TestEventsFile:
             csv.field_size_limit(before)
         assert refused.value.problems[0][0] == 2 and "not CSV" in refused.value.problems[0][1]
 
+    def test_a_header_past_the_csv_limit_is_refused_on_line_1(self) -> None:
+        # The fuzzer's find: one 300 KB field and no newline gave a 500 (csv.Error unhandled).
+        before = csv.field_size_limit(1000)
+        try:
+            with pytest.raises(imports.Refused) as refused:
+                imports.read_ratings(["x" * 1001])
+        finally:
+            csv.field_size_limit(before)
+        assert refused.value.problems == [(1, "not CSV: field larger than field limit (1000)")]
+
 
 class TestTutorFile:
     # Two sessions per condition. Personalised: pre 300, post 200 (improvement 100) and pre 280,
