@@ -25,7 +25,7 @@ def write_report(report: dict[str, Any], path: str | None) -> int:
 def simulate(args: argparse.Namespace) -> int:
     from app.scenarios.c25k.simulation import expert
     from app.scenarios.c25k.simulation.run import run as run_simulation
-    from app.sessions.models import Condition
+    from app.sessions.kinds import Condition
 
     if args.expert not in expert.available():
         print(

@@ -16,8 +16,9 @@ from sqlalchemy import select
 
 from app.bench import process
 from app.db import create_engine, create_sessionmaker
+from app.sessions.kinds import Status
 from app.sessions.models import Session as SessionRow
-from app.sessions.models import SessionEvent, Status
+from app.sessions.models import SessionEvent
 from tests.conftest import TEST_SECRET
 from tests.test_participants import participant
 from tests.test_redis_hub import REDIS, redis_or_skip

@@ -15,6 +15,13 @@ ARCHITECTURE = ROOT / "docs" / "architecture.md"
 # Learners: small, pure, fast (STYLE.md). Their store and service are the only database doors.
 LEARNING_DOORS = {"app.learning.models", "app.learning.service"}
 WEB_OR_DATABASE = ("sqlalchemy", "fastapi", "starlette", "asyncpg", "aiosqlite", "app.db")
+# Each scenario's task as a pure state machine: methods take the time and return events.
+STATE_MACHINES = (
+    "app.scenarios.c25k.coaching",
+    "app.scenarios.nonogram.tutor",
+    "app.scenarios.companion.session",
+)
+WAITING_OR_TELLING = ("asyncio", "redis", "httpx", "websockets", "app.realtime", "app.robot.base")
 
 
 def module_name(path: Path) -> str:
@@ -153,4 +160,28 @@ class TestPureParts:
             and target.startswith("app.scenarios.")
             and importer.split(".")[2] != target.split(".")[2]
         ]
+        assert found == []
+
+    def test_the_state_machines_wait_for_nothing_store_nothing_and_tell_no_one(self):
+        """What a scenario's state machine imports at run time, at any remove, holds no
+        database, web, transport, robot call or event loop; and it has no `await` itself."""
+        found = []
+        for machine in STATE_MACHINES:
+            seen, todo = set(), [machine]
+            while todo:
+                name = todo.pop()
+                if name in seen:
+                    continue
+                seen.add(name)
+                for line, target in imports(MODULES[name], run_time_only=True):
+                    if target.startswith(WEB_OR_DATABASE + WAITING_OR_TELLING):
+                        found.append(f"{machine}: {name}:{line} imports {target}")
+                    elif target in MODULES:
+                        todo.append(target)
+            tree = ast.parse(MODULES[machine].read_text(encoding="utf-8"))
+            found += [
+                f"{machine}:{node.lineno} {type(node).__name__}"
+                for node in ast.walk(tree)
+                if isinstance(node, ast.AsyncFunctionDef | ast.Await)
+            ]
         assert found == []

@@ -9,7 +9,8 @@ import pytest
 from fastapi import FastAPI
 
 from app.auth.models import Role
-from app.sessions.models import Condition, Session
+from app.sessions.kinds import Condition
+from app.sessions.models import Session
 from app.settings import ROOT
 from tests.conftest import sign_in
 

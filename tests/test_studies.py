@@ -70,7 +70,7 @@ async def test_the_kiosk_starts_each_participants_scheduled_condition(database_u
             other = await kiosk.call("session.start", participant_id=second)
             assert other["condition"] == S
         runners = server.app.state.engine.live
-        assert runners[started["session_id"]].condition.value == H
+        assert runners[started["session_id"]].coach.condition.value == H
 
         async with httpx.AsyncClient(
             base_url=server.url, headers={"Authorization": f"Bearer {researcher}"}

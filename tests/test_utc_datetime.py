@@ -12,7 +12,8 @@ from app.db import create_engine, create_sessionmaker, transaction
 from app.kit.roles import Role
 from app.research.datapackage import DATASETS
 from app.research.export import Filters, rows
-from app.sessions.models import Session, Status
+from app.sessions.kinds import Status
+from app.sessions.models import Session
 from app.studies.models import Study
 from tests.sessions.live import running_server
 from tests.sessions.test_session_protocol import make_participant

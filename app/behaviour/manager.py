@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from app.behaviour.dialogues import Dialogues, Utterance, spoken_duration
 from app.learning.actions import ActionSpace
-from app.robot.base import ANIMATE, EYE_COLOUR, LEAN, SAY
+from app.robot.vocabulary import ANIMATE, EYE_COLOUR, LEAN, SAY
 
 # About 150 words a minute, plus a breath: how long the robot is busy speaking.
 SECONDS_PER_WORD = 0.4

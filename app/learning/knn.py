@@ -1,4 +1,4 @@
-"""Adapted KNN (paper 000, Algorithm 3) with SPARC's dynamic threshold (DESIGN.md).
+"""Adapted KNN (paper 000, Algorithm 3) with SPARC's dynamic threshold (docs/architecture.md).
 
 For each label, take its closest stored instance p̂; the label's expected reward is Δ(p̂)·r(p̂).
 Suggest the label with the largest expected reward if it is above the threshold, never `wait`.

@@ -17,7 +17,8 @@ from app.research.export import Dataset
 from app.research.tidy import FEATURES, TIDY
 from app.scenarios.c25k.actions import SOCIAL_TYPES, STYLES, TASK_TYPES
 from app.scenarios.companion.catalogue import ACTIVITIES, CATEGORIES
-from app.sessions.models import COMPANION_CONDITIONS, TUTOR_CONDITIONS, Condition, Scenario, Status
+from app.sessions.kinds import Condition, Scenario, Status
+from app.sessions.models import COMPANION_CONDITIONS, TUTOR_CONDITIONS
 
 DATASETS: dict[str, Dataset] = EVENT_DATASETS | TIDY  # every dataset the export serves
 PROFILE = "tabular-data-package"

@@ -18,7 +18,8 @@ from sqlalchemy.ext.asyncio import AsyncSession
 from app.kit.statistics import distribution
 from app.participants.models import Participant
 from app.research import stamps
-from app.sessions.models import Scenario, Session, SessionEvent
+from app.sessions.kinds import Scenario
+from app.sessions.models import Session, SessionEvent
 
 TASKS = ("run", "walk")
 

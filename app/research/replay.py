@@ -37,7 +37,8 @@ from app.learning.rewards import QUIET, Validation
 from app.participants.models import Participant
 from app.scenarios.c25k.actions import C25K_ACTIONS
 from app.scenarios.c25k.state import C25K_SCHEMA
-from app.sessions.models import Scenario, Session, SessionEvent
+from app.sessions.kinds import Scenario
+from app.sessions.models import Session, SessionEvent
 
 OWN = {Validation.EXPERT_INITIATED.value, Validation.ACCEPTED.value}
 

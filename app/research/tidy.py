@@ -23,7 +23,8 @@ from app.participants.models import Participant
 from app.research.export import Dataset, Filters, Step, _sessions
 from app.scenarios.c25k.state import C25K_SCHEMA
 from app.scenarios.companion import service as companion
-from app.sessions.models import Scenario, Session, SessionEvent
+from app.sessions.kinds import Scenario
+from app.sessions.models import Session, SessionEvent
 
 FEATURES = C25K_SCHEMA.names
 KEYS = {

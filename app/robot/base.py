@@ -6,8 +6,6 @@ import asyncio
 from collections.abc import Callable
 from typing import Any, Protocol, runtime_checkable
 
-SAY, ANIMATE, LEAN, EYE_COLOUR = "say", "animate", "lean", "eye_colour"
-ALL_CAPABILITIES = frozenset({SAY, ANIMATE, LEAN, EYE_COLOUR})
 # Speech is started, not waited for; no command should take longer than this to be accepted.
 DEFAULT_TIMEOUT_S = 3.0
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import asyncio
 import shutil
 
-from app.robot.base import SAY
+from app.robot.vocabulary import SAY
 
 
 class EspeakRobot:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import asyncio
 
-from app.robot.base import ALL_CAPABILITIES
+from app.robot.vocabulary import ALL_CAPABILITIES
 
 
 class MockRobot:

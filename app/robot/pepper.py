@@ -12,8 +12,8 @@ import asyncio
 import importlib
 from typing import Any
 
-from app.robot.base import ALL_CAPABILITIES
 from app.robot.profile import RobotProfile, profile
+from app.robot.vocabulary import ALL_CAPABILITIES
 
 FADE_S = 0.3
 # 0.1 of the maximum joint speed: a small, slow lean reads as attention, a fast one as a lurch.

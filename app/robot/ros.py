@@ -23,9 +23,9 @@ import websockets
 from pydantic import ValidationError
 
 from app.kit.tasks import never_silent
-from app.robot.base import ALL_CAPABILITIES
 from app.robot.profile import LEAN_MESSAGES, RobotProfile, RosProfile
 from app.robot.rosbridge import Message, Rosbridge
+from app.robot.vocabulary import ALL_CAPABILITIES
 from app.sensors.readings import FaceIn, HeartRateIn, ReadingRejected, SpeedIn
 from app.settings import RosSettings
 

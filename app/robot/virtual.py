@@ -9,8 +9,8 @@ names of its profile (seeds/robots/virtual.json), so a page that acts more of th
 from __future__ import annotations
 
 from app.realtime.hub import Hub
-from app.robot.base import ALL_CAPABILITIES
 from app.robot.profile import RobotProfile, profile
+from app.robot.vocabulary import ALL_CAPABILITIES
 
 ALL = "robot:all"
 

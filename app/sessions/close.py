@@ -12,8 +12,9 @@ from sqlalchemy.ext.asyncio import AsyncSession
 from app.db import writing
 from app.sessions import leases, service
 from app.sessions.engine import Engine
+from app.sessions.kinds import Status
 from app.sessions.log import EventLog, channel, wire
-from app.sessions.models import Session, Status
+from app.sessions.models import Session
 
 # Work of the scenario's own in the closing transaction (the coach folds the run into the
 # participant's record and adds it to the summary).

@@ -14,7 +14,8 @@ from sqlalchemy.ext.asyncio import AsyncSession
 from app.kit.errors import DomainError
 from app.participants.models import Participant
 from app.sessions.engine import Engine
-from app.sessions.models import Scenario, Session, Status
+from app.sessions.kinds import Scenario, Status
+from app.sessions.models import Session
 from app.sessions.scenario import Event, ScenarioRunner, stop_every
 
 

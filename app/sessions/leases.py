@@ -16,7 +16,8 @@ from datetime import datetime, timedelta
 from sqlalchemy import delete, select, update
 from sqlalchemy.ext.asyncio import AsyncSession
 
-from app.sessions.models import Session, SessionLease, Status
+from app.sessions.kinds import Status
+from app.sessions.models import Session, SessionLease
 
 LEASE_S = 5.0  # a lease not renewed for this long means its process is gone
 RENEW_S = 1.0

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import enum
 from datetime import datetime
 from typing import Any
 
@@ -20,35 +19,12 @@ from sqlalchemy import (
 from sqlalchemy.orm import Mapped, mapped_column
 
 from app.db import Base, UTCDateTime, utcnow
-
-
-class Condition(enum.StrEnum):
-    """Paper 000, Section III.A: ML-Supervised, ML-Autonomous, Heuristic."""
-
-    SUPERVISED = "supervised"
-    AUTONOMOUS = "autonomous"
-    HEURISTIC = "heuristic"
-
-
-class Scenario(enum.StrEnum):
-    """Which of the platform's systems a session runs (docs/architecture.md, "Three systems")."""
-
-    C25K = "c25k"
-    NONOGRAM = "nonogram"
-    COMPANION = "companion"
-
+from app.sessions.kinds import Condition, Scenario, Status
 
 # Paper 001's groups (Exp3 against random selection) and paper 002's (C1 explicit, C2 implicit,
 # C3 combined feedback).
 TUTOR_CONDITIONS = ("personalised", "random")
 COMPANION_CONDITIONS = ("explicit", "implicit", "combined")
-
-
-class Status(enum.StrEnum):
-    PENDING = "pending"
-    RUNNING = "running"
-    COMPLETED = "completed"
-    ABORTED = "aborted"
 
 
 def _one_of(column: str, values: list[str]) -> str:

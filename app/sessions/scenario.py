@@ -1,8 +1,9 @@
 """What a scenario's live session shares, whatever its task: the log, the lock, the loop, speech
 and the end.
 
-A scenario (the nonogram tutor, the activity companion) keeps its task in a pure state machine
-whose methods return events; its runner subclasses `ScenarioRunner` and says which events the
+A scenario keeps its task in a pure state machine whose methods return events (the coach's too,
+`app/scenarios/c25k/coaching.py`, whose runner keeps its own 2 Hz loop); the nonogram tutor's and
+the activity companion's runners subclass `ScenarioRunner` and say which events the
 robot speaks (`speech`), how its machine ticks (`tick`), whether it is over (`finished`) and what
 its summary is. Every change goes through `apply` under the session's lock: the events are
 committed to the log, then the kiosk hears them (the hub publishes after commit), then the robot
@@ -16,11 +17,13 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from app.kit import logs
-from app.robot.base import SAY, command
+from app.robot.base import command
+from app.robot.vocabulary import SAY
 from app.sessions.close import close
 from app.sessions.engine import Engine
+from app.sessions.kinds import Status
 from app.sessions.log import EventLog
-from app.sessions.models import Session, Status
+from app.sessions.models import Session
 
 Event = tuple[str, dict[str, Any]]
 

@@ -11,7 +11,8 @@ from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.participants.models import Participant
 from app.programme.models import ProgrammeRun
-from app.sessions.models import Condition, Session, SessionEvent, Status
+from app.sessions.kinds import Condition, Status
+from app.sessions.models import Session, SessionEvent
 
 LAST_POSITION = 27
 

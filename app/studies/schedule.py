@@ -9,7 +9,7 @@
 
 from __future__ import annotations
 
-from app.sessions.models import Condition
+from app.sessions.kinds import Condition
 
 H, MLS, MLA = Condition.HEURISTIC.value, Condition.SUPERVISED.value, Condition.AUTONOMOUS.value
 SESSIONS = 27  # the C25K programme: 9 weeks of 3 runs

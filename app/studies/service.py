@@ -8,7 +8,8 @@ from sqlalchemy import func, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession
 
-from app.sessions.models import Scenario, Session
+from app.sessions.kinds import Scenario
+from app.sessions.models import Session
 from app.studies.models import Enrolment, Study
 
 

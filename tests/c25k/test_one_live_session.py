@@ -16,7 +16,8 @@ from sqlalchemy import func, select
 from sqlalchemy.exc import IntegrityError
 
 from app.auth.models import Role
-from app.sessions.models import Scenario, Session, Status
+from app.sessions.kinds import Scenario, Status
+from app.sessions.models import Session
 from tests.sessions.live import CommandFailed, running_server
 from tests.sessions.test_session_protocol import make_participant
 

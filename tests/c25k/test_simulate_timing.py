@@ -8,7 +8,7 @@ import pytest
 
 from app.scenarios.c25k.simulation.compare import compare
 from app.scenarios.c25k.simulation.run import run
-from app.sessions.models import Condition
+from app.sessions.kinds import Condition
 
 pytestmark = pytest.mark.slow  # `make test-fast` leaves it out; `make test` runs it
 

@@ -226,7 +226,7 @@ class TestSummary:
 
 def test_the_summary_file_names_every_measure(tmp_path: Path) -> None:
     from app.scenarios.c25k.simulation.run import run
-    from app.sessions.models import Condition
+    from app.sessions.kinds import Condition
 
     report = run(
         participants_n=2,

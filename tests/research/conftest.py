@@ -20,7 +20,8 @@ from app.scenarios.companion.models import SurveyRating
 from app.scenarios.nonogram.puzzles import EMPTY
 from app.scenarios.nonogram.simulation import STEP_S, make_solver
 from app.scenarios.nonogram.tutor import Tutor, TutorCondition
-from app.sessions.models import Condition, Session, SessionEvent
+from app.sessions.kinds import Condition
+from app.sessions.models import Session, SessionEvent
 from tests.conftest import STAFF
 
 T0 = datetime(2026, 2, 2, 10, tzinfo=UTC)

@@ -8,7 +8,7 @@ from fastapi import FastAPI
 
 from app.participants.models import Participant
 from app.sessions import service
-from app.sessions.models import Condition, Status
+from app.sessions.kinds import Condition, Status
 
 
 async def test_the_last_heard_entry_is_found_across_sessions(app: FastAPI):

@@ -11,7 +11,7 @@ from app.scenarios.c25k.desk import runner, runners
 from app.scenarios.c25k.runner import SessionRunner
 from app.sessions.desk import Desks
 from app.sessions.engine import Engine
-from app.sessions.models import Condition, Scenario
+from app.sessions.kinds import Condition, Scenario
 
 
 @dataclass

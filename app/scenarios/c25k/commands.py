@@ -19,7 +19,7 @@ from app.scenarios.c25k.runner import SessionRunner
 from app.sessions import kiosks, service
 from app.sessions.engine import Engine
 from app.sessions.keys import ENGINE
-from app.sessions.models import Condition
+from app.sessions.kinds import Condition
 
 T = TypeVar("T")
 commands = Commands()
@@ -72,9 +72,9 @@ async def list_sessions(context: Context, command: ListSessions) -> list[dict[st
             "session_id": r.id,
             "participant_id": r.participant_id,
             "display_name": r.name,
-            "week": r.week,
-            "run": r.run,
-            "condition": r.condition.value,
+            "week": r.coach.week,
+            "run": r.coach.run,
+            "condition": r.coach.condition.value,
             "mode": r.mode,
             "elapsed_s": round(r.elapsed, 1),
             "last_seq": r.log.seq,
@@ -105,9 +105,9 @@ async def start(context: Context, command: Start) -> dict[str, Any]:
     kiosks.started(context, runner.id)
     return {
         "session_id": runner.id,
-        "week": runner.week,
-        "run": runner.run,
-        "condition": runner.condition.value,
+        "week": runner.coach.week,
+        "run": runner.coach.run,
+        "condition": runner.coach.condition.value,
     }
 
 

@@ -19,6 +19,7 @@ from typing import Any
 from app.db import writing
 from app.moderation.moderator import Candidate, Origin, Pending
 from app.scenarios.c25k import desk
+from app.scenarios.c25k.coaching import Coaching
 from app.scenarios.c25k.runner import SessionRunner
 from app.scenarios.c25k.state import C25K_SCHEMA
 from app.sessions import leases, service
@@ -51,7 +52,7 @@ async def _hand_over(runner: SessionRunner) -> bool:
         runner.done.set()  # the loop ends at its next wake; commands here are refused
         at = engine.clock.wall()
         await runner.log.flush(at=at, feature_schema_version=C25K_SCHEMA.version)
-        payload = state(runner)
+        payload = state(runner.coach, owner=engine.owner, now=engine.clock.now())
         async with writing(engine.sessionmaker) as db:
             runner.log.seq += 1
             await service.append(
@@ -101,18 +102,18 @@ def _from(data: dict[str, Any]) -> Candidate:
     )
 
 
-def state(runner: SessionRunner) -> dict[str, Any]:
+def state(run: Coaching, *, owner: str, now: float) -> dict[str, Any]:
     """What the next owner needs beyond the log, with times as seconds of elapsed time."""
-    base = runner.started_at
-    m = runner.moderator
+    base = run.started_at
+    m = run.moderator
 
     def since(t: float | None) -> float | None:
         return None if t is None else t - base
 
     pending = m.pending
     return {
-        "owner": runner.engine.owner,
-        "elapsed_s": runner.elapsed,
+        "owner": owner,
+        "elapsed_s": run.elapsed(now),
         "pending": None
         if pending is None
         else {
@@ -131,28 +132,28 @@ def state(runner: SessionRunner) -> dict[str, Any]:
         "last_suggested_s": since(m.last_suggested_at),
         "next_id": next(m._ids),
         "resolved": dict(m._resolved),
-        "last_action_s": since(runner.last_action_at),
-        "speaking_until_s": since(runner.speaking_until) if runner.speaking_until else None,
-        "pre": runner.pre,
-        "robot_online": runner.robot_online,
+        "last_action_s": since(run.last_action_at),
+        "speaking_until_s": since(run.speaking_until) if run.speaking_until else None,
+        "pre": run.pre,
+        "robot_online": run.robot_online,
         "stats": {
-            "suggestions": runner.stats.suggestions,
-            "outcomes": dict(runner.stats.outcomes),
-            "executed": runner.stats.executed,
-            "robot_errors": runner.stats.robot_errors,
-            "instances": runner.stats.instances,
+            "suggestions": run.stats.suggestions,
+            "outcomes": dict(run.stats.outcomes),
+            "executed": run.stats.executed,
+            "robot_errors": run.stats.robot_errors,
+            "instances": run.stats.instances,
         },
     }
 
 
-def restore(runner: SessionRunner, handed: dict[str, Any]) -> None:
-    """Put a handed-over session's state back on the runner that resumes it."""
-    base = runner.started_at
+def restore(run: Coaching, handed: dict[str, Any]) -> None:
+    """Put a handed-over session's state back on the run that resumes it."""
+    base = run.started_at
 
     def at(seconds: float | None) -> float | None:
         return None if seconds is None else base + seconds
 
-    m = runner.moderator
+    m = run.moderator
     if handed["pending"] is not None:
         p = handed["pending"]
         m.pending = Pending(
@@ -164,13 +165,13 @@ def restore(runner: SessionRunner, handed: dict[str, Any]) -> None:
     m.last_suggested_at = at(handed["last_suggested_s"])
     m._ids = itertools.count(handed["next_id"])
     m._resolved = dict(handed["resolved"])
-    runner.last_action_at = at(handed["last_action_s"])
-    runner.speaking_until = at(handed["speaking_until_s"]) or 0.0
-    runner.pre = handed["pre"]
-    runner.robot_online = handed["robot_online"]
+    run.last_action_at = at(handed["last_action_s"])
+    run.speaking_until = at(handed["speaking_until_s"]) or 0.0
+    run.pre = handed["pre"]
+    run.robot_online = handed["robot_online"]
     s = handed["stats"]
-    runner.stats.suggestions = s["suggestions"]
-    runner.stats.outcomes = dict(s["outcomes"])
-    runner.stats.executed = s["executed"]
-    runner.stats.robot_errors = s["robot_errors"]
-    runner.stats.instances = s["instances"]
+    run.stats.suggestions = s["suggestions"]
+    run.stats.outcomes = dict(s["outcomes"])
+    run.stats.executed = s["executed"]
+    run.stats.robot_errors = s["robot_errors"]
+    run.stats.instances = s["instances"]

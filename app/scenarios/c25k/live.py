@@ -28,7 +28,8 @@ from app.scenarios.c25k.runner import SessionRunner
 from app.scenarios.c25k.state import C25K_SCHEMA
 from app.sessions import leases, relearn, service
 from app.sessions.engine import Engine, EngineSettings
-from app.sessions.models import Condition, Session, SessionEvent, Status
+from app.sessions.kinds import Condition, Status
+from app.sessions.models import Session, SessionEvent
 from app.studies import service as studies
 
 
@@ -219,18 +220,15 @@ async def resume(engine: Engine, *, session_id: int) -> SessionRunner:
         heard=heard,
     )
     elapsed = max((engine.clock.wall() - session.started_at).total_seconds(), 0.0)
-    runner.started_at = engine.clock.now() - elapsed
     last = None if newest is None else newest.seq
     runner.log.seq = last or 0
-    # A process that died: cues already past stay past. One that handed the session over said
-    # how far it had got; cues that came due since then are late, not lost.
+    # A process that died: cues (and countdowns) already past stay past. One that handed the
+    # session over said how far it had got; cues that came due since then are late, not lost.
     handed = newest.payload if newest is not None and newest.type == handover.HANDED_OVER else None
     resumed_at = elapsed if handed is None else handed["elapsed_s"]
-    runner.programme.due(resumed_at)
-    runner.programme.counting(resumed_at)  # nor a countdown already said
-    runner.segment_index = runner.programme.position(elapsed).index
+    runner.coach.resume_at(engine.clock.now(), elapsed_s=elapsed, cues_from_s=resumed_at)
     if handed is not None:
-        handover.restore(runner, handed)
+        handover.restore(runner.coach, handed)
     runner.resumed = {
         "owner": engine.owner,
         "elapsed_s": round(elapsed, 1),

@@ -11,16 +11,16 @@ from app.scenarios.c25k import words
 from app.scenarios.c25k.heuristic import moment_at
 
 if TYPE_CHECKING:
-    from app.scenarios.c25k.runner import SessionRunner
+    from app.scenarios.c25k.coaching import Coaching
 
 
-def candidate(runner: SessionRunner, position: Position) -> Candidate | None:
+def candidate(run: Coaching, position: Position, now: float) -> Candidate | None:
     """This tick's candidate action, or None; the learner's would-act counts for readiness."""
-    space = runner.engine.learner.space
-    if runner.heuristic is not None:
-        moment = moment_at(position, elapsed=runner.elapsed, state=runner.state)
-        chosen = runner.heuristic.decide(moment, position.index)
-        action = None if chosen is None else space.resolve(*chosen, runner.rng)
+    learner = run.shared.learner
+    if run.heuristic is not None:
+        moment = moment_at(position, elapsed=run.elapsed(now), state=run.state)
+        chosen = run.heuristic.decide(moment, position.index)
+        action = None if chosen is None else learner.space.resolve(*chosen, run.rng)
         if action is None:
             return None
         return Candidate(
@@ -28,22 +28,22 @@ def candidate(runner: SessionRunner, position: Position) -> Candidate | None:
             action.style,
             action.name,
             Origin.HEURISTIC,
-            runner.state,
+            run.state,
             "heuristic rule",
         )
-    decision = runner.engine.learner.decide(runner.state, rng=runner.rng)
-    runner.readiness.would_act(runner.engine.clock.now(), decision.action is not None)
+    decision = learner.decide(run.state, rng=run.rng)
+    run.readiness.would_act(now, decision.action is not None)
     if decision.action is None:
         return None
     a = decision.action
     said = words.why(
         decision,
-        name=runner.name,
+        name=run.name,
         kind=position.segment.kind,
         into_s=position.elapsed_in_segment,
-        heart_rate=runner.analyser.heart_rate,
-        features=runner.engine.learner.schema.active,
+        heart_rate=run.analyser.heart_rate,
+        features=learner.schema.active,
     )
     return Candidate(
-        a.action_type, a.style, a.name, Origin.LEARNER, runner.state, decision.reason, words=said
+        a.action_type, a.style, a.name, Origin.LEARNER, run.state, decision.reason, words=said
     )

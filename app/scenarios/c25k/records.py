@@ -4,11 +4,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from app.learning.rewards import TrainingExample
-from app.participants.models import Participant
 from app.scenarios.c25k.state import UserRecord
+
+if TYPE_CHECKING:
+    from app.participants.models import Participant
 
 
 @dataclass

@@ -29,7 +29,8 @@ from app.scenarios.companion.session import (
     FeedbackCondition,
 )
 from app.sessions.desk import DeskRunner, ScenarioDesk
-from app.sessions.models import Scenario, Session, SessionEvent
+from app.sessions.kinds import Scenario
+from app.sessions.models import Session, SessionEvent
 from app.settings import CompanionSettings as CompanionConfig
 
 SPOKEN = {"activity_announced", "activity_paused", "rating_requested"}

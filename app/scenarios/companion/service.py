@@ -12,7 +12,8 @@ from app.learning.preferences import PreferenceQ
 from app.participants.models import Participant
 from app.scenarios.companion.catalogue import ACTIVITIES
 from app.scenarios.companion.models import SurveyRating
-from app.sessions.models import Scenario, Session, SessionEvent
+from app.sessions.kinds import Scenario
+from app.sessions.models import Session, SessionEvent
 
 
 async def set_survey(db: AsyncSession, *, participant_id: int, ratings: Mapping[str, int]) -> None:

@@ -27,7 +27,8 @@ from app.scenarios.nonogram.policies import Policy, make_learner
 from app.scenarios.nonogram.tutor import Event, Tutor, TutorCondition, TutorError, TutorSettings
 from app.scenarios.nonogram.user_model import Rules
 from app.sessions.desk import DeskRunner, ScenarioDesk
-from app.sessions.models import Scenario, Session, SessionEvent
+from app.sessions.kinds import Scenario
+from app.sessions.models import Session, SessionEvent
 from app.settings import NonogramSettings
 
 SPEECH = "support"  # dialogues/<category>.support.txt

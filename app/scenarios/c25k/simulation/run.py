@@ -31,7 +31,7 @@ from app.participants import service as participants
 from app.participants.schemas import ParticipantCreate
 from app.realtime.hub import Hub
 from app.robot.mock import MockRobot
-from app.scenarios.c25k import control, ending, live
+from app.scenarios.c25k import control, live
 from app.scenarios.c25k.runner import SessionRunner
 from app.scenarios.c25k.simulation import expert as experts
 from app.scenarios.c25k.simulation.expert import ScriptedInstructor
@@ -41,7 +41,8 @@ from app.scenarios.c25k.simulation.oracle import ExpertOracle
 from app.scenarios.c25k.simulation.people import SimulatedPerson, make_person
 from app.seeding import seed_empty
 from app.sessions.engine import EngineSettings
-from app.sessions.models import Condition, SessionEvent
+from app.sessions.kinds import Condition
+from app.sessions.models import SessionEvent
 
 TICK_S = 0.5
 # Nobody watches a headless run: state-only ticks may share a commit for up to a minute.
@@ -85,7 +86,7 @@ class Driver:
             await self._participant()
             if runner.mode == "supervised":
                 await self._expert(expert)
-            elif expert.wanted(runner.state) is not None:
+            elif expert.wanted(runner.coach.state) is not None:
                 self.would_act.append(clock.wall())
 
     async def _participant(self) -> None:
@@ -98,7 +99,7 @@ class Driver:
 
     async def _expert(self, expert: ScriptedInstructor) -> None:
         runner = self.runner
-        pending = runner.moderator.pending
+        pending = runner.coach.moderator.pending
         now = self.clock.now()
         try:
             if pending is not None and now - pending.created_at >= expert.reaction_s:
@@ -110,12 +111,12 @@ class Driver:
                     action_type=c.action_type,
                     style=c.style,
                     task=c.origin is Origin.PROGRAMME,
-                    state=runner.state,
+                    state=runner.coach.state,
                 )
                 if reply is not None:
                     await control.answer(runner, pending.id, reply)
-            elif pending is None and now >= runner.speaking_until:
-                wanted = expert.wanted(runner.state)
+            elif pending is None and now >= runner.coach.speaking_until:
+                wanted = expert.wanted(runner.coach.state)
                 if wanted is not None:
                     await control.initiate(runner, *wanted)
         except ModerationError:
@@ -191,7 +192,7 @@ async def simulate(
             await driver.run(expert)
             if runner.task is not None:
                 await runner.task
-            summary = runner.final_summary or ending.summary(runner)
+            summary = runner.final_summary or runner.coach.summary(clock.now())
             person.end_session(completed=summary.get("status", "completed") != "aborted")
             would_act[runner.id] = driver.would_act
             results.append(
@@ -199,8 +200,8 @@ async def simulate(
                     "session_id": runner.id,
                     "participant_id": pid,
                     "round": round_ + 1,
-                    "week": runner.week,
-                    "run": runner.run,
+                    "week": runner.coach.week,
+                    "run": runner.coach.run,
                     "condition": mode.value,
                     "mode": "supervised" if mode is Condition.SUPERVISED else "autonomous",
                     "robot_commands": len(robots[runner.id].commands),

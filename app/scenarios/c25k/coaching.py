@@ -1,0 +1,475 @@
+"""One participant's coached run (paper 000, Section II.D), as a pure state machine.
+
+Each 2 Hz tick: the programme manager's position and cues, a sensor reading, the Table III
+state, the learner's (or the heuristic's) candidate, the moderator's timeouts and releases. The
+instructor's answers, their own actions, the participant's PRE answer and a mode switch change
+it the same way. Every method takes the time and returns a `Batch`, the events to log with the
+training instances each one taught and the robot commands to send; the runner (runner.py)
+commits the batch, and only then is it published and the robot told. Nothing here waits, reads
+the database or talks to a robot.
+"""
+
+from __future__ import annotations
+
+import random
+from datetime import datetime
+from typing import TYPE_CHECKING, Any, Protocol
+
+from app.behaviour.manager import BehaviourManager, Performance
+from app.learning.actions import UnknownAction
+from app.learning.dual import DualLearner
+from app.learning.quiet import QuietSampler
+from app.learning.readiness import Readiness
+from app.learning.rewards import TrainingExample, Validation
+from app.moderation.moderator import (
+    MAX_DOUBLINGS,
+    ActionModerator,
+    Answer,
+    Candidate,
+    ModerationError,
+    Origin,
+    Pending,
+    Resolution,
+)
+from app.programme.manager import ProgrammeManager
+from app.programme.plan import Segment
+from app.robot.vocabulary import SAY
+from app.scenarios.c25k import payloads, policy
+from app.scenarios.c25k.actions import NEUTRAL
+from app.scenarios.c25k.analyser import StateAnalyser
+from app.scenarios.c25k.heuristic import HeuristicController
+from app.scenarios.c25k.records import Batch, Stats
+from app.scenarios.c25k.state import UserRecord
+from app.sensors.readings import FaceIn, HeartRateIn, SpeedIn
+from app.sensors.simulated import SensorSource
+from app.sessions.kinds import Condition
+
+if TYPE_CHECKING:
+    from app.sessions.engine import EngineSettings
+
+PRE_ANSWERS = ("good", "ok", "not_great")
+OWN = ("initiated", "accepted", "restyled")  # the instructor's own choices of action
+UNDO_WINDOW_S = 15.0  # long enough to notice a mis-tap, short enough to mean "that one"
+
+
+class Shared(Protocol):
+    """What a coached run reads of what every session shares (the engine). Read at each use:
+    a rebuild (an undo, another process's instances) replaces the learner."""
+
+    @property
+    def learner(self) -> DualLearner: ...
+
+    @property
+    def behaviour(self) -> BehaviourManager: ...
+
+    @property
+    def settings(self) -> EngineSettings: ...
+
+    @property
+    def programme_duration_s(self) -> float: ...
+
+
+class Coaching:
+    def __init__(
+        self,
+        shared: Shared,
+        *,
+        session_id: int,
+        condition: Condition,
+        participant_id: int,
+        name: str,
+        record: UserRecord,
+        programme_before_s: float,
+        week: int,
+        run: int,
+        segments: list[Segment],
+        heard: dict[tuple[str, str], int],
+        sensors: SensorSource | None,
+        seed: int,
+        started_at: float,
+    ) -> None:
+        settings = shared.settings
+        self.shared = shared
+        self.id = session_id
+        self.condition = condition
+        self.participant_id = participant_id
+        self.name = name
+        self.week, self.run = week, run
+        self.programme_before_s = programme_before_s
+        self.programme = ProgrammeManager(segments, lead_s=settings.lead_s)
+        heuristic = condition is Condition.HEURISTIC
+        self.moderator = ActionModerator(
+            min_interval_s=settings.heuristic_interval_s if heuristic else settings.min_interval_s,
+            timeout_s=settings.timeout_s,
+            autonomous=condition is not Condition.SUPERVISED,
+            prefix=f"{session_id}-",
+            rest_s={"check_user": settings.check_in_rest_s} if settings.check_in_rest_s else {},
+            max_doublings=MAX_DOUBLINGS if settings.timeout_backoff else 0,
+        )
+        self.heuristic = HeuristicController() if heuristic else None
+        self.rng = random.Random(seed)
+        self.analyser = StateAnalyser(record=record, sensors=sensors)
+        self.heard = heard  # the last line said of each dialogue, across this person's runs
+        self.started_at = started_at
+        self.robot_online = True
+        self.segment_index = -1
+        self.last_action_at: float | None = None
+        self.speaking_until = 0.0
+        self.state: tuple[float | None, ...] = ()
+        self.stats = Stats()
+        # The newest decision that trained the learner, for undo: (outcome, examples, when).
+        self.last_trained: tuple[str, list[TrainingExample], float] | None = None
+        self.quiet = QuietSampler()  # supervised ticks where the instructor chose nothing
+        self.readiness = Readiness(min_interval_s=settings.min_interval_s, started_at=started_at)
+
+    # -- where the run is -----------------------------------------------------------------
+
+    def elapsed(self, now: float) -> float:
+        return now - self.started_at
+
+    @property
+    def mode(self) -> str:
+        if self.condition is Condition.HEURISTIC:
+            return "heuristic"
+        return "autonomous" if self.moderator.autonomous else "supervised"
+
+    def finished(self, now: float) -> bool:
+        return self.programme.finished(self.elapsed(now))
+
+    @property
+    def pre(self) -> str | None:
+        return self.analyser.pre
+
+    @pre.setter
+    def pre(self, answer: str | None) -> None:
+        self.analyser.pre = answer
+
+    def intro(self) -> dict[str, Any]:
+        """`session_started`'s payload."""
+        return {
+            "participant_id": self.participant_id,
+            "display_name": self.name,
+            "week": self.week,
+            "run": self.run,
+            "condition": self.condition.value,
+            "segments": [{"kind": s.kind, "seconds": s.seconds} for s in self.programme.segments],
+            "duration_s": self.programme.duration,
+        }
+
+    def resume_at(self, now: float, *, elapsed_s: float, cues_from_s: float) -> None:
+        """Carry on a run another process started `elapsed_s` ago: the cues and countdowns due
+        before `cues_from_s` stay past, and the segment is the one `elapsed_s` falls in."""
+        self.started_at = now - elapsed_s
+        self.programme.due(cues_from_s)
+        self.programme.counting(cues_from_s)
+        self.segment_index = self.programme.position(elapsed_s).index
+
+    def summary(self, now: float) -> dict[str, Any]:
+        """What the run did: the session's summary, stored with its end."""
+        learner = self.shared.learner
+        return {
+            "elapsed_s": round(self.elapsed(now), 1),
+            "suggestions": self.stats.suggestions,
+            "outcomes": dict(sorted(self.stats.outcomes.items())),
+            "executed": self.stats.executed,
+            "robot_errors": self.stats.robot_errors,
+            "instances_added": self.stats.instances,
+            "threshold": {
+                "style": learner.style.threshold,
+                "action_type": learner.action_type.threshold,
+            },
+        }
+
+    # -- the 2 Hz tick --------------------------------------------------------------------
+
+    def tick(self, now: float, wall: datetime) -> Batch:
+        elapsed = self.elapsed(now)
+        position = self.programme.position(elapsed)
+        batch = Batch()
+        if position.index != self.segment_index:
+            self.segment_index = position.index
+            s = position.segment
+            batch.add(
+                "segment_started", {"index": position.index, "kind": s.kind, "seconds": s.seconds}
+            )
+        a = self.analyser
+        a.read(now, wall=wall, position=position)
+        since = elapsed if self.last_action_at is None else now - self.last_action_at
+        self.state = a.state(
+            position,
+            session_elapsed_s=elapsed,
+            session_duration_s=self.programme.duration,
+            programme_elapsed_s=self.programme_before_s + elapsed,
+            programme_duration_s=self.shared.programme_duration_s,
+            since_last_action_s=since,
+        )
+        learner = self.shared.learner
+        batch.add(
+            "state",
+            payloads.state(
+                features=self.state,
+                position=position,
+                heart_rate=a.heart_rate,
+                speed_kmh=a.speed_kmh,
+                pre=a.pre,
+                mode=self.mode,
+                pending=self.moderator.pending,
+                robot_online=self.robot_online,
+                speaking=now < self.speaking_until,
+                sensors=a.hub.status(now),
+                thresholds={
+                    "style": learner.style.threshold,
+                    "action_type": learner.action_type.threshold,
+                },
+                readiness=self.readiness.snapshot(now),
+            ),
+        )
+        for cue in self.programme.due(elapsed):
+            task = Candidate(
+                cue.action_type,
+                self._task_style(),
+                cue.action_type,
+                Origin.PROGRAMME,
+                self.state,
+                "programme schedule",
+                cue.index,
+            )
+            self.moderator.offer(task, now)
+        for word in self.programme.counting(elapsed):
+            batch.add("subtitle", {"text": word.shown, "style": self._task_style()})
+            batch.commands.append((SAY, word.said))
+            self.speaking_until = max(self.speaking_until, now + 1.0)  # a word a second
+        candidate = policy.candidate(self, position, now)
+        if candidate is not None:
+            self.moderator.offer(candidate, now)
+        expired = self.moderator.expire(now)
+        if expired is not None:
+            self._resolve(expired, batch, now)
+        for item in self.moderator.release(now, speaking=now < self.speaking_until):
+            if isinstance(item, Pending):
+                self._suggest(item, batch, now)
+            else:
+                self._resolve(item, batch, now)
+        self._sample_quiet(now, batch)
+        return batch
+
+    def _sample_quiet(self, now: float, batch: Batch) -> None:
+        """Supervised: learn from the instructor's silence, one held idle tick at a time."""
+        learner = self.shared.learner
+        if self.mode != "supervised" or not learner.samples_quiet:
+            return
+        idle = self.moderator.pending is None and now >= self.speaking_until
+        for state in self.quiet.tick(now, self.state, idle=idle):
+            examples = learner.learn_quiet(state)
+            self.stats.instances += len(examples)
+            batch.add("quiet_tick", {"instances": len(examples)}, examples)
+
+    def submit(
+        self, reading: HeartRateIn | SpeedIn | FaceIn, *, now: float, wall: datetime
+    ) -> dict[str, float]:
+        """A device's reading (validated; raises ReadingRejected); it counts from the next tick."""
+        return self.analyser.submit(reading, now=now, wall=wall)
+
+    def _task_style(self) -> str:
+        if self.heuristic is not None:
+            return NEUTRAL
+        return self.shared.learner.task_style(self.state, default=NEUTRAL)
+
+    # -- what the instructor and the kiosk do ---------------------------------------------
+
+    def _supervised(self) -> None:
+        if self.mode != "supervised":
+            raise ModerationError(
+                "not_supervised", f"session {self.id} runs {self.mode}: there is nothing to answer"
+            )
+
+    def answer(
+        self, now: float, pending_id: str, reply: Answer, *, style: str | None = None
+    ) -> Batch:
+        """Accept (optionally in another style), refuse or say "not now" to the pending item."""
+        self._supervised()
+        if style is not None:
+            self.shared.learner.space.check_style(style)
+        batch = Batch()
+        self._resolve(self.moderator.answer(pending_id, reply, now, style=style), batch, now)
+        return batch
+
+    def initiate(self, now: float, action_type: str, style: str) -> Batch:
+        """An expert exemplar: the instructor's own choice of social-support action, run at once."""
+        self._supervised()
+        space = self.shared.learner.space
+        if space.is_task(action_type):
+            raise ModerationError("task_keeps_time", "runs and walks come from the programme")
+        action = space.resolve(action_type, style, self.rng)
+        if action is None:
+            raise UnknownAction(f"there is no {{{action_type}, {style}}} pairing")
+        if not self.state:
+            # Found by the role tests: nothing to learn from before the first 2 Hz tick.
+            raise ModerationError("starting", "the session is starting: try again in a moment")
+        candidate = Candidate(
+            action_type, style, action.name, Origin.INSTRUCTOR, self.state, "instructor"
+        )
+        batch = Batch()
+        self._resolve(self.moderator.initiate(candidate, now), batch, now)
+        return batch
+
+    def answer_pre(self, reply: str) -> Batch:
+        """The participant's PRE answer, from the kiosk: it reaches the state at the next tick."""
+        if reply not in PRE_ANSWERS:
+            raise ModerationError("bad_answer", f"a PRE answer is one of {', '.join(PRE_ANSWERS)}")
+        self.pre = reply
+        batch = Batch()
+        batch.add("pre_answered", {"answer": reply})
+        return batch
+
+    def switch_mode(self, now: float, mode: str) -> Batch:
+        """Supervised to autonomous (ML-A) and back; a pending suggestion is withdrawn."""
+        if self.mode == "heuristic":
+            raise ModerationError("heuristic", "a heuristic session has no learner to switch")
+        if mode not in ("supervised", "autonomous"):
+            raise ModerationError("bad_mode", "mode is supervised or autonomous")
+        batch = Batch()
+        pending = self.moderator.pending
+        if (
+            mode == "autonomous"
+            and pending is not None
+            and pending.candidate.origin is Origin.LEARNER
+        ):
+            self.moderator.pending = None
+            withdrawn = Resolution(pending.candidate, None, False, pending.id, "withdrawn")
+            self._resolve(withdrawn, batch, now)
+        self.moderator.autonomous = mode == "autonomous"
+        batch.add("mode_changed", {"mode": mode})
+        return batch
+
+    def take_back(self, now: float) -> tuple[str, list[TrainingExample]]:
+        """The newest decision that trained the learner, taken back within UNDO_WINDOW_S: its
+        outcome and examples, for the caller to revoke and forget (then `undone`)."""
+        self._supervised()
+        if self.last_trained is None:
+            raise ModerationError("nothing_to_undo", "there is no decision to undo")
+        outcome, examples, at = self.last_trained
+        if now - at > UNDO_WINDOW_S:
+            raise ModerationError(
+                "too_late", f"a decision can be undone for {UNDO_WINDOW_S:g} s after it"
+            )
+        self.last_trained = None
+        return outcome, examples
+
+    def undone(self, outcome: str, *, instances: int, rebuilt: bool) -> Batch:
+        batch = Batch()
+        batch.add(
+            "decision_undone", {"outcome": outcome, "instances": instances, "rebuilt": rebuilt}
+        )
+        return batch
+
+    # -- what the robot did ---------------------------------------------------------------
+
+    def robot_failed(self, message: str, command: str) -> Batch:
+        self.robot_online = False
+        self.stats.robot_errors += 1
+        batch = Batch()
+        batch.add("robot_error", {"message": message, "command": command})
+        return batch
+
+    def robot_back(self, robot: str) -> Batch:
+        """The robot carried out an action after failing one; nothing if it never failed."""
+        batch = Batch()
+        if not self.robot_online:
+            self.robot_online = True
+            batch.add("robot_online", {"robot": robot})
+        return batch
+
+    # -- suggestions, decisions, execution ------------------------------------------------
+
+    def _dialogue(self, c: Candidate) -> str:
+        """Whose lines the robot says: the first cue names the warm-up and the last the
+        cool-down (issue 23, item 3), so they are their own dialogues, remembered as such."""
+        segment = None if c.segment is None else self.programme.segments[c.segment]
+        return segment.kind if segment and segment.kind in ("warmup", "cooldown") else c.action
+
+    def _plan(self, c: Candidate, now: float) -> Performance:
+        position = self.programme.position(self.elapsed(now))
+        segment = None if c.segment is None else self.programme.segments[c.segment]
+        dialogue = self._dialogue(c)
+        return self.shared.behaviour.plan(
+            action=dialogue,
+            style=c.style,
+            last_index=self.heard.get((dialogue, c.style)),
+            name=self.name,
+            duration_s=None if segment is None else segment.seconds,
+            remaining_s=position.segment.seconds - position.elapsed_in_segment,
+        )
+
+    def _suggest(self, pending: Pending, batch: Batch, now: float) -> None:
+        if pending.candidate.origin is Origin.LEARNER:
+            self.stats.suggestions += 1
+        plan = self._plan(pending.candidate, now)
+        text = None if plan.utterance is None else plan.utterance.text
+        batch.add(
+            "suggestion", payloads.suggestion(pending, utterance=text, started_at=self.started_at)
+        )
+
+    def _learning(self) -> bool:
+        if self.mode == "supervised":
+            return True
+        return self.mode == "autonomous" and self.shared.settings.learn_when_autonomous
+
+    def _resolve(self, resolution: Resolution, batch: Batch, now: float) -> None:
+        """Log a decision, train on it (Algorithm 1) and execute it if it runs."""
+        c = resolution.candidate
+        outcomes = self.stats.outcomes
+        outcomes[resolution.outcome] = outcomes.get(resolution.outcome, 0) + 1
+        validation = resolution.validation
+        if validation is None and self.mode == "autonomous" and resolution.execute:
+            # ML-A: the learner's own choice runs; learning from it, if at all, as passive.
+            validation = Validation.PASSIVE_ACCEPTED if self._learning() else None
+        examples: list[TrainingExample] = []
+        if validation is not None and self._learning():
+            examples = self.shared.learner.learn(
+                action_type=c.action_type, style=c.style, state=c.state, validation=validation
+            )
+        self.stats.instances += len(examples)
+        self._note(resolution, now)
+        if examples:
+            self.last_trained = (resolution.outcome, examples, now)
+        batch.add(
+            "decision", payloads.decision(resolution, validation, trained=bool(examples)), examples
+        )
+        if resolution.execute:
+            self._execute(c, validation, batch, now)
+
+    def _note(self, resolution: Resolution, now: float) -> None:
+        """Readiness and quiet ticks: what this decision says about the instructor's timing."""
+        c = resolution.candidate
+        if self.mode != "supervised" or c.origin is Origin.PROGRAMME:
+            return
+        if resolution.outcome != "not_now":
+            self.quiet.acted()  # the ticks just before a choice were not quiet
+        if c.origin is Origin.LEARNER and resolution.validation is not None:
+            self.readiness.answered(resolution.outcome)
+        if resolution.outcome in OWN:
+            self.readiness.own(now)
+
+    def _execute(
+        self, c: Candidate, validation: Validation | None, batch: Batch, now: float
+    ) -> None:
+        plan = self._plan(c, now)
+        respond = getattr(self.analyser.sensors, "respond", None)
+        if respond is not None:  # a simulated person reacts to what the robot does
+            respond(c.action, c.style, now)
+        self.last_action_at = now
+        self.speaking_until = now + plan.speaking_s
+        self.stats.executed += 1
+        text = None if plan.utterance is None else plan.utterance.text
+        dialogue = self._dialogue(c)
+        if plan.utterance is not None:  # the warm-up's line under the warm-up, not the walk
+            self.heard[(dialogue, c.style)] = plan.utterance.index
+        eye = self.shared.learner.space.eye_colour(c.style)
+        executed = payloads.executed(c, validation, plan, eye_colour=eye, dialogue=dialogue)
+        batch.add("action_executed", executed)
+        batch.commands += plan.commands
+        if text is not None:
+            batch.add("subtitle", {"text": text, "style": c.style})
+        if c.action == "check_pre":
+            batch.add("pre_prompt", {"question": text, "answers": list(PRE_ANSWERS)})
