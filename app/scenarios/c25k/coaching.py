@@ -15,12 +15,12 @@ import random
 from datetime import datetime
 from typing import TYPE_CHECKING, Any, Protocol
 
-from app.behaviour.manager import BehaviourManager, Performance
+from app.behaviour.manager import BehaviourManager
 from app.learning.actions import UnknownAction
 from app.learning.dual import DualLearner
 from app.learning.quiet import QuietSampler
 from app.learning.readiness import Readiness
-from app.learning.rewards import TrainingExample, Validation
+from app.learning.rewards import TrainingExample
 from app.moderation.moderator import (
     MAX_DOUBLINGS,
     ActionModerator,
@@ -31,12 +31,13 @@ from app.moderation.moderator import (
     Pending,
     Resolution,
 )
-from app.programme.manager import ProgrammeManager
+from app.programme.manager import Position, ProgrammeManager
 from app.programme.plan import Segment
 from app.robot.vocabulary import SAY
-from app.scenarios.c25k import payloads, policy
+from app.scenarios.c25k import decisions, payloads, policy
 from app.scenarios.c25k.actions import NEUTRAL
 from app.scenarios.c25k.analyser import StateAnalyser
+from app.scenarios.c25k.decisions import PRE_ANSWERS
 from app.scenarios.c25k.heuristic import HeuristicController
 from app.scenarios.c25k.records import Batch, Stats
 from app.scenarios.c25k.state import UserRecord
@@ -47,8 +48,6 @@ from app.sessions.kinds import Condition
 if TYPE_CHECKING:
     from app.sessions.engine import EngineSettings
 
-PRE_ANSWERS = ("good", "ok", "not_great")
-OWN = ("initiated", "accepted", "restyled")  # the instructor's own choices of action
 UNDO_WINDOW_S = 15.0  # long enough to notice a mis-tap, short enough to mean "that one"
 
 
@@ -183,6 +182,8 @@ class Coaching:
     # -- the 2 Hz tick --------------------------------------------------------------------
 
     def tick(self, now: float, wall: datetime) -> Batch:
+        """One 2 Hz step: the segment, the state, the programme's cues and countdown, this
+        tick's candidate, and whatever the moderator lets go."""
         elapsed = self.elapsed(now)
         position = self.programme.position(elapsed)
         batch = Batch()
@@ -192,10 +193,22 @@ class Coaching:
             batch.add(
                 "segment_started", {"index": position.index, "kind": s.kind, "seconds": s.seconds}
             )
-        a = self.analyser
-        a.read(now, wall=wall, position=position)
+        self._sense(now, wall, position)
+        batch.add("state", self._shown(now, position))
+        self._follow_programme(now, elapsed, batch)
+        candidate = policy.candidate(self, position, now)
+        if candidate is not None:
+            self.moderator.offer(candidate, now)
+        self._moderate(now, batch)
+        self._sample_quiet(now, batch)
+        return batch
+
+    def _sense(self, now: float, wall: datetime, position: Position) -> None:
+        """This tick's readings into Table III's state."""
+        elapsed = position.session_elapsed
+        self.analyser.read(now, wall=wall, position=position)
         since = elapsed if self.last_action_at is None else now - self.last_action_at
-        self.state = a.state(
+        self.state = self.analyser.state(
             position,
             session_elapsed_s=elapsed,
             session_duration_s=self.programme.duration,
@@ -203,27 +216,30 @@ class Coaching:
             programme_duration_s=self.shared.programme_duration_s,
             since_last_action_s=since,
         )
-        learner = self.shared.learner
-        batch.add(
-            "state",
-            payloads.state(
-                features=self.state,
-                position=position,
-                heart_rate=a.heart_rate,
-                speed_kmh=a.speed_kmh,
-                pre=a.pre,
-                mode=self.mode,
-                pending=self.moderator.pending,
-                robot_online=self.robot_online,
-                speaking=now < self.speaking_until,
-                sensors=a.hub.status(now),
-                thresholds={
-                    "style": learner.style.threshold,
-                    "action_type": learner.action_type.threshold,
-                },
-                readiness=self.readiness.snapshot(now),
-            ),
+
+    def _shown(self, now: float, position: Position) -> dict[str, Any]:
+        """The `state` event: the features and what the tablet shows beside them."""
+        a, learner = self.analyser, self.shared.learner
+        return payloads.state(
+            features=self.state,
+            position=position,
+            heart_rate=a.heart_rate,
+            speed_kmh=a.speed_kmh,
+            pre=a.pre,
+            mode=self.mode,
+            pending=self.moderator.pending,
+            robot_online=self.robot_online,
+            speaking=now < self.speaking_until,
+            sensors=a.hub.status(now),
+            thresholds={
+                "style": learner.style.threshold,
+                "action_type": learner.action_type.threshold,
+            },
+            readiness=self.readiness.snapshot(now),
         )
+
+    def _follow_programme(self, now: float, elapsed: float, batch: Batch) -> None:
+        """The runs and walks due (to the moderator, first in line) and the countdown's words."""
         for cue in self.programme.due(elapsed):
             task = Candidate(
                 cue.action_type,
@@ -239,19 +255,17 @@ class Coaching:
             batch.add("subtitle", {"text": word.shown, "style": self._task_style()})
             batch.commands.append((SAY, word.said))
             self.speaking_until = max(self.speaking_until, now + 1.0)  # a word a second
-        candidate = policy.candidate(self, position, now)
-        if candidate is not None:
-            self.moderator.offer(candidate, now)
+
+    def _moderate(self, now: float, batch: Batch) -> None:
+        """A suggestion timed out (passive acceptance), then what the moderator releases."""
         expired = self.moderator.expire(now)
         if expired is not None:
-            self._resolve(expired, batch, now)
+            decisions.resolve(self, expired, batch, now)
         for item in self.moderator.release(now, speaking=now < self.speaking_until):
             if isinstance(item, Pending):
-                self._suggest(item, batch, now)
+                decisions.suggest(self, item, batch, now)
             else:
-                self._resolve(item, batch, now)
-        self._sample_quiet(now, batch)
-        return batch
+                decisions.resolve(self, item, batch, now)
 
     def _sample_quiet(self, now: float, batch: Batch) -> None:
         """Supervised: learn from the instructor's silence, one held idle tick at a time."""
@@ -291,7 +305,9 @@ class Coaching:
         if style is not None:
             self.shared.learner.space.check_style(style)
         batch = Batch()
-        self._resolve(self.moderator.answer(pending_id, reply, now, style=style), batch, now)
+        decisions.resolve(
+            self, self.moderator.answer(pending_id, reply, now, style=style), batch, now
+        )
         return batch
 
     def initiate(self, now: float, action_type: str, style: str) -> Batch:
@@ -310,7 +326,7 @@ class Coaching:
             action_type, style, action.name, Origin.INSTRUCTOR, self.state, "instructor"
         )
         batch = Batch()
-        self._resolve(self.moderator.initiate(candidate, now), batch, now)
+        decisions.resolve(self, self.moderator.initiate(candidate, now), batch, now)
         return batch
 
     def answer_pre(self, reply: str) -> Batch:
@@ -337,7 +353,7 @@ class Coaching:
         ):
             self.moderator.pending = None
             withdrawn = Resolution(pending.candidate, None, False, pending.id, "withdrawn")
-            self._resolve(withdrawn, batch, now)
+            decisions.resolve(self, withdrawn, batch, now)
         self.moderator.autonomous = mode == "autonomous"
         batch.add("mode_changed", {"mode": mode})
         return batch
@@ -379,97 +395,3 @@ class Coaching:
             self.robot_online = True
             batch.add("robot_online", {"robot": robot})
         return batch
-
-    # -- suggestions, decisions, execution ------------------------------------------------
-
-    def _dialogue(self, c: Candidate) -> str:
-        """Whose lines the robot says: the first cue names the warm-up and the last the
-        cool-down (issue 23, item 3), so they are their own dialogues, remembered as such."""
-        segment = None if c.segment is None else self.programme.segments[c.segment]
-        return segment.kind if segment and segment.kind in ("warmup", "cooldown") else c.action
-
-    def _plan(self, c: Candidate, now: float) -> Performance:
-        position = self.programme.position(self.elapsed(now))
-        segment = None if c.segment is None else self.programme.segments[c.segment]
-        dialogue = self._dialogue(c)
-        return self.shared.behaviour.plan(
-            action=dialogue,
-            style=c.style,
-            last_index=self.heard.get((dialogue, c.style)),
-            name=self.name,
-            duration_s=None if segment is None else segment.seconds,
-            remaining_s=position.segment.seconds - position.elapsed_in_segment,
-        )
-
-    def _suggest(self, pending: Pending, batch: Batch, now: float) -> None:
-        if pending.candidate.origin is Origin.LEARNER:
-            self.stats.suggestions += 1
-        plan = self._plan(pending.candidate, now)
-        text = None if plan.utterance is None else plan.utterance.text
-        batch.add(
-            "suggestion", payloads.suggestion(pending, utterance=text, started_at=self.started_at)
-        )
-
-    def _learning(self) -> bool:
-        if self.mode == "supervised":
-            return True
-        return self.mode == "autonomous" and self.shared.settings.learn_when_autonomous
-
-    def _resolve(self, resolution: Resolution, batch: Batch, now: float) -> None:
-        """Log a decision, train on it (Algorithm 1) and execute it if it runs."""
-        c = resolution.candidate
-        outcomes = self.stats.outcomes
-        outcomes[resolution.outcome] = outcomes.get(resolution.outcome, 0) + 1
-        validation = resolution.validation
-        if validation is None and self.mode == "autonomous" and resolution.execute:
-            # ML-A: the learner's own choice runs; learning from it, if at all, as passive.
-            validation = Validation.PASSIVE_ACCEPTED if self._learning() else None
-        examples: list[TrainingExample] = []
-        if validation is not None and self._learning():
-            examples = self.shared.learner.learn(
-                action_type=c.action_type, style=c.style, state=c.state, validation=validation
-            )
-        self.stats.instances += len(examples)
-        self._note(resolution, now)
-        if examples:
-            self.last_trained = (resolution.outcome, examples, now)
-        batch.add(
-            "decision", payloads.decision(resolution, validation, trained=bool(examples)), examples
-        )
-        if resolution.execute:
-            self._execute(c, validation, batch, now)
-
-    def _note(self, resolution: Resolution, now: float) -> None:
-        """Readiness and quiet ticks: what this decision says about the instructor's timing."""
-        c = resolution.candidate
-        if self.mode != "supervised" or c.origin is Origin.PROGRAMME:
-            return
-        if resolution.outcome != "not_now":
-            self.quiet.acted()  # the ticks just before a choice were not quiet
-        if c.origin is Origin.LEARNER and resolution.validation is not None:
-            self.readiness.answered(resolution.outcome)
-        if resolution.outcome in OWN:
-            self.readiness.own(now)
-
-    def _execute(
-        self, c: Candidate, validation: Validation | None, batch: Batch, now: float
-    ) -> None:
-        plan = self._plan(c, now)
-        respond = getattr(self.analyser.sensors, "respond", None)
-        if respond is not None:  # a simulated person reacts to what the robot does
-            respond(c.action, c.style, now)
-        self.last_action_at = now
-        self.speaking_until = now + plan.speaking_s
-        self.stats.executed += 1
-        text = None if plan.utterance is None else plan.utterance.text
-        dialogue = self._dialogue(c)
-        if plan.utterance is not None:  # the warm-up's line under the warm-up, not the walk
-            self.heard[(dialogue, c.style)] = plan.utterance.index
-        eye = self.shared.learner.space.eye_colour(c.style)
-        executed = payloads.executed(c, validation, plan, eye_colour=eye, dialogue=dialogue)
-        batch.add("action_executed", executed)
-        batch.commands += plan.commands
-        if text is not None:
-            batch.add("subtitle", {"text": text, "style": c.style})
-        if c.action == "check_pre":
-            batch.add("pre_prompt", {"question": text, "answers": list(PRE_ANSWERS)})
