@@ -28,6 +28,12 @@ WORDS_BROKEN = """() => [...document.querySelectorAll('#grid span.head')].filter
   return lines.size !== 1 || range.getBoundingClientRect().width > head.clientWidth + 0.5;
 }).map((head) => head.textContent.trim())"""
 
+# The card's and the grid's buttons whose words do not fit in them.
+CUT_OFF = """() => [...document.querySelectorAll('#card button, #grid button')]
+  .filter((b) => b.offsetParent && (b.scrollWidth > b.clientWidth + 0.5
+    || b.scrollHeight > b.clientHeight + 0.5))
+  .map((b) => b.textContent.trim())"""
+
 
 async def sign_in(tablet: Page, url: str) -> None:
     await tablet.goto(f"{url}/teach")
@@ -72,6 +78,14 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
             jo_session = started["session_id"]
         await server.advance(1)
         await expect(tablet.locator("#who")).to_have_text("Jo")
+        # The warm-up's walk: its other styles are whole words ("as sympathetic" was cut to "as
+        # sympathet" at 1280 px), and no action of the grid is cut off at any tablet width
+        # ("Sympathise / Challenge" was, in three columns from 1101 to 1269 px).
+        await expect(tablet.locator("#restyle button")).to_have_count(3)
+        for width, height in ((1280, 800), (1279, 800), (1200, 800), (1101, 800), (1024, 600)):
+            await tablet.set_viewport_size({"width": width, "height": height})
+            assert await tablet.evaluate(CUT_OFF) == [], width
+        await tablet.set_viewport_size({"width": 1280, "height": 800})
         # Nothing taught yet: the card says so and points at the grid (item 4).
         await tablet.click("#accept")  # the warm-up walk's style
         await server.advance(1)
