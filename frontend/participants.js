@@ -9,6 +9,8 @@ import { wireSignIn } from "/static/signin.js";
 const $ = (id) => document.getElementById(id);
 let icons = [];
 let editing = null; // the participant whose picture the form shows
+let editor = false; // an instructor or an admin: the API lets no one else enrol or change
+const EDITORS = new Set(["instructor", "admin"]);
 
 const bearer = () => ({ Authorization: `Bearer ${sessionStorage.getItem("token")}` });
 const named = (icon) => icon.charAt(0).toUpperCase() + icon.slice(1);
@@ -30,6 +32,13 @@ async function show() {
   $("login").classList.toggle("hidden", signedIn);
   $("app").classList.toggle("hidden", !signedIn);
   if (!signedIn) return;
+  const me = await (await api("/api/auth/me")).json();
+  editor = EDITORS.has(me.role);
+  // A researcher sees who is enrolled and with which picture, and is told who changes them,
+  // rather than filling in a form that is refused on saving.
+  $("enrol").classList.toggle("hidden", !editor);
+  $("read-only").classList.toggle("hidden", editor);
+  if (!editor) $("edit").classList.add("hidden");
   icons = await (await api("/api/participants/icons")).json();
   await list();
 }
@@ -37,10 +46,14 @@ async function show() {
 async function list() {
   const people = await (await api("/api/participants")).json();
   $("list").replaceChildren(...people.map((p) => {
-    const change = el("button", { class: "plain", text: `Change ${p.display_name}'s picture` });
-    change.onclick = () => edit(p);
-    return el("li", { data: { participant: p.id } }, picture(p.icon, "avatar small"),
-      el("span", { class: "who" }, el("b", { text: p.display_name }), el("span", { class: "muted", text: ` ${p.code} · ${named(p.icon)}` })), change);
+    const row = el("li", { data: { participant: p.id } }, picture(p.icon, "avatar small"),
+      el("span", { class: "who" }, el("b", { text: p.display_name }), el("span", { class: "muted", text: ` ${p.code} · ${named(p.icon)}` })));
+    if (editor) {
+      const change = el("button", { class: "plain", text: `Change ${p.display_name}'s picture` });
+      change.onclick = () => edit(p);
+      row.append(change);
+    }
+    return row;
   }));
 }
 

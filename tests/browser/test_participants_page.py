@@ -16,6 +16,7 @@ from tests.browser.axe import at_every_size
 from tests.browser.chromium import ARGS, CHROMIUM, SHOTS
 from tests.browser.test_pages import local_only
 from tests.browser.test_teach_screens import sign_in
+from tests.conftest import STAFF
 from tests.sessions.live import running_server
 from tests.sessions.test_session_protocol import make_participant
 
@@ -120,5 +121,23 @@ async def test_staff_pick_a_picture_the_kiosk_shows(database_url: str) -> None:
             "src", "/static/vendor/twemoji/bee.svg"
         )
         await kiosk.screenshot(path=SHOTS / "kiosk-pick-new-picture-1024x600.png")
+
+        # A researcher sees the people and their pictures, and is told who changes them: no
+        # Enrol, no Change buttons (they filled in a form the API then refused, issue 23).
+        reader = await browser.new_page(viewport={"width": 1280, "height": 800})
+        local_only(reader, server.url, outside)
+        await reader.goto(f"{server.url}/participants")
+        email, password = STAFF[Role.RESEARCHER]
+        await reader.get_by_label("Email").fill(email)
+        await reader.get_by_label("Password").fill(password)
+        await reader.click("#login button")
+        await expect(reader.locator("#list li")).to_have_count(3)
+        await expect(reader.locator(f'#list [data-participant="{jo}"]')).to_contain_text(
+            "Jo T01 · Penguin"
+        )
+        await expect(reader.locator("#read-only")).to_contain_text("An instructor or an admin")
+        await expect(reader.locator("#enrol")).to_be_hidden()
+        await expect(reader.get_by_role("button", name="Change Jo's picture")).to_have_count(0)
+        assert await at_every_size(reader, "participants-researcher") == {}
         await browser.close()
         assert outside == []
