@@ -51,7 +51,9 @@ function paint(parts) {
     setText(div, `${LABEL(d.outcome)} · ${LABEL(d.action)} (${d.style})${d.undone ? " · undone" : ""}`);
   });
   $("undo").disabled = !(s.undoUntil > performance.now()) || s.mode !== "supervised" || s.ended;
-  drawReadiness($("readiness"), s.state?.readiness, s.mode);
+  // An ended session keeps its counts; there is nothing to undo, and no advice on going on.
+  $("undo").classList.toggle("hidden", !!s.ended);
+  drawReadiness($("readiness"), s.ended ? null : s.state?.readiness, s.mode);
 }
 
 let switching = () => false;

@@ -170,6 +170,10 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         await expect(tablet.locator("#segment")).to_have_text("ended")
         for figure in ("segment-left", "hr", "speed", "robot", "sensors"):
             await expect(tablet.locator(f"#{figure}")).to_have_text("–")
+        # Its counts stay; no Undo, and no readiness advice for a session that is over.
+        await expect(tablet.locator('[data-stat="initiated"]')).to_have_text("1")
+        await expect(tablet.locator("#undo")).to_be_hidden()
+        await expect(tablet.locator("#readiness")).to_be_empty()
         assert await at_every_size(tablet, "teach-ended") == {}
         await browser.close()
         assert outside == []
