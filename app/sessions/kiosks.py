@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol, TypeVar
 
 from starlette.websockets import WebSocketState
 
@@ -87,6 +87,24 @@ def subscribed(context: Context, session_id: int) -> None:
     table = seats(context.app)
     if context.connection.role == DeviceRole.KIOSK and table.free(session_id):
         table.take(session_id, context.connection)
+
+
+T = TypeVar("T", covariant=True)
+
+
+class Desk(Protocol[T]):
+    """A scenario's desk, as far as a kiosk's command needs it."""
+
+    def get(self, session_id: int) -> T: ...
+
+
+def playing(context: Context, desk: Desk[T], session_id: int) -> T:
+    """The live session a kiosk's command is for (a move, a pick, a PRE answer), from its
+    scenario's desk: looked up first, so an unknown session is `not_found` to a kiosk as to
+    staff, then refused if it is another kiosk's (`own`; staff pass)."""
+    found = desk.get(session_id)
+    own(context, session_id)
+    return found
 
 
 def own(context: Context, session_id: int) -> None:

@@ -14,7 +14,7 @@ from app.learning.actions import UnknownAction
 from app.moderation.moderator import Answer
 from app.realtime.protocol import Command, CommandError, Commands, Context, Registry
 from app.scenarios.c25k import control, desk
-from app.scenarios.c25k.coach import COACH
+from app.scenarios.c25k.coach import COACH, CoachDesk
 from app.scenarios.c25k.runner import SessionRunner
 from app.sessions import kiosks, service
 from app.sessions.engine import Engine
@@ -174,6 +174,6 @@ class PreAnswer(Command):
 
 @commands.command("pre.answer", PreAnswer, roles=KIOSK | TEACHERS)
 async def pre_answer(context: Context, command: PreAnswer) -> None:
-    runner = _runner(context, command.session_id)
-    kiosks.own(context, command.session_id)  # after: an unknown session is not_found
+    coach: CoachDesk = context.state[COACH]
+    runner = kiosks.playing(context, coach, command.session_id)
     await _domain(control.answer_pre(runner, command.answer))

@@ -67,8 +67,7 @@ class Pick(Command):
 
 @commands.command("companion.pick", Pick, roles=PLAYERS)
 async def pick(context: Context, command: Pick) -> dict[str, Any]:
-    runner = _runner(context, command.session_id)
-    kiosks.own(context, command.session_id)  # after: an unknown session is not_found
+    runner = kiosks.playing(context, _desk(context), command.session_id)
     return await runner.act(lambda now: runner.companion.pick(now, command.activity))
 
 
@@ -78,8 +77,7 @@ class SessionOnly(Command):
 
 @commands.command("companion.stop_activity", SessionOnly, roles=PLAYERS)
 async def stop_activity(context: Context, command: SessionOnly) -> dict[str, Any]:
-    runner = _runner(context, command.session_id)
-    kiosks.own(context, command.session_id)  # after: an unknown session is not_found
+    runner = kiosks.playing(context, _desk(context), command.session_id)
     return await runner.act(lambda now: runner.companion.request_stop(now, source="kiosk"))
 
 
@@ -96,8 +94,7 @@ class Confirm(Command):
 
 @commands.command("companion.confirm", Confirm, roles=PLAYERS)
 async def confirm(context: Context, command: Confirm) -> dict[str, Any]:
-    runner = _runner(context, command.session_id)
-    kiosks.own(context, command.session_id)  # after: an unknown session is not_found
+    runner = kiosks.playing(context, _desk(context), command.session_id)
     return await runner.act(lambda now: runner.companion.confirm_stop(now, stop=command.stop))
 
 
@@ -108,8 +105,7 @@ class Rate(Command):
 
 @commands.command("companion.rate", Rate, roles=PLAYERS)
 async def rate(context: Context, command: Rate) -> dict[str, Any]:
-    runner = _runner(context, command.session_id)
-    kiosks.own(context, command.session_id)  # after: an unknown session is not_found
+    runner = kiosks.playing(context, _desk(context), command.session_id)
     return await runner.act(lambda now: runner.companion.rate(now, command.rating))
 
 

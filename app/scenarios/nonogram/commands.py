@@ -69,8 +69,7 @@ class Move(Command):
 
 @commands.command("nonogram.move", Move, roles=PLAYERS)
 async def move(context: Context, command: Move) -> dict[str, Any]:
-    runner = _runner(context, command.session_id)
-    kiosks.own(context, command.session_id)  # after: an unknown session is not_found
+    runner = kiosks.playing(context, _desk(context), command.session_id)
     result = await runner.move(row=command.row, column=command.column, mark=command.mark)
     if context.connection.role == DeviceRole.KIOSK:
         result.pop("correct", None)
@@ -83,8 +82,7 @@ class SessionOnly(Command):
 
 @commands.command("nonogram.undo", SessionOnly, roles=PLAYERS)
 async def undo(context: Context, command: SessionOnly) -> dict[str, Any]:
-    runner = _runner(context, command.session_id)
-    kiosks.own(context, command.session_id)  # after: an unknown session is not_found
+    runner = kiosks.playing(context, _desk(context), command.session_id)
     result = await runner.undo()
     if context.connection.role == DeviceRole.KIOSK:
         result.pop("correct", None)
