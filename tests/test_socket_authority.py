@@ -10,6 +10,7 @@ from __future__ import annotations
 import asyncio
 import json
 import logging
+import time
 
 import httpx
 import pytest
@@ -97,18 +98,21 @@ class TestOpenSocketsLoseTheirAuthority:
         monkeypatch.setattr(principals, "SWEEP_S", 60.0)  # the command finds it, not the sweep
         async with running_server(database_url) as server:
             account = await _account(server, Role.INSTRUCTOR)
-            # 1.2 s of validity: the test waits for it to lapse.
+            # A few seconds of validity, then the test waits for it to lapse. (1.2 s was too
+            # short for a loaded CI machine: the token lapsed before `auth`, once.)
+            issued, valid_s = time.time(), 4.0
             short = tokens.issue(
                 staff_id=account.id,
                 role=account.role,
                 key=account.token_key,
                 secret=TEST_SECRET,
-                minutes=0.02,  # type: ignore[arg-type]
+                minutes=valid_s / 60,  # type: ignore[arg-type]
             )
             ws = await _raw(server)
-            assert (await _ask(ws, 1, "auth", token=short))["success"] is True
-            assert (await _ask(ws, 2, "sessions.list"))["success"] is True
-            await asyncio.sleep(1.5)
+            assert (await _ask(ws, 1, "auth", token=short)).get("success") is True
+            assert (await _ask(ws, 2, "sessions.list")).get("success") is True
+            # `exp` is whole seconds: it may fall up to 1 s before issued + valid_s.
+            await asyncio.sleep(max(0.0, issued + valid_s + 0.5 - time.time()))
             await ws.send(json.dumps({"id": 3, "type": "sessions.list"}))
             code, reason = await _closed(ws)
             assert code == 4001 and reason == principals.EXPIRED
