@@ -41,7 +41,9 @@ function paint(parts) {
       if (active) b.setAttribute("aria-current", "page");
       else b.removeAttribute("aria-current");
     });
-  setText($("whoami"), store.staff ? `${store.staff.display_name ?? store.staff.email} (${store.staff.role})` : "");
+  const who = store.staff ? `${store.staff.display_name ?? store.staff.email} (${store.staff.role})` : "";
+  setText($("whoami"), who);
+  $("signout").title = who ? `Signed in as ${who}` : ""; // where the header has no room for it
 }
 
 onPaint(paint);

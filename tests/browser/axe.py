@@ -31,11 +31,18 @@ async def serious_violations(page: Page) -> list[str]:
 
 
 SIZES = {"1280x800": (1280, 800), "1024x600": (1024, 600), "390x844": (390, 844)}
+# Buttons whose words do not fit in them: axe does not see a label cut off by its box ("as
+# sympathet" on the tablet's card at 1280 px, "Sto" on the companion's kiosk at 390 px).
+CUT_OFF = """() => [...document.querySelectorAll('button')]
+  .filter((b) => b.offsetParent && (b.scrollWidth > b.clientWidth + 0.5
+    || b.scrollHeight > b.clientHeight + 0.5))
+  .map((b) => `${b.id ? '#' + b.id : b.textContent.trim().slice(0, 30)}`)"""
 
 
 async def at_every_size(page: Page, shot: str) -> dict[str, list[str]]:
     """Screenshot the page as it is at each size (tests/artifacts/<shot>-<size>.png); axe's
-    serious findings, and any width past the screen's, per size that has one."""
+    serious findings, any width past the screen's, and any button whose words are cut off,
+    per size that has one."""
     found: dict[str, list[str]] = {}
     for name, (width, height) in SIZES.items():
         await page.set_viewport_size({"width": width, "height": height})
@@ -45,5 +52,6 @@ async def at_every_size(page: Page, shot: str) -> dict[str, list[str]]:
         overflow = await page.evaluate("document.documentElement.scrollWidth - innerWidth")
         if overflow > 0:
             found[name].append(f"the page is {overflow} px wider than the {width} px screen")
+        found[name] += [f"cut off: {button}" for button in await page.evaluate(CUT_OFF)]
     await page.set_viewport_size({"width": 1280, "height": 800})
     return {k: v for k, v in found.items() if v}

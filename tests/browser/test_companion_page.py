@@ -7,6 +7,7 @@ from playwright.async_api import TimeoutError as PlaywrightTimeout
 from playwright.async_api import async_playwright, expect
 
 from app.auth.models import Role
+from tests.browser.axe import at_every_size
 from tests.browser.chromium import ARGS, CHROMIUM, SHOTS
 from tests.browser.test_pages import local_only
 from tests.sessions.live import running_server
@@ -49,6 +50,7 @@ async def test_a_session_on_the_kiosk(database_url: str) -> None:
         await server.advance(1.0)
         await expect(kiosk.locator("#stage svg")).to_be_visible()
         await kiosk.screenshot(path=SHOTS / "companion-photo-1280x800.png")
+        assert await at_every_size(kiosk, "companion-photo") == {}  # axe and cut-off words too
         await server.advance(4.0)  # 8 photos x 5 s x 0.1
 
         # C1: asked after every activity; rate it 4.
