@@ -18,15 +18,17 @@ from app.sessions.kinds import Scenario, Status
 from app.sessions.models import Session
 from app.sessions.scenario import Event, ScenarioRunner, stop_every
 
+T_co = TypeVar("T_co", covariant=True)
 
-class Desk(Protocol):
-    """What the app and the other scenarios need of any scenario's desk."""
+
+class Desk(Protocol[T_co]):
+    """What the app and the other scenarios need of any scenario's desk (`T_co`: its runner)."""
 
     def busy(self) -> set[int]:
         """The participants in one of this desk's live sessions."""
         ...
 
-    def get(self, session_id: int) -> Any: ...
+    def get(self, session_id: int) -> T_co: ...
 
     async def stop_all(self, *, reason: str) -> None: ...
 
@@ -35,16 +37,16 @@ class Desk(Protocol):
 class Desks:
     """Every scenario's desk, by scenario: what the app shares as `DESKS` (app/sessions/keys.py)."""
 
-    by_scenario: dict[str, Desk] = field(default_factory=dict)
+    by_scenario: dict[str, Desk[Any]] = field(default_factory=dict)
 
-    def add(self, scenario: str, desk: Desk) -> None:
+    def add(self, scenario: str, desk: Desk[Any]) -> None:
         self.by_scenario[scenario] = desk
 
     def busy(self) -> set[int]:
         """Participants in a live session of any scenario here."""
         return set().union(*(desk.busy() for desk in self.by_scenario.values()))
 
-    def __iter__(self) -> Iterator[tuple[str, Desk]]:
+    def __iter__(self) -> Iterator[tuple[str, Desk[Any]]]:
         return iter(self.by_scenario.items())
 
 

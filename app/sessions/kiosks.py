@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Protocol, TypeVar
+from typing import Any, TypeVar
 
 from starlette.websockets import WebSocketState
 
@@ -19,6 +19,7 @@ from app.kit.roles import DeviceRole
 from app.kit.state import AppState, HasState, Key
 from app.realtime.connection import Connection
 from app.realtime.protocol import CommandError, Context
+from app.sessions.desk import Desk
 
 # Fields a kiosk may not send to `session.start`: the study's schedule decides the condition
 # and the programme the run (issue 17: an unpaired kiosk started a participant as autonomous,
@@ -89,13 +90,7 @@ def subscribed(context: Context, session_id: int) -> None:
         table.take(session_id, context.connection)
 
 
-T = TypeVar("T", covariant=True)
-
-
-class Desk(Protocol[T]):
-    """A scenario's desk, as far as a kiosk's command needs it."""
-
-    def get(self, session_id: int) -> T: ...
+T = TypeVar("T")
 
 
 def playing(context: Context, desk: Desk[T], session_id: int) -> T:
