@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import math
 import time
 from typing import Annotated
@@ -11,9 +12,11 @@ from fastapi.security import OAuth2PasswordRequestForm
 
 from app.auth import service, tokens
 from app.auth.deps import StaffDep
-from app.auth.limits import LoginLimiter, SharedLoginLimiter
+from app.auth.limits import Attempt, LoginLimiter, SharedLoginLimiter
+from app.auth.passwords import verify_password
 from app.auth.schemas import StaffOut, Token
-from app.deps import CLOCK, SETTINGS, DbDep, SettingsDep
+from app.deps import CLOCK, SETTINGS, SessionmakerDep, SettingsDep
+from app.kit.gates import Busy, Gate
 from app.kit.state import AppState, Key
 from app.realtime.keys import HUB
 from app.realtime.redis_hub import RedisHub
@@ -22,6 +25,12 @@ router = APIRouter(prefix="/api/auth", tags=["auth"])
 
 
 LOGIN_LIMITER: Key[LoginLimiter | SharedLoginLimiter] = Key("login_limiter")
+# argon2id costs ~190 ms of a core per sign-in, known email or not. It runs in a worker thread
+# (argon2-cffi lets go of the GIL), 2 at once on the gym's two cores, and 16 may wait (~1.5 s);
+# the next gets 503 at once. A burst of 300 sign-ins on the loop halved the 2 Hz ticks before.
+HASHING: Key[Gate] = Key("password_hashing")
+HASHES_AT_ONCE = 2
+HASHES_WAITING = 16
 
 
 def _limiter(request: Request) -> LoginLimiter | SharedLoginLimiter:
@@ -49,31 +58,53 @@ def _limiter(request: Request) -> LoginLimiter | SharedLoginLimiter:
     return state.setdefault(LOGIN_LIMITER, make)
 
 
-@router.post("/login", responses={429: {"description": "too many failed sign-ins"}})
+@router.post(
+    "/login",
+    responses={
+        429: {"description": "too many failed sign-ins"},
+        503: {"description": "too many sign-ins at once"},
+    },
+)
 async def login(
     form: Annotated[OAuth2PasswordRequestForm, Depends()],
     request: Request,
-    db: DbDep,
+    sessionmaker: SessionmakerDep,
     settings: SettingsDep,
 ) -> Token:
     limiter = _limiter(request)
     address = request.client.host if request.client else "unknown"
-    wait = await limiter.retry_after(email=form.username, address=address)
-    if wait is not None:
+    attempt = await limiter.reserve(email=form.username, address=address)  # before any await
+    if not isinstance(attempt, Attempt):
         raise HTTPException(
             status.HTTP_429_TOO_MANY_REQUESTS,
             detail="too many failed sign-ins: try again shortly",
-            headers={"Retry-After": str(max(1, math.ceil(wait)))},
+            headers={"Retry-After": str(max(1, math.ceil(attempt)))},
         )
-    account = await service.authenticate(db, email=form.username, password=form.password)
-    if account is None:
-        await limiter.failed(email=form.username, address=address)
+    # The account is read in a session of its own, closed before the hash: a pooled
+    # connection is never held for argon2's time (300 sign-ins emptied the pool before).
+    async with sessionmaker() as db:
+        account = await service.get_by_email(db, email=form.username)
+    hashing = AppState(request.app).setdefault(
+        HASHING, lambda: Gate(HASHES_AT_ONCE, HASHES_WAITING)
+    )
+    try:
+        async with hashing.enter():
+            stored = account.password_hash if account else None
+            ok = await asyncio.to_thread(verify_password, stored, form.password)
+    except Busy:
+        await limiter.release(attempt)  # not tried: not a failure either
+        raise HTTPException(
+            status.HTTP_503_SERVICE_UNAVAILABLE,
+            detail="too many sign-ins at once: try again shortly",
+            headers={"Retry-After": "1"},
+        ) from None
+    if account is None or not ok:
         raise HTTPException(
             status.HTTP_401_UNAUTHORIZED,
             detail="wrong email or password",
             headers={"WWW-Authenticate": "Bearer"},
         )
-    await limiter.succeeded(email=form.username)
+    await limiter.succeeded(email=form.username, attempt=attempt)
     token = tokens.issue(
         staff_id=account.id,
         role=account.role,

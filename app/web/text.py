@@ -9,10 +9,19 @@ into a lone surrogate, and `%00` in a query is a NUL. A shared Pydantic type wou
 remembered in every schema, query parameter and header by everyone who adds a route; the
 middleware also covers the routes of tomorrow. The body is read here only for JSON and form
 requests, which the body limit (app/web/limits.py, outside this one) has already bounded.
+
+It runs before any route, for anyone, on the event loop that ticks the live sessions, so it
+looks at the raw bytes first (issue 31: decoding a 16 MiB `["","",...]` and walking its 5.6 M
+strings took 26 s on the loop, before the 401): odd text can only come from a NUL byte, a
+UTF-8-encoded surrogate (`\\xed\\xa0`-`\\xed\\xbf`) or an escape `\\u0000` / `\\udXXX`, and
+`bytes.find` rules all three out at memory speed (16 MiB in ~10 ms). Only a body that has
+one is decoded, in a worker thread, to name the field; past `EXACT_BYTES` it is refused
+without being decoded (the raw bytes are proof enough, checked escape by escape).
 """
 
 from __future__ import annotations
 
+import asyncio
 import json
 import re
 from collections.abc import Iterator
@@ -22,6 +31,14 @@ from urllib.parse import parse_qsl
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 ODD = re.compile("[\x00\ud800-\udfff]")  # json.loads joins a valid pair into one code point
+# The raw forms of odd text in a JSON body: a surrogate written as UTF-8 (json.loads decodes
+# bytes with "surrogatepass"), or a NUL or surrogate escape but a valid pair (one code point).
+RAW_SURROGATE = re.compile(rb"\xed[\xa0-\xbf]")
+# A high surrogate escape not followed by a low one (a literal start: sre's fast search).
+LONE_HIGH = re.compile(rb"\\ud[89ab][0-9a-f]{2}(?!\\ud[c-f])")
+# Bodies up to this size that look odd are decoded (in a thread) to name the field, as the
+# route would; a bigger one (only the research uploads may be) is refused as a whole.
+EXACT_BYTES = 256 * 1024
 
 
 def odd(text: str) -> str | None:
@@ -81,6 +98,49 @@ def _query(scope: Scope) -> dict[str, Any] | None:
     return None
 
 
+def suspect_json(body: bytes) -> str | None:
+    """What odd text a JSON body's raw bytes hold, or None if they cannot hold any: C-speed
+    searches first, so an ordinary body (no escape at all) costs one pass of `bytes.find`."""
+    if b"\x00" in body:
+        return "text may not contain NUL (U+0000)"  # raw in UTF-8 JSON, or UTF-16/32 text
+    lone = "text may not contain a lone surrogate (U+D800 to U+DFFF)"
+    if b"\xed" in body and RAW_SURROGATE.search(body):
+        return lone
+    if b"\\u" not in body:
+        return None
+    # Escaped backslashes out first, left to right as JSON reads them (`\\\\u0000` is text),
+    # so every `\\u` left is an escape; all in C: a 16 MiB body of emoji takes ~0.2 s.
+    escapes = body.replace(b"\\\\", b"__").lower()
+    if b"\\u0000" in escapes:
+        return "text may not contain NUL (U+0000)"
+    if LONE_HIGH.search(escapes):
+        return lone
+    # Every high escape is followed by a low one, so any low beyond their number is lone.
+    highs = sum(escapes.count(b"\\ud" + digit) for digit in (b"8", b"9", b"a", b"b"))
+    lows = sum(escapes.count(b"\\ud" + digit) for digit in (b"c", b"d", b"e", b"f"))
+    return lone if lows > highs else None
+
+
+def suspect_form(body: bytes) -> str | None:
+    """The same for a form: parse_qsl decodes %XX as UTF-8 with replacement, so only NUL."""
+    if b"\x00" in body or b"%00" in body:
+        return "text may not contain NUL (U+0000)"
+    return None
+
+
+async def _check_body(body: bytes, content_type: str) -> dict[str, Any] | None:
+    form = content_type.split(";")[0].strip().lower() == "application/x-www-form-urlencoded"
+    if len(body) > EXACT_BYTES:  # the scan itself goes to a thread: it holds the loop ~10 ms
+        problem = await asyncio.to_thread(suspect_form if form else suspect_json, body)
+    else:
+        problem = (suspect_form if form else suspect_json)(body)
+    if problem is None:
+        return None
+    if len(body) > EXACT_BYTES:
+        return {"loc": ["body"], "msg": problem, "type": "odd_text"}
+    return await asyncio.to_thread(_body, body, content_type)  # which field, as the route sees it
+
+
 def _body(body: bytes, content_type: str) -> dict[str, Any] | None:
     kind = content_type.split(";")[0].strip().lower()
     if kind == "application/x-www-form-urlencoded":
@@ -112,7 +172,7 @@ class OddTextMiddleware:
             form = content_type.lower().startswith("application/x-www-form-urlencoded")
             if scope["method"] in ("POST", "PUT", "PATCH") and (_json_like(content_type) or form):
                 body, receive = await _buffer(receive)
-                problem = _body(body, content_type) if body else None
+                problem = await _check_body(body, content_type) if body else None
         if problem is None:
             await self.app(scope, receive, send)
         elif scope["type"] == "websocket":
