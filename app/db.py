@@ -75,19 +75,23 @@ def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:
     cursor.close()
 
 
-def create_engine(url: str) -> AsyncEngine:
+def create_engine(url: str, *, pool_size: int | None = None) -> AsyncEngine:
     """An async engine for `url`; SQLite gets WAL and foreign keys, and its folder is created.
 
     `hide_parameters`: a failed statement's error (and so its logged traceback) names no bound
-    values, which hold participants' names and personality traits."""
+    values, which hold participants' names and personality traits. `pool_size`: at most that
+    many connections, none beyond (the exports' engine, app/research/offloop.py)."""
     parsed = make_url(url)
+    bounded: dict[str, Any] = {}
+    if pool_size is not None:
+        bounded = {"pool_size": pool_size, "max_overflow": 0}
     if parsed.get_backend_name() == "sqlite":
         if parsed.database and parsed.database != ":memory:":
             Path(parsed.database).parent.mkdir(parents=True, exist_ok=True)
-        engine = create_async_engine(url, hide_parameters=True)
+        engine = create_async_engine(url, hide_parameters=True, **bounded)
         event.listen(engine.sync_engine, "connect", _sqlite_pragmas)
         return engine
-    return create_async_engine(url, pool_pre_ping=True, hide_parameters=True)
+    return create_async_engine(url, pool_pre_ping=True, hide_parameters=True, **bounded)
 
 
 def create_sessionmaker(engine: AsyncEngine) -> async_sessionmaker[AsyncSession]:

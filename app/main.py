@@ -38,6 +38,7 @@ from app.realtime.redis_hub import RedisHub
 from app.realtime.schema import router as protocol_router
 from app.research.analyses import router as research_router
 from app.research.endpoints import router as export_router
+from app.research.offloop import EXPORT_LOOP
 from app.robot import commands as robot_commands
 from app.robot.base import Robot
 from app.robot.factory import robot_factory
@@ -218,6 +219,9 @@ def create_app(
                     await asyncio.wait_for(step, SHUTDOWN_STEP_S)
                 except TimeoutError:
                     log.warning("a shutdown step did not finish in %s s", SHUTDOWN_STEP_S)
+            exports = state.get(EXPORT_LOOP)  # made by the first export
+            if exports is not None:
+                await exports.close()
             await database.dispose()
             if isinstance(hub, RedisHub):
                 await hub.stop()

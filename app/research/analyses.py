@@ -14,9 +14,9 @@ from pydantic import BaseModel, Field, field_validator
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
 from app.deps import DbDep, StateDep
-from app.kit.state import AppState, Key
+from app.kit.gates import Busy
 from app.kit.statistics import TooLong, compare_counts
-from app.research import figures, uploads
+from app.research import figures, gates, uploads
 from app.research import replay as replays
 from app.scenarios.c25k.state import C25K_SCHEMA
 
@@ -28,15 +28,6 @@ Format = Literal["json", "csv"]
 # and stops after 10 s (the pruned enumeration and SciPy's Monte Carlo answer in well under a
 # second on the tables the studies make; the budget bounds a table nobody planned for).
 COMPARE_BUDGET_S = 10.0
-# At most two at once: the gym's server has two cores, and the live sessions need one.
-ANALYSES_AT_ONCE = 2
-
-
-ANALYSES: Key[asyncio.Semaphore] = Key("analyses")
-
-
-def _analyses(state: AppState) -> asyncio.Semaphore:
-    return state.setdefault(ANALYSES, lambda: asyncio.Semaphore(ANALYSES_AT_ONCE))
 
 
 def _csv(rows: list[dict[str, Any]], columns: list[str]) -> Response:
@@ -87,17 +78,19 @@ async def compare(
         raise HTTPException(
             status.HTTP_404_NOT_FOUND, detail=f"no executed actions for {', '.join(missing)}"
         )
-    async with _analyses(state):
-        deadline = time.monotonic() + COMPARE_BUDGET_S
-        try:
+    try:
+        async with gates.analyses(state).enter():
+            deadline = time.monotonic() + COMPARE_BUDGET_S
             result = await asyncio.to_thread(
                 compare_counts, counts[a], counts[b], deadline=deadline
             )
-        except TooLong as error:
-            raise HTTPException(
-                status.HTTP_503_SERVICE_UNAVAILABLE,
-                detail=f"the test took longer than {COMPARE_BUDGET_S:g} s; compare fewer actions",
-            ) from error
+    except Busy:
+        raise gates.busy("analyses") from None
+    except TooLong as error:
+        raise HTTPException(
+            status.HTTP_503_SERVICE_UNAVAILABLE,
+            detail=f"the test took longer than {COMPARE_BUDGET_S:g} s; compare fewer actions",
+        ) from error
     return {
         "a": a,
         "b": b,

@@ -193,9 +193,27 @@ def action_counts(events: Iterable[Logged], *, by: str) -> dict[str, dict[str, i
     return counts
 
 
+# Figs. 4-5 give every group a share of every label: groups x labels cells. Table II has 14
+# social-support pairings and a study a few dozen participants; these caps hold a lab's whole
+# history (64,000 cells, ~3 MB of JSON) and refuse a file made to be squared (issue 31: 6,000
+# participants each with a label of their own answered 475 MiB and took 3 GB).
+MAX_GROUPS = 1000
+MAX_LABELS = 64
+
+
+class TooMany(ValueError):
+    """More groups or labels than a figure can show (MAX_GROUPS, MAX_LABELS)."""
+
+
 def distributions(events: Iterable[Logged], *, by: str) -> dict[str, Any]:
     """Fig. 4 (by condition) or Fig. 5 (by participant), the shape of the server's endpoint."""
-    return figures.shape(action_counts(events, by=by), by=by)
+    counts = action_counts(events, by=by)
+    labels = {label for group in counts.values() for label in group}
+    if len(counts) > MAX_GROUPS:
+        raise TooMany(f"{len(counts)} groups: at most {MAX_GROUPS} in one figure")
+    if len(labels) > MAX_LABELS:
+        raise TooMany(f"{len(labels)} action labels: at most {MAX_LABELS} in one figure")
+    return figures.shape(counts, by=by)
 
 
 def compare(counts: dict[str, dict[str, int]], a: str, b: str) -> TestResult:

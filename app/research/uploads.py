@@ -10,21 +10,23 @@ puzzles fit in 1 MiB many times over; an events export carries the 2 Hz states (
 from __future__ import annotations
 
 import asyncio
+import json
 from collections.abc import Callable
-from typing import Annotated, Any, Literal, TypeVar
+from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Depends, HTTPException, Request, status
+from fastapi import APIRouter, Depends, HTTPException, Request, Response, status
 from pydantic import BaseModel
 
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
-from app.research import imports
+from app.kit.gates import Busy
+from app.kit.state import AppState
+from app.research import gates, imports
 from app.scenarios.companion.evaluation import evaluate
 
 router = APIRouter(tags=["research"])
 ResearcherDep = Annotated[StaffAccount, Depends(require(Role.RESEARCHER, Role.ADMIN))]
 CSV_BODY = {"content": {"text/csv": {"schema": {"type": "string"}}}, "required": True}
-T = TypeVar("T")
 
 
 class BadRow(BaseModel):
@@ -42,6 +44,7 @@ class Refusal(BaseModel):
 RESPONSES: dict[int | str, dict[str, Any]] = {
     413: {"description": "the file is over the route's limit (app/web/limits.py)"},
     422: {"model": Refusal, "description": "bad rows, each with its line (the header is 1)"},
+    503: {"description": "as many analyses as the server runs at once (app/research/gates.py)"},
 }
 
 
@@ -49,8 +52,7 @@ def _refuse(problems: list[dict[str, Any]]) -> HTTPException:
     return HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, detail=problems)
 
 
-async def _lines(request: Request) -> list[str]:
-    body = await request.body()  # bounded by the body limit before it is read
+def _lines(body: bytes) -> list[str]:
     try:
         text = body.decode("utf-8-sig")
     except UnicodeDecodeError as error:
@@ -60,10 +62,22 @@ async def _lines(request: Request) -> list[str]:
     return text.splitlines(keepends=True)
 
 
-async def _analyse(work: Callable[[], T]) -> T:
-    """Parse and compute in a worker thread (the live sessions keep the event loop)."""
+async def _analyse(request: Request, work: Callable[[list[str]], Any]) -> Response:
+    """Decode, parse, compute and encode the answer in a worker thread, as many at once as the
+    analyses' gate lets: the live sessions keep the event loop (issue 31: a 475 MiB answer was
+    encoded on it). The body is read only now, after the role was checked."""
+    body = await request.body()  # bounded by the body limit before it is read
+
+    def run() -> bytes:
+        return json.dumps(work(_lines(body)), separators=(",", ":")).encode()
+
     try:
-        return await asyncio.to_thread(work)
+        async with gates.analyses(AppState(request.app)).enter():
+            encoded = await asyncio.to_thread(run)
+    except Busy:
+        raise gates.busy("analyses") from None
+    except imports.TooMany as error:
+        raise _refuse([{"loc": ["body"], "msg": str(error), "type": "too_many"}]) from error
     except imports.Refused as refused:
         problems = [
             {"loc": ["body", line], "msg": problem, "type": "bad_row"}
@@ -73,14 +87,14 @@ async def _analyse(work: Callable[[], T]) -> T:
             more = f"and {refused.more} more bad rows"
             problems.append({"loc": ["body"], "msg": more, "type": "too_many_errors"})
         raise _refuse(problems) from refused
+    return Response(encoded, media_type="application/json")
 
 
 @router.post("/companion/evaluate", openapi_extra={"requestBody": CSV_BODY}, responses=RESPONSES)
-async def companion_evaluate(request: Request, _staff: ResearcherDep) -> dict[str, Any]:
+async def companion_evaluate(request: Request, _staff: ResearcherDep) -> Response:
     """Paper 002's evaluation of an uploaded CSV (`user,condition,activity,survey,q`): pooled
     (the paper's method) and per user, as `insitu companion evaluate`."""
-    lines = await _lines(request)
-    return await _analyse(lambda: evaluate(imports.read_ratings(lines)))
+    return await _analyse(request, lambda lines: evaluate(imports.read_ratings(lines)))
 
 
 @router.post("/distributions", openapi_extra={"requestBody": CSV_BODY}, responses=RESPONSES)
@@ -89,18 +103,17 @@ async def distributions(
     _staff: ResearcherDep,
     by: Literal["condition", "participant"] = "condition",
     format: Literal["csv", "jsonl"] = "csv",
-) -> dict[str, Any]:
+) -> Response:
     """Figs. 4-5 of an uploaded events export (CSV, or JSON Lines with `format=jsonl`), in the
-    shape of GET /api/research/distributions."""
-    lines = await _lines(request)
+    shape of GET /api/research/distributions; at most 1,000 groups and 64 labels (422 past)."""
     jsonl = format == "jsonl"
     return await _analyse(
-        lambda: imports.distributions(imports.read_events(lines, jsonl=jsonl), by=by)
+        request,
+        lambda lines: imports.distributions(imports.read_events(lines, jsonl=jsonl), by=by),
     )
 
 
 @router.post("/tutor", openapi_extra={"requestBody": CSV_BODY}, responses=RESPONSES)
-async def tutor(request: Request, _staff: ResearcherDep) -> dict[str, Any]:
+async def tutor(request: Request, _staff: ResearcherDep) -> Response:
     """Paper 001's pre/post analysis of an uploaded puzzles CSV, as `insitu research tutor`."""
-    lines = await _lines(request)
-    return await _analyse(lambda: imports.tutor(imports.read_puzzles(lines)))
+    return await _analyse(request, lambda lines: imports.tutor(imports.read_puzzles(lines)))

@@ -7,17 +7,19 @@ import sys
 import pytest
 from starlette.datastructures import State
 
-from app.auth.endpoints import LOGIN_LIMITER
+from app.auth.endpoints import HASHING, LOGIN_LIMITER
 from app.auth.pairing import PAIRING_CODES
 from app.auth.principals import PRINCIPALS
 from app.kit.state import AppState, Key
-from app.research.analyses import ANALYSES
+from app.research.gates import ANALYSES, EXPORTERS, EXPORTS
+from app.research.offloop import EXPORT_LOOP
 from app.sensors.binding import BINDINGS
 from app.sessions.kiosks import SEATS
 from tests.sessions.live import running_server
 
 # Made on first use by the part that keeps them (state.setdefault), not at start.
 MADE_ON_USE = {LOGIN_LIMITER, PAIRING_CODES, PRINCIPALS, BINDINGS, SEATS, ANALYSES}
+MADE_ON_USE |= {HASHING, EXPORTS, EXPORTERS, EXPORT_LOOP}  # issue 31's bounds
 
 
 class Holder:
