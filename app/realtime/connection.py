@@ -103,14 +103,16 @@ class Connection:
         if shaped is not None:
             self.send(shaped)
 
-    def _fresh(self, channel: str, message: dict[str, Any]) -> dict[str, Any] | None:
+    def _fresh(
+        self, channel: str, message: dict[str, Any], *, shaped: bool = False
+    ) -> dict[str, Any] | None:
         """The message as this client may see it, or None (already sent, or not for it)."""
         seq = message.get("seq")
         if isinstance(seq, int):
             if seq <= self._last_seq.get(channel, 0):
                 return None
             self._last_seq[channel] = seq
-        shape = self._shapes.get(channel)
+        shape = None if shaped else self._shapes.get(channel)
         if shape is None or message.get("type") != "event":
             return message  # alerts and robot commands carry no one's data: nothing to shape
         return shape(message)
@@ -148,16 +150,30 @@ class Connection:
         if shape is not None:
             self._shapes[channel] = shape
 
-    async def replay(self, channel: str, messages: list[dict[str, Any]]) -> None:
-        """Send logged events (waiting for room: a replay may be long), then the held live ones."""
+    def shape_of(self, channel: str) -> Callable[[dict[str, Any]], dict[str, Any] | None] | None:
+        """What this client may see of a channel's events (None: all of them)."""
+        return self._shapes.get(channel)
+
+    async def replay(
+        self,
+        channel: str,
+        messages: list[dict[str, Any]],
+        *,
+        more: bool = False,
+        shaped: bool = False,
+    ) -> None:
+        """Send logged events (waiting for room: a replay may be long), then the held live ones,
+        unless `more` pages of the log follow. `shaped`: already as this client may see them."""
         for message in messages:
-            shaped = self._fresh(channel, message)
-            if shaped is not None:
-                await self.queue.put(shaped)
+            fresh = self._fresh(channel, message, shaped=shaped)
+            if fresh is not None:
+                await self.queue.put(fresh)
+        if more:
+            return
         for message in self._holding.pop(channel, []):
-            shaped = self._fresh(channel, message)
-            if shaped is not None:
-                self.send(shaped)
+            live = self._fresh(channel, message)
+            if live is not None:
+                self.send(live)
 
     def forget(self, channel: str) -> None:
         self._holding.pop(channel, None)

@@ -4,15 +4,20 @@ sessions to watch."""
 
 from __future__ import annotations
 
+import asyncio
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from pydantic import Field
 
 from app.deps import SESSIONMAKER
+from app.kit.gates import Busy, Gate
 from app.kit.ids import Id
 from app.kit.roles import KIOSK, STAFF, DeviceRole
+from app.kit.state import Key
+from app.realtime.connection import Encoded
 from app.realtime.keys import HUB
-from app.realtime.protocol import Command, Commands, Context, Registry
+from app.realtime.protocol import Command, CommandError, Commands, Context, Registry
 from app.sessions import kiosks, service
 from app.sessions.desk import ScenarioDesk
 from app.sessions.keys import DESKS
@@ -55,6 +60,36 @@ class Subscribe(Command):
     after_seq: int = Field(default=0, ge=0)
 
 
+# A replay (a tablet that reconnects with after_seq=0 to a 30-minute session: ~4,000 events)
+# is read and sent a page at a time: each page is one short query without ORM objects, then
+# shaped and encoded in a worker thread. At most 4 pages are read at once (each holds one of
+# the pool's connections, which the live sessions write with), 256 more may wait; a socket
+# beyond that is told `busy`. Issue 31: 40 sockets replaying a 4,064-event log, each loaded
+# and encoded whole on the loop, gave a live session a 3.9 s gap.
+REPLAY_PAGE = 500
+REPLAYS: Key[Gate] = Key("replays")
+REPLAYS_AT_ONCE = 4
+REPLAYS_WAITING = 256
+
+
+def _encoded(
+    session_id: int,
+    rows: Sequence[Any],
+    shape: Callable[[dict[str, Any]], dict[str, Any] | None] | None,
+) -> list[dict[str, Any]]:
+    """A page of the log as this client may see it, each encoded once (in a worker thread)."""
+    messages: list[dict[str, Any]] = []
+    for seq, at, kind, payload in rows:
+        message = wire(session_id=session_id, seq=seq, at=at, type=kind, payload=payload)
+        shaped = message if shape is None else shape(message)
+        if shaped is None:
+            continue
+        encoded = shaped if isinstance(shaped, Encoded) else Encoded(shaped)
+        encoded.text  # noqa: B018 (encoded here, off the loop; the writer sends the text)
+        messages.append(encoded)
+    return messages
+
+
 @commands.command("session.subscribe", Subscribe, roles=STAFF | KIOSK)
 async def subscribe(context: Context, command: Subscribe) -> dict[str, Any]:
     """Live events of a session, after replaying those logged since `after_seq`."""
@@ -62,19 +97,33 @@ async def subscribe(context: Context, command: Subscribe) -> dict[str, Any]:
     name = channel(command.session_id)
     shape = kiosks.view if connection.role == DeviceRole.KIOSK else None
     kiosks.subscribed(context, command.session_id)
-    async with state[SESSIONMAKER]() as db:
-        # Hold live events before reading the log: nothing falls between the two.
-        connection.hold(name, after_seq=command.after_seq, shape=shape)
-        state[HUB].subscribe(name, connection)
-        events = await service.events_after(
-            db, session_id=command.session_id, after_seq=command.after_seq
-        )
-    messages = [
-        wire(session_id=e.session_id, seq=e.seq, at=e.at, type=e.type, payload=e.payload)
-        for e in events
-    ]
-    await connection.replay(name, messages)
-    return {"session_id": command.session_id, "replayed": len(messages)}
+    # Hold live events before reading the log: nothing falls between the two.
+    connection.hold(name, after_seq=command.after_seq, shape=shape)
+    state[HUB].subscribe(name, connection)
+    pages = state.setdefault(REPLAYS, lambda: Gate(REPLAYS_AT_ONCE, REPLAYS_WAITING))
+    replayed, after = 0, command.after_seq
+    while True:
+        try:
+            async with pages.enter():
+                async with state[SESSIONMAKER]() as db:
+                    rows = await service.event_page(
+                        db, session_id=command.session_id, after_seq=after, limit=REPLAY_PAGE
+                    )
+                messages = await asyncio.to_thread(
+                    _encoded, command.session_id, rows, connection.shape_of(name)
+                )
+        except Busy:
+            state[HUB].unsubscribe(name, connection)
+            connection.forget(name)
+            raise CommandError(
+                "busy", "too many replays at once: subscribe again shortly"
+            ) from None
+        more = len(rows) == REPLAY_PAGE
+        await connection.replay(name, messages, more=more, shaped=True)
+        replayed += len(rows)
+        if not more:
+            return {"session_id": command.session_id, "replayed": replayed}
+        after = rows[-1][0]
 
 
 class Unsubscribe(Command):

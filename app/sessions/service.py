@@ -68,6 +68,20 @@ async def events_after(
     return (await db.scalars(query.order_by(SessionEvent.seq))).all()
 
 
+async def event_page(
+    db: AsyncSession, *, session_id: int, after_seq: int, limit: int
+) -> Sequence[tuple[int, datetime, str, dict[str, Any]]]:
+    """Up to `limit` of the session's events after `after_seq`, in order, as plain rows
+    (seq, at, type, payload): a replay's page, without building ORM objects."""
+    query = (
+        select(SessionEvent.seq, SessionEvent.at, SessionEvent.type, SessionEvent.payload)
+        .where(SessionEvent.session_id == session_id, SessionEvent.seq > after_seq)
+        .order_by(SessionEvent.seq)
+        .limit(limit)
+    )
+    return (await db.execute(query)).all()
+
+
 async def last_utterances(db: AsyncSession, *, participant_id: int) -> dict[tuple[str, str], int]:
     """Per {dialogue, style}: the index of the utterance this participant heard last. The
     dialogue is the action's own but for the warm-up's and cool-down's cues (`dialogue` in the
