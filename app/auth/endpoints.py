@@ -26,10 +26,11 @@ router = APIRouter(prefix="/api/auth", tags=["auth"])
 
 LOGIN_LIMITER: Key[LoginLimiter | SharedLoginLimiter] = Key("login_limiter")
 # argon2id costs ~190 ms of a core per sign-in, known email or not. It runs in a worker thread
-# (argon2-cffi lets go of the GIL), 2 at once on the gym's two cores, and 16 may wait (~1.5 s);
-# the next gets 503 at once. A burst of 300 sign-ins on the loop halved the 2 Hz ticks before.
+# (argon2-cffi lets go of the GIL), one at a time: the gym's server has two cores and the
+# live sessions keep the other; 16 may wait (~3 s) and the next gets 503 at once. A burst of
+# 300 sign-ins on the loop halved the 2 Hz ticks before (issue 31); a gym signs in 5 a second.
 HASHING: Key[Gate] = Key("password_hashing")
-HASHES_AT_ONCE = 2
+HASHES_AT_ONCE = 1
 HASHES_WAITING = 16
 
 

@@ -32,6 +32,10 @@ class Encoded(dict[str, Any]):
         return self._text
 
 
+# A writer with a full queue (a replay: up to 2,048 messages) would send them all in one turn
+# of the loop, since neither `queue.get` nor a send that fits the socket's buffer suspends;
+# 40 of them held the live sessions' ticks for seconds (issue 31). It yields every 64.
+WRITES_PER_TURN = 64
 SLOW_CLIENT_CLOSE = 1013  # "try again later"
 # Every client sends `auth` as its first frame, right after the handshake; 10 s is ample on a
 # slow gym network, and an anonymous socket costs a task and a queue for no more than that.
@@ -189,8 +193,12 @@ class Connection:
     async def writer(self) -> None:
         # A timer, not a timeout on each read: the writer's pace is the same before auth.
         deadline = asyncio.get_running_loop().call_later(AUTH_DEADLINE_S, self._auth_deadline)
+        sent = 0
         try:
             while True:
+                sent += 1
+                if sent % WRITES_PER_TURN == 0:
+                    await asyncio.sleep(0)  # let the ticks in between (see WRITES_PER_TURN)
                 message = await self.queue.get()
                 if isinstance(message, Close):
                     self.dropped = True

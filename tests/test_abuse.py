@@ -1,0 +1,85 @@
+"""Issue 31: each attack of its table against a live C25K session, on the real clock, on both
+databases. The session must keep its 2 Hz beat (longest gap between two states at the tablet
+<= 1 s), the watchdog must never restart or end it, and the attacked requests must be refused
+or served within their bounds. The attacks are app/bench/abuse.py's, at `TEST` scale: far
+past what the old code bore (there, one 16 MiB body gave a 15.6 s gap), small enough for CI.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from app.auth.models import Role
+from app.bench import abuse
+from app.kit.clock import RealClock
+from app.main import create_app
+from app.research import endpoints as exports
+from app.robot.mock import MockRobot
+from tests.conftest import STAFF, make_settings
+
+pytestmark = pytest.mark.slow  # `make test-fast` leaves it out; `make test` runs it
+
+ACCOUNTS = {"instructor": STAFF[Role.INSTRUCTOR], "researcher": STAFF[Role.RESEARCHER]}
+
+
+async def attacked(database_url: str, number: int) -> abuse.Row:
+    app = create_app(
+        make_settings(database_url), clock=RealClock(), robot_for=lambda _sid: MockRobot()
+    )
+    row = await abuse.run_row(number, app, ACCOUNTS, abuse.TEST)
+    print(abuse.table([row], title=f"row {number}"))  # the figures, with -s
+    return row
+
+
+def assert_the_session_held(row: abuse.Row) -> None:
+    assert row.gap_s <= abuse.MAX_GAP_S, row
+    assert row.restarts == 0 and row.ended == 0 and row.live, row
+    assert row.states >= 2, row  # it was beating all along
+
+
+class TestAttacks:
+    async def test_anonymous_16_mib_bodies_are_refused_before_they_are_decoded(
+        self, database_url: str
+    ) -> None:
+        row = await attacked(database_url, 1)
+        assert row.answers == {"401": abuse.TEST.bodies}
+        assert row.slowest_s < 5.0  # received, scanned as bytes, refused: no decoding
+        assert_the_session_held(row)
+
+    async def test_concurrent_wrong_passwords_check_exactly_the_limit(
+        self, database_url: str
+    ) -> None:
+        row = await attacked(database_url, 2)
+        # 5 per email, 20 per address: of 100 at once for one email exactly 5 are checked;
+        # of the unknown emails after them, the address's other 15
+        assert row.answers == {
+            "known 401": 5,
+            "known 429": abuse.TEST.wrong_passwords - 5,
+            "unknown 401": 15,
+            "unknown 429": abuse.TEST.unknown_emails - 15,
+        }
+        assert_the_session_held(row)
+
+    async def test_a_file_made_to_be_squared_is_refused(self, database_url: str) -> None:
+        row = await attacked(database_url, 3)
+        assert row.answers == {"422": 1}  # 2,000 groups: past the 1,000 a figure shows
+        assert row.slowest_s < 5.0
+        assert_the_session_held(row)
+
+    async def test_exports_that_stop_reading_hold_nothing_the_live_sessions_need(
+        self, database_url: str, monkeypatch: pytest.MonkeyPatch
+    ) -> None:
+        monkeypatch.setattr(exports, "SEND_DEADLINE_S", 1.0)  # the stall (3 s) outlasts it
+        row = await attacked(database_url, 4)
+        assert row.answers.pop("200") == 2  # two per account; the other 14 are told so
+        assert row.answers.pop("429") == abuse.TEST.slow_readers - 2
+        assert row.answers.pop("after 200") == 1  # cut off at the deadline, their places free
+        assert row.slowest_s < 15.0  # ... by the 1 s deadline, give or take a loaded machine
+        assert set(row.answers) == {"probe ok"}, row.answers  # /healthz and sign-in answered
+        assert row.probes_s < 2.0  # ... at once, each time
+        assert_the_session_held(row)
+
+    async def test_replays_from_seq_0_go_a_page_at_a_time(self, database_url: str) -> None:
+        row = await attacked(database_url, 5)
+        assert row.answers == {"all events": abuse.TEST.replays}
+        assert_the_session_held(row)
