@@ -123,6 +123,12 @@ def bench(args: argparse.Namespace) -> int:
     # One core, as the targets are stated: BLAS must not spread a decision over both.
     for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(name, "1")
+    if args.abuse:
+        from app.bench import abuse
+
+        rows = [int(n) for n in args.rows.split(",")]
+        found = abuse.main(rows=rows, full=not args.small, database=args.database)
+        return 0 if all(r.held for r in found) else 1
     if args.target == "export":
         from app.bench import export as export_bench
 
@@ -352,6 +358,13 @@ def parser() -> argparse.ArgumentParser:
         help="server: URLs of running processes sharing one database (APP_REDIS_URL set); "
         "each session's kiosk on one, its tablet on the next",
     )
+    p.add_argument(
+        "--abuse",
+        action="store_true",
+        help="issue 31's attacks, each against a live session: its longest gap between states",
+    )
+    p.add_argument("--rows", default="1,2,3,4,5", help="--abuse: which rows of the table")
+    p.add_argument("--small", action="store_true", help="--abuse: the tests' scale")
     p.add_argument("--sizes", default="1000,10000,100000,1000000", help="learner: store sizes")
     p.add_argument("--queries", type=int, default=200, help="learner: timed calls per figure")
     p.add_argument("--seed", type=int, default=0)

@@ -7,6 +7,8 @@ past what the old code bore (there, one 16 MiB body gave a 15.6 s gap), small en
 
 from __future__ import annotations
 
+import asyncio
+
 import pytest
 
 from app.auth.models import Role
@@ -19,6 +21,7 @@ from tests.conftest import STAFF, make_settings
 
 pytestmark = pytest.mark.slow  # `make test-fast` leaves it out; `make test` runs it
 
+BOUND_S = 120  # a row takes 10-30 s (most of it making the history and the server's start)
 ACCOUNTS = {"instructor": STAFF[Role.INSTRUCTOR], "researcher": STAFF[Role.RESEARCHER]}
 
 
@@ -26,7 +29,8 @@ async def attacked(database_url: str, number: int) -> abuse.Row:
     app = create_app(
         make_settings(database_url), clock=RealClock(), robot_for=lambda _sid: MockRobot()
     )
-    row = await abuse.run_row(number, app, ACCOUNTS, abuse.TEST)
+    async with asyncio.timeout(BOUND_S):
+        row = await abuse.run_row(number, app, ACCOUNTS, abuse.TEST)
     print(abuse.table([row], title=f"row {number}"))  # the figures, with -s
     return row
 
@@ -69,7 +73,9 @@ class TestAttacks:
     async def test_exports_that_stop_reading_hold_nothing_the_live_sessions_need(
         self, database_url: str, monkeypatch: pytest.MonkeyPatch
     ) -> None:
-        monkeypatch.setattr(exports, "SEND_DEADLINE_S", 1.0)  # the stall (3 s) outlasts it
+        monkeypatch.setattr(
+            exports, "SEND_DEADLINE_S", 1.0, raising=False
+        )  # the stall (3 s) outlasts it
         row = await attacked(database_url, 4)
         assert row.answers.pop("200") == 2  # two per account; the other 14 are told so
         assert row.answers.pop("429") == abuse.TEST.slow_readers - 2
