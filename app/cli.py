@@ -126,8 +126,8 @@ def bench(args: argparse.Namespace) -> int:
     if args.abuse:
         from app.bench import abuse
 
-        rows = [int(n) for n in args.rows.split(",")]
-        found = abuse.main(rows=rows, full=not args.small, database=args.database)
+        chosen = [int(n) for n in args.rows.split(",")]
+        found = abuse.main(rows=chosen, full=not args.small, database=args.database)
         return 0 if all(r.held for r in found) else 1
     if args.target == "export":
         from app.bench import export as export_bench

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import asyncio
 import math
 import time
 from typing import Annotated
@@ -16,6 +15,7 @@ from app.auth.limits import Attempt, LoginLimiter, SharedLoginLimiter
 from app.auth.passwords import verify_password
 from app.auth.schemas import StaffOut, Token
 from app.deps import CLOCK, SETTINGS, SessionmakerDep, SettingsDep
+from app.kit import workers
 from app.kit.gates import Busy, Gate
 from app.kit.state import AppState, Key
 from app.realtime.keys import HUB
@@ -91,7 +91,7 @@ async def login(
     try:
         async with hashing.enter():
             stored = account.password_hash if account else None
-            ok = await asyncio.to_thread(verify_password, stored, form.password)
+            ok = await workers.run(verify_password, stored, form.password)
     except Busy:
         await limiter.release(attempt)  # not tried: not a failure either
         raise HTTPException(

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import asyncio
 import csv
 import io
 import time
@@ -14,6 +13,7 @@ from pydantic import BaseModel, Field, field_validator
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
 from app.deps import DbDep, StateDep
+from app.kit import workers
 from app.kit.gates import Busy
 from app.kit.statistics import TooLong, compare_counts
 from app.research import figures, gates, uploads
@@ -81,9 +81,7 @@ async def compare(
     try:
         async with gates.analyses(state).enter():
             deadline = time.monotonic() + COMPARE_BUDGET_S
-            result = await asyncio.to_thread(
-                compare_counts, counts[a], counts[b], deadline=deadline
-            )
+            result = await workers.run(compare_counts, counts[a], counts[b], deadline=deadline)
     except Busy:
         raise gates.busy("analyses") from None
     except TooLong as error:
@@ -154,6 +152,6 @@ class ReplayRequest(BaseModel):
 async def replay(body: ReplayRequest, db: DbDep, _staff: ResearcherDep) -> dict[str, Any]:
     """Re-run a learner configuration over the logged decisions (see app.research.replay)."""
     decisions = await replays.logged_decisions(db, participant=body.participant)
-    return await asyncio.to_thread(
+    return await workers.run(
         replays.replay, decisions, classifier=body.learner, without=body.without
     )

@@ -28,6 +28,7 @@ from sqlalchemy import make_url
 from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
 
 from app.db import create_engine, create_sessionmaker
+from app.kit import workers
 from app.kit.state import Key
 
 T = TypeVar("T")
@@ -58,8 +59,12 @@ class ExportLoop:
         self._loop = asyncio.new_event_loop()
         self._engine: AsyncEngine | None = None
         self._sessionmaker: async_sessionmaker[AsyncSession] | None = None
-        self._thread = threading.Thread(target=self._loop.run_forever, name="exports", daemon=True)
+        self._thread = threading.Thread(target=self._serve, name="exports", daemon=True)
         self._thread.start()
+
+    def _serve(self) -> None:
+        workers.lower_priority()  # the live loop first when both want a core (app/kit/workers)
+        self._loop.run_forever()
 
     def _reading(self) -> async_sessionmaker[AsyncSession]:
         if self._sessionmaker is None:  # made in the export loop: asyncpg binds to its loop

@@ -9,7 +9,6 @@ puzzles fit in 1 MiB many times over; an events export carries the 2 Hz states (
 
 from __future__ import annotations
 
-import asyncio
 import json
 from collections.abc import Callable
 from typing import Annotated, Any, Literal
@@ -19,6 +18,7 @@ from pydantic import BaseModel
 
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
+from app.kit import workers
 from app.kit.gates import Busy
 from app.kit.state import AppState
 from app.research import gates, imports
@@ -73,7 +73,7 @@ async def _analyse(request: Request, work: Callable[[list[str]], Any]) -> Respon
 
     try:
         async with gates.analyses(AppState(request.app)).enter():
-            encoded = await asyncio.to_thread(run)
+            encoded = await workers.run(run)
     except Busy:
         raise gates.busy("analyses") from None
     except imports.TooMany as error:

@@ -4,13 +4,13 @@ sessions to watch."""
 
 from __future__ import annotations
 
-import asyncio
 from collections.abc import Callable, Sequence
 from typing import Any
 
 from pydantic import Field
 
 from app.deps import SESSIONMAKER
+from app.kit import workers
 from app.kit.gates import Busy, Gate
 from app.kit.ids import Id
 from app.kit.roles import KIOSK, STAFF, DeviceRole
@@ -109,7 +109,7 @@ async def subscribe(context: Context, command: Subscribe) -> dict[str, Any]:
                     rows = await service.event_page(
                         db, session_id=command.session_id, after_seq=after, limit=REPLAY_PAGE
                     )
-                messages = await asyncio.to_thread(
+                messages = await workers.run(
                     _encoded, command.session_id, rows, connection.shape_of(name)
                 )
         except Busy:

@@ -21,7 +21,6 @@ without being decoded (the raw bytes are proof enough, checked escape by escape)
 
 from __future__ import annotations
 
-import asyncio
 import json
 import re
 from collections.abc import Iterator
@@ -29,6 +28,8 @@ from typing import Any
 from urllib.parse import parse_qsl
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from app.kit import workers
 
 ODD = re.compile("[\x00\ud800-\udfff]")  # json.loads joins a valid pair into one code point
 # The raw forms of odd text in a JSON body: a surrogate written as UTF-8 (json.loads decodes
@@ -131,14 +132,14 @@ def suspect_form(body: bytes) -> str | None:
 async def _check_body(body: bytes, content_type: str) -> dict[str, Any] | None:
     form = content_type.split(";")[0].strip().lower() == "application/x-www-form-urlencoded"
     if len(body) > EXACT_BYTES:  # the scan itself goes to a thread: it holds the loop ~10 ms
-        problem = await asyncio.to_thread(suspect_form if form else suspect_json, body)
+        problem = await workers.run(suspect_form if form else suspect_json, body)
     else:
         problem = (suspect_form if form else suspect_json)(body)
     if problem is None:
         return None
     if len(body) > EXACT_BYTES:
         return {"loc": ["body"], "msg": problem, "type": "odd_text"}
-    return await asyncio.to_thread(_body, body, content_type)  # which field, as the route sees it
+    return await workers.run(_body, body, content_type)  # which field, as the route sees it
 
 
 def _body(body: bytes, content_type: str) -> dict[str, Any] | None:
