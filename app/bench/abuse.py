@@ -32,6 +32,7 @@ from typing import Any
 import httpx
 import uvicorn
 import websockets
+from sqlalchemy import insert
 
 from app.bench import enrol
 
@@ -186,22 +187,22 @@ async def history(app: Any, *, events: int, number: int) -> int:
         await db.flush()
         rng = random.Random(1)
         features = [f"feature_{n:02d}" for n in range(20)]
-        for first in range(0, events, 2000):
-            db.add_all(
-                SessionEvent(
-                    session_id=session.id,
-                    seq=seq + 1,
-                    at=start + timedelta(seconds=seq / 2),
-                    type="state",
-                    payload={
-                        "features": {f: round(rng.random(), 6) for f in features},
-                        "segment": "run",
-                        "elapsed_s": seq / 2,
-                    },
-                )
-                for seq in range(first, min(events, first + 2000))
-            )
-            await db.flush()
+        rows = [
+            {
+                "session_id": session.id,
+                "seq": seq + 1,
+                "at": start + timedelta(seconds=seq / 2),
+                "type": "state",
+                "payload": {
+                    "features": {f: round(rng.random(), 6) for f in features},
+                    "segment": "run",
+                    "elapsed_s": seq / 2,
+                },
+            }
+            for seq in range(events)
+        ]
+        for first in range(0, events, 2000):  # one executemany per 2,000: no ORM objects
+            await db.execute(insert(SessionEvent), rows[first : first + 2000])
         return int(session.id)
 
 
