@@ -25,7 +25,7 @@ from starlette.types import Message, Receive, Scope, Send
 
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
-from app.deps import SESSIONMAKER, SETTINGS
+from app.deps import SESSIONMAKER
 from app.kit.gates import Busy
 from app.kit.ids import PathId, QueryId
 from app.kit.state import AppState
@@ -85,9 +85,7 @@ class PacedFile(Paced, FileResponse):
 
 
 def _exports(state: AppState) -> ExportLoop | OnLoop:
-    return state.setdefault(
-        EXPORT_LOOP, lambda: export_loop(state[SETTINGS].database_url, state[SESSIONMAKER])
-    )
+    return state.setdefault(EXPORT_LOOP, lambda: export_loop(state[SESSIONMAKER]))
 
 
 async def _places(request: Request, staff: StaffAccount) -> AsyncExitStack:

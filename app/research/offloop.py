@@ -24,7 +24,7 @@ from collections.abc import AsyncIterator, Awaitable, Callable
 from contextlib import asynccontextmanager
 from typing import Any, TypeVar
 
-from sqlalchemy import make_url
+from sqlalchemy import event, make_url
 from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
 
 from app.db import create_engine, create_sessionmaker
@@ -121,18 +121,23 @@ class ExportLoop:
         finally:
             producing.cancel()  # a no-op once it has finished
 
+    async def _dispose(self) -> None:
+        if self._engine is not None:
+            await self._engine.dispose()
+
     async def close(self) -> None:
         """Dispose of the engine in its loop, then stop the loop and its thread."""
+        await asyncio.to_thread(self.close_now)
 
-        async def dispose() -> None:
-            if self._engine is not None:
-                await self._engine.dispose()
-
+    def close_now(self) -> None:
+        """The same, waited for here (when the app's own engine is disposed: its listener)."""
+        if self._loop.is_closed():
+            return
         try:
-            await asyncio.wrap_future(asyncio.run_coroutine_threadsafe(dispose(), self._loop))
+            asyncio.run_coroutine_threadsafe(self._dispose(), self._loop).result(timeout=10)
         finally:
             self._loop.call_soon_threadsafe(self._loop.stop)
-            await asyncio.to_thread(self._thread.join, 10)
+            self._thread.join(10)
             if not self._thread.is_alive():
                 self._loop.close()
 
@@ -158,9 +163,13 @@ class OnLoop:
 EXPORT_LOOP: Key[ExportLoop | OnLoop] = Key("export_loop")
 
 
-def export_loop(url: str, sessionmaker: async_sessionmaker[AsyncSession]) -> ExportLoop | OnLoop:
-    """Where the exports of the database at `url` run (see the module's docstring)."""
-    parsed = make_url(url)
+def export_loop(sessionmaker: async_sessionmaker[AsyncSession]) -> ExportLoop | OnLoop:
+    """Where the exports of the sessionmaker's database run (see the module's docstring); an
+    export loop ends with that database's engine, however the app ends (a test's included)."""
+    database: AsyncEngine = sessionmaker.kw["bind"]
+    parsed = make_url(database.url)
     if parsed.get_backend_name() == "sqlite" and parsed.database in (None, "", ":memory:"):
         return OnLoop(sessionmaker)
-    return ExportLoop(url)
+    made = ExportLoop(database.url.render_as_string(hide_password=False))
+    event.listen(database.sync_engine, "engine_disposed", lambda _engine: made.close_now())
+    return made
