@@ -34,7 +34,7 @@ import websockets
 from sqlalchemy import insert
 
 from app.bench import enrol
-from app.bench.attacks import FULL, TEST, Accounts, Scale, ready, token_of, attack
+from app.bench.attacks import FULL, TEST, Accounts, Scale, attack, ready, token_of
 
 MAX_GAP_S = 1.0  # the bound on a live session's longest gap between two states
 
