@@ -41,7 +41,11 @@ def assert_the_session_held(row: abuse.Row) -> None:
     assert row.states >= 2, row  # it was beating all along
 
 
+SQLITE_ONLY = pytest.mark.parametrize("backend", ["sqlite"], indirect=True)  # no database in it
+
+
 class TestAttacks:
+    @SQLITE_ONLY
     async def test_anonymous_16_mib_bodies_are_refused_before_they_are_decoded(
         self, database_url: str
     ) -> None:
@@ -64,6 +68,7 @@ class TestAttacks:
         }
         assert_the_session_held(row)
 
+    @SQLITE_ONLY
     async def test_a_file_made_to_be_squared_is_refused(self, database_url: str) -> None:
         row = await attacked(database_url, 3)
         assert row.answers == {"422": 1}  # 2,000 groups: past the 1,000 a figure shows
