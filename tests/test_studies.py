@@ -10,8 +10,10 @@ import pytest
 
 from app.auth.models import Role
 from app.studies.schedule import paper_000
+from tests.conftest import sign_in
 from tests.sessions.live import CommandFailed, running_server
 from tests.sessions.test_session_protocol import make_participant
+from tests.test_participants import participant
 
 H, S, A = "heuristic", "supervised", "autonomous"
 
@@ -30,6 +32,35 @@ class TestSchedule:
         assert short == [H, S] * 4 + [S] + [A, A, H]
         with pytest.raises(ValueError):
             paper_000(sessions=10)
+        with pytest.raises(ValueError, match="at least 14 sessions"):
+            paper_000(sessions=13)
+
+
+@pytest.mark.parametrize("backend", ["sqlite", "postgres"], indirect=True)
+class TestEnrolmentInput:
+    async def _enrol(self, client: httpx.AsyncClient, body: dict) -> httpx.Response:
+        researcher = await sign_in(client, Role.RESEARCHER)
+        instructor = await sign_in(client, Role.INSTRUCTOR)
+        made = await client.post("/api/participants", json=participant(), headers=instructor)
+        study = await client.post("/api/studies", json={"name": "short"}, headers=researcher)
+        return await client.put(
+            f"/api/studies/{study.json()['id']}/participants/{made.json()['id']}",
+            json=body,
+            headers=researcher,
+        )
+
+    async def test_too_few_sessions_for_the_protocol_is_a_422_naming_the_minimum(
+        self, client: httpx.AsyncClient
+    ) -> None:
+        # 8 (phase 1) + 1 (phase 2) + 5 (phase 3, Table IV's 23-27) = 14; 12 was a 500
+        answer = await self._enrol(client, {"protocol": "paper_000", "sessions": 12})
+        assert answer.status_code == 422, answer.text
+        assert answer.json()["detail"][0]["ctx"] == {"ge": 14}
+
+    async def test_the_shortest_protocol_keeps_every_phase(self, client: httpx.AsyncClient) -> None:
+        answer = await self._enrol(client, {"protocol": "paper_000", "sessions": 14})
+        assert answer.status_code == 200, answer.text
+        assert answer.json()["schedule"] == [H, S] * 4 + [S] + [A, A, H, A, A]
 
 
 @pytest.mark.parametrize("backend", ["sqlite", "postgres"], indirect=True)

@@ -41,7 +41,9 @@ class EnrolmentIn(BaseModel):
     model_config = ConfigDict(extra="forbid")
     protocol: Literal["paper_000"] | None = "paper_000"
     heuristic_first: bool = True
-    sessions: int = Field(default=schedules.SESSIONS, ge=12, le=schedules.SESSIONS)
+    sessions: int = Field(
+        default=schedules.SESSIONS, ge=schedules.MIN_SESSIONS, le=schedules.SESSIONS
+    )
     schedule: list[Literal["supervised", "autonomous", "heuristic"]] | None = None
     label: str | None = Field(default=None, max_length=32)  # e.g. "orange" or "purple"
 
@@ -51,6 +53,8 @@ class EnrolmentIn(BaseModel):
             schedules.check(list(self.schedule))
         elif self.protocol is None:
             raise ValueError("give a protocol or a schedule")
+        else:  # its refusals are the client's to read (422), never a 500 at enrolment
+            self.conditions()
         return self
 
     def conditions(self) -> list[str]:

@@ -13,16 +13,22 @@ from app.sessions.kinds import Condition
 
 H, MLS, MLA = Condition.HEURISTIC.value, Condition.SUPERVISED.value, Condition.AUTONOMOUS.value
 SESSIONS = 27  # the C25K programme: 9 weeks of 3 runs
+PHASE3 = 5  # Table IV: sessions 23-27
+# Phase 1's eight, at least one of phase 2, and phase 3: 14 with the paper's phase 3.
+MIN_SESSIONS = 8 + 1 + PHASE3
 
 
 def paper_000(
-    *, heuristic_first: bool = True, sessions: int = SESSIONS, phase3: int = 5
+    *, heuristic_first: bool = True, sessions: int = SESSIONS, phase3: int = PHASE3
 ) -> list[str]:
     """The schedule of one participant; `heuristic_first` is the counterbalanced order."""
-    if sessions < 8 + 1 + 3:
-        raise ValueError("the protocol needs at least 12 sessions: 8, 1 and 3 for its phases")
-    if not 3 <= phase3 <= sessions - 9:
-        raise ValueError("phase 3 needs at least three sessions and phase 2 at least one")
+    if phase3 < 3:
+        raise ValueError("phase 3 needs at least three sessions: ML-A, ML-A, then H")
+    if sessions < 8 + 1 + phase3:
+        raise ValueError(
+            f"the protocol needs at least {8 + 1 + phase3} sessions: 8 for phase 1, 1 for"
+            f" phase 2 and {phase3} for phase 3"
+        )
     pair = [H, MLS] if heuristic_first else [MLS, H]
     phase1 = pair * 4
     phase2 = [MLS] * (sessions - 8 - phase3)
