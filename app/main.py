@@ -135,7 +135,7 @@ def create_app(
 
             async def execute(
                 command: dict[str, Any], *, role: str | None, staff_id: int | None
-            ) -> dict[str, Any] | None:
+            ) -> dict[str, Any]:
                 return await registry.run_for(app, command, role=role, staff_id=staff_id)
 
             hub.executor = execute
@@ -172,6 +172,8 @@ def create_app(
         desks = state[DESKS] = Desks()
         state[BUSY] = desks.busy
         state[COACH] = CoachDesk(engine, desks)
+        if isinstance(hub, RedisHub):  # commands relayed for a session live here are claimed
+            hub.runs = desks.runs
         tutors = state[TUTORS] = TutorDesk(engine, settings=settings.nonogram, desks=desks)
         companions = CompanionDesk(engine, settings=settings.companion, desks=desks)
         state[COMPANIONS] = companions

@@ -195,7 +195,10 @@ async def _session(
         # 2 Hz on average, in no fixed phase with the server's tick, as a real strap or treadmill
         await asyncio.sleep(rng.uniform(0.5 * TICK_S, 1.5 * TICK_S))
     await asyncio.gather(*answers, return_exceptions=True)
-    await tablet.call("session.stop", session_id=sid, reason="bench finished")
+    try:  # a refused stop is one command error among the run's, not the end of the bench
+        await tablet.call("session.stop", session_id=sid, reason="bench finished")
+    except RuntimeError as error:
+        measured.errors.append(str(error))
     with contextlib.suppress(TimeoutError):
         await asyncio.wait_for(tablet.ended.wait(), 10)
     seqs = [m["seq"] for _, m in tablet.events]
@@ -305,6 +308,8 @@ async def _drive(
         "events_received": measured.received,
         "events_lost": measured.lost,
         "command_errors": len(measured.errors),
+        # "command: code" of each kind of error (the messages name sessions: one line a kind)
+        "command_error_kinds": sorted({": ".join(e.split(": ")[:2]) for e in measured.errors}),
         "servers": len(urls),
         # Memory and CPU of the server processes this run started (unknown for --servers).
         "server_rss_mb": {"idle": round(rss_before, 1), "peak": round(rss_peak, 1)}

@@ -21,6 +21,7 @@ from app.kit.errors import DomainError
 from app.kit.state import AppState
 from app.realtime.connection import Connection
 from app.realtime.keys import HUB
+from app.realtime.redis_hub import RedisHub
 
 log = logging.getLogger("insitu.realtime")
 MAX_MESSAGE_BYTES = 64 * 1024
@@ -139,16 +140,17 @@ class Registry:
                 raise CommandError("invalid_format", f"{where}: {first['msg']}") from error
             result = await registered.handler(context, command)
         except DomainError as error:  # any part's refusal: its code and message, as they are
-            relay = getattr(context.state[HUB], "relay", None)  # a RedisHub's
+            hub = context.state[HUB]
             if (
                 error.code == "not_found"
-                and relay is not None
+                and isinstance(hub, RedisHub)
                 and "session_id" in data
                 and not isinstance(connection, RelayConnection)
+                and not hub.live_here(data["session_id"])
             ):
                 # Not live here: another server process may run it (a Redis hub carries the
-                # command to it and its answer back).
-                answer = await relay(data, role=connection.role, staff_id=connection.staff_id)
+                # command to it and its answer back, exactly once).
+                answer = await hub.relay(data, role=connection.role, staff_id=connection.staff_id)
                 connection.send({**answer, "id": message_id})
                 return
             connection.send(_error(message_id, error.code, str(error)))
@@ -167,15 +169,12 @@ class Registry:
 
     async def run_for(
         self, app: Any, data: dict[str, Any], *, role: str | None, staff_id: int | None
-    ) -> dict[str, Any] | None:
-        """Run a command relayed from another process as its client would have; None when the
-        session is not live here either (another process should answer)."""
+    ) -> dict[str, Any]:
+        """Run a command relayed from another process as its client would have, and its answer
+        (a session that ended meanwhile is `not_found` from here: the real outcome)."""
         relayed = RelayConnection(role=role, staff_id=staff_id)
         await self.dispatch(Context(relayed, app), json.dumps(data))
-        answer = relayed.sent[0] if relayed.sent else None
-        if answer is None or (answer["type"] == "error" and answer["error"]["code"] == "not_found"):
-            return None
-        return answer
+        return relayed.sent[0]  # dispatch answers every command exactly once
 
 
 class RelayConnection(Connection):

@@ -27,8 +27,18 @@ from app.realtime.hub import Hub
 
 log = logging.getLogger("insitu.realtime")
 RPC = "rpc"  # session commands, to whichever process runs the session
-REPLY = "reply:"  # answers, to the process that asked (reply:<process id>)
-RELAY_TIMEOUT_S = 2.0
+REPLY = "reply:"  # claims and answers, to the process that asked (reply:<process id>)
+# The process that runs the session claims a relayed command as it arrives, before running it;
+# no claim within 2 s means no process runs the session. A claim is one Redis round trip
+# (under 10 ms at 200 sessions on two processes); the wait is 2 s so a loaded process still
+# claims in time.
+CLAIM_S = 2.0
+# A claimed command is answered when it is done, however long that takes: a stop at the end of
+# 200 sessions on two processes took more than the 2 s the asker used to wait, and its answer,
+# arriving late, was dropped for a `not_found` (issue 31, row 6). 20 s bounds the wait for an
+# owner that died mid-command (its sessions are taken over within 15 s), under the bench
+# client's 30 s.
+ANSWER_S = 20.0
 
 
 class RedisHub(Hub):
@@ -41,9 +51,12 @@ class RedisHub(Hub):
         self._tasks: list[asyncio.Task[None]] = []
         self._ready = asyncio.Event()
         self.process_id = uuid.uuid4().hex
-        self._replies: dict[str, asyncio.Future[dict[str, Any]]] = {}
-        # Runs a relayed command here: set by the app (the websocket registry, bound to it).
-        self.executor: Callable[..., Awaitable[dict[str, Any] | None]] | None = None
+        # Per relayed request: its claim and its answer.
+        self._replies: dict[str, tuple[asyncio.Future[None], asyncio.Future[dict[str, Any]]]] = {}
+        # Runs a relayed command here: set by the app (the websocket registry, bound to it);
+        # and whether a session is live here (every scenario's desks), to claim its commands.
+        self.executor: Callable[..., Awaitable[dict[str, Any]]] | None = None
+        self.runs: Callable[[int], bool] | None = None
         self._serving: set[asyncio.Task[None]] = set()
 
     async def start(self) -> None:
@@ -98,14 +111,21 @@ class RedisHub(Hub):
 
     # -- commands for sessions another process runs -------------------------------------------
 
+    def live_here(self, session_id: Any) -> bool:
+        """Whether this process runs the session (then it answers for it, and relays nothing)."""
+        return isinstance(session_id, int) and self.runs is not None and self.runs(session_id)
+
     async def relay(
         self, command: dict[str, Any], *, role: str | None, staff_id: int | None
     ) -> dict[str, Any]:
-        """Ask every other process to run a session command; the one that runs the session
-        answers. None answering in time means no process runs it."""
+        """Ask the other processes to run a session command: the one that runs the session
+        claims it and answers when it is done, with its real outcome. No claim in `CLAIM_S`
+        means no process runs it."""
         request = uuid.uuid4().hex
-        future: asyncio.Future[dict[str, Any]] = asyncio.get_running_loop().create_future()
-        self._replies[request] = future
+        loop = asyncio.get_running_loop()
+        claimed: asyncio.Future[None] = loop.create_future()
+        answered: asyncio.Future[dict[str, Any]] = loop.create_future()
+        self._replies[request] = (claimed, answered)
         self.publish(
             RPC,
             {
@@ -116,33 +136,61 @@ class RedisHub(Hub):
                 "staff_id": staff_id,
             },
         )
+        session = command.get("session_id")
         try:
-            return await asyncio.wait_for(future, RELAY_TIMEOUT_S)
-        except TimeoutError:
-            session = command.get("session_id")
-            return {
-                "type": "error",
-                "error": {"code": "not_found", "message": f"no live session {session} anywhere"},
-            }
+            first: set[asyncio.Future[Any]] = {claimed, answered}
+            done, _ = await asyncio.wait(first, timeout=CLAIM_S)
+            if not done:
+                return _error("not_found", f"no live session {session} anywhere")
+            try:
+                return await asyncio.wait_for(answered, ANSWER_S)
+            except TimeoutError:
+                return _error(
+                    "timeout",
+                    f"the process running session {session} did not answer within"
+                    f" {ANSWER_S:g} s: whether the command was applied is unknown",
+                )
         finally:
             self._replies.pop(request, None)
+            claimed.cancel()
+            answered.cancel()
 
     def _request(self, payload: dict[str, Any]) -> None:
         if payload.get("from") == self.process_id or self.executor is None:
             return
+        if not self.live_here(payload["command"].get("session_id")):
+            return  # another process's, or nobody's: the asker hears nothing from here
+        self._reply(payload, {"request": payload["request"], "claimed": True})
         task = asyncio.create_task(self._serve(payload))
         self._serving.add(task)
         task.add_done_callback(self._serving.discard)
 
     async def _serve(self, payload: dict[str, Any]) -> None:
         assert self.executor is not None
-        answer = await self.executor(
-            payload["command"], role=payload["role"], staff_id=payload["staff_id"]
-        )
-        if answer is not None:  # it is ours: answer the process that asked
-            self.publish(
-                f"{REPLY}{payload['from']}", {"request": payload["request"], "answer": answer}
+        try:
+            answer = await self.executor(
+                payload["command"], role=payload["role"], staff_id=payload["staff_id"]
             )
+        except Exception:  # claimed, so answered: a bug costs this answer, never the wait
+            log.exception("a relayed command failed")
+            answer = _error("internal_error", "the server could not do this")
+        self._reply(payload, {"request": payload["request"], "answer": answer})
+
+    def _reply(self, payload: dict[str, Any], message: dict[str, Any]) -> None:
+        self.publish(f"{REPLY}{payload['from']}", message)
+
+    def _replied(self, payload: dict[str, Any]) -> None:
+        """A claim or an answer from the process that runs the session; the first answer is the
+        one (two claims at a takeover's hand-over still give the client one answer)."""
+        waiting = self._replies.get(payload["request"])
+        if waiting is None:
+            return  # answered already, or given up on
+        claimed, answered = waiting
+        if "answer" in payload:
+            if not answered.done():
+                answered.set_result(payload["answer"])
+        elif not claimed.done():
+            claimed.set_result(None)
 
     async def _listen(self, pubsub: Any) -> None:
         start = len(self.prefix) + 1
@@ -156,9 +204,7 @@ class RedisHub(Hub):
                     if channel == RPC:
                         self._request(payload)
                     elif channel == f"{REPLY}{self.process_id}":
-                        future = self._replies.pop(payload["request"], None)
-                        if future is not None and not future.done():
-                            future.set_result(payload["answer"])
+                        self._replied(payload)
                     elif not channel.startswith(REPLY):
                         super().publish(channel, payload)
             except asyncio.CancelledError:
@@ -167,3 +213,7 @@ class RedisHub(Hub):
                 log.exception("redis hub lost its subscription; retrying")
                 await asyncio.sleep(1.0)
                 await pubsub.psubscribe(f"{self.prefix}:*")
+
+
+def _error(code: str, message: str) -> dict[str, Any]:
+    return {"type": "error", "error": {"code": code, "message": message}}

@@ -30,6 +30,10 @@ class Desk(Protocol[T_co]):
 
     def get(self, session_id: int) -> T_co: ...
 
+    def runs(self, session_id: int) -> bool:
+        """Whether this session is one of this desk's live ones, here."""
+        ...
+
     async def stop_all(self, *, reason: str) -> None: ...
 
 
@@ -45,6 +49,11 @@ class Desks:
     def busy(self) -> set[int]:
         """Participants in a live session of any scenario here."""
         return set().union(*(desk.busy() for desk in self.by_scenario.values()))
+
+    def runs(self, session_id: int) -> bool:
+        """Whether a session of any scenario is live in this process (a relayed command for
+        it is this process's to answer)."""
+        return any(desk.runs(session_id) for desk in self.by_scenario.values())
 
     def __iter__(self) -> Iterator[tuple[str, Desk[Any]]]:
         return iter(self.by_scenario.items())
@@ -76,6 +85,9 @@ class ScenarioDesk(Generic[R]):
         if self.desks is not None:
             return self.desks.busy()
         return self.busy() | {r.participant_id for r in self.engine.live.values()}
+
+    def runs(self, session_id: int) -> bool:
+        return session_id in self.live
 
     def get(self, session_id: int) -> R:
         runner = self.live.get(session_id)

@@ -33,6 +33,7 @@ class Client:
     socket: Any
     events: list[dict[str, Any]] = field(default_factory=list)
     results: dict[int, dict[str, Any]] = field(default_factory=dict)
+    answers: list[dict[str, Any]] = field(default_factory=list)  # every answer, in order
     other: list[dict[str, Any]] = field(default_factory=list)
     _next: int = 1
     _reader: asyncio.Task[None] | None = None
@@ -49,6 +50,7 @@ class Client:
                     self.events.append(message)
                 elif message.get("id") is not None and message["type"] in ("result", "error"):
                     self.results[message["id"]] = message
+                    self.answers.append(message)
                 else:
                     self.other.append(message)
                 self._arrived.set()
