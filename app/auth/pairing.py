@@ -21,6 +21,8 @@ from typing import Annotated, Literal
 import redis.asyncio as redis
 from fastapi import APIRouter, HTTPException, Request, status
 from pydantic import BaseModel, Field
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.auth.deps import InstructorDep
 from app.auth.limits import LoginLimiter, SharedLoginLimiter
@@ -29,10 +31,14 @@ from app.kit.state import AppState, Key
 from app.realtime.keys import HUB
 from app.realtime.redis_hub import RedisHub
 from app.sensors import service
+from app.sensors.models import NAME_MAX, Device
 
 CODE_S = 600.0  # a pairing code lives ten minutes
 WRONG_PER_ADDRESS = 5  # wrong codes per address per minute: a person mistypes once or twice
 GUESSES_PER_CODE = 100  # wrong guesses a live code survives: odds 10^-4 of being hit first
+# Screens paired under one name are numbered "kiosk (2)", "kiosk (3)", ...: a lab has a few of
+# each; past 100 of one name the next is refused (409), so numbering stays a bounded search.
+SAME_NAME = 100
 router = APIRouter(prefix="/api/devices", tags=["devices"])
 
 
@@ -84,6 +90,11 @@ class PairingCodes:
         if pending is None or pending.expires <= self.clock():
             return None
         return pending
+
+    async def restore(self, code: str, pending: Pending) -> None:
+        """Put back a code whose pairing failed: it stays good until it would have expired."""
+        if pending.expires > self.clock():
+            self.codes[code] = pending
 
 
 @dataclass
@@ -140,9 +151,28 @@ class SharedPairingCodes:
         if not found or b"name" not in found:
             return None
         pending = Pending(
-            found[b"name"].decode(), found[b"role"].decode(), float(found[b"expires"])
+            found[b"name"].decode(),
+            found[b"role"].decode(),
+            float(found[b"expires"]),
+            int(found.get(b"wrong_guesses", 0)),
         )
         return None if pending.expires <= self.clock() else pending
+
+    async def restore(self, code: str, pending: Pending) -> None:
+        """Put back a code whose pairing failed: it stays good until it would have expired."""
+        left = pending.expires - self.clock()
+        if left <= 0:
+            return
+        fields = {
+            "role": pending.role,
+            "name": pending.name,
+            "expires": pending.expires,
+            "wrong_guesses": pending.wrong_guesses,
+        }
+        async with self.client.pipeline(transaction=True) as pipe:
+            pipe.hset(self._key(code), mapping=fields)  # type: ignore[arg-type]
+            pipe.expire(self._key(code), math.ceil(left))
+            await pipe.execute()
 
 
 PAIRING_CODES: Key[PairingCodes | SharedPairingCodes] = Key("pairing_codes")
@@ -161,7 +191,7 @@ def _codes(request: Request) -> PairingCodes | SharedPairingCodes:
 
 
 class PairingRequest(BaseModel):
-    name: str = Field(min_length=1, max_length=64)  # e.g. "kiosk treadmill 2"
+    name: str = Field(min_length=1, max_length=NAME_MAX)  # e.g. "kiosk treadmill 2"
     role: Literal["kiosk", "robot"] = "kiosk"
 
 
@@ -209,12 +239,33 @@ async def pair(body: Pair, request: Request, db: DbDep) -> Paired:
     if pending is None:
         await codes.wrong(address)
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail="unknown or expired pairing code")
-    name = pending.name
-    suffix = 2
-    while True:
-        try:
-            device, token = await service.add_device(db, name=name, role=pending.role)
-            break
-        except ValueError:
-            name, suffix = f"{pending.name} ({suffix})", suffix + 1
+    try:
+        device, token = await _add(db, pending)
+    except BaseException:  # a failed pairing spends no code: the screen may try it again
+        await codes.restore(body.code, pending)
+        raise
     return Paired(name=device.name, role=device.role, token=token)
+
+
+def numbered(name: str, n: int) -> str:
+    """The n-th screen paired as `name`: "kiosk (2)", cut before the number so that it fits."""
+    if n == 1:
+        return name
+    suffix = f" ({n})"
+    return name[: NAME_MAX - len(suffix)] + suffix
+
+
+async def _add(db: AsyncSession, pending: Pending) -> tuple[Device, str]:
+    """The device under the first free name of `name`, `name (2)`, ..."""
+    for n in range(1, SAME_NAME + 1):
+        try:
+            async with db.begin_nested():  # a name taken meanwhile undoes this try alone
+                return await service.add_device(
+                    db, name=numbered(pending.name, n), role=pending.role
+                )
+        except (ValueError, IntegrityError):  # taken, before or by a pairing at the same time
+            continue
+    raise HTTPException(
+        status.HTTP_409_CONFLICT,
+        detail=f"{SAME_NAME} devices have this name already: pair under another",
+    )

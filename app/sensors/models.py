@@ -11,6 +11,8 @@ from sqlalchemy.orm import Mapped, mapped_column
 from app.db import Base, UTCDateTime, utcnow
 from app.kit.roles import DeviceKind
 
+NAME_MAX = 64  # characters of a device's name: "kiosk treadmill 2", with room to spare
+
 
 class Device(Base):
     __tablename__ = "device"
@@ -21,7 +23,7 @@ class Device(Base):
     )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
-    name: Mapped[str] = mapped_column(String(64), unique=True)
+    name: Mapped[str] = mapped_column(String(NAME_MAX), unique=True)
     # SHA-256 of a 256-bit random token: a fast hash is enough for a secret nobody can guess.
     token_hash: Mapped[str] = mapped_column(String(64), unique=True)
     # What the token may do: post readings (sensor), be a participant's screen (kiosk), or act
