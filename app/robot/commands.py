@@ -9,7 +9,7 @@ from app.kit.ids import Id
 from app.kit.roles import ROBOT
 from app.realtime.keys import HUB
 from app.realtime.protocol import Command, Commands, Context, Registry
-from app.robot import virtual
+from app.robot import seats, virtual
 
 commands = Commands()
 
@@ -25,6 +25,12 @@ class RobotSubscribe(Command):
 
 @commands.command("robot.subscribe", RobotSubscribe, roles=ROBOT)
 async def robot_subscribe(context: Context, command: RobotSubscribe) -> dict[str, Any]:
-    name = virtual.ALL if command.session_id is None else virtual.channel(command.session_id)
+    """Act out one session's commands (and speak for it, if no other robot does), or every
+    session's (speaking for none)."""
+    if command.session_id is None:
+        context.state[HUB].subscribe(virtual.ALL, context.connection)
+        return {"channel": virtual.ALL, "speaks_for": None}
+    name = virtual.channel(command.session_id)
     context.state[HUB].subscribe(name, context.connection)
-    return {"channel": name}
+    speaks = seats.subscribed(context, command.session_id)
+    return {"channel": name, "speaks_for": command.session_id if speaks else None}

@@ -122,6 +122,7 @@ async def test_q_values_carry_over_and_the_robot_touch_stops(database_url: str) 
                 "session_id"
             ]
             await server.advance(1.0)
+            assert (await robot.call("robot.subscribe", session_id=sid))["speaks_for"] == sid
             await robot.call("robot.touch", session_id=sid)
             companion = server.app.state.companions.live[sid].companion
             assert companion.turn == "confirm"
@@ -139,3 +140,43 @@ async def test_q_values_carry_over_and_the_robot_touch_stops(database_url: str) 
             assert server.app.state.companions.live[second].companion.learner.q == pytest.approx(
                 learned
             )
+
+
+@pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
+async def test_only_the_robot_that_speaks_for_a_session_touches_it(database_url: str) -> None:
+    """Issue 31: any robot socket's touch paused an unrelated companion session."""
+    async with running_server(database_url, companion={**SHORT, "user_picks": 0.0}) as server:
+        token = await server.token(Role.INSTRUCTOR)
+        pid = await make_participant(server, token)
+        async with httpx.AsyncClient(base_url=server.url) as http:
+            issued = await http.post(
+                "/api/devices/pairing",
+                json={"name": "robot by treadmill 3", "role": "robot"},
+                headers={"Authorization": f"Bearer {token}"},
+            )
+            paired = await http.post("/api/devices/pair", json={"code": issued.json()["code"]})
+        robot_token = paired.json()["token"]
+        async with (
+            server.client(kiosk=True) as kiosk,
+            server.client(robot=True) as stranger,
+            server.client(robot=True) as everyone,
+            server.client(device_token=robot_token) as paired_robot,
+        ):
+            sid = (await kiosk.call("companion.start", participant_id=pid))["session_id"]
+            await server.advance(1.0)
+            companion = server.app.state.companions.live[sid].companion
+            assert (await everyone.call("robot.subscribe"))["speaks_for"] is None
+            await stranger.call("robot.subscribe", session_id=sid + 1)  # another session's
+            for robot in (stranger, everyone, paired_robot):  # paired, but not for this one
+                with pytest.raises(CommandFailed) as refused:
+                    await robot.call("robot.touch", session_id=sid)
+                assert refused.value.code == "forbidden"
+            assert companion.turn != "confirm"  # nothing paused
+
+            assert (await paired_robot.call("robot.subscribe", session_id=sid))["speaks_for"] == sid
+            assert (await stranger.call("robot.subscribe", session_id=sid))["speaks_for"] is None
+            with pytest.raises(CommandFailed):  # the seat is taken: re-checked at each touch
+                await stranger.call("robot.touch", session_id=sid)
+        async with server.client(device_token=robot_token) as reconnected:
+            await reconnected.call("robot.touch", session_id=sid)  # the device keeps its seat
+        assert companion.turn == "confirm"

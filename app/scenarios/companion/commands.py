@@ -1,7 +1,8 @@
 """Websocket commands of the activity companion: the kiosk picks, stops, confirms and rates.
 
 `robot.touch` is the robot's shoulder touch (paper 002 stops an activity that way): a robot
-adapter that reports touches sends it, and it does what the kiosk's stop button does.
+adapter that reports touches sends it, and it does what the kiosk's stop button does; only the
+robot that speaks for the session may (app/robot/seats.py).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from pydantic import Field
 from app.kit.ids import Id
 from app.kit.roles import KIOSK, ROBOT, TEACHERS, Role
 from app.realtime.protocol import Command, Commands, Context, Registry
+from app.robot import seats as robot_seats
 from app.scenarios.companion.live import COMPANIONS, CompanionDesk, CompanionRunner
 from app.scenarios.companion.session import FeedbackCondition
 from app.sessions import kiosks
@@ -84,6 +86,7 @@ async def stop_activity(context: Context, command: SessionOnly) -> dict[str, Any
 @commands.command("robot.touch", SessionOnly, roles=ROBOT)
 async def touch(context: Context, command: SessionOnly) -> dict[str, Any]:
     runner = _runner(context, command.session_id)
+    robot_seats.own(context, command.session_id)  # only the session's own robot touches it
     return await runner.act(lambda now: runner.companion.request_stop(now, source="robot_touch"))
 
 
