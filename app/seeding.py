@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,6 +18,7 @@ from app.programme.plan import load_plan
 from app.settings import ROOT
 
 SEEDS = ROOT / "seeds"
+log = logging.getLogger("insitu.seeding")
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,14 +46,29 @@ async def seed_empty(session: AsyncSession, *, demo: bool) -> Seeded | None:
     if not demo:
         return Seeded(runs=len(plan), participants=0, staff=0)
     people = _json(SEEDS / "demo_participants.json")
+    made_people = 0
     for person in people:
-        await participants.create(session, data=ParticipantCreate.model_validate(person))
+        try:
+            await participants.create(session, data=ParticipantCreate.model_validate(person))
+            made_people += 1
+        except participants.DuplicateCode:
+            pass  # made before the first start (`insitu` CLI, the API): theirs is kept
     accounts = _json(SEEDS / "demo_staff.json")
+    made_staff = 0
     for account in accounts:
+        if await staff.get_by_email(session, email=str(account["email"])) is not None:
+            continue  # made before the first start: kept as it is, its password untouched
         await staff.create_staff(
             session,
             email=str(account["email"]),
             password=str(account["password"]),
             role=Role(str(account["role"])),
         )
-    return Seeded(runs=len(plan), participants=len(people), staff=len(accounts))
+        made_staff += 1
+    skipped = len(people) - made_people, len(accounts) - made_staff
+    if any(skipped):  # counts only: the emails and codes are someone's
+        log.warning(
+            "seeding kept %d participants and %d staff accounts that existed already",
+            *skipped,
+        )
+    return Seeded(runs=len(plan), participants=made_people, staff=made_staff)
