@@ -39,6 +39,12 @@ class AuthSettings(BaseModel):
     # Kiosks and robot pages that say `kiosk: true` without pairing: handy on a laptop, refused
     # in production unless set (None: open outside production only).
     open_kiosk: bool | None = None
+    # Open sockets per staff account or device, in each server process: a page holds one, so a
+    # kiosk or a robot needs one or two (a reload's old socket closing), an instructor with a
+    # tablet and a laptop under ten. 32 leaves room; the 33rd is refused (close code 4029)
+    # instead of each costing the server a task and a queue (issue 31: 3,000 on one kiosk token
+    # were accepted). The bench's servers, one sign-in for every tablet, set more.
+    sockets_per_principal: int = Field(default=32, ge=1)
 
 
 class WebSettings(BaseModel):

@@ -23,9 +23,15 @@ from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
 from app.auth.models import StaffAccount
 from app.auth.tokens import TokenClaims
-from app.deps import SESSIONMAKER
+from app.deps import SESSIONMAKER, SETTINGS
 from app.kit.state import AppState, HasState, Key
-from app.realtime.connection import REVOKED_CLOSE, UNAUTHENTICATED_CLOSE, Close, Connection
+from app.realtime.connection import (
+    REVOKED_CLOSE,
+    TOO_MANY_CLOSE,
+    UNAUTHENTICATED_CLOSE,
+    Close,
+    Connection,
+)
 from app.realtime.protocol import CommandError, Context, RelayConnection
 from app.sensors.models import Device
 
@@ -53,11 +59,39 @@ async def staff_for(db: AsyncSession, claims: TokenClaims | None) -> StaffAccoun
 
 
 class Principals:
-    """This process's sockets that carry a principal, with when each was last checked."""
+    """This process's sockets that carry a principal, with when each was last checked, and
+    each principal's sockets (to cap them)."""
 
     def __init__(self) -> None:
         self.checked: weakref.WeakKeyDictionary[Connection, float] = weakref.WeakKeyDictionary()
         self.rounds = Rounds()
+        self.sockets: dict[tuple[str, int], weakref.WeakSet[Connection]] = {}
+
+    def admit(self, connection: Connection, principal: tuple[str, int], *, limit: int) -> None:
+        """Count the socket as the principal's, unless it has `limit` open ones already: then
+        close it (4029) and refuse. Closed sockets are let go as they are counted."""
+        held = self.sockets.setdefault(principal, weakref.WeakSet())
+        for other in list(held):
+            if not other.open:
+                held.discard(other)
+        if len(held) >= limit:
+            reason = f"{limit} sockets are open for this {principal[0]} already: close one"
+            connection.close(TOO_MANY_CLOSE, reason)
+            raise CommandError("too_many_sockets", reason)
+        held.add(connection)
+
+    def let_go(self, connection: Connection) -> None:
+        principal = _principal(connection)
+        if principal is not None and principal in self.sockets:
+            self.sockets[principal].discard(connection)
+
+
+def _principal(connection: Connection) -> tuple[str, int] | None:
+    if connection.staff_id is not None:
+        return ("account", connection.staff_id)
+    if connection.device_id is not None:
+        return ("device", connection.device_id)
+    return None
 
 
 PRINCIPALS: Key[Principals] = Key("principals")
@@ -68,20 +102,30 @@ def principals(app: HasState) -> Principals:
 
 
 def forget(app: Any, connection: Connection) -> None:
+    known = principals(app)
+    known.let_go(connection)
     connection.role = connection.staff_id = connection.device_id = None
     connection.expires_at = connection.token_key = None
-    principals(app).checked.pop(connection, None)
+    known.checked.pop(connection, None)
+
+
+def _limit(app: Any) -> int:
+    return AppState(app)[SETTINGS].auth.sockets_per_principal
 
 
 def bind_staff(
     app: Any, connection: Connection, account: StaffAccount, claims: TokenClaims
 ) -> None:
+    """The socket speaks for the account (refused past its sockets per principal)."""
+    principals(app).admit(connection, ("account", account.id), limit=_limit(app))
     connection.role, connection.staff_id = account.role, account.id
     connection.expires_at, connection.token_key = claims.expires_at, account.token_key
     principals(app).checked[connection] = time.monotonic()
 
 
 def bind_device(app: Any, connection: Connection, device: Device, role: str) -> None:
+    """The socket speaks for the device (refused past its sockets per principal)."""
+    principals(app).admit(connection, ("device", device.id), limit=_limit(app))
     connection.role, connection.device_id = role, device.id
     connection.token_key = device.token_hash  # not the id alone: ids are reused on SQLite
     principals(app).checked[connection] = time.monotonic()

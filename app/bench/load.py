@@ -330,6 +330,9 @@ def server_env(database_url: str) -> dict[str, str]:
         "APP_SEED_DEMO_DATA": "true",
         "APP_SESSION__SIMULATED_SENSORS": "false",
         "APP_ROBOT__KIND": "mock",
+        # One sign-in serves every session's tablet (and, with --servers, its sensor): up to
+        # one socket a session on one account, past the 32 a person needs.
+        "APP_AUTH__SOCKETS_PER_PRINCIPAL": "100000",
     }
 
 

@@ -14,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from starlette.websockets import WebSocket
+from starlette.websockets import WebSocket, WebSocketState
 
 QUEUE_SIZE = 2048
 
@@ -41,6 +41,8 @@ UNAUTHENTICATED_CLOSE = 4001
 # Closed because the authority was withdrawn: the account was removed or its role changed,
 # the device was revoked.
 REVOKED_CLOSE = 4003
+# Refused at auth: its account or device has as many open sockets as it may (like HTTP's 429).
+TOO_MANY_CLOSE = 4029
 
 
 @dataclass(frozen=True, slots=True)
@@ -91,6 +93,17 @@ class Connection:
         self._last_seq: dict[str, int] = {}
         self._holding: dict[str, list[dict[str, Any]]] = {}
         self._shapes: dict[str, Callable[[dict[str, Any]], dict[str, Any] | None]] = {}
+
+    @property
+    def open(self) -> bool:
+        """Whether the client is still there: not dropped, its socket connected both ways."""
+        socket = self.websocket
+        return (
+            socket is not None
+            and not self.dropped
+            and socket.client_state == WebSocketState.CONNECTED
+            and socket.application_state == WebSocketState.CONNECTED
+        )
 
     # -- from the hub (never blocks) --------------------------------------------------------
 
