@@ -349,7 +349,8 @@ def parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--servers",
-        help="server: URLs of running processes sharing one database (APP_REDIS_URL set); "
+        help="server: URLs of running processes sharing one database (APP_REDIS_URL set, and "
+        "APP_AUTH__SOCKETS_PER_PRINCIPAL above the sessions: one sign-in serves every tablet); "
         "each session's kiosk on one, its tablet on the next",
     )
     p.add_argument("--sizes", default="1000,10000,100000,1000000", help="learner: store sizes")
