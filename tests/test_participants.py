@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 from typing import Any
 
 import httpx
@@ -174,6 +175,18 @@ class TestConflicts:
         assert "T01" in again.json()["detail"]
         listed = (await client.get("/api/participants", headers=instructor)).json()
         assert [(p["code"], p["display_name"]) for p in listed] == [("T01", "Robin")]
+
+    async def test_one_code_sent_at_once_is_one_201_and_the_rest_409(self, client, instructor):
+        # each found the code free, then inserted it: the later ones were 500s on both databases
+        answers = await asyncio.gather(
+            *(
+                client.post("/api/participants", json=participant(code="R9"), headers=instructor)
+                for _ in range(4)
+            )
+        )
+        assert sorted(a.status_code for a in answers) == [201, 409, 409, 409]
+        listed = (await client.get("/api/participants", headers=instructor)).json()
+        assert [p["code"] for p in listed] == ["R9"]
 
     async def test_renaming_to_a_taken_code_is_409_and_leaves_the_record(self, client, instructor):
         await client.post("/api/participants", json=participant(code="A1"), headers=instructor)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import csv
 import io
 
@@ -56,6 +57,22 @@ class TestEnrolmentInput:
         answer = await self._enrol(client, {"protocol": "paper_000", "sessions": 12})
         assert answer.status_code == 422, answer.text
         assert answer.json()["detail"][0]["ctx"] == {"ge": 14}
+
+    async def test_enrolments_sent_at_once_are_one_enrolment(
+        self, client: httpx.AsyncClient
+    ) -> None:
+        # both found no enrolment, both inserted: the second a 500 on PostgreSQL
+        researcher = await sign_in(client, Role.RESEARCHER)
+        instructor = await sign_in(client, Role.INSTRUCTOR)
+        made = await client.post("/api/participants", json=participant(), headers=instructor)
+        study = (await client.post("/api/studies", json={"name": "x"}, headers=researcher)).json()
+        url = f"/api/studies/{study['id']}/participants/{made.json()['id']}"
+        answers = await asyncio.gather(
+            *(client.put(url, json={"label": f"robot {n}"}, headers=researcher) for n in range(4))
+        )
+        assert [a.status_code for a in answers] == [200] * 4
+        detail = (await client.get(f"/api/studies/{study['id']}", headers=researcher)).json()
+        assert len(detail["participants"]) == 1
 
     async def test_the_shortest_protocol_keeps_every_phase(self, client: httpx.AsyncClient) -> None:
         answer = await self._enrol(client, {"protocol": "paper_000", "sessions": 14})

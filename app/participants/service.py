@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
@@ -43,9 +43,24 @@ async def create(session: AsyncSession, *, data: ParticipantCreate) -> Participa
     if await _code_taken(session, code=data.code):
         raise DuplicateCode(data.code)
     participant = Participant(**data.model_dump(), time_on_programme_s=0.0, runs_completed=0)
-    session.add(participant)
-    await session.flush()
+    await _write(session, data.code, lambda: session.add(participant))
     return participant
+
+
+async def _write(
+    session: AsyncSession, code: str, change: Callable[[], None], *, other_than: int | None = None
+) -> None:
+    """Make the change and write it in a savepoint (made inside it: `begin_nested` would write
+    a change made before it outside); a code another request took since it was checked is a
+    DuplicateCode too (one code sent twice at once: the second was a 500)."""
+    try:
+        async with session.begin_nested():
+            change()
+            await session.flush()
+    except IntegrityError as error:
+        if await _code_taken(session, code=code, other_than=other_than):
+            raise DuplicateCode(code) from error
+        raise  # another constraint: the schema should have refused it, so a bug to see
 
 
 async def update(
@@ -57,9 +72,13 @@ async def update(
         session, code=changes["code"], other_than=participant.id
     ):
         raise DuplicateCode(changes["code"])
-    for field, value in changes.items():
-        setattr(participant, field, value)
-    await session.flush()
+
+    def apply() -> None:
+        for field, value in changes.items():
+            setattr(participant, field, value)
+
+    code, own = changes.get("code") or participant.code, participant.id
+    await _write(session, code, apply, other_than=own)
     return participant
 
 

@@ -37,14 +37,22 @@ async def enrol(
     db: AsyncSession, *, study_id: int, participant_id: int, schedule: list[str], label: str | None
 ) -> Enrolment:
     """Enrol (or re-schedule) a participant: their conditions for sessions 1, 2, ..."""
-    enrolment = await db.scalar(
-        select(Enrolment).where(
-            Enrolment.study_id == study_id, Enrolment.participant_id == participant_id
-        )
+    found = select(Enrolment).where(
+        Enrolment.study_id == study_id, Enrolment.participant_id == participant_id
     )
+    enrolment = await db.scalar(found)
     if enrolment is None:
-        enrolment = Enrolment(study_id=study_id, participant_id=participant_id)
-        db.add(enrolment)
+        enrolment = Enrolment(
+            study_id=study_id, participant_id=participant_id, schedule=schedule, label=label
+        )
+        try:
+            async with db.begin_nested():
+                db.add(enrolment)
+                await db.flush()
+            return enrolment
+        except IntegrityError:  # enrolled by a request at the same time (was a 500): re-schedule
+            enrolment = await db.scalar(found)
+            assert enrolment is not None
     enrolment.schedule, enrolment.label = schedule, label
     await db.flush()
     return enrolment
