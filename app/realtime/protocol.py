@@ -174,7 +174,7 @@ class Registry:
         (a session that ended meanwhile is `not_found` from here: the real outcome)."""
         relayed = RelayConnection(role=role, staff_id=staff_id)
         await self.dispatch(Context(relayed, app), json.dumps(data))
-        return relayed.sent[0]  # dispatch answers every command exactly once
+        return relayed.sent[-1]  # dispatch answers every command once, last
 
 
 class RelayConnection(Connection):
