@@ -201,7 +201,14 @@ class TestSummary:
             + [(at(200), "action_executed", executed("reward", "positive"))],
             3: [(at(100), "action_executed", executed("time", "positive"))] * 3,
         }
-        would_act = {2: [at(95), at(95.5), at(230)], 3: []}
+        would_act = {
+            2: [
+                (at(95), "social/positive"),
+                (at(95.5), "social/positive"),
+                (at(230), "time/positive"),
+            ],
+            3: [],
+        }
         report = summarise(sessions, events, would_act, pair=(1, 2), seed=0)
         assert report["acceptance_by_session"] == [0.5]  # 2 of 4 learner suggestions
         # the expert's own: 2 accepted + 1 initiated (the run is the programme's) in 10 minutes
@@ -222,6 +229,97 @@ class TestSummary:
         assert timing["median_s_to_expert_moment"] == 4.5  # 100 vs 95.5 twice, 200 vs 230
         assert timing["expert_moments"] == 2 and timing["expert_moments_met_within_10_s"] == 0.5
         assert timing["within_10_s"] == pytest.approx(2 / 3, abs=1e-4)
+        # Same type and style within 10 s: the two socials of session 2; not the reward (no
+        # reward wanted), nor session 3's three (nothing wanted there): 2 of 6.
+        assert timing["precision"] == pytest.approx(2 / 6, abs=1e-4)
+        assert timing["recall"] == 0.5  # social at 95 met by the socials at 100; time at 230 not
+
+
+T0 = datetime(2026, 1, 5, 9, tzinfo=UTC)
+ALONE = [{"session_id": 1, "participant_id": 1, "mode": "autonomous", "elapsed_s": 600.0}]
+
+
+def at(s: float) -> datetime:
+    return T0 + timedelta(seconds=s)
+
+
+def acted(*actions: tuple[float, str]) -> dict:
+    return {
+        1: [
+            (
+                at(t),
+                "action_executed",
+                dict(zip(("action_type", "style"), a.split("/"), strict=True))
+                | {"origin": "learner"},
+            )
+            for t, a in actions
+        ]
+    }
+
+
+class TestPrecisionAndRecall:
+    """Issue 32: same type *and* style within 10 s, each way; the expert's gap read 10 s short."""
+
+    def test_a_learner_half_a_second_before_the_gap_is_on_time(self) -> None:
+        # An instructor who praises whenever 40 s have passed since the robot last acted. The
+        # robot acted at 0; the learner praises at 39.5 s, which restarts the gap: without the
+        # slack the expert never wanted anything in this session (no tick reached 40 s).
+        policy = experts.ExpertPolicy(
+            name="patient",
+            description="",
+            rules=(experts.Rule({}, ("reward", "positive")),),
+            reaction_s=(1.0, 1.0),
+            silence=0.0,
+            mistakes=0.0,
+            min_gap_s=40,
+        )
+        ticks = [k / 2 for k in range(80)]  # 0, 0.5, ... 39.5 s: the learner's action ends them
+        assert all(policy.wanted(state(time_since_last_action=t / 60)) is None for t in ticks)
+        marks = [
+            (at(t), "/".join(w))
+            for t in ticks
+            if (w := policy.wanted(state(time_since_last_action=t / 60), slack_s=10)) is not None
+        ]
+        assert marks[0] == (at(30), "reward/positive") and len(marks) == 20  # 30 s to 39.5 s
+        report = summarise(ALONE, acted((39.5, "reward/positive")), {1: marks}, pair=None, seed=0)
+        timing = report["timing"]
+        assert timing["within_10_s"] == 1.0 and timing["precision"] == 1.0
+        # One moment, starting at 30 s; the action 9.5 s later meets it.
+        assert timing["expert_moments"] == 1
+        assert timing["expert_moments_met_within_10_s"] == 1.0 and timing["recall"] == 1.0
+
+    def test_ten_seconds_either_way_counts_and_a_tenth_more_does_not(self) -> None:
+        marks = {1: [(at(100), "time/positive"), (at(300), "time/positive")]}
+        report = summarise(
+            ALONE, acted((90, "time/positive"), (310.1, "time/positive")), marks, pair=None, seed=0
+        )
+        timing = report["timing"]
+        assert timing["precision"] == 0.5  # 90 is 10 s before 100; 310.1 is 10.1 s after 300
+        assert timing["expert_moments"] == 2 and timing["recall"] == 0.5
+
+    def test_the_right_moment_with_the_wrong_style_is_near_but_not_precise(self) -> None:
+        marks = {1: [(at(100), "social/challenging")]}
+        report = summarise(ALONE, acted((101, "social/sympathetic")), marks, pair=None, seed=0)
+        timing = report["timing"]
+        assert timing["within_10_s"] == 1.0 and timing["precision"] == 0.0
+        assert timing["expert_moments_met_within_10_s"] == 1.0 and timing["recall"] == 0.0
+
+    def test_a_moment_is_the_onset_of_a_run_and_wants_what_it_wanted_first(self) -> None:
+        # Ticks 0.5 s apart from 100 to 120 s: one run (gaps up to 5 s join it), wanting time
+        # first and then praise (another rule took over). A run after a 6 s pause is another.
+        run = [(at(100 + k / 2), "time/positive") for k in range(20)]
+        run += [(at(110 + k / 2), "reward/positive") for k in range(21)]
+        run += [(at(124.5), "reward/positive"), (at(130.6), "reward/positive")]
+        report = summarise(ALONE, acted((118, "reward/positive")), {1: run}, pair=None, seed=0)
+        timing = report["timing"]
+        assert timing["expert_moments"] == 2  # onsets at 100 (time) and 130.6 (praise)
+        assert timing["precision"] == 1.0  # praise was wanted at 118 itself
+        # At 100 time was wanted, and 118 is 18 s away anyway; 130.6 is 12.6 s away.
+        assert timing["expert_moments_met_within_10_s"] == 0.0 and timing["recall"] == 0.0
+
+    def test_nothing_to_measure_is_none_not_zero(self) -> None:
+        report = summarise(ALONE, {1: []}, {1: []}, pair=None, seed=0)
+        assert report["timing"]["precision"] is None and report["timing"]["recall"] is None
 
 
 def test_the_summary_file_names_every_measure(tmp_path: Path) -> None:

@@ -20,6 +20,8 @@ COLUMNS = (
     "JS divergence",
     "personalisation p",
     "acceptance by round",
+    "precision",
+    "recall",
 )
 # With the expert in the learner's seat among the learners, against its autonomous sessions.
 SEAT_COLUMNS = ("rate / expert in seat", "JS to expert in seat")
@@ -42,6 +44,8 @@ def row(report: dict[str, Any]) -> dict[str, Any]:
         "divergence": report["distribution_divergence"],
         "personalisation_p": report["personalisation_p"],
         "acceptance_by_round": report["acceptance_by_round"],
+        "precision": timing.get("precision"),
+        "recall": timing.get("recall"),
         "autonomous_distribution": report["autonomous_distribution"],
     }
 
@@ -84,7 +88,8 @@ def table(rows: Sequence[dict[str, Any]], *, expert: str) -> str:
             f"| {r['learner']} | {_fmt(r['rate_ratio'])}x ({_fmt(r['autonomous_per_min'])}/min) "
             f"| {_fmt(r['moments_met'])} of {r['expert_moments']} "
             f"| {_fmt(r['within_10_s'])} of {r['autonomous_actions']} "
-            f"| {_fmt(r['divergence'], 3)} | {_fmt(r['personalisation_p'], 3)} | {rounds} |"
+            f"| {_fmt(r['divergence'], 3)} | {_fmt(r['personalisation_p'], 3)} | {rounds} "
+            f"| {_fmt(r['precision'])} | {_fmt(r['recall'])} |"
             + (
                 f" {_fmt(r.get('rate_vs_seat'))}x | {_fmt(r.get('divergence_vs_seat'), 3)} |"
                 if seat

@@ -74,12 +74,16 @@ class ExpertPolicy:
             min_gap_s=float(data["min_gap_s"]),
         )
 
-    def wanted(self, state: Sequence[float | None]) -> tuple[str, str] | None:
-        """What this instructor would have the robot do in this state, if anything."""
+    def wanted(
+        self, state: Sequence[float | None], *, slack_s: float = 0.0
+    ) -> tuple[str, str] | None:
+        """What this instructor would have the robot do in this state, if anything; `slack_s`
+        reads its gap that much shorter (the metrics' window, so that a learner acting just
+        before the gap is not out of every moment: its own action restarts the gap)."""
         if not state:
             return None
         since = state[SINCE_LAST]
-        if since is not None and since < self.min_gap_s / 60:
+        if since is not None and since < (self.min_gap_s - slack_s) / 60:
             return None
         return next((r.do for r in self.rules if r.holds(state)), None)
 
@@ -106,8 +110,10 @@ class ScriptedInstructor:
     def _draw(self) -> float:
         return self._rng.uniform(*self.policy.reaction_s)
 
-    def wanted(self, state: Sequence[float | None]) -> tuple[str, str] | None:
-        return self.policy.wanted(state)
+    def wanted(
+        self, state: Sequence[float | None], *, slack_s: float = 0.0
+    ) -> tuple[str, str] | None:
+        return self.policy.wanted(state, slack_s=slack_s)
 
     def answer(
         self, *, action_type: str, style: str, task: bool, state: Sequence[float | None]

@@ -2,7 +2,15 @@
 
 Computed from the log the run wrote, as a researcher would (events of the sessions), plus the
 moments the simulated expert would have acted in the autonomous sessions, which only the
-simulation knows.
+simulation knows: each tick where it wanted an action, with that action. Those ticks read the
+expert's own gap `WINDOW_S` short (the driver asks with `slack_s=WINDOW_S`): a learner that acts
+half a second before the gap restarts it, so without the slack it could never be near a moment.
+
+- `within_10_s`: autonomous actions within `WINDOW_S` of a tick where the expert wanted any action
+  (of the sessions where it wanted one); `precision`: of every autonomous action, those within
+  `WINDOW_S` of a tick where the expert wanted the same action type *and* style.
+- `expert_moments_met_within_10_s`: moments (the onset of a run of wanting ticks) with any robot
+  action within `WINDOW_S`; `recall`: with the action wanted at the onset.
 """
 
 from __future__ import annotations
@@ -18,6 +26,8 @@ from app.kit.statistics import compare_counts, distribution, jensen_shannon
 
 TASKS = ("run", "walk")
 OWN = ("initiated", "accepted")  # the expert's own choices: exemplars and what it accepted
+WINDOW_S = 10.0  # "near a moment": the team's window, and the slack on the expert's gap
+Mark = tuple[datetime, str]  # a tick where the expert wanted to act, and the label it wanted
 
 
 def label(payload: Mapping[str, Any]) -> str:
@@ -31,13 +41,13 @@ def _minutes(seconds: float) -> float:
 def summarise(
     sessions: Sequence[Mapping[str, Any]],
     events: Mapping[int, Sequence[tuple[datetime, str, Mapping[str, Any]]]],
-    would_act: Mapping[int, Sequence[datetime]],
+    would_act: Mapping[int, Sequence[Mark]],
     *,
     pair: tuple[int, int] | None,
     seed: int,
 ) -> dict[str, Any]:
     """`sessions`: `{"session_id", "participant_id", "mode", "round", "elapsed_s"}` in order;
-    `events`: each session's `(at, type, payload)`; `would_act`: the expert's moments."""
+    `events`: each session's `(at, type, payload)`; `would_act`: the expert's wanting ticks."""
     acceptance: list[float | None] = []
     by_round: dict[int, list[float]] = {}
     supervised_s = autonomous_s = 0.0
@@ -46,7 +56,7 @@ def summarise(
     autonomous_counts: Counter[str] = Counter()
     per_person: dict[int, Counter[str]] = {}
     gaps: list[float] = []
-    caught = moments = 0
+    caught = moments = recalled = precise = 0
     for s in sessions:
         sid, log = s["session_id"], events.get(s["session_id"], ())
         decisions = [
@@ -79,17 +89,26 @@ def summarise(
         autonomous_actions += len(acted)
         autonomous_counts.update(label(p) for _, p in acted)
         per_person.setdefault(s["participant_id"], Counter()).update(label(p) for _, p in acted)
-        marks = sorted(m.timestamp() for m in would_act.get(sid, ()))
-        times = sorted(at.timestamp() for at, _ in acted)
-        for t in times:
-            i = bisect.bisect_left(marks, t)
-            near = [abs(t - marks[j]) for j in (i - 1, i) if 0 <= j < len(marks)]
-            if near:
-                gaps.append(min(near))
-        for m in _onsets(marks):
+        wanting = sorted((m.timestamp(), want) for m, want in would_act.get(sid, ()))
+        marks = [t for t, _ in wanting]
+        by_label: dict[str, list[float]] = {}
+        for t, want in wanting:
+            by_label.setdefault(want, []).append(t)
+        done = sorted((at.timestamp(), label(p)) for at, p in acted)
+        times = [t for t, _ in done]
+        for t, did in done:
+            near = _nearest(marks, t)
+            if near is not None:
+                gaps.append(near)
+                same = _nearest(by_label.get(did, []), t)
+                precise += same is not None and same <= WINDOW_S
+        did_at: dict[str, list[float]] = {}
+        for t, did in done:
+            did_at.setdefault(did, []).append(t)
+        for onset, want in _onsets(wanting):
             moments += 1
-            i = bisect.bisect_left(times, m - 10)
-            caught += i < len(times) and times[i] <= m + 10
+            caught += _within(times, onset)
+            recalled += _within(did_at.get(want, []), onset)
     report: dict[str, Any] = {
         "acceptance_by_session": acceptance,
         "acceptance_by_round": [round(statistics.fmean(by_round[r]), 4) for r in sorted(by_round)],
@@ -140,19 +159,37 @@ def summarise(
         "p90_s_to_expert_moment": round(sorted(gaps)[int(0.9 * (len(gaps) - 1))], 2)
         if gaps
         else None,
-        "within_10_s": round(sum(g <= 10 for g in gaps) / len(gaps), 4) if gaps else None,
+        "within_10_s": round(sum(g <= WINDOW_S for g in gaps) / len(gaps), 4) if gaps else None,
+        # Every autonomous action counts here, also those of a session where the expert wanted
+        # nothing at all (`within_10_s` leaves those out, as it always has).
+        "precision": round(precise / autonomous_actions, 4) if autonomous_actions else None,
         "expert_moments": moments,
         "expert_moments_met_within_10_s": round(caught / moments, 4) if moments else None,
+        "recall": round(recalled / moments, 4) if moments else None,
     }
     return report
 
 
-def _onsets(marks: Sequence[float], *, gap_s: float = 5.0) -> list[float]:
-    """The starts of runs of ticks where the expert wanted to act (one moment per run)."""
-    onsets: list[float] = []
+def _nearest(times: Sequence[float], t: float) -> float | None:
+    """How far `t` is from the nearest of the sorted `times` (None: there are none)."""
+    i = bisect.bisect_left(times, t)
+    near = [abs(t - times[j]) for j in (i - 1, i) if 0 <= j < len(times)]
+    return min(near) if near else None
+
+
+def _within(times: Sequence[float], t: float) -> bool:
+    """Whether one of the sorted `times` lies within `WINDOW_S` of `t` (either side, inclusive)."""
+    i = bisect.bisect_left(times, t - WINDOW_S)
+    return i < len(times) and times[i] <= t + WINDOW_S
+
+
+def _onsets(wanting: Sequence[tuple[float, str]], *, gap_s: float = 5.0) -> list[tuple[float, str]]:
+    """The starts of runs of ticks where the expert wanted to act (one moment per run), each
+    with the action it wanted at the start."""
+    onsets: list[tuple[float, str]] = []
     last: float | None = None
-    for m in marks:
+    for m, want in wanting:
         if last is None or m - last > gap_s:
-            onsets.append(m)
+            onsets.append((m, want))
         last = m
     return onsets

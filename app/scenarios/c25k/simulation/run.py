@@ -35,7 +35,7 @@ from app.scenarios.c25k import control, live
 from app.scenarios.c25k.runner import SessionRunner
 from app.scenarios.c25k.simulation import expert as experts
 from app.scenarios.c25k.simulation.expert import ScriptedInstructor
-from app.scenarios.c25k.simulation.metrics import summarise
+from app.scenarios.c25k.simulation.metrics import WINDOW_S, Mark, summarise
 from app.scenarios.c25k.simulation.oracle import NAME as ORACLE
 from app.scenarios.c25k.simulation.oracle import ExpertOracle
 from app.scenarios.c25k.simulation.people import SimulatedPerson, make_person
@@ -73,7 +73,7 @@ class Driver:
         self, runner: SessionRunner, clock: SimulatedClock, person: SimulatedPerson
     ) -> None:
         self.runner, self.clock, self.person = runner, clock, person
-        self.would_act: list[datetime] = []
+        self.would_act: list[Mark] = []
         self.decided: set[str] = set()  # one decision per suggestion: silence stays silence
         self.pre_due: float | None = None
 
@@ -86,8 +86,10 @@ class Driver:
             await self._participant()
             if runner.mode == "supervised":
                 await self._expert(expert)
-            elif expert.wanted(runner.coach.state) is not None:
-                self.would_act.append(clock.wall())
+            else:
+                wanted = expert.wanted(runner.coach.state, slack_s=WINDOW_S)
+                if wanted is not None:
+                    self.would_act.append((clock.wall(), "/".join(wanted)))
 
     async def _participant(self) -> None:
         now = self.clock.now()
@@ -179,7 +181,7 @@ async def simulate(
     engine.sensors_for = lambda pid: persons[pid]
     started = time.perf_counter()
     results: list[dict[str, Any]] = []
-    would_act: dict[int, list[datetime]] = {}
+    would_act: dict[int, list[Mark]] = {}
     plan = [(r, condition) for r in range(sessions)]
     plan += [(sessions + r, Condition.AUTONOMOUS) for r in range(autonomous)]
     total = len(plan) * len(persons)
