@@ -16,9 +16,17 @@ from app import cli_research as research
 from app import cli_simulations as simulations
 from app.db import create_engine, create_sessionmaker
 from app.kit.roles import DeviceKind, Role
-from app.learning.registry import CLASSIFIERS
+from app.learning import registry
 from app.learning.registry import DEFAULT as DEFAULT_CLASSIFIER
 from app.settings import Settings, get_settings
+
+
+def learner_name(name: str) -> str:
+    """`--learner`: a shipped learner or an installed plug-in's (`insitu.learners`)."""
+    try:
+        return registry.check_name(name)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def serve(args: argparse.Namespace) -> int:
@@ -263,7 +271,12 @@ def parser() -> argparse.ArgumentParser:
         help="of the first sessions",
     )
     p.add_argument("--expert", default="coach", help="a policy in seeds/experts/ (coach, ...)")
-    p.add_argument("--learner", choices=sorted(CLASSIFIERS), default=DEFAULT_CLASSIFIER)
+    p.add_argument(
+        "--learner",
+        type=learner_name,
+        default=DEFAULT_CLASSIFIER,
+        help="knn, mlp, timing, tree (default) or an installed plug-in's",
+    )
     p.add_argument(
         "--compare",
         help="learners to run side by side on the same people, expert and seeds, e.g. "
@@ -311,7 +324,12 @@ def parser() -> argparse.ArgumentParser:
         "replay", help="another learner over the logged decisions, against the live one"
     )
     p.add_argument("--database", help="an SQLAlchemy URL (default: APP_DATABASE_URL)")
-    p.add_argument("--learner", choices=sorted(CLASSIFIERS), default=DEFAULT_CLASSIFIER)
+    p.add_argument(
+        "--learner",
+        type=learner_name,
+        default=DEFAULT_CLASSIFIER,
+        help="knn, mlp, timing, tree (default) or an installed plug-in's",
+    )
     p.add_argument("--without", help="features to switch off, e.g. lip_pull,mouth_open")
     p.add_argument("--participant", help="only this participant's sessions (a code)")
     p.add_argument("--json", help="also write the report to this file")

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from app.learning.registry import CLASSIFIERS
+from app.learning.registry import known
 from app.scenarios.c25k.simulation.oracle import NAME as ORACLE
 
 
@@ -44,9 +44,13 @@ def simulate(args: argparse.Namespace) -> int:
         from app.scenarios.c25k.simulation.compare import compare
 
         learners = [name for name in args.compare.split(",") if name]
-        unknown = sorted(set(learners) - {*CLASSIFIERS, ORACLE})
+        unknown = sorted(set(learners) - {*known(), ORACLE})
         if unknown:
-            print(f"insitu simulate: unknown learners {', '.join(unknown)}", file=sys.stderr)
+            print(
+                f"insitu simulate: unknown learners {', '.join(unknown)}; "
+                f"known: {', '.join([*known(), ORACLE])}",
+                file=sys.stderr,
+            )
             return 2
         rows, text = compare(
             learners,

@@ -6,7 +6,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, Field, model_validator
+from pydantic import BaseModel, Field, field_validator, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 _PACKAGE = Path(__file__).resolve().parent
@@ -65,9 +65,17 @@ class SessionSettings(BaseModel):
     timeout_backoff: bool = True
     # tree learns *when* (issue 16; timing was its first try); knn is the paper's Algorithm 3,
     # mlp its trial
-    classifier: Literal["knn", "mlp", "timing", "tree"] = "tree"
+    # Or a plug-in's: any `insitu.learners` entry point (app/learning/registry.py)
+    classifier: str = "tree"
     disabled_features: list[str] = []  # e.g. ["lip_pull", "mouth_open"]
     simulated_sensors: bool = True
+
+    @field_validator("classifier")
+    @classmethod
+    def _known_learner(cls, name: str) -> str:
+        from app.learning.registry import check_name  # the learners import numpy: not at start
+
+        return check_name(name)
 
 
 class RosSettings(BaseModel):

@@ -83,6 +83,12 @@ class Driver:
             await clock.advance(TICK_S)
             if runner.done.is_set():
                 break
+            loop = runner.task
+            if loop is not None and loop.done():
+                # The session's loop raised (a plug-in learner, say): raise it here, with its
+                # traceback, instead of moving a clock nobody ticks on for ever.
+                loop.result()
+                raise RuntimeError(f"session {runner.id}: its loop ended before the session")
             await self._participant()
             if runner.mode == "supervised":
                 await self._expert(expert)
