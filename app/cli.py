@@ -259,11 +259,30 @@ def parser() -> argparse.ArgumentParser:
     p.set_defaults(run=sensor)
 
     p = commands.add_parser("simulate", help="whole sessions on the simulated clock, headless")
-    p.add_argument("--participants", type=int, default=3)
-    p.add_argument("--sessions", type=int, default=3, help="supervised sessions per participant")
+    p.add_argument("--participants", type=int, help="default 3 (paper protocol: 6)")
     p.add_argument(
-        "--autonomous", type=int, default=0, help="then this many autonomous sessions each"
+        "--sessions", type=int, help="supervised sessions per participant (default 3; paper: 5)"
     )
+    p.add_argument(
+        "--autonomous",
+        type=int,
+        help="then this many autonomous sessions each (default 0; paper: 4)",
+    )
+    p.add_argument(
+        "--protocol",
+        choices=["default", "paper"],
+        default="default",
+        help="paper: Table IV of paper 000, heuristic and supervised sessions alternating, then "
+        "supervised, then alone with the heuristic once between",
+    )
+    p.add_argument(
+        "--population",
+        type=int,
+        help="this many drawn instructors (instead of --expert), each against the expert in the "
+        "learner's seat: the spread of precision, recall, rate and acceptance",
+    )
+    p.add_argument("--population-seed", type=int, default=1, help="which population to draw")
+    p.add_argument("--jobs", type=int, default=1, help="--population: runs at once (processes)")
     p.add_argument(
         "--condition",
         choices=["supervised", "autonomous", "heuristic"],

@@ -40,6 +40,30 @@ def simulate(args: argparse.Namespace) -> int:
     if unknown:
         print(f"insitu simulate: unknown features {', '.join(unknown)}", file=sys.stderr)
         return 2
+    paper = args.protocol == "paper"
+    shape = {
+        "participants_n": args.participants or (6 if paper else 3),
+        "sessions": args.sessions if args.sessions is not None else (5 if paper else 3),
+        "autonomous": args.autonomous if args.autonomous is not None else (4 if paper else 0),
+        "protocol": args.protocol,
+    }
+    if args.population:
+        from app.scenarios.c25k.simulation.cohort import run_population
+
+        _, text = run_population(
+            size=args.population,
+            population_seed=args.population_seed,
+            learner=args.learner,
+            out=Path(args.out),
+            jobs=args.jobs,
+            condition=Condition(args.condition),
+            seed=args.seed,
+            min_interval_s=0.0 if args.no_rate_cap else args.min_interval,
+            without=without,
+            **shape,
+        )
+        print(text)
+        return 0
     if args.compare:
         from app.scenarios.c25k.simulation.compare import compare
 
@@ -56,31 +80,27 @@ def simulate(args: argparse.Namespace) -> int:
             learners,
             out=Path(args.out),
             run=run_simulation,
-            participants_n=args.participants,
-            sessions=args.sessions,
             condition=Condition(args.condition),
             seed=args.seed,
-            autonomous=args.autonomous,
             expert_name=args.expert,
             min_interval_s=0.0 if args.no_rate_cap else args.min_interval,
             without=without,
+            **shape,
         )
         (Path(args.out) / "compare.json").write_text(json.dumps(rows, indent=2) + "\n")
         (Path(args.out) / "compare.md").write_text(text + "\n")
         print(text)
         return 0
     report = run_simulation(
-        participants_n=args.participants,
-        sessions=args.sessions,
         condition=Condition(args.condition),
         seed=args.seed,
         out=Path(args.out),
-        autonomous=args.autonomous,
         expert_name=args.expert,
         classifier=args.learner,
         min_interval_s=0.0 if args.no_rate_cap else args.min_interval,
         without=without,
         plots=args.plots,
+        **shape,
     )
     print(
         f"{len(report['sessions'])} sessions, {report['simulated_s']:.0f} s simulated in "

@@ -102,10 +102,20 @@ def load(name: str) -> ExpertPolicy:
 class ScriptedInstructor:
     """An expert policy acting at the tablet: its reaction time, silences and mistakes."""
 
-    def __init__(self, policy: ExpertPolicy | None = None, *, seed: int) -> None:
+    def __init__(
+        self,
+        policy: ExpertPolicy | None = None,
+        *,
+        seed: int,
+        off_rule_per_min: float = 0.0,
+        off_rule: Sequence[tuple[str, str]] = (),
+    ) -> None:
         self.policy = policy or load("coach")
         self._rng = random.Random(seed)
         self.reaction_s = self._draw()
+        # Its own draws, apart: an instructor without initiatives off its rules answers as before
+        self.off_rule_per_min, self.off_rule = off_rule_per_min, tuple(off_rule)
+        self._initiative = random.Random(f"off-rule:{seed}")
 
     def _draw(self) -> float:
         return self._rng.uniform(*self.policy.reaction_s)
@@ -114,6 +124,19 @@ class ScriptedInstructor:
         self, state: Sequence[float | None], *, slack_s: float = 0.0
     ) -> tuple[str, str] | None:
         return self.policy.wanted(state, slack_s=slack_s)
+
+    def initiate(self, state: Sequence[float | None], *, every_s: float) -> tuple[str, str] | None:
+        """What it initiates now, asked every `every_s` while idle: what its rules want, or
+        now and then (`off_rule_per_min`) something off every rule, once its gap has passed."""
+        wanted = self.wanted(state)
+        if wanted is not None or not self.off_rule_per_min or not self.off_rule:
+            return wanted
+        since = state[SINCE_LAST] if state else None
+        if since is not None and since < self.policy.min_gap_s / 60:
+            return None
+        if self._initiative.random() < self.off_rule_per_min * every_s / 60:
+            return self._initiative.choice(self.off_rule)
+        return None
 
     def answer(
         self, *, action_type: str, style: str, task: bool, state: Sequence[float | None]

@@ -18,7 +18,7 @@ from collections.abc import Callable
 from dataclasses import replace
 from datetime import datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from sqlalchemy import select
 
@@ -39,6 +39,7 @@ from app.scenarios.c25k.simulation.metrics import WINDOW_S, Mark, summarise
 from app.scenarios.c25k.simulation.oracle import NAME as ORACLE
 from app.scenarios.c25k.simulation.oracle import ExpertOracle
 from app.scenarios.c25k.simulation.people import SimulatedPerson, make_person
+from app.scenarios.c25k.simulation.population import Instructor
 from app.seeding import seed_empty
 from app.sessions.engine import EngineSettings
 from app.sessions.kinds import Condition
@@ -124,11 +125,33 @@ class Driver:
                 if reply is not None:
                     await control.answer(runner, pending.id, reply)
             elif pending is None and now >= runner.coach.speaking_until:
-                wanted = expert.wanted(runner.coach.state)
+                wanted = expert.initiate(runner.coach.state, every_s=TICK_S)
                 if wanted is not None:
                     await control.initiate(runner, *wanted)
         except ModerationError:
             pass  # the item resolved between looking and answering (a timeout): carry on
+
+
+PROTOCOLS = ("default", "paper")
+
+
+def plan(
+    protocol: str, index: int, *, sessions: int, autonomous: int, condition: Condition
+) -> list[Condition]:
+    """One participant's sessions in order. `default`: `sessions` of `condition`, then
+    `autonomous` alone. `paper` (Table IV of paper 000): phase 1 alternates the heuristic and
+    supervised robots for eight sessions, the order counterbalanced (participant `index` even
+    starts with the heuristic); phase 2 supervised until `sessions` supervised in all (at least
+    the four of phase 1); phase 3 two autonomous, the heuristic again, then the rest alone."""
+    if protocol == "default":
+        return [condition] * sessions + [Condition.AUTONOMOUS] * autonomous
+    if protocol != "paper":
+        raise ValueError(f"no protocol {protocol!r}; known: {', '.join(PROTOCOLS)}")
+    h, s = Condition.HEURISTIC, Condition.SUPERVISED
+    phase1 = [h, s] * 4 if index % 2 == 0 else [s, h] * 4
+    phase2 = [s] * max(sessions - 4, 0)
+    alone = [Condition.AUTONOMOUS] * autonomous
+    return phase1 + phase2 + alone[:2] + [h] + alone[2:]
 
 
 def _progress(done: int, total: int, started: float) -> None:
@@ -155,8 +178,10 @@ async def simulate(
     min_interval_s: float | None = None,
     without: frozenset[str] = frozenset(),
     progress: Callable[[int, int, float], None] | None = None,
+    instructor: Instructor | None = None,
+    protocol: str = "default",
 ) -> dict[str, Any]:
-    policy = experts.load(expert_name)
+    policy = experts.load(expert_name) if instructor is None else instructor.policy
     path = out / "insitu.db"
     url = f"sqlite+aiosqlite:///{path}"
     await asyncio.to_thread(migrate.upgrade, url)
@@ -188,14 +213,37 @@ async def simulate(
     started = time.perf_counter()
     results: list[dict[str, Any]] = []
     would_act: dict[int, list[Mark]] = {}
-    plan = [(r, condition) for r in range(sessions)]
-    plan += [(sessions + r, Condition.AUTONOMOUS) for r in range(autonomous)]
-    total = len(plan) * len(persons)
-    for round_, mode in plan:
+    plans = {
+        pid: plan(protocol, index, sessions=sessions, autonomous=autonomous, condition=condition)
+        for index, pid in enumerate(persons)
+    }
+    total = sum(len(p) for p in plans.values())
+    supervised_round: dict[int, int] = {}  # session id -> its participant's supervised count
+    taught: dict[int, int] = dict.fromkeys(persons, 0)
+    for round_ in range(max(len(p) for p in plans.values())):
         for pid, person in persons.items():
-            expert = ScriptedInstructor(policy, seed=seed * 7919 + round_ * 101 + pid)
+            if round_ >= len(plans[pid]):
+                continue
+            mode = plans[pid][round_]
             person.start_session(seed=round_)
             runner = await live.start(engine, participant_id=pid, condition=mode)
+            seed_of = seed * 7919 + round_ * 101 + pid
+            if instructor is None:
+                expert = ScriptedInstructor(policy, seed=seed_of)
+            else:  # a drawn instructor: this week's rules and gap, its initiatives off them
+                week_policy = instructor.for_week(runner.coach.week)
+                expert = ScriptedInstructor(
+                    week_policy,
+                    seed=seed_of,
+                    off_rule_per_min=instructor.off_rule_per_min,
+                    off_rule=instructor.off_rule,
+                )
+                if oracle:
+                    for part in (engine.learner.action_type, engine.learner.style):
+                        cast(ExpertOracle, part).policy = week_policy
+            if mode is Condition.SUPERVISED:
+                taught[pid] += 1
+                supervised_round[runner.id] = taught[pid]
             driver = Driver(runner, clock, person)
             await driver.run(expert)
             if runner.task is not None:
@@ -237,7 +285,7 @@ async def simulate(
             {
                 "session_id": r["session_id"],
                 "participant_id": r["participant_id"],
-                "round": r["round"],
+                "round": supervised_round.get(r["session_id"], r["round"]),
                 "mode": "supervised"
                 if r["condition"] == Condition.SUPERVISED.value
                 else "autonomous",
@@ -254,6 +302,7 @@ async def simulate(
     return {
         "seed": seed,
         "expert": policy.name,
+        **({} if protocol == "default" else {"protocol": protocol}),
         "learner": classifier,
         "condition": condition.value,
         "participants": participants_n,
@@ -291,6 +340,8 @@ def run(
     without: frozenset[str] = frozenset(),
     plots: bool = False,
     quiet: bool = False,
+    instructor: Instructor | None = None,
+    protocol: str = "default",
 ) -> dict[str, Any]:
     """Run the simulation into a fresh `out` folder: `insitu.db` and `summary.json`."""
     out.mkdir(parents=True, exist_ok=True)
@@ -309,6 +360,8 @@ def run(
             min_interval_s=min_interval_s,
             without=without,
             progress=None if quiet else _progress,
+            instructor=instructor,
+            protocol=protocol,
         )
     )
     (out / "summary.json").write_text(json.dumps(report, indent=2))

@@ -1,0 +1,140 @@
+"""Issue 32: drawn instructors (the population), the paper's protocol, and their spread."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+
+from app.scenarios.c25k.actions import PAIRINGS
+from app.scenarios.c25k.simulation import population as drawn
+from app.scenarios.c25k.simulation.cohort import ROWS, figures, spread, summary
+from app.scenarios.c25k.simulation.expert import Rule, ScriptedInstructor
+from app.scenarios.c25k.simulation.run import plan
+from app.scenarios.c25k.state import C25K_SCHEMA
+from app.sessions.kinds import Condition
+
+H, S, A = Condition.HEURISTIC, Condition.SUPERVISED, Condition.AUTONOMOUS
+
+
+def state(**values: float | None) -> tuple[float | None, ...]:
+    base: dict[str, float | None] = dict.fromkeys(C25K_SCHEMA.names, 0.5)
+    base["time_since_last_action"] = 1.0
+    base.update(values)
+    return tuple(base[n] for n in C25K_SCHEMA.names)
+
+
+class TestTheGenerator:
+    def test_the_same_seed_draws_the_same_population_and_another_seed_another(self) -> None:
+        assert drawn.population(12, seed=3) == drawn.population(12, seed=3)
+        assert drawn.draw(5, seed=3) == drawn.population(12, seed=3)[5]  # alone or in a crowd
+        assert drawn.population(12, seed=3) != drawn.population(12, seed=4)
+
+    def test_every_feature_family_is_drawn_across_a_population(self) -> None:
+        read = set().union(*(drawn.families(i) for i in drawn.population(30, seed=1)))
+        assert read == set(drawn.FAMILIES)
+        features = {n for i in drawn.population(30, seed=1) for r in i.policy.rules for n in r.when}
+        # time_since_last_action is every instructor's gap, not a rule's
+        assert features == set(C25K_SCHEMA.names) - {"time_since_last_action"}
+
+    def test_rules_gaps_and_the_ways_it_is_not_a_rule_file_are_in_range(self) -> None:
+        people = drawn.population(60, seed=2)
+        assert {len(i.policy.rules) for i in people} == set(range(2, 8))
+        assert all(15 <= i.policy.min_gap_s <= 90 for i in people)
+        assert all(abs(i.drift_per_week) <= 0.15 for i in people)
+        assert all(0 <= i.off_rule_per_min <= 0.07 for i in people)
+        assert {i.change for i in people} == {None, "dropped", "added"}
+        for i in people:
+            assert all(r.do in PAIRINGS and r.do[0] not in ("run", "walk") for r in i.policy.rules)
+            low, high = i.policy.reaction_s
+            assert 0.5 <= low < high
+
+    def test_the_gap_drifts_by_the_week_and_a_rule_goes_or_comes_after_week_2(self) -> None:
+        base = drawn.draw(0, seed=1)
+        rules = (Rule({}, ("time", "positive")), Rule({}, ("reward", "positive")))
+        dropping = replace(
+            base,
+            policy=replace(base.policy, rules=rules, min_gap_s=40.0),
+            drift_per_week=0.1,
+            change="dropped",
+        )
+        assert dropping.for_week(1).min_gap_s == 40.0
+        assert dropping.for_week(3).min_gap_s == pytest.approx(40 * 1.1**2, abs=0.05)  # 48.4
+        assert dropping.for_week(2).rules == rules and dropping.for_week(3).rules == rules[:1]
+        adding = replace(dropping, change="added", drift_per_week=0.0)
+        assert adding.for_week(2).rules == rules[:1] and adding.for_week(3).rules == rules
+
+
+class TestOffRuleInitiatives:
+    def test_an_instructor_without_them_initiates_what_its_rules_want(self) -> None:
+        policy = drawn.draw(0, seed=1).policy
+        plain = ScriptedInstructor(policy, seed=4)
+        quiet = state(task_action_type=0.0, session_progress=0.0, motivation=1.0)
+        for _ in range(1000):
+            assert plain.initiate(quiet, every_s=0.5) == policy.wanted(quiet)
+
+    def test_now_and_then_it_does_something_off_every_rule_after_its_gap(self) -> None:
+        never = replace(drawn.draw(0, seed=1).policy, rules=(), min_gap_s=30.0)
+        off = ScriptedInstructor(never, seed=4, off_rule_per_min=0.06, off_rule=drawn.SOCIAL)
+        idle = state(time_since_last_action=1.0)
+        # 0.06 a minute, asked every 0.5 s: 0.0005 a tick; 200,000 ticks give about 100
+        taken = [off.initiate(idle, every_s=0.5) for _ in range(200_000)]
+        done = [t for t in taken if t is not None]
+        assert 70 <= len(done) <= 130 and set(done) <= set(drawn.SOCIAL)
+        soon = state(time_since_last_action=20 / 60)  # within its 30 s gap: nothing
+        assert all(off.initiate(soon, every_s=0.5) is None for _ in range(20_000))
+
+
+class TestThePapersProtocol:
+    def test_table_iv_alternates_then_teaches_then_runs_alone_with_the_heuristic_between(self):
+        even = plan("paper", 0, sessions=5, autonomous=4, condition=S)
+        assert even == [H, S, H, S, H, S, H, S, S, A, A, H, A, A]  # Table IV, S# 1-9, 23-27
+        odd = plan("paper", 1, sessions=5, autonomous=4, condition=S)
+        assert odd[:8] == [S, H] * 4 and odd[8:] == even[8:]  # counterbalanced
+        assert even.count(S) == 5
+
+    def test_the_default_protocol_is_as_before(self) -> None:
+        assert plan("default", 3, sessions=2, autonomous=1, condition=S) == [S, S, A]
+
+    def test_an_unknown_protocol_is_named(self) -> None:
+        with pytest.raises(ValueError, match="no protocol 'wizard'; known: default, paper"):
+            plan("wizard", 0, sessions=1, autonomous=0, condition=S)
+
+
+class TestTheSpread:
+    def test_figures_against_the_seat(self) -> None:
+        learner = {
+            "learner": "tree",
+            "precision": 0.8,
+            "recall": 0.6,
+            "last_acceptance": 0.45,
+            "autonomous_per_min": 1.2,
+            "autonomous_distribution": {"time/positive": 1.0},
+        }
+        seat = learner | {
+            "learner": "expert",
+            "precision": 1.0,
+            "recall": 0.7,
+            "last_acceptance": 0.5,
+            "autonomous_per_min": 1.0,
+        }
+        line = figures(learner, seat)
+        assert line["recall_minus_seat"] == pytest.approx(-0.1)
+        assert line["rate_vs_seat"] == 1.2 and line["acceptance_vs_seat"] == 0.9
+
+    def test_median_tenth_percentile_and_worst(self) -> None:
+        # Eleven values 0.0, 0.1, ... 1.0: the median 0.5, the 10th percentile the rank
+        # int(0.1 x 10) = 1, 0.1; the worst the lowest.
+        values = [k / 10 for k in range(11)]
+        assert spread(values) == {"median": 0.5, "p10": 0.1, "worst": 0.0, "n": 11}
+        # Rates: the worst is the farthest from the seat's, above or below.
+        assert spread([0.9, 1.05, 1.3, None], worst="far")["worst"] == 1.3
+        assert spread([None])["median"] is None
+
+    def test_rates_within_fifteen_percent_are_counted(self) -> None:
+        lines = [
+            {key: 1.0 for key, _, _ in ROWS} | {"rate_vs_seat": r}
+            for r in (0.85, 1.15, 1.16, 0.7, None)
+        ]
+        result = summary(lines)
+        assert result["rate_within_15_percent"] == 2 and result["instructors"] == 5
