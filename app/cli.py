@@ -282,7 +282,9 @@ def parser() -> argparse.ArgumentParser:
         "learner's seat: the spread of precision, recall, rate and acceptance",
     )
     p.add_argument("--population-seed", type=int, default=1, help="which population to draw")
-    p.add_argument("--jobs", type=int, default=1, help="--population: runs at once (processes)")
+    p.add_argument(
+        "--jobs", type=int, default=1, help="--population, --compare: runs at once (processes)"
+    )
     p.add_argument(
         "--condition",
         choices=["supervised", "autonomous", "heuristic"],

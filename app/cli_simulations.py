@@ -85,6 +85,8 @@ def simulate(args: argparse.Namespace) -> int:
             expert_name=args.expert,
             min_interval_s=0.0 if args.no_rate_cap else args.min_interval,
             without=without,
+            jobs=args.jobs,
+            quiet=args.jobs > 1,  # one progress line each would interleave
             **shape,
         )
         (Path(args.out) / "compare.json").write_text(json.dumps(rows, indent=2) + "\n")

@@ -138,3 +138,39 @@ class TestTheSpread:
         ]
         result = summary(lines)
         assert result["rate_within_15_percent"] == 2 and result["instructors"] == 5
+
+
+def fake_run(*, classifier: str, out, **options) -> dict:
+    """A run's summary as `row` reads it, different per learner (module level: it is pickled)."""
+    per_min = {"tree": 1.2, "expert": 1.0, "knn": 2.0}[classifier]
+    timing = {
+        "expert_moments_met_within_10_s": 0.5,
+        "expert_moments": 4,
+        "within_10_s": 0.75,
+        "actions": 8,
+        "precision": 0.6,
+        "recall": 0.5,
+    }
+    return {
+        "learner": classifier,
+        "expert_actions_per_minute": 0.5,
+        "rates": {"autonomous_actions_per_minute": per_min},
+        "timing": timing,
+        "distribution_divergence": 0.01,
+        "personalisation_p": 0.5,
+        "acceptance_by_round": [0.4, 0.6],
+        "autonomous_distribution": {"time/positive": 1.0},
+        "out": str(out),
+        "seed": options["seed"],
+    }
+
+
+def test_compare_in_processes_gives_the_rows_it_gives_in_one(tmp_path) -> None:
+    from app.scenarios.c25k.simulation.compare import compare
+
+    learners = ["knn", "tree", "expert"]
+    alone, text = compare(learners, out=tmp_path, run=fake_run, seed=3)
+    together, text2 = compare(learners, out=tmp_path, run=fake_run, jobs=2, seed=3)
+    assert together == alone and text2 == text
+    assert [r["learner"] for r in together] == learners  # in the order asked
+    assert [r["rate_vs_seat"] for r in together] == [2.0, 1.2, 1.0]

@@ -6,6 +6,7 @@ figure can be traced to its `summary.json` and database.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -104,13 +105,20 @@ def compare(
     *,
     out: Path,
     run: Callable[..., dict[str, Any]],
+    jobs: int = 1,
     **options: Any,
 ) -> tuple[list[dict[str, Any]], str]:
-    """Run each learner with the same options; its rows and the table."""
-    rows = []
+    """Run each learner with the same options (`jobs` at once, each in its own process: the
+    runs share nothing, so each summary is the one it would be alone); its rows and the table."""
     expert = options.get("expert_name", "coach")
-    for learner in learners:
-        report = run(classifier=learner, out=out / learner, **options)
-        rows.append(row(report))
+    if jobs <= 1:
+        reports = [run(classifier=name, out=out / name, **options) for name in learners]
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futures = [
+                pool.submit(run, classifier=name, out=out / name, **options) for name in learners
+            ]
+            reports = [future.result() for future in futures]
+    rows = [row(report) for report in reports]
     against_seat(rows)
     return rows, table(rows, expert=expert)
