@@ -137,7 +137,8 @@ class TestTheSpread:
             for r in (0.85, 1.15, 1.16, 0.7, None)
         ]
         result = summary(lines)
-        assert result["rate_within_15_percent"] == 2 and result["instructors"] == 5
+        assert result["rate_within_15_percent"] == 2 and result["rates_compared"] == 4
+        assert result["instructors"] == 5
 
 
 def fake_run(*, classifier: str, out, **options) -> dict:

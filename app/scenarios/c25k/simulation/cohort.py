@@ -94,6 +94,7 @@ def summary(lines: Sequence[dict[str, Any]]) -> dict[str, Any]:
         **{key: spread([line[key] for line in lines], worst=w) for key, _, w in ROWS},
         # rates are rounded to 0.001: 0.85 is in the band, not 0.15000000000000002 out of it
         "rate_within_15_percent": sum(abs(r - 1) <= RATE_BAND + 1e-9 for r in rates),
+        "rates_compared": len(rates),  # an instructor who never acted alone has no rate
         "instructors": len(lines),
     }
 
@@ -108,8 +109,9 @@ def table(result: dict[str, Any], *, learner: str, title: str) -> str:
         lines.append(f"| {name} | {f(s['median'])} | {f(s['p10'])} | {f(s['worst'])} |")
     lines += [
         "",
-        f"rate within ±15 % of the seat's: {result['rate_within_15_percent']} of "
-        f"{result['instructors']} instructors",
+        f"rate within ±15 % of the seat's: {result['rate_within_15_percent']} of the "
+        f"{result['rates_compared']} instructors with a rate ({result['instructors']} drawn; "
+        "one whose seat never acted alone has none, nor figures)",
     ]
     return "\n".join(lines)
 
