@@ -6,6 +6,7 @@ figure can be traced to its `summary.json` and database.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +21,8 @@ COLUMNS = (
     "JS divergence",
     "personalisation p",
     "acceptance by round",
+    "precision",
+    "recall",
 )
 # With the expert in the learner's seat among the learners, against its autonomous sessions.
 SEAT_COLUMNS = ("rate / expert in seat", "JS to expert in seat")
@@ -42,6 +45,8 @@ def row(report: dict[str, Any]) -> dict[str, Any]:
         "divergence": report["distribution_divergence"],
         "personalisation_p": report["personalisation_p"],
         "acceptance_by_round": report["acceptance_by_round"],
+        "precision": timing.get("precision"),
+        "recall": timing.get("recall"),
         "autonomous_distribution": report["autonomous_distribution"],
     }
 
@@ -84,7 +89,8 @@ def table(rows: Sequence[dict[str, Any]], *, expert: str) -> str:
             f"| {r['learner']} | {_fmt(r['rate_ratio'])}x ({_fmt(r['autonomous_per_min'])}/min) "
             f"| {_fmt(r['moments_met'])} of {r['expert_moments']} "
             f"| {_fmt(r['within_10_s'])} of {r['autonomous_actions']} "
-            f"| {_fmt(r['divergence'], 3)} | {_fmt(r['personalisation_p'], 3)} | {rounds} |"
+            f"| {_fmt(r['divergence'], 3)} | {_fmt(r['personalisation_p'], 3)} | {rounds} "
+            f"| {_fmt(r['precision'])} | {_fmt(r['recall'])} |"
             + (
                 f" {_fmt(r.get('rate_vs_seat'))}x | {_fmt(r.get('divergence_vs_seat'), 3)} |"
                 if seat
@@ -99,13 +105,20 @@ def compare(
     *,
     out: Path,
     run: Callable[..., dict[str, Any]],
+    jobs: int = 1,
     **options: Any,
 ) -> tuple[list[dict[str, Any]], str]:
-    """Run each learner with the same options; its rows and the table."""
-    rows = []
+    """Run each learner with the same options (`jobs` at once, each in its own process: the
+    runs share nothing, so each summary is the one it would be alone); its rows and the table."""
     expert = options.get("expert_name", "coach")
-    for learner in learners:
-        report = run(classifier=learner, out=out / learner, **options)
-        rows.append(row(report))
+    if jobs <= 1:
+        reports = [run(classifier=name, out=out / name, **options) for name in learners]
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futures = [
+                pool.submit(run, classifier=name, out=out / name, **options) for name in learners
+            ]
+            reports = [future.result() for future in futures]
+    rows = [row(report) for report in reports]
     against_seat(rows)
     return rows, table(rows, expert=expert)
