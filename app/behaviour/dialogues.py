@@ -59,8 +59,23 @@ class Dialogues:
         except KeyError:
             raise KeyError(f"no dialogue file dialogues/{action}.{style}.txt") from None
 
-    def next(self, action: str, style: str, *, last_index: int | None, **values: str) -> Utterance:
-        """The entry after the one this participant heard last, wrapping round at the end."""
+    def next(
+        self,
+        action: str,
+        style: str,
+        *,
+        last_index: int | None,
+        avoid: str | None = None,
+        **values: str,
+    ) -> Utterance:
+        """The entry after the one this participant heard last, wrapping round at the end, and
+        never `avoid` (the last line this person was offered or told, from any dialogue: the
+        same words twice in a row, issue 32), while the file has another."""
         lines = self.lines(action, style)
         index = 0 if last_index is None else (last_index + 1) % len(lines)
+        for step in range(len(lines)):
+            at = (index + step) % len(lines)
+            text = lines[at].format(**values)
+            if text != avoid:
+                return Utterance(text, at)
         return Utterance(lines[index].format(**values), index)

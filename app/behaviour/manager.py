@@ -34,10 +34,12 @@ class BehaviourManager:
         style: str,
         last_index: int | None,
         name: str,
+        avoid: str | None = None,
         duration_s: float | None = None,
         remaining_s: float | None = None,
     ) -> Performance:
-        """The commands for one action; the utterance is the participant's next unheard one."""
+        """The commands for one action; the utterance is the participant's next unheard one,
+        never `avoid` (the line they were offered or told last) while there is another."""
         commands: list[tuple[str, str]] = [(EYE_COLOUR, self.space.eye_colour(style))]
         if action in LEANS:
             commands.append((LEAN, LEANS[action]))
@@ -47,7 +49,7 @@ class BehaviourManager:
             "duration": spoken_duration(duration_s or 0),
             "remaining": spoken_duration(remaining_s or 0),
         }
-        utterance = self.dialogues.next(action, style, last_index=last_index, **values)
+        utterance = self.dialogues.next(action, style, last_index=last_index, avoid=avoid, **values)
         if action == "animation":
             commands.append((ANIMATE, ANIMATION))
         commands.append((SAY, utterance.text))

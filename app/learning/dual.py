@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import random
 from collections import deque
-from collections.abc import Iterable, Sequence
+from collections.abc import Collection, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -140,9 +140,15 @@ class DualLearner:
         raise ValueError(f"unknown learner {name!r}; known: {STYLE}, {ACTION_TYPE}")
 
     def decide(
-        self, state: Sequence[float | None], *, rng: random.Random | None = None
+        self,
+        state: Sequence[float | None],
+        *,
+        rng: random.Random | None = None,
+        avoid: Collection[tuple[str, str]] = (),
     ) -> Decision:
-        """Algorithm 2: a style, an action type and their composition for a full state."""
+        """Algorithm 2: a style, an action type and their composition for a full state; never
+        an {action type, style} in `avoid` (just turned down here: the next best style of that
+        action type, if the style learner has one, else no suggestion)."""
         x = self.schema.project(state)
         action_why = self.action_type.explain(x)
         if isinstance(self.style, TimingLearner):
@@ -152,25 +158,73 @@ class DualLearner:
             style_why = self.style.explain(x)
         style, action_type = style_why.suggestion, action_why.suggestion
         if action_type is not None and isinstance(self.style, TimingLearner):
-            style = self._paired_style(action_type, style_why.scores) or style
+            style = self._paired_style(action_type, style_why.scores, avoid) or style
         action = None
-        if style is not None and action_type is not None and not self.space.is_task(action_type):
+        turned_down = (action_type, style) in avoid
+        if (
+            style is not None
+            and action_type is not None
+            and not turned_down
+            and not self.space.is_task(action_type)
+        ):
             action = self.space.resolve(action_type, style, rng or self._rng)
         parts = [_describe("style", style_why), _describe("action", action_why)]
         if isinstance(action_why, TimingExplanation) and action_why.has_when:
             parts.append(_describe_when(action_why, self.schema.active, x))
         reason = "; ".join(parts)
-        if style is not None and action_type is not None and action is None:
+        if turned_down:
+            reason += f"; {{{action_type}, {style}}} was just turned down here, so no suggestion"
+        elif style is not None and action_type is not None and action is None:
             reason += f"; no {{{action_type}, {style}}} pairing, so no suggestion"
         return Decision(style, action_type, action, reason, style_why, action_why)
 
-    def _paired_style(self, action_type: str, scores: dict[str, float]) -> str | None:
+    def _paired_style(
+        self,
+        action_type: str,
+        scores: dict[str, float],
+        avoid: Collection[tuple[str, str]] = (),
+    ) -> str | None:
         """The best-voted style that pairs with the action type (the learner's, not Table II's
-        first): the *what* votes of the style learner, among the pairings that exist."""
+        first): the *what* votes of the style learner, among the pairings that exist and were
+        not just turned down."""
         if self.space.is_task(action_type):
             return None
-        paired = [s for s in scores if scores[s] > 0 and self.space.exists(action_type, s)]
+        paired = [
+            s
+            for s in scores
+            if scores[s] > 0 and self.space.exists(action_type, s) and (action_type, s) not in avoid
+        ]
         return max(paired, key=lambda s: scores[s]) if paired else None
+
+    @property
+    def answers_at_once(self) -> bool:
+        """Whether a session holds this learner's suggestions to the person's recent answers
+        (issue 32, `app/learning/answers.py`): the learners that learn *when*. `knn` stays
+        exactly Algorithm 3 (its own Δ·r already turns a refused label down where it was
+        refused), `mlp` as the paper tried it."""
+        return isinstance(self.action_type, TimingLearner)
+
+    def same_moment(self, a: Sequence[float | None], b: Sequence[float | None]) -> bool:
+        """Whether two full states are the same moment to the action-type learner: for `tree`
+        the same leaf of its current splits; for `timing` (no leaves) any two are."""
+        if isinstance(self.action_type, TreeLearner):
+            tree = self.action_type
+            return tree.leaf(self.schema.project(a)) == tree.leaf(self.schema.project(b))
+        return True
+
+    @property
+    def needs_examples(self) -> bool:
+        """Whether the learner has no moment yet in which it would suggest anything: the
+        instructor has to show it first (issue 32: "show me: initiate what you would do").
+        For `tree`, no leaf acts; for the others, no action has been taught."""
+        if isinstance(self.action_type, TreeLearner):
+            return not self.action_type.acts_anywhere()
+        return not any(label not in (QUIET, WAIT) for label in self.action_type.labels)
+
+    def gap(self) -> float | None:
+        """The instructor's gap between actions as learned (in `time_since_last_action`'s
+        units), if the action-type learner reads one and has."""
+        return self.action_type.gap() if isinstance(self.action_type, TreeLearner) else None
 
     @property
     def samples_quiet(self) -> bool:

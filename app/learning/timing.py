@@ -226,9 +226,14 @@ class TimingLearner:
     # -- asking ---------------------------------------------------------------------------------
 
     def _distances(
-        self, x: FloatArray, present: NDArray[np.bool_], *metrics: FloatArray
+        self,
+        x: FloatArray,
+        present: NDArray[np.bool_],
+        *metrics: FloatArray,
+        rows: NDArray[np.intp] | None = None,
     ) -> NDArray[np.float32]:
-        """d to every stored instance (rows) in each metric (columns); see the module doc.
+        """d to every stored instance (or to `rows` only, in that order) in each metric
+        (columns); see the module doc.
 
         Σᵢ wᵢ [mᵢ qᵢ' (xᵢ − qᵢ)² + c (mᵢ + qᵢ' − 2 mᵢ qᵢ')] with m, q' the present masks, as
         one product of [x², x, m] with a coefficient per metric, plus a constant.
@@ -241,7 +246,7 @@ class TimingLearner:
             coef.append(np.concatenate([a, -2.0 * a * x, a * x * x + c * w - 2.0 * c * a]))
             const.append(c * float(mq @ w))
         matrix = np.array(coef, dtype=np.float32).T
-        d = self._z[: self._size] @ matrix
+        d = (self._z[: self._size] if rows is None else self._z[rows]) @ matrix
         d += np.array(const, dtype=np.float32)
         return d
 

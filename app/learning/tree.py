@@ -21,10 +21,17 @@ adds the same instances in order refits at the same moments and gives the same t
 is exact while no refit has happened since the instance came (its path's counts go back);
 after one, `forget_last` says so and the caller rebuilds from storage.
 
-Deciding. At the leaf a state reaches, the action type with the most weight (acted, less
-refused there) acts if that weight is at least `ACT_SUPPORT` and above `ACT_ODDS` times the
-weight of doing nothing. *What* style goes with it stays `timing`'s (the style learner, voting
-among the styles learned for that action type).
+Deciding. At the leaf a state reaches, the instructor acted if the weight of the action types
+acted there (each acted, less refused, where that is positive) is at least `ACT_SUPPORT` and
+above `ACT_ODDS` times the weight of doing nothing. *Which* of them, and which style (the style
+learner, among the styles learned for that action type), is Algorithm 3's reading per label
+over its `NEAR` nearest instances, not a head count: each label scores the mean of its
+likeness times r over its three nearest (likeness s / (d + s) in the learned *what* metric),
+so where two labels share a leaf the one whose own moments are nearest wins, and the
+suggestions follow the mix of what the instructor did rather than its most common label
+(issue 32: ten suggestions of praise in a row from an instructor who had initiated humour,
+time and "keep it up" four times each). A refusal is the nearest instance of its label in the
+moment it was given, so it turns that label down there at once.
 """
 
 from __future__ import annotations
@@ -36,11 +43,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from app.learning.knn import as_state
+from app.learning.knn import Evidence, as_state
 from app.learning.splits import BINS, CODES, Condition, Tree, codes, edge, fit, ranges, thinned
 from app.learning.timing import (
     ACT_WEIGHT,
+    NEAR,
     WHAT_THRESHOLD,
+    WHAT_VOTE,
     WHEN_WEIGHT,
     FloatArray,
     TimingExplanation,
@@ -52,10 +61,20 @@ __all__ = ["Condition", "TreeExplanation", "TreeLearner", "codes", "edge", "fit"
 FIT_QUIET = 8000  # quiet ticks a fit uses at most (thinned evenly, each then weighing more)
 REFIT_MIN = 16  # refit after this many new instances at least...
 REFIT_GROWTH = 0.1  # ...or 10 % of the memory, whichever is more
+# A cold start that helps (issue 32): each of the first actions refits at once, so the next
+# moment like it is met (a fresh learner made no suggestion in its first two minutes, waiting
+# for 16 instances, most of them quiet ticks). 32 is two or three sessions' actions; a fit is
+# 15-25 ms at that size (a coach session's 166-490 instances, 5-12 leaves), after that the
+# growth schedule's one in 10 % holds.
+EAGER_ACTIONS = 32
 GAP_QUANTILE = 0.05  # the instructor's gap: this share of its own actions came sooner
 GAP_MIN = 10  # actions needed before a gap is read off them
 ACT_ODDS = 1.0  # acted weight above the weight of doing nothing at the leaf
 ACT_SUPPORT = 1.0  # and at least one moment's worth
+# *What*'s scale of likeness: d is a mean of weighted squared differences (weights sum to 1);
+# another kind of segment (walk against run) or another person's traits is about 0.02 away, the
+# same person later in the same kind of moment about 0.001: so 0.01, between the two.
+WHAT_SCALE = 0.01
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,6 +108,7 @@ class TreeLearner(TimingLearner):
         # dual learner sets it): the instructor's own gap between actions is read off it.
         self.gap_feature: int | None = None
         self._gap = np.zeros(CODES)  # weight of the instructor's +1 actions per code of it
+        self._actions = 0  # instances acted on (not quiet, not refused) ever added: eager fits
 
     # -- memory ---------------------------------------------------------------------------------
 
@@ -136,7 +156,11 @@ class TreeLearner(TimingLearner):
         f = self.n_features
         self._b[row] = codes(self._x[row], self._z[row, 2 * f :].astype(bool))
         self._count_gap(row, 1.0)
-        if self.has_when and self._size >= self._next_fit:
+        acted = not self._still[row] and self._reward[row] >= 0
+        if acted:
+            self._actions += 1
+        eager = acted and self._actions <= EAGER_ACTIONS
+        if self.has_when and (self._size >= self._next_fit or eager):
             self.refit()
         else:
             self._count(row, 1.0)
@@ -212,6 +236,69 @@ class TreeLearner(TimingLearner):
 
     # -- asking ---------------------------------------------------------------------------------
 
+    def acts_anywhere(self) -> bool:
+        """Whether any leaf would act (gap aside): has the instructor shown it a moment yet?"""
+        if not self.has_when:
+            return bool(self._what_labels())
+        tree = self._tree
+        leaves = tree.feature < 0
+        net = tree.acted[leaves] - tree.refused[leaves]
+        total = np.where(net > 0, net, 0.0).sum(axis=1)
+        return bool(((total >= ACT_SUPPORT) & (total > ACT_ODDS * tree.still[leaves])).any())
+
+    def leaf(self, state: Sequence[float] | FloatArray) -> int:
+        """The leaf of the current splits this state reaches: the moment it is to the tree."""
+        x, present = as_state(state, self.n_features)
+        return self._tree.path(codes(x, present))[-1]
+
+    def _what_vote(
+        self, d: NDArray[np.float32], context: str | None
+    ) -> tuple[dict[str, float], list[Evidence]]:
+        """The style learner's *what* (and `timing`'s path before any *when*): per label."""
+        eligible = self._group(False)
+        if context in self._contexts:
+            given = eligible[self._context[eligible] == self._contexts.index(context)]
+            eligible = given if len(given) else eligible
+        return self._per_label(d[eligible], eligible)
+
+    def _per_label(
+        self, d: NDArray[np.floating], rows: NDArray[np.intp]
+    ) -> tuple[dict[str, float], list[Evidence]]:
+        """Algorithm 3's reading over the `NEAR` nearest of each label among `rows` (d aligned
+        with them): the mean of K(d)·r, a label with fewer instances counting 0 for the ones it
+        lacks (one moment is not yet a habit). Ties: the instance stored first. K(d) =
+        s / (d + s), 1 at the same state, ½ at d = s: Algorithm 3's Δ = 1 − d hardly tells
+        people apart (another person's moment 0.98 alike, the same person's 1.00, on a coach
+        run), so the nearer instances must weigh more than 2 % more."""
+        scores = dict.fromkeys(self._what_labels(), 0.0)
+        evidence: list[Evidence] = []
+        of = self._label[rows]
+        for index in np.unique(of).tolist():
+            mine = of == index
+            label_rows, near = rows[mine], d[mine].astype(np.float64)
+            order = np.lexsort((label_rows, near))[:NEAR]
+            r = self._reward[label_rows[order]]
+            sim = 1.0 - near[order]
+            label = self._labels[index]
+            if label not in scores:
+                continue
+            votes = np.array([WHAT_VOTE[float(v)] for v in r])
+            scores[label] = float((WHAT_SCALE / (near[order] + WHAT_SCALE) * votes).sum()) / NEAR
+            first = int(label_rows[order[0]])
+            evidence.append(
+                Evidence(label, first, float(sim[0]), float(r[0]), float(sim[0] * r[0]))
+            )
+        return scores, evidence
+
+    def _nearest_label(
+        self, x: FloatArray, present: NDArray[np.bool_], labels: Sequence[str]
+    ) -> str:
+        """Of `labels` (each acted at this leaf), the one whose own nearest moments read best."""
+        rows = np.sort(np.concatenate([self._rows[label].view() for label in labels]))
+        d = self._distances(x, present, self._what.weights(), rows=rows)[:, 0]
+        scores, _ = self._per_label(d, rows)
+        return max(labels, key=lambda label: scores[label])  # first of equals: stored first
+
     def explain(
         self, state: Sequence[float] | FloatArray, *, context: str | None = None
     ) -> TimingExplanation:
@@ -230,12 +317,16 @@ class TreeLearner(TimingLearner):
         net = tree.acted[leaf] - tree.refused[leaf]
         scores = {label: float(net[self._labels.index(label)]) for label in labels}
         best = max(labels, key=lambda label: scores[label])  # first of equals: stored first
+        here = [label for label in labels if scores[label] > 0]  # acted here, net of refusals
+        if len(here) > 1:
+            best = self._nearest_label(x, present, here)
         still = float(tree.still[leaf])
         acted = scores[best]
+        total = sum(scores[label] for label in here) if here else acted
         gap = self.gap()
         g = self.gap_feature
         soon = gap is not None and g is not None and bool(present[g]) and x[g] < gap
-        act = acted >= ACT_SUPPORT and acted > ACT_ODDS * still and not soon
+        act = total >= ACT_SUPPORT and total > ACT_ODDS * still and not soon
         chosen = best if act and acted > WHAT_THRESHOLD else None
         path = tuple(
             Condition(
@@ -255,7 +346,7 @@ class TreeLearner(TimingLearner):
             WHAT_THRESHOLD,
             scores,
             (),
-            p_act=acted / (acted + still) if acted + still > 0 else 0.0,
+            p_act=total / (total + still) if total + still > 0 else 0.0,
             moments=(round(acted), quiet, self._counts.get("wait", 0)),
             acted_at=(),
             when_weights=tuple(float(v) for v in used / max(used.sum(), 1.0)),

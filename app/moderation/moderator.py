@@ -122,6 +122,12 @@ class ActionModerator:
         gap = self.min_interval_s * 2 ** min(self.unanswered, self.max_doublings)
         return self.last_suggested_at is None or now - self.last_suggested_at >= gap
 
+    def drop_offers(self) -> None:
+        """Drop the queued learner candidates: they describe the moment just turned down (a
+        refusal, a "not now"), and the next tick's decision knows the answer (issue 32)."""
+        self._queue = [q for q in self._queue if q[3].origin is not Origin.LEARNER]
+        heapq.heapify(self._queue)
+
     def resting(self, action_type: str, now: float) -> bool:
         """Whether an action of this type ran too recently for the learner to suggest it."""
         ran = self._ran_at.get(action_type)

@@ -124,9 +124,13 @@ class TestContract:
             )
             if learner._fitted != before:
                 seen.append(learner._fitted)
-        # 16 new instances at least, or 10 % of the memory: 16, 32, ..., 160, 176, 194, ...
-        assert seen[:3] == [16, 32, 48]
-        assert all(b - a == max(16, -(-a * 10 // 100)) for a, b in itertools.pairwise(seen))
+        # Each of the first 32 actions refits at once (issue 32's cold start): the action of
+        # i = 0, 5, 10, ... makes the memory 2, 7, 12, ... 157; then 16 new instances at least,
+        # or 10 % of the memory: 173, 191, ...
+        eager = [2 + 5 * k for k in range(tree_module.EAGER_ACTIONS)]
+        assert seen[:33] == [*eager, 173]
+        after = seen[len(eager) :]
+        assert all(b - a == max(16, -(-a * 10 // 100)) for a, b in itertools.pairwise(after))
 
     def test_forget_last_before_a_refit_gives_back_the_learner_that_never_had_it(self):
         rng = random.Random(5)
@@ -220,9 +224,10 @@ def test_the_path_reads_as_ranges():
 
 
 @pytest.mark.parametrize("n", [1, 15])
-def test_before_the_first_fit_the_root_decides(n):
+def test_the_first_action_refits_at_once(n):
+    # Before, a first action among fewer than 16 instances waited at the root for the 16th.
     learner = TreeLearner(1)
     for i in range(n):
         learner.add([0.1 * (i % 10)], QUIET, 0)
     learner.add([0.95], "a", 1)
-    assert learner._fitted == (16 if n == 15 else 0)
+    assert learner._fitted == n + 1

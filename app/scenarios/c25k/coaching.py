@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 from app.behaviour.manager import BehaviourManager
 from app.learning.actions import UnknownAction
+from app.learning.answers import RecentAnswers
 from app.learning.dual import DualLearner
 from app.learning.quiet import QuietSampler
 from app.learning.readiness import Readiness
@@ -109,6 +110,7 @@ class Coaching:
         self.rng = random.Random(seed)
         self.analyser = StateAnalyser(record=record, sensors=sensors)
         self.heard = heard  # the last line said of each dialogue, across this person's runs
+        self.last_line: str | None = None  # the last line this person was told or offered
         self.started_at = started_at
         self.robot_online = True
         self.segment_index = -1
@@ -119,6 +121,7 @@ class Coaching:
         # The newest decision that trained the learner, for undo: (outcome, examples, when).
         self.last_trained: tuple[str, list[TrainingExample], float] | None = None
         self.quiet = QuietSampler()  # supervised ticks where the instructor chose nothing
+        self.answers = RecentAnswers()  # what the instructor just turned down for this person
         self.readiness = Readiness(min_interval_s=settings.min_interval_s, started_at=started_at)
 
     # -- where the run is -----------------------------------------------------------------
@@ -235,8 +238,13 @@ class Coaching:
                 "style": learner.style.threshold,
                 "action_type": learner.action_type.threshold,
             },
-            readiness=self.readiness.snapshot(now),
+            readiness=self.readiness.snapshot(now) | {"needs_examples": self._needs_examples()},
         )
+
+    def _needs_examples(self) -> bool:
+        """Supervised, and the learner would suggest nothing anywhere yet: the tablet asks the
+        instructor to show it (issue 32's cold start)."""
+        return self.mode == "supervised" and self.shared.learner.needs_examples
 
     def _follow_programme(self, now: float, elapsed: float, batch: Batch) -> None:
         """The runs and walks due (to the moderator, first in line) and the countdown's words."""

@@ -18,6 +18,7 @@ if TYPE_CHECKING:
 
 PRE_ANSWERS = ("good", "ok", "not_great")
 OWN = ("initiated", "accepted", "restyled")  # the instructor's own choices of action
+TURNED_DOWN = ("refused", "not_now")  # the line shown was not said, and is not offered again
 
 
 def suggest(run: Coaching, pending: Pending, batch: Batch, now: float) -> None:
@@ -47,6 +48,17 @@ def resolve(run: Coaching, resolution: Resolution, batch: Batch, now: float) -> 
     _note(run, resolution, now)
     if examples:
         run.last_trained = (resolution.outcome, examples, now)
+    if resolution.outcome in TURNED_DOWN:
+        _offered(run, c, now)
+        if c.origin is Origin.LEARNER:  # teaches at once, for this person (issue 32)
+            run.moderator.drop_offers()
+            run.answers.turned_down(
+                now,
+                action_type=c.action_type,
+                style=c.style,
+                state=c.state,
+                not_now=resolution.outcome == "not_now",
+            )
     batch.add(
         "decision", payloads.decision(resolution, validation, trained=bool(examples)), examples
     )
@@ -80,6 +92,16 @@ def _dialogue(run: Coaching, c: Candidate) -> str:
     return segment.kind if segment and segment.kind in ("warmup", "cooldown") else c.action
 
 
+def _offered(run: Coaching, c: Candidate, now: float) -> None:
+    """A suggestion turned down: its line counts as this person's last of its dialogue and the
+    last they were offered, so the next suggestion says another (issue 32: a refused "Great
+    job, you really went for it!" came back word for word 21 s later)."""
+    plan = _plan(run, c, now)
+    if plan.utterance is not None:
+        run.heard[(_dialogue(run, c), c.style)] = plan.utterance.index
+        run.last_line = plan.utterance.text
+
+
 def _plan(run: Coaching, c: Candidate, now: float) -> Performance:
     position = run.programme.position(run.elapsed(now))
     segment = None if c.segment is None else run.programme.segments[c.segment]
@@ -89,6 +111,7 @@ def _plan(run: Coaching, c: Candidate, now: float) -> Performance:
         style=c.style,
         last_index=run.heard.get((dialogue, c.style)),
         name=run.name,
+        avoid=run.last_line,
         duration_s=None if segment is None else segment.seconds,
         remaining_s=position.segment.seconds - position.elapsed_in_segment,
     )
@@ -108,6 +131,7 @@ def _execute(
     dialogue = _dialogue(run, c)
     if plan.utterance is not None:  # the warm-up's line under the warm-up, not the walk
         run.heard[(dialogue, c.style)] = plan.utterance.index
+        run.last_line = plan.utterance.text
     eye = run.shared.learner.space.eye_colour(c.style)
     executed = payloads.executed(c, validation, plan, eye_colour=eye, dialogue=dialogue)
     batch.add("action_executed", executed)

@@ -1,14 +1,17 @@
 """Which action a C25K tick offers the moderator: the heuristic's rule in the heuristic
-condition, else the learner's decision with its why in the instructor's words (issues 16, 23)."""
+condition, else the learner's decision with its why in the instructor's words (issues 16, 23),
+held to what the instructor just turned down for this person (issue 32)."""
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from app.learning.answers import DEFAULT_GAP_S, TurnedDown
 from app.moderation.moderator import Candidate, Origin
 from app.programme.manager import Position
 from app.scenarios.c25k import words
 from app.scenarios.c25k.heuristic import moment_at
+from app.scenarios.c25k.state import SINCE_SCALE_S
 
 if TYPE_CHECKING:
     from app.scenarios.c25k.coaching import Coaching
@@ -31,9 +34,11 @@ def candidate(run: Coaching, position: Position, now: float) -> Candidate | None
             run.state,
             "heuristic rule",
         )
-    decision = learner.decide(run.state, rng=run.rng)
+    held = _held(run, now)
+    avoid = {(a.action_type, a.style) for a in held}
+    decision = learner.decide(run.state, rng=run.rng, avoid=avoid)
     run.readiness.would_act(now, decision.action is not None)
-    if decision.action is None:
+    if decision.action is None or any(a.not_now for a in held):
         return None
     a = decision.action
     said = words.why(
@@ -47,3 +52,15 @@ def candidate(run: Coaching, position: Position, now: float) -> Candidate | None
     return Candidate(
         a.action_type, a.style, a.name, Origin.LEARNER, run.state, decision.reason, words=said
     )
+
+
+def _held(run: Coaching, now: float) -> list[TurnedDown]:
+    """This person's answers that still hold here (issue 32): for the instructor's gap (never
+    less than the moderator's), in the same moment to the learner."""
+    learner = run.shared.learner
+    if not learner.answers_at_once:
+        return []
+    gap = learner.gap()
+    gap_s = DEFAULT_GAP_S if gap is None else gap * SINCE_SCALE_S
+    gap_s = max(gap_s, run.moderator.min_interval_s)
+    return run.answers.holding(now, run.state, gap_s=gap_s, same=learner.same_moment)

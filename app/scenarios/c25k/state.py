@@ -46,6 +46,7 @@ C25K_SCHEMA = FeatureSchema(FEATURE_SCHEMA_VERSION, FEATURES)
 
 TASK_ACTION_TYPE = {"warmup": 0.0, "walk": 0.5, "cooldown": 0.5, "run": 1.0}
 MOTIVATION = {"not_great": 0.0, "ok": 0.5, "good": 1.0}
+SINCE_SCALE_S = 60.0  # time_since_last_action: seconds / 60, capped at 1 (Table III)
 SHORT_ACTION_S = 3 * 60
 LONG_ACTION_S = 20 * 60
 AU_MAX = 5.0  # OpenFace action-unit intensities run from 0 to 5
@@ -119,7 +120,7 @@ def build_state(inputs: Inputs, record: UserRecord) -> tuple[float | None, ...]:
         _ratio(inputs.programme_elapsed_s, inputs.programme_duration_s),
         _ratio(inputs.segment_elapsed_s, inputs.segment_duration_s),
         _action_duration(inputs.segment_duration_s),
-        _ratio(inputs.since_last_action_s, 60.0),
+        _ratio(inputs.since_last_action_s, SINCE_SCALE_S),
         _ratio(inputs.speed_kmh, average),
         _ratio(inputs.speed_kmh, best),
         _ratio(inputs.heart_rate_bpm, 2 * record.resting_heart_rate),
