@@ -275,7 +275,8 @@ class TreeLearner(TimingLearner):
         of = self._label[rows]
         for index in np.unique(of).tolist():
             mine = of == index
-            label_rows, near = rows[mine], d[mine].astype(np.float64)
+            # float32 products: a state's distance to itself can come out a hair below 0
+            label_rows, near = rows[mine], np.maximum(d[mine].astype(np.float64), 0.0)
             order = np.lexsort((label_rows, near))[:NEAR]
             r = self._reward[label_rows[order]]
             sim = 1.0 - near[order]

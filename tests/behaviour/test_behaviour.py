@@ -41,6 +41,19 @@ class TestDialogues:
         wrapped = dialogues.next("praise", "positive", last_index=len(lines) - 1, name="Sam")
         assert wrapped.index == 0
 
+    def test_the_line_just_offered_or_said_is_not_offered_again_next(self):
+        # Issue 32: the next unheard entry is skipped when it is the very words this person
+        # was told or offered last (from any dialogue), while the file has another.
+        dialogues = Dialogues()
+        lines = dialogues.lines("praise", "positive")
+        last = lines[0].format(name="Sam")
+        after = dialogues.next("praise", "positive", last_index=None, avoid=last, name="Sam")
+        assert (after.index, after.text) == (1, lines[1].format(name="Sam"))
+        wrapped = dialogues.next(
+            "praise", "positive", last_index=len(lines) - 1, avoid=last, name="Sam"
+        )
+        assert wrapped.index == 1
+
     @pytest.mark.parametrize(
         ("seconds", "said"),
         [

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from app.learning import tree as tree_module
+from app.learning.answers import RecentAnswers
 from app.learning.dual import DualLearner, StoredInstance
 from app.learning.knn import WAIT
 from app.learning.rewards import QUIET, Validation
@@ -231,3 +232,138 @@ def test_the_first_action_refits_at_once(n):
         learner.add([0.1 * (i % 10)], QUIET, 0)
     learner.add([0.95], "a", 1)
     assert learner._fitted == n + 1
+
+
+class TestTheMix:
+    """Issue 32: the suggestions follow the mix of what the instructor did, not its most common
+    label (ten suggestions of praise in a row from one who had also initiated humour, time and
+    "keep it up")."""
+
+    def test_where_two_labels_share_a_leaf_each_moment_gets_its_own(self):
+        # Quiet where feature 0 < 0.5; acted at 0.7: six praises at feature 2 = 0.600-0.605
+        # and four social remarks at 0.620-0.623, all in one bin (0.600-0.625: code 25), so no
+        # split can part them and one leaf holds 6 against 4. A head count (the old rule: the
+        # most weight at the leaf) says "reward" at all ten; each label's three nearest say
+        # each moment's own.
+        learner = TreeLearner(3)
+        for i in range(40):
+            learner.add([0.01 * i, 0.5, 0.5], QUIET, 0)
+        moments = [(0.600 + 0.001 * i, "reward") for i in range(6)]
+        moments += [(0.620 + 0.001 * i, "social") for i in range(4)]
+        for x2, label in moments:
+            learner.add([0.7, 0.5, x2], label, 1)
+        said = [learner.suggest([0.7, 0.5, x2]) for x2, _ in moments]
+        assert said == [label for _, label in moments]
+
+    def test_the_style_is_this_persons_not_the_most_common(self):
+        # The style learner for `social`: six challenging for an extrovert (feature 1 = 0.8),
+        # two sympathetic for someone less stable (0.2). The seven nearest counted heads: 6
+        # challenging of 7 for either person (measured: the refused challenge came back
+        # three runs in a row). Per label, the two sympathetic are this person's nearest.
+        learner = TreeLearner(2)
+        for i in range(6):
+            learner.add([0.4 + 0.02 * i, 0.8], "challenging", 1, context="social")
+        for i in range(2):
+            learner.add([0.4 + 0.02 * i, 0.2], "sympathetic", 1, context="social")
+        assert learner.explain([0.45, 0.2], context="social").suggestion == "sympathetic"
+        assert learner.explain([0.45, 0.8], context="social").suggestion == "challenging"
+
+    def test_a_refusal_turns_its_label_down_where_it_was_given(self):
+        # Three challenges for this person at feature 0 = 0.6, 0.7, 0.8, then one refused at
+        # 0.4. No label has information yet: weights ½, ½. At 0.4 the refusal is at d = 0, the
+        # others at d = ½ · 0.2² = 0.02 and ½ · 0.3² = 0.045: likeness 1, 0.01 / 0.03 = 1/3
+        # and 0.01 / 0.055 = 2/11, so challenging scores (−1 + 1/3 + 2/11) / 3 = −16/99: no
+        # suggestion there. The seven nearest counted heads: (3 − 1) / 7 > 0, and the
+        # challenge came again.
+        learner = TreeLearner(2)
+        for i in range(3):
+            learner.add([0.6 + 0.1 * i, 0.8], "challenging", 1, context="social")
+        assert learner.explain([0.4, 0.8], context="social").suggestion == "challenging"
+        learner.add([0.4, 0.8], "challenging", -1, context="social")
+        why = learner.explain([0.4, 0.8], context="social")
+        assert why.scores["challenging"] == pytest.approx(-16 / 99, abs=1e-5)
+        assert why.suggestion is None
+
+
+class TestColdStart:
+    """Issue 32: a fresh learner made no suggestion in its first two minutes. Two moments
+    alike are enough (N = 2: a leaf needs 2 weight, `MIN_LEAF`: one moment alone is not a
+    rule); before, the memory waited for its 16th instance and then 10 % more to refit."""
+
+    def quiet_then(self, moments: int) -> DualLearner:
+        learner = DualLearner(C25K_ACTIONS, C25K_SCHEMA, classifier="tree")
+        progress = C25K_SCHEMA.active.index("action_progress")
+        base = [0.5] * len(C25K_SCHEMA.active)
+        for i in range(20):  # the first three minutes' quiet ticks, early in each run
+            state = list(base)
+            state[progress] = 0.02 * i
+            learner.learn_quiet(tuple(state))
+        for i in range(moments):  # then the instructor acts halfway through a run
+            state = list(base)
+            state[progress] = 0.5 + 0.02 * i
+            learner.learn(
+                action_type="social",
+                style="challenging",
+                state=tuple(state),
+                validation=Validation.EXPERT_INITIATED,
+            )
+        return learner
+
+    def moment(self) -> tuple[float, ...]:
+        state = [0.5] * len(C25K_SCHEMA.active)
+        state[C25K_SCHEMA.active.index("action_progress")] = 0.51
+        return tuple(state)
+
+    def test_after_two_initiated_moments_the_next_alike_gets_a_suggestion(self):
+        learner = self.quiet_then(2)
+        assert not learner.needs_examples
+        decision = learner.decide(self.moment())
+        assert decision.action is not None and decision.action.name == "challenge"
+
+    def test_one_moment_is_not_yet_a_rule_and_the_tablet_is_told(self):
+        learner = self.quiet_then(1)
+        assert learner.needs_examples
+        assert learner.decide(self.moment()).action is None
+
+
+class TestTurnedDown:
+    def test_decide_never_offers_a_pairing_turned_down_but_the_next_style(self):
+        learner = DualLearner(C25K_ACTIONS, C25K_SCHEMA, classifier="tree")
+        state = tuple([0.5] * len(C25K_SCHEMA.active))
+        for style in ("challenging", "challenging", "sympathetic"):
+            learner.learn(
+                action_type="social",
+                style=style,
+                state=state,
+                validation=Validation.EXPERT_INITIATED,
+            )
+        assert learner.decide(state).action.name == "challenge"  # type: ignore[union-attr]
+        other = learner.decide(state, avoid={("social", "challenging")})
+        assert other.action is not None and other.action.style == "sympathetic"
+        none = learner.decide(state, avoid={("social", "challenging"), ("social", "sympathetic")})
+        assert none.action is None and "just turned down" in none.reason
+
+    def test_an_answer_holds_for_the_gap_in_the_same_moment_only(self):
+        answers = RecentAnswers()
+        answers.turned_down(
+            10.0, action_type="reward", style="positive", state=(0.2,), not_now=False
+        )
+
+        def same(a: tuple[float | None, ...], b: tuple[float | None, ...]) -> bool:
+            return a[0] == b[0]
+
+        assert [a.action_type for a in answers.holding(39.9, (0.2,), gap_s=30.0, same=same)] == [
+            "reward"
+        ]
+        assert answers.holding(40.0, (0.2,), gap_s=30.0, same=same) == []  # the gap is over
+        assert answers.holding(20.0, (0.9,), gap_s=30.0, same=same) == []  # another moment
+
+    def test_the_same_moment_is_the_same_leaf(self):
+        learner = TestColdStart().quiet_then(2)
+        early, halfway = [0.5] * len(C25K_SCHEMA.active), TestColdStart().moment()
+        progress = C25K_SCHEMA.active.index("action_progress")
+        early[progress] = 0.05
+        later = list(halfway)
+        later[progress] = 0.53
+        assert learner.same_moment(halfway, tuple(later))
+        assert not learner.same_moment(halfway, tuple(early))

@@ -1,0 +1,167 @@
+"""A person's answers teach at once (issue 32, item 3), on the coach's run as a pure state
+machine with the simulated clock: a refusal or a "not now" changes the very next decision in
+that moment, for the instructor's gap, and a line turned down is not offered again next.
+
+The learner is `tree`, taught twelve praises ({reward, positive}) 30 s after the robot's last
+action (`time_since_last_action` 0.5, so its learned gap is 0.5 · 60 = 30 s) and no quiet tick
+(the session samples none here), so it suggests praise wherever the moderator lets it: one
+suggestion every 10 s at most.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from datetime import UTC, datetime, timedelta
+from typing import Any
+
+from app.behaviour.dialogues import Dialogues
+from app.behaviour.manager import BehaviourManager
+from app.learning.dual import DualLearner
+from app.learning.quiet import QuietSampler
+from app.learning.rewards import Validation
+from app.moderation.moderator import Answer
+from app.programme.plan import Segment
+from app.scenarios.c25k.actions import C25K_ACTIONS
+from app.scenarios.c25k.coaching import Coaching
+from app.scenarios.c25k.state import C25K_SCHEMA, UserRecord
+from app.sensors.simulated import SimulatedSensors
+from app.sessions.engine import EngineSettings
+from app.sessions.kinds import Condition
+
+START = 100.0
+WALL = datetime(2026, 12, 15, 9, 0, tzinfo=UTC)
+GAP_S = 30.0  # the learned gap: time_since_last_action 0.5 of its 60 s
+RECORD = UserRecord(
+    resting_heart_rate=70.0,
+    average_speed_kmh=None,
+    best_speed_kmh=None,
+    elaboration_self=0.5,
+    elaboration_expert=0.5,
+    activity_level=0.5,
+    extroversion=0.5,
+    agreeableness=0.5,
+    conscientiousness=0.5,
+    emotional_stability=0.5,
+    openness=0.5,
+)
+
+
+def praising() -> DualLearner:
+    learner = DualLearner(C25K_ACTIONS, C25K_SCHEMA, classifier="tree")
+    since = C25K_SCHEMA.active.index("time_since_last_action")
+    for i in range(12):
+        state = [0.3 + 0.02 * i] * len(C25K_SCHEMA.active)
+        state[since] = 0.5
+        learner.learn(
+            action_type="reward",
+            style="positive",
+            state=tuple(state),
+            validation=Validation.EXPERT_INITIATED,
+        )
+    return learner
+
+
+@dataclass
+class Shared:
+    learner: DualLearner = field(default_factory=praising)
+    behaviour: BehaviourManager = field(
+        default_factory=lambda: BehaviourManager(C25K_ACTIONS, Dialogues())
+    )
+    settings: EngineSettings = field(default_factory=EngineSettings)
+    programme_duration_s: float = 3600.0
+
+
+def coaching() -> Coaching:
+    run = Coaching(
+        Shared(),
+        session_id=7,
+        condition=Condition.SUPERVISED,
+        participant_id=3,
+        name="Jo",
+        record=RECORD,
+        programme_before_s=0.0,
+        week=1,
+        run=1,
+        segments=[Segment("warmup", 600), Segment("walk", 60)],
+        heard={},
+        sensors=SimulatedSensors(resting_heart_rate=70.0, seed=1),
+        seed=1,
+        started_at=START,
+    )
+    run.quiet = QuietSampler(every=10**9)  # no quiet tick: the praises alone decide
+    return run
+
+
+class Tablet:
+    """Ticks the run at 2 Hz and keeps the learner's suggestions: (time, pairing, line)."""
+
+    def __init__(self, run: Coaching) -> None:
+        self.run, self.at = run, START
+        self.suggested: list[tuple[float, tuple[str, str], str | None]] = []
+        self.states: list[dict[str, Any]] = []
+
+    def until(self, end: float) -> None:
+        while self.at < end:
+            self.at += 0.5
+            batch = self.run.tick(self.at, WALL + timedelta(seconds=self.at - START))
+            for kind, payload, _ in batch.events:
+                if kind == "state":
+                    self.states.append(payload)
+                if kind == "suggestion" and payload["origin"] == "learner":
+                    pairing = (payload["action_type"], payload["style"])
+                    self.suggested.append((self.at, pairing, payload["utterance"]))
+
+    def first_suggestion(self) -> tuple[float, tuple[str, str], str | None]:
+        """Accept the warm-up's cue, then tick to the learner's first suggestion."""
+        self.until(START + 0.5)
+        cue = self.run.moderator.pending
+        assert cue is not None and cue.candidate.origin.value == "programme"
+        self.run.answer(self.at, cue.id, Answer.ACCEPT)
+        while not self.suggested:
+            self.until(self.at + 0.5)
+            assert self.at < START + 120, "the learner never suggested anything"
+        return self.suggested[-1]
+
+    def answer(self, reply: Answer) -> float:
+        pending = self.run.moderator.pending
+        assert pending is not None
+        self.at += 0.2  # between two ticks, as a tap is
+        self.run.answer(self.at, pending.id, reply)
+        return self.at
+
+
+def test_a_refused_suggestion_is_not_offered_again_in_that_moment_within_the_gap():
+    tablet = Tablet(coaching())
+    _, pairing, _ = tablet.first_suggestion()
+    assert pairing == ("reward", "positive")
+    refused_at = tablet.answer(Answer.REFUSE)
+    tablet.until(refused_at + GAP_S)
+    # Before, the same praise came back 10 s later (the moderator's interval): one refusal
+    # among twelve praises did not tip the seven nearest.
+    again = [s for s in tablet.suggested[1:] if s[1] == pairing]
+    assert again == []
+
+
+def test_after_not_now_nothing_is_suggested_in_that_moment_within_the_gap_then_another_line():
+    tablet = Tablet(coaching())
+    _, _, line = tablet.first_suggestion()
+    not_now_at = tablet.answer(Answer.NOT_NOW)
+    tablet.until(not_now_at + GAP_S - 0.5)
+    assert tablet.suggested[1:] == []  # before: the same praise 10 s after "not now"
+    tablet.until(not_now_at + GAP_S + 20)
+    later = tablet.suggested[1:]
+    assert later, "after the gap the learner suggests again"
+    at, pairing, again = later[0]
+    assert at >= not_now_at + GAP_S
+    assert pairing == ("reward", "positive") and again != line  # not word for word
+
+
+def test_the_tablet_is_told_the_learner_needs_examples_until_it_has_a_moment():
+    run = coaching()
+    run.shared.learner = DualLearner(C25K_ACTIONS, C25K_SCHEMA, classifier="tree")  # fresh
+    tablet = Tablet(run)
+    tablet.until(START + 1.0)
+    assert tablet.states[-1]["readiness"]["needs_examples"] is True
+    run.shared.learner = praising()
+    tablet.until(START + 1.5)
+    assert tablet.states[-1]["readiness"]["needs_examples"] is False
