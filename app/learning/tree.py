@@ -104,6 +104,7 @@ class TreeLearner(TimingLearner):
         self._fitted = 0  # instances the splits were fitted on (all rows below this one)
         self._next_fit = REFIT_MIN
         self._b: NDArray[np.intp] = np.zeros((0, n_features), dtype=np.intp)
+        self._leaf: NDArray[np.intp] = np.zeros(0, dtype=np.intp)  # each row's leaf, as counted
         # The feature that says how long since the robot last acted, if the state has one (the
         # dual learner sets it): the instructor's own gap between actions is read off it.
         self.gap_feature: int | None = None
@@ -134,6 +135,7 @@ class TreeLearner(TimingLearner):
             tree.acted = np.pad(tree.acted, ((0, 0), (0, pad)))
             tree.refused = np.pad(tree.refused, ((0, 0), (0, pad)))
         nodes = tree.path(self._b[row])
+        self._leaf[row] = nodes[-1]
         col = int(self._label[row])
         tree.still[nodes] += sign * still
         tree.acted[nodes, col] += sign * acted
@@ -153,6 +155,9 @@ class TreeLearner(TimingLearner):
             grown = np.zeros((len(self._reward), self.n_features), dtype=np.intp)
             grown[: len(self._b)] = self._b
             self._b = grown
+            self._leaf = np.concatenate(
+                [self._leaf, np.zeros(len(grown) - len(self._leaf), np.intp)]
+            )
         f = self.n_features
         self._b[row] = codes(self._x[row], self._z[row, 2 * f :].astype(bool))
         self._count_gap(row, 1.0)
@@ -201,6 +206,7 @@ class TreeLearner(TimingLearner):
         tree.acted = np.zeros((nodes, width))
         tree.refused = np.zeros((nodes, width))
         node = tree.leaves(b)
+        self._leaf[:n] = node
         parent = tree.ancestors()
         rows = np.arange(n)
         while len(rows):  # every node on each row's path, leaf to root
@@ -228,6 +234,7 @@ class TreeLearner(TimingLearner):
         index = int(self._label[row])
         n = self._size
         self._b[row : n - 1] = self._b[row + 1 : n]
+        self._leaf[row : n - 1] = self._leaf[row + 1 : n]
         forgot = super().forget_last(label)
         if forgot and label not in self._counts:  # the label went: its columns go too
             self._tree.acted = np.delete(self._tree.acted, index, axis=1)
@@ -271,31 +278,39 @@ class TreeLearner(TimingLearner):
         people apart (another person's moment 0.98 alike, the same person's 1.00, on a coach
         run), so the nearer instances must weigh more than 2 % more."""
         scores = dict.fromkeys(self._what_labels(), 0.0)
-        evidence: list[Evidence] = []
+        if not len(rows):
+            return scores, []
         of = self._label[rows]
-        for index in np.unique(of).tolist():
-            mine = of == index
-            # float32 products: a state's distance to itself can come out a hair below 0
-            label_rows, near = rows[mine], np.maximum(d[mine].astype(np.float64), 0.0)
-            order = np.lexsort((label_rows, near))[:NEAR]
-            r = self._reward[label_rows[order]]
-            sim = 1.0 - near[order]
-            label = self._labels[index]
-            if label not in scores:
-                continue
-            votes = np.array([WHAT_VOTE[float(v)] for v in r])
-            scores[label] = float((WHAT_SCALE / (near[order] + WHAT_SCALE) * votes).sum()) / NEAR
-            first = int(label_rows[order[0]])
-            evidence.append(
-                Evidence(label, first, float(sim[0]), float(r[0]), float(sim[0] * r[0]))
-            )
+        # float32 products: a state's distance to itself can come out a hair below 0
+        near = np.maximum(np.asarray(d, dtype=np.float64), 0.0)
+        order = np.lexsort((rows, near, of))  # by label, then distance, then storage
+        grouped = of[order]
+        starts = np.flatnonzero(np.concatenate([[True], grouped[1:] != grouped[:-1]]))
+        ends = np.concatenate([starts[1:], [len(order)]])
+        rank = np.arange(len(order)) - np.repeat(starts, ends - starts)
+        take = order[rank < NEAR]
+        r = self._reward[rows[take]]
+        vote = np.where(r > 0, WHAT_VOTE[1.0], np.where(r < 0, WHAT_VOTE[-1.0], WHAT_VOTE[0.0]))
+        weight = WHAT_SCALE / (near[take] + WHAT_SCALE) * vote
+        sums = np.bincount(of[take], weight, minlength=len(self._labels)) / NEAR
+        evidence: list[Evidence] = []
+        for at in order[starts].tolist():  # the nearest of each label
+            label = self._labels[int(of[at])]
+            if label in scores:
+                scores[label] = float(sums[of[at]])
+                sim, reward = 1.0 - float(near[at]), float(self._reward[rows[at]])
+                evidence.append(Evidence(label, int(rows[at]), sim, reward, sim * reward))
         return scores, evidence
 
     def _nearest_label(
-        self, x: FloatArray, present: NDArray[np.bool_], labels: Sequence[str]
+        self, x: FloatArray, present: NDArray[np.bool_], labels: Sequence[str], leaf: int
     ) -> str:
-        """Of `labels` (each acted at this leaf), the one whose own nearest moments read best."""
-        rows = np.sort(np.concatenate([self._rows[label].view() for label in labels]))
+        """Of `labels` (each acted at this leaf), the one whose own nearest moments here read
+        best (the leaf's rows only: a decision stays a walk down the tree and a few rows)."""
+        rows = self._group(False)
+        rows = rows[self._leaf[rows] == leaf]
+        wanted = [self._labels.index(label) for label in labels]
+        rows = rows[np.isin(self._label[rows], wanted)]
         d = self._distances(x, present, self._what.weights(), rows=rows)[:, 0]
         scores, _ = self._per_label(d, rows)
         return max(labels, key=lambda label: scores[label])  # first of equals: stored first
@@ -320,7 +335,7 @@ class TreeLearner(TimingLearner):
         best = max(labels, key=lambda label: scores[label])  # first of equals: stored first
         here = [label for label in labels if scores[label] > 0]  # acted here, net of refusals
         if len(here) > 1:
-            best = self._nearest_label(x, present, here)
+            best = self._nearest_label(x, present, here, leaf)
         still = float(tree.still[leaf])
         acted = scores[best]
         total = sum(scores[label] for label in here) if here else acted
