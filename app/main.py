@@ -85,6 +85,7 @@ def engine_settings(settings: Settings, *, seed: int = 0) -> EngineSettings:
         learn_when_autonomous=s.learn_when_autonomous,
         check_in_rest_s=s.check_in_rest_s,
         timeout_backoff=s.timeout_backoff,
+        unseen_never_runs=s.unseen_never_runs,
         robot_timeout_s=settings.robot.timeout_s,
         simulated_sensors=s.simulated_sensors,
         seed=seed,

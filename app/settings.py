@@ -63,6 +63,10 @@ class SessionSettings(BaseModel):
     # Timed-out suggestions in a row lengthen the gap before the next (11 of six minutes'
     # suggestions ran by timing out).
     timeout_backoff: bool = True
+    # A learner suggestion that no instructor's screen showed is logged `unseen` at its timeout
+    # and neither runs nor teaches (issue 33: with two runners, 6 of 9 ran unseen). Off: the
+    # paper's passive acceptance for every timeout.
+    unseen_never_runs: bool = True
     # tree learns *when* (issue 16; timing was its first try); knn is the paper's Algorithm 3,
     # mlp its trial
     classifier: Literal["knn", "mlp", "timing", "tree"] = "tree"

@@ -3,8 +3,8 @@
 Task actions from the programme always go through (with the learner's style) and take
 precedence; learner suggestions are relayed by priority of action type, no more often than
 `min_interval_s`, one pending at a time, and never while the robot speaks. A pending item is
-answered (accept, refuse, not now) or, after `timeout_s`, passively accepted and executed.
-The moderator decides; it does no I/O.
+answered (accept, refuse, not now) or, after `timeout_s`, passively accepted and executed, if
+the instructor could see it (else `unseen`). The moderator decides; it does no I/O.
 """
 
 from __future__ import annotations
@@ -221,11 +221,17 @@ class ActionModerator:
         self._resolved[pending_id] = "not_now"
         return Resolution(candidate, Validation.NOT_NOW, False, pending_id, "not_now")
 
-    def expire(self, now: float) -> Resolution | None:
-        """Passive acceptance: the pending item timed out and runs."""
+    def expire(self, now: float, *, seen: bool = True) -> Resolution | None:
+        """Passive acceptance: the pending item timed out and runs. Unless `seen`, nobody could
+        have answered it (issue 33): it is `unseen`, teaches nothing, and only a run or walk runs
+        (the programme keeps time); nor does it lengthen the gap, as the instructor was not asked."""
         if self.pending is None or now < self.pending.expires_at:
             return None
         pending, self.pending = self.pending, None
+        if not seen:
+            task = pending.candidate.origin is Origin.PROGRAMME
+            self._resolved[pending.id] = "unseen"
+            return self._ran(Resolution(pending.candidate, None, task, pending.id, "unseen"), now)
         self._resolved[pending.id] = "passive_accepted"
         if pending.candidate.origin is Origin.LEARNER:
             self.unanswered += 1
@@ -235,6 +241,16 @@ class ActionModerator:
             ),
             now,
         )
+
+    def withdraw(self) -> Resolution | None:
+        """End the pending learner suggestion unanswered and untaught (a mode switch, or the
+        instructor initiating another action); a run or walk is never withdrawn."""
+        pending = self.pending
+        if pending is None or pending.candidate.origin is not Origin.LEARNER:
+            return None
+        self.pending = None
+        self._resolved[pending.id] = "withdrawn"
+        return Resolution(pending.candidate, None, False, pending.id, "withdrawn")
 
     def initiate(self, candidate: Candidate, now: float | None = None) -> Resolution:
         """An action the instructor chose: an exemplar, executed at once."""

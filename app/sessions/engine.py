@@ -37,6 +37,9 @@ class EngineSettings:
     # Off here, as in the paper's moderator; live sessions turn them on (SessionSettings).
     check_in_rest_s: float = 0.0  # no learner check-in this soon after one ran
     timeout_backoff: bool = False  # timed-out suggestions in a row lengthen the gap
+    # Live: a learner suggestion no tablet showed does not run by timeout (issue 33); the
+    # paper's simulated instructor always sees.
+    unseen_never_runs: bool = False
     learn_when_autonomous: bool = False  # ML-A freezes the learner, as in the paper
     robot_timeout_s: float = 3.0
     simulated_sensors: bool = True

@@ -104,13 +104,15 @@ async def test_a_week_one_session_end_to_end(database_url: str):
             )
             assert (await decision(tablet, later["id"]))["outcome"] == "not_now"
 
-            # Another exemplar; nobody answers the suggestion it leads to: after 6 s it is
-            # passively accepted, and it runs.
+            # Another exemplar; nobody answers the suggestion it leads to, on the tablet that
+            # shows it: after 6 s it is passively accepted, and it runs (not on screen, it
+            # would be `unseen`: tests/c25k/test_unseen.py).
             seen = len(tablet.of("suggestion"))
             await tablet.call(
                 "action.initiate", session_id=sid, action_type="reward", style="positive"
             )
             ignored = await pending_suggestion(server, tablet, task=False, after=seen)
+            await tablet.call("tablet.showing", session_id=sid, viewer="protocol", visible=True)
             subtitles_before = len(kiosk.of("subtitle"))
             await server.advance(7)
             timed_out = await decision(tablet, ignored["id"])

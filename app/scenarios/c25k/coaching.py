@@ -29,8 +29,8 @@ from app.moderation.moderator import (
     ModerationError,
     Origin,
     Pending,
-    Resolution,
 )
+from app.moderation.screens import Screens
 from app.programme.manager import Position, ProgrammeManager
 from app.programme.plan import Segment
 from app.robot.vocabulary import SAY
@@ -106,6 +106,7 @@ class Coaching:
             max_doublings=MAX_DOUBLINGS if settings.timeout_backoff else 0,
         )
         self.heuristic = HeuristicController() if heuristic else None
+        self.screens = Screens()  # the tablets showing this run (live: unseen never runs)
         self.rng = random.Random(seed)
         self.analyser = StateAnalyser(record=record, sensors=sensors)
         self.heard = heard  # the last line said of each dialogue, across this person's runs
@@ -257,8 +258,10 @@ class Coaching:
             self.speaking_until = max(self.speaking_until, now + 1.0)  # a word a second
 
     def _moderate(self, now: float, batch: Batch) -> None:
-        """A suggestion timed out (passive acceptance), then what the moderator releases."""
-        expired = self.moderator.expire(now)
+        """A suggestion timed out (passive acceptance, or unseen), then what the moderator
+        releases. Simulations have no screens: every timeout there is the paper's passive one."""
+        seen = not self.shared.settings.unseen_never_runs or self.screens.seen(now)
+        expired = self.moderator.expire(now, seen=seen)
         if expired is not None:
             decisions.resolve(self, expired, batch, now)
         for item in self.moderator.release(now, speaking=now < self.speaking_until):
@@ -322,12 +325,24 @@ class Coaching:
         if not self.state:
             # Found by the role tests: nothing to learn from before the first 2 Hz tick.
             raise ModerationError("starting", "the session is starting: try again in a moment")
+        pending = self.moderator.pending
+        if pending is not None and pending.candidate.origin is Origin.LEARNER:
+            # Initiating what is suggested answers it; anything else ends it (issue 33, item 4:
+            # the check-in tapped on the grid was asked again when its suggestion timed out).
+            if (pending.candidate.action_type, pending.candidate.style) == (action_type, style):
+                return self.answer(now, pending.id, Answer.ACCEPT)
         candidate = Candidate(
             action_type, style, action.name, Origin.INSTRUCTOR, self.state, "instructor"
         )
         batch = Batch()
+        self._withdraw(batch, now)
         decisions.resolve(self, self.moderator.initiate(candidate, now), batch, now)
         return batch
+
+    def _withdraw(self, batch: Batch, now: float) -> None:
+        withdrawn = self.moderator.withdraw()
+        if withdrawn is not None:
+            decisions.resolve(self, withdrawn, batch, now)
 
     def answer_pre(self, reply: str) -> Batch:
         """The participant's PRE answer, from the kiosk: it reaches the state at the next tick."""
@@ -345,15 +360,8 @@ class Coaching:
         if mode not in ("supervised", "autonomous"):
             raise ModerationError("bad_mode", "mode is supervised or autonomous")
         batch = Batch()
-        pending = self.moderator.pending
-        if (
-            mode == "autonomous"
-            and pending is not None
-            and pending.candidate.origin is Origin.LEARNER
-        ):
-            self.moderator.pending = None
-            withdrawn = Resolution(pending.candidate, None, False, pending.id, "withdrawn")
-            decisions.resolve(self, withdrawn, batch, now)
+        if mode == "autonomous":
+            self._withdraw(batch, now)
         self.moderator.autonomous = mode == "autonomous"
         batch.add("mode_changed", {"mode": mode})
         return batch

@@ -138,6 +138,20 @@ async def initiate(context: Context, command: Initiate) -> None:
     await _domain(control.initiate(runner, command.action_type, command.style))
 
 
+class Showing(Command):
+    session_id: Id
+    # The tablet's own id for itself, made once per page (frontend/teach/screen.js).
+    viewer: str = Field(min_length=8, max_length=40, pattern=r"^[A-Za-z0-9_-]+$")
+    visible: bool
+
+
+@commands.command("tablet.showing", Showing, roles=TEACHERS)
+async def showing(context: Context, command: Showing) -> None:
+    control.showing(
+        _runner(context, command.session_id), command.viewer, visible=command.visible
+    )
+
+
 class Undo(Command):
     session_id: Id
 

@@ -21,6 +21,12 @@ async def initiate(runner: SessionRunner, action_type: str, style: str) -> None:
     await runner.apply(lambda now: runner.coach.initiate(now, action_type, style))
 
 
+def showing(runner: SessionRunner, viewer: str, *, visible: bool) -> None:
+    """A tablet shows this session (or stopped): whether its suggestions can be seen. Nothing
+    is logged: only a timeout it decides is (`unseen`)."""
+    runner.coach.screens.show(viewer, visible=visible, now=runner.engine.clock.now())
+
+
 async def answer_pre(runner: SessionRunner, reply: str) -> None:
     """The participant's PRE answer, from the kiosk: it reaches the state at the next tick."""
     await runner.apply(lambda now: runner.coach.answer_pre(reply))
