@@ -17,7 +17,9 @@ function verdict(r) {
   const rateOk = r.instructor_per_min > 0
     && Math.abs(r.projected_per_min / r.instructor_per_min - 1) <= RATE_BAND;
   if (r.acceptance >= READY_ACCEPTANCE && rateOk) return ["ready to try autonomous", "ready"];
-  if (r.acceptance < READY_ACCEPTANCE) return ["not yet: too many suggestions refused", "not-ready"];
+  // Under 80 % may be timeouts as much as refusals (issue 33, item 7: "too many refused" with
+  // none refused): say the figure, not a cause.
+  if (r.acceptance < READY_ACCEPTANCE) return ["not yet: under 80 % accepted", "not-ready"];
   return ["not yet: it would act too often or too rarely", "not-ready"];
 }
 
@@ -30,8 +32,9 @@ export function drawReadiness(root, readiness, mode) {
   // In words, not "instructor, per min (0 min)": what is counted, and over how long.
   const minutes = Math.round(r.window_s / 60);
   const over = minutes < 1 ? "this first minute" : `the last ${minutes === 1 ? "minute" : `${minutes} minutes`}`;
+  // One definition, said where the figure is: the server's (app/learning/readiness.py).
   const answered = r.answers === 0 ? "accepted: no answers yet"
-    : `accepted, of the last ${r.answers === 1 ? "answer" : `${r.answers} answers`}`;
+    : `accepted, of its last ${r.answers === 1 ? "suggestion" : `${r.answers} suggestions`} you answered or let run (a timeout counts half)`;
   const rows = [
     [answered, pct(r.acceptance)],
     [`your actions a minute (${over})`, r.instructor_per_min.toFixed(2)],

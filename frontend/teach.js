@@ -13,6 +13,8 @@ import { answer, wireCard } from "/static/teach/card.js";
 import { wireGrid } from "/static/teach/grid.js";
 import { twoTap, wireSide } from "/static/teach/side.js";
 import { wireWatch } from "/static/teach/watch.js";
+import { arrived, wireScreen } from "/static/teach/screen.js";
+import { tickTabs } from "/static/teach/tabs.js";
 
 const $ = (id) => document.getElementById(id);
 const UNDO_MS = 15000; // the server's undo window (the server has the last word)
@@ -31,7 +33,7 @@ async function start() {
     return;
   }
   $("login").classList.add("hidden");
-  for (const id of ["signout", "pair", "whoami"]) $(id).classList.remove("hidden");
+  for (const id of ["signout", "pair", "whoami", "sound"]) $(id).classList.remove("hidden");
   fetch("/api/auth/me", { headers: bearer() }).then((r) => (r.ok ? r.json() : null))
     .then((me) => { store.staff = me; touch(null, "list"); });
   socket = new Socket({ token }, {
@@ -46,8 +48,11 @@ async function start() {
   wireCard(socket, flash);
   wireGrid(socket, flash);
   wireSide(socket, flash);
-  wireWatch(socket);
+  wireWatch(socket, close);
+  wireScreen(socket);
+  $("close-ended").onclick = () => close(store.current);
   watchStalls(stalls);
+  setInterval(tickTabs, 250);
   setInterval(refreshSessions, 3000);
 }
 
@@ -56,8 +61,23 @@ function signOut() {
   location.reload();
 }
 
+// An ended session leaves the tablet when the instructor closes it (issue 33, item 11): never by
+// itself, so that no tap meant for it lands on another runner's session. The tablet then shows
+// the next live session, or the empty page with its link to the participants.
+async function close(id) {
+  const s = store.sessions.get(id);
+  if (!s?.ended) return;
+  store.closed.add(id);
+  store.sessions.delete(id);
+  socket.subscribed.delete(id);
+  socket.call("session.unsubscribe", { session_id: id }).catch(() => {});
+  const next = [...store.sessions.values()].find((o) => !o.ended);
+  select(next ? next.id : null);
+}
+
 async function follow(list, scenario) {
   for (const s of list) {
+    if (store.closed.has(s.session_id)) continue;
     const known = view(s.session_id);
     known.scenario = s.scenario ?? scenario;
     known.summary = s;
@@ -79,19 +99,27 @@ async function refreshSessions() {
   for (const s of store.sessions.values()) {
     if (!s.ended && !listed.has(s.id) && s.summary) { s.ended = true; s.endReason ??= "no longer running"; touch(s.id, "all"); }
   }
-  if (store.current === null && store.sessions.size) select([...store.sessions.keys()][0]);
+  const next = [...store.sessions.values()].find((o) => !o.ended);
+  if (store.current === null && next) select(next.id);
   touch(null, "list");
 }
 
 // -- events ---------------------------------------------------------------------------------
 
+// What the learner figures count, kept for the whole session (the decision list keeps 60).
+function counted(s, d) {
+  const key = d.origin === "learner" ? d.outcome : d.outcome === "initiated" ? "initiated" : null;
+  if (key) s.counts[key] = (s.counts[key] ?? 0) + 1;
+}
+
 function receive(event) {
+  if (store.closed.has(event.session_id)) return;
   const s = view(event.session_id);
   if (event.type === "session_started") {
     s.scenario = event.scenario ?? s.scenario ?? "c25k";
     need(s.scenario);
   }
-  if (store.current === null) select(event.session_id);
+  if (store.current === null && event.type !== "session_ended") select(event.session_id);
   if (s.scenario && s.scenario !== "c25k") {
     s.events = [...s.events, event].slice(-EVENTS_KEPT);
     if (event.type === "session_ended") { s.ended = true; s.endReason = event.reason; }
@@ -109,9 +137,15 @@ function receive(event) {
       if (!event.pending && s.suggestion) { s.suggestion = null; touch(s.id, "card"); }
       touch(s.id, "live", "list", "side");
       break;
-    case "suggestion": s.suggestion = { ...event, shownAt: performance.now() }; touch(s.id, "card", "list"); break;
+    case "suggestion":
+      s.suggestion = { ...event, shownAt: performance.now() };
+      if (event.origin === "learner") s.suggested = true;
+      arrived(s, event);
+      touch(s.id, "card", "list");
+      break;
     case "decision":
       s.decisions = [event, ...s.decisions].slice(0, 60);
+      counted(s, event);
       if (s.suggestion?.id === event.id) s.suggestion = null;
       if (event.trained) s.undoUntil = performance.now() + UNDO_MS;
       touch(s.id, "card", "side", "list");
@@ -119,6 +153,7 @@ function receive(event) {
     case "decision_undone": {
       const last = s.decisions.find((d) => d.trained && !d.undone);
       if (last) last.undone = true;
+      if (last) s.counts.undone = (s.counts.undone ?? 0) + 1;
       s.undoUntil = 0;
       touch(s.id, "side", "card");
       break;

@@ -223,8 +223,8 @@ class ActionModerator:
 
     def expire(self, now: float, *, seen: bool = True) -> Resolution | None:
         """Passive acceptance: the pending item timed out and runs. Unless `seen`, nobody could
-        have answered it (issue 33): it is `unseen`, teaches nothing, and only a run or walk runs
-        (the programme keeps time); nor does it lengthen the gap, as the instructor was not asked."""
+        have answered it (issue 33): it is `unseen`, teaches nothing, and only a run or walk
+        runs (the programme keeps time); nor does it lengthen the gap: nobody was asked."""
         if self.pending is None or now < self.pending.expires_at:
             return None
         pending, self.pending = self.pending, None

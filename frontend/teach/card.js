@@ -3,23 +3,28 @@
 // grid under it never moves under the instructor's thumb.
 import { el, setText } from "/static/dom.js";
 import { LABEL } from "/static/socket.js";
-import { store, shown, touch, onPaint } from "/static/teach/store.js";
+import { store, shown, touch, onPaint, secondsLeft } from "/static/teach/store.js";
 import { declared } from "/static/teach/scenarios.js";
 
 const $ = (id) => document.getElementById(id);
 
-// What the card says when it holds no suggestion: in the first minutes nothing has been taught,
-// and nothing else would tell the instructor that the robot learns from the grid below.
+// What the card says when it holds no suggestion. The learner is shared by every session, so a
+// new runner's robot may suggest within seconds (issue 33, item 8: it said "has not been taught
+// yet"); until it has suggested something in this session the card asks for an example, as
+// the cold start needs (issue 32, item 4).
 function idle(s) {
-  if (s.ended) return s.endReason?.startsWith("interrupted") ? "The session has ended: the server stopped while it ran." : "The session has ended.";
+  const who = s.info?.display_name ?? s.summary?.display_name ?? "this runner";
+  if (s.ended) {
+    const why = s.endReason?.startsWith("interrupted") ? " The server stopped while it ran." : "";
+    return `${who}'s session has ended.${why} Close it when you are done with it.`;
+  }
   if (s.mode === "heuristic") return "Heuristic session: the robot follows its fixed rules.";
   if (s.mode !== "supervised") return `Running ${s.mode}: the robot acts on its own.`;
-  const taught = s.decisions.some((d) => d.origin !== "programme" && d.outcome !== "passive_accepted");
-  if (!taught) {
-    return "The robot has not been taught yet, so it suggests nothing of its own. " +
-      "Show it what to do: tap an action in the initiate grid below when the moment is right.";
+  if (!s.suggested) {
+    return "Show me: initiate what you would do. The robot learns from every action you " +
+      "initiate or answer, and suggests once it has seen moments like this one.";
   }
-  return "No suggestion right now. Initiate an action below when you want one.";
+  return "No suggestion right now. Initiate an action when you want one.";
 }
 
 function paint(parts) {
@@ -30,7 +35,10 @@ function paint(parts) {
   $("card-body").classList.toggle("hidden", !g);
   $("card").classList.toggle("waiting", !!g);
   setText($("card-empty"), idle(s));
+  $("close-ended").classList.toggle("hidden", !s.ended);
   if (!g) return;
+  if (g.id !== $("card").dataset.suggestion) $("card-numbers").open = false; // a new one: its words first
+  $("card").dataset.suggestion = g.id;
   setText($("card-what"), `${LABEL(g.action)} · ${g.style}`);
   setText($("card-say"), g.utterance ? `“${g.utterance}”` : "(no speech)");
   // The learner's figures stay one tap away; the card says why in the instructor's words.
@@ -53,9 +61,7 @@ export function tick() {
   const s = shown();
   const g = s?.suggestion;
   if (!g) return;
-  const elapsed = (performance.now() - g.shownAt) / 1000;
-  const fromState = s.state ? g.expires_at_elapsed_s - s.state.elapsed_s : g.expires_in_s - elapsed;
-  const left = Math.max(0, Math.min(fromState, g.expires_in_s));
+  const left = secondsLeft(s);
   setText($("card-left"), `${Math.ceil(left)} s`);
   $("countdown").firstElementChild.style.width = `${(left / g.expires_in_s) * 100}%`;
 }

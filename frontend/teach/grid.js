@@ -23,7 +23,9 @@ function build() {
     grid.append(el("span", { class: "type", text: LABEL(type) }));
     for (const st of space.styles) {
       const pairing = space.pairings.find((p) => p.action_type === type && p.style === st);
-      const b = el("button", { text: pairing ? pairing.actions.map(LABEL).join(" / ") : "–" });
+      // Its style under its words, shown where the grid is a flow of buttons, not a table.
+      const b = el("button", {}, el("span", { class: "act", text: pairing ? pairing.actions.map(LABEL).join(" / ") : "–" }),
+        el("span", { class: "sty" }, el("span", { class: "dot", style: { background: COLOURS[space.eye_colours[st]] } }), ` ${st}`));
       b.dataset.action = `${type}/${st}`;
       b.dataset.exists = pairing ? "yes" : "no";
       if (!pairing) b.setAttribute("aria-label", `${LABEL(type)} ${st}: no such action`);

@@ -9,7 +9,7 @@ const $ = (id) => document.getElementById(id);
 
 function card(s) {
   const b = el("button", {},
-    el("div", { class: "row" }, el("b", { class: "overview-name" }), el("span", { class: "muted what" })),
+    el("b", { class: "overview-name" }), el("span", { class: "muted what" }),
     el("div", { class: "row now" }),
     el("div", { class: "row figures" }),
     el("div", { class: "muted waiting-for" }));

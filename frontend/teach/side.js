@@ -38,14 +38,22 @@ function paint(parts) {
   if (!switching()) setText($("switch"), s.mode === "supervised" ? "Switch to autonomous" : "Back to supervised");
   $("stop").classList.toggle("hidden", s.ended);
   if (!stopping()) setText($("stop"), "Stop the session");
-  const count = (o) => s.decisions.filter((d) => d.outcome === o).length;
+  // The robot's own suggestions only (not the programme's runs and walks), each counted once
+  // by how it ended, so the rows under "suggested" add up to it (issue 33, item 7: programme
+  // cues were counted in some rows only, and "accepted 8" stood beside "suggested 10").
+  const c = s.counts;
+  const n = (k) => c[k] ?? 0;
+  const ends = [["accepted", n("accepted") + n("restyled")], ["refused", n("refused")],
+    ["not now", n("not_now")], ["timed out, ran", n("passive_accepted")],
+    ["unseen, not run", n("unseen")], ["withdrawn", n("withdrawn")]];
   const t = s.state?.thresholds;
-  const rows = [["suggested", s.decisions.filter((d) => d.origin === "learner").length],
-    ["accepted", count("accepted")], ["refused", count("refused")], ["not now", count("not_now")],
-    ["timed out", count("passive_accepted")], ["initiated", count("initiated")],
+  const rows = [["suggested", ends.reduce((sum, [, v]) => sum + v, 0)],
+    ...ends.filter(([k, v]) => v > 0 || ["accepted", "refused", "not now", "timed out, ran"].includes(k)).map(([k, v]) => [`· ${k}`, v]),
+    ["you initiated", n("initiated")], ["undone", n("undone")],
     ["threshold (style)", t ? t.style.toFixed(2) : "–"], ["threshold (action)", t ? t.action_type.toFixed(2) : "–"]];
+  setText($("stats-note"), "Its own suggestions this session, by how each ended (not the programme's runs and walks).");
   keyed($("stats"), rows, ([k]) => k, ([k]) => el("div", { class: "stat" }, el("span", { class: "muted", text: k }), el("span")),
-    (row, [k, v]) => { const b = row.lastElementChild; b.dataset.stat = k; setText(b, v); });
+    (row, [k, v]) => { const b = row.lastElementChild; b.dataset.stat = k.replace(/^· /, ""); setText(b, v); });
   keyed($("history"), s.decisions, (d) => `${d.id}/${d.at ?? ""}/${d.outcome}`, () => el("div"), (div, d) => {
     div.className = d.undone ? `${d.outcome} undone` : d.outcome;
     setText(div, `${LABEL(d.outcome)} · ${LABEL(d.action)} (${d.style})${d.undone ? " · undone" : ""}`);

@@ -8,6 +8,7 @@ export const store = {
   overview: false, // all sessions side by side, or one in full
   space: null, // the action space (Table II), from /api/actions
   staff: null, // who is signed in, from /api/auth/me
+  closed: new Set(), // ended sessions the instructor closed: their events are not wanted
 };
 
 // The parts a panel may paint: "list" (tabs, overview), "live", "card", "side", "watch", "all".
@@ -18,8 +19,8 @@ let scheduled = false;
 export function view(id) {
   if (!store.sessions.has(id)) {
     store.sessions.set(id, { id, scenario: null, info: null, summary: null, state: null,
-      suggestion: null, decisions: [], style: null, hr: [], mode: "supervised", ended: false,
-      events: [] });
+      suggestion: null, decisions: [], counts: {}, suggested: false, style: null, hr: [],
+      mode: "supervised", ended: false, events: [] });
   }
   return store.sessions.get(id);
 }
@@ -50,4 +51,14 @@ export function select(id, { overview = false } = {}) {
   store.current = id;
   store.overview = overview;
   touch(null, "all");
+}
+
+// Seconds left before a session's pending suggestion times out (the server's clock decides;
+// the 2 Hz state says where it is), or null if none waits.
+export function secondsLeft(s) {
+  const g = s?.suggestion;
+  if (!g) return null;
+  const elapsed = (performance.now() - g.shownAt) / 1000;
+  const fromState = s.state ? g.expires_at_elapsed_s - s.state.elapsed_s : g.expires_in_s - elapsed;
+  return Math.max(0, Math.min(fromState, g.expires_in_s));
 }

@@ -1,7 +1,7 @@
 // The header: one tab per live session (kept, not rebuilt: focus survives the 2 Hz updates),
 // the overview toggle, and who is signed in.
-import { keyed, setText } from "/static/dom.js";
-import { store, select, onPaint } from "/static/teach/store.js";
+import { el, keyed, setText } from "/static/dom.js";
+import { store, select, onPaint, secondsLeft } from "/static/teach/store.js";
 import { declared } from "/static/teach/scenarios.js";
 
 const $ = (id) => document.getElementById(id);
@@ -30,12 +30,17 @@ function paint(parts) {
   $("overview-toggle").setAttribute("aria-pressed", String(store.overview));
   keyed($("tabs"), live, (s) => s.id,
     (s) => {
-      const b = document.createElement("button");
+      // The spaces between are for what is read aloud ("Kim puzzles"); the grid lays out none.
+      const b = el("button", {}, el("span", { class: "tab-name" }), " ", el("span", { class: "tab-sub" }),
+        " ", el("span", { class: "tab-wait hidden" }));
       b.onclick = () => select(s.id);
       return b;
     },
     (b, s) => {
-      setText(b, `${name(s)} · ${subtitle(s)}${s.ended ? " · ended" : ""}`);
+      setText(b.querySelector(".tab-name"), name(s));
+      b.title = name(s); // the tab may cut a long name short: here it is whole
+      setText(b.querySelector(".tab-sub"), `${subtitle(s)}${s.ended ? " · ended" : ""}`);
+      drawWait(b, s);
       const active = s.id === store.current && !store.overview;
       b.classList.toggle("active", active);
       if (active) b.setAttribute("aria-current", "page");
@@ -44,6 +49,24 @@ function paint(parts) {
   const who = store.staff ? `${store.staff.display_name ?? store.staff.email} (${store.staff.role})` : "";
   setText($("whoami"), who);
   $("signout").title = who ? `Signed in as ${who}` : ""; // where the header has no room for it
+}
+
+// A tab whose session has a suggestion waiting says so, with its seconds left (issue 33, item 1:
+// the tab of the runner not shown looked the same while 6 of 9 suggestions timed out).
+function drawWait(b, s) {
+  const left = secondsLeft(s);
+  const wait = b.querySelector(".tab-wait");
+  b.classList.toggle("waiting", left != null);
+  wait.classList.toggle("hidden", left == null);
+  b.querySelector(".tab-sub").classList.toggle("hidden", left != null); // one height, waiting or not
+  if (left != null) setText(wait, `suggestion · ${Math.ceil(left)} s`);
+}
+
+export function tickTabs() {
+  for (const b of $("tabs").children) {
+    const s = store.sessions.get(Number(b.dataset.key));
+    if (s) drawWait(b, s);
+  }
 }
 
 onPaint(paint);

@@ -93,7 +93,7 @@ async def test_the_card_rests_a_check_in_and_backs_off_unanswered(database_url: 
         await expect(tablet.locator("#history")).to_contain_text("timed out, ran · time")
         # Two minutes in, one timeout answered by nobody: readiness says so in words.
         readiness = tablet.locator("#readiness")
-        await expect(readiness).to_contain_text("accepted, of the last answer")
+        await expect(readiness).to_contain_text("accepted, of its last suggestion")
         await expect(readiness).to_contain_text("your actions a minute (the last 2 minutes)")
         assert await at_every_size(tablet, "teach-check-in-rests") == {}
         # ... and once the two minutes are up it is suggested again: the rest is what held it.

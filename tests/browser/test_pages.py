@@ -103,7 +103,7 @@ async def test_teaching_a_session_from_the_tablet_and_the_kiosk(database_url: st
         await expect(tablet.locator("#pre")).to_have_text("good")
         # Readiness beside the learner figures: the refusal and the timeout so far.
         await expect(tablet.locator("#readiness")).to_contain_text(
-            "accepted, of the last 2 answers"
+            "accepted, of its last 2 suggestions you answered or let run"
         )
         await expect(tablet.locator("#readiness")).to_contain_text("25 %")
         await expect(tablet.locator("[data-readiness]")).to_have_text(

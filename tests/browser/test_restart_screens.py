@@ -96,7 +96,8 @@ async def test_the_screens_after_a_server_restart(database_url: str) -> None:
                 "ended: the server stopped while the session ran"
             )
             await expect(tablet.locator("#card-empty")).to_have_text(
-                "The session has ended: the server stopped while it ran."
+                "Jo's session has ended. The server stopped while it ran. "
+                "Close it when you are done with it."
             )
             # and the live panel does not go on showing the last figures as if live
             await expect(tablet.locator("#segment")).to_have_text("ended")

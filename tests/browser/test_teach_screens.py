@@ -21,7 +21,8 @@ pytestmark = pytest.mark.browser
 
 SMALL = {"pre_level": "easy", "interaction": ["easy"], "post_level": "easy"}
 # The style headers whose word takes more than one line, or sticks out of its column.
-WORDS_BROKEN = """() => [...document.querySelectorAll('#grid span.head')].filter((head) => {
+WORDS_BROKEN = """() => [...document.querySelectorAll('#grid span.head, #grid .sty')]
+  .filter((head) => head.offsetParent).filter((head) => {
   const range = document.createRange();
   range.selectNodeContents(head.lastChild);
   const lines = new Set([...range.getClientRects()].map((r) => Math.round(r.top)));
@@ -86,11 +87,12 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
             await tablet.set_viewport_size({"width": width, "height": height})
             assert await tablet.evaluate(CUT_OFF) == [], width
         await tablet.set_viewport_size({"width": 1280, "height": 800})
-        # Nothing taught yet: the card says so and points at the grid (item 4).
+        # Nothing suggested yet: the card asks for an example (item 4; issue 33, item 8).
         await tablet.click("#accept")  # the warm-up walk's style
         await server.advance(1)
-        await expect(tablet.locator("#card-empty")).to_contain_text("has not been taught yet")
-        await expect(tablet.locator("#card-empty")).to_contain_text("initiate grid")
+        await expect(tablet.locator("#card-empty")).to_contain_text(
+            "Show me: initiate what you would do"
+        )
         # Readiness in words: what is counted over how long, not "per min (0 min)" (item 5).
         readiness = tablet.locator("#readiness")
         await expect(readiness).to_contain_text("accepted: no answers yet")
@@ -171,7 +173,7 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         for figure in ("segment-left", "hr", "speed", "robot", "sensors"):
             await expect(tablet.locator(f"#{figure}")).to_have_text("–")
         # Its counts stay; no Undo, and no readiness advice for a session that is over.
-        await expect(tablet.locator('[data-stat="initiated"]')).to_have_text("1")
+        await expect(tablet.locator('[data-stat="you initiated"]')).to_have_text("1")
         await expect(tablet.locator("#undo")).to_be_hidden()
         await expect(tablet.locator("#readiness")).to_be_empty()
         assert await at_every_size(tablet, "teach-ended") == {}

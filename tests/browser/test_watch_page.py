@@ -33,7 +33,8 @@ async def test_watching_a_nonogram_session_from_the_tablet(database_url: str) ->
         async with server.client(kiosk=True) as kiosk:
             sid = (await kiosk.call("nonogram.start", participant_id=pid))["session_id"]
             await expect(tablet.locator("#tabs button")).to_have_text(
-                "Robin · puzzles", timeout=8000
+                "Robin puzzles",
+                timeout=8000,  # the name, and under it what the session is
             )
             await expect(tablet.locator("#watch-feed")).to_contain_text("Puzzle 1 of 4 (pre)")
             await solve_open_puzzle(server, kiosk, sid, gap_s=2.0)
@@ -46,6 +47,10 @@ async def test_watching_a_nonogram_session_from_the_tablet(database_url: str) ->
             await expect(tablet.locator("#watch-odds")).to_contain_text("emotional 25 %")
             SHOTS.mkdir(exist_ok=True)
             await tablet.screenshot(path=SHOTS / "teach-watch-nonogram-1280x800.png")
+            await tablet.click("#watch-stop")  # a stop asks for a second tap (issue 33, item 6)
+            await expect(tablet.locator("#watch-stop")).to_have_text(
+                "Tap again: stop Robin's puzzles"
+            )
             await tablet.click("#watch-stop")
             await expect(tablet.locator("#watch-now")).to_have_text(
                 "ended: stopped by the instructor"

@@ -171,7 +171,10 @@ class TestGridAnswersTheSuggestion:
         tick(run, START + 0.5)
         run.initiate(START + 5.0, "time", "positive")
         at = START + 5.5
-        while run.moderator.pending is None or run.moderator.pending.candidate.origin.value != "learner":
+        while (
+            run.moderator.pending is None
+            or run.moderator.pending.candidate.origin.value != "learner"
+        ):
             tick(run, at)
             at += 0.5
         assert run.moderator.pending.candidate.action_type == "time"
@@ -183,16 +186,25 @@ class TestGridAnswersTheSuggestion:
         pending = run.moderator.pending
         batch = run.initiate(self.at, "time", "positive")
         decision = next(p for k, p, _ in batch.events if k == "decision")
-        assert (decision["id"], decision["outcome"], decision["reward"]) == (pending.id, "accepted", 1)
+        assert (decision["id"], decision["outcome"], decision["reward"]) == (
+            pending.id,
+            "accepted",
+            1,
+        )
         assert kinds(batch).count("action_executed") == 1  # once, not twice
         assert run.moderator.pending is None
-        assert all(d["outcome"] != "passive_accepted" for d, _, _ in decisions_of(run, self.at, self.at + 8))
+        assert all(
+            d["outcome"] != "passive_accepted"
+            for d, _, _ in decisions_of(run, self.at, self.at + 8)
+        )
 
     def test_initiating_something_else_ends_it_untaught(self):
         run = self._pending_time()
         pending = run.moderator.pending
         batch = run.initiate(self.at, "reward", "positive")
-        outcomes = [(p["id"], p["outcome"], p["trained"]) for k, p, _ in batch.events if k == "decision"]
+        outcomes = [
+            (p["id"], p["outcome"], p["trained"]) for k, p, _ in batch.events if k == "decision"
+        ]
         assert outcomes == [(pending.id, "withdrawn", False), (None, "initiated", True)]
         with pytest.raises(ModerationError, match="already withdrawn"):
             run.answer(self.at + 1, pending.id, Answer.ACCEPT)

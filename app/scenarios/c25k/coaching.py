@@ -325,12 +325,15 @@ class Coaching:
         if not self.state:
             # Found by the role tests: nothing to learn from before the first 2 Hz tick.
             raise ModerationError("starting", "the session is starting: try again in a moment")
+        # Initiating what is suggested answers it; anything else ends it (issue 33, item 4: the
+        # check-in tapped on the grid was asked again when its suggestion timed out).
         pending = self.moderator.pending
-        if pending is not None and pending.candidate.origin is Origin.LEARNER:
-            # Initiating what is suggested answers it; anything else ends it (issue 33, item 4:
-            # the check-in tapped on the grid was asked again when its suggestion timed out).
-            if (pending.candidate.action_type, pending.candidate.style) == (action_type, style):
-                return self.answer(now, pending.id, Answer.ACCEPT)
+        if (
+            pending is not None
+            and pending.candidate.origin is Origin.LEARNER
+            and (pending.candidate.action_type, pending.candidate.style) == (action_type, style)
+        ):
+            return self.answer(now, pending.id, Answer.ACCEPT)
         candidate = Candidate(
             action_type, style, action.name, Origin.INSTRUCTOR, self.state, "instructor"
         )

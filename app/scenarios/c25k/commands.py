@@ -147,9 +147,7 @@ class Showing(Command):
 
 @commands.command("tablet.showing", Showing, roles=TEACHERS)
 async def showing(context: Context, command: Showing) -> None:
-    control.showing(
-        _runner(context, command.session_id), command.viewer, visible=command.visible
-    )
+    control.showing(_runner(context, command.session_id), command.viewer, visible=command.visible)
 
 
 class Undo(Command):
