@@ -128,6 +128,8 @@ async def test_an_instructors_day_with_two_runners(database_url: str) -> None:
                 if wanted != current:
                     await show(tablet, "Chris" if wanted == ids["Chris"] else "Maya")
                     current = wanted
+                    if current == ids["Chris"]:  # shows his robot the time left, then waits
+                        await tablet.click('[data-action="time/positive"]')
                 await server.advance(STEP_S)
                 for d in learner_decisions(control.events):
                     shown_when.setdefault(d, current)
@@ -141,6 +143,8 @@ async def test_an_instructors_day_with_two_runners(database_url: str) -> None:
                 if current == ids["Maya"] and seen["chris"] is not None:
                     # His tab says a suggestion waits, and for how long; it chimed.
                     assert seen["chris"].startswith("suggestion · "), seen
+                    if not chimed_for_chris:
+                        await tablet.screenshot(path=SHOTS / "teach-day-chris-waits-1024x600.png")
                     chimed_for_chris = (
                         chimed_for_chris or await tablet.evaluate("window.buzzes") > 0
                     )
@@ -166,9 +170,7 @@ async def test_an_instructors_day_with_two_runners(database_url: str) -> None:
                     # Tapping the suggested action on the grid answers the suggestion: accepted.
                     before = len(learner_decisions(control.events))
                     await tablet.click('[data-action="time/positive"]')
-                    await control.wait(
-                        lambda n=before: len(learner_decisions(control.events)) > n
-                    )
+                    await control.wait(lambda n=before: len(learner_decisions(control.events)) > n)
                     newest = list(learner_decisions(control.events).values())[-1]
                     assert newest["outcome"] == "accepted", newest
                 else:

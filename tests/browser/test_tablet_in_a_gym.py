@@ -113,6 +113,11 @@ async def test_the_tablet_in_a_gym(database_url: str) -> None:
             await tablet.screenshot(path=SHOTS / "teach-gym-scrolled-390x844.png")
             await tablet.evaluate("window.scrollTo(0, 0)")
             await tablet.set_viewport_size({"width": 1280, "height": 800})
+            # Item 5: the learner's figures open in the card, its answers still there and whole.
+            await tablet.click("#card-numbers summary")
+            await expect(tablet.locator("#card-numbers-text")).to_contain_text("threshold")
+            await expect(tablet.locator("#card-say")).to_be_hidden()
+            assert await at_every_size(tablet, "teach-gym-figures") == {}
             # Item 7: the figures add up, each said on screen.
             await tablet.click("#refuse")
             await server.advance(1)
