@@ -22,7 +22,8 @@ DIALOGUES = Dialogues()
 SAMPLES = {
     "name": ["Jo", "Priya"],
     "duration": [spoken_duration(s) for s in (60, 90, 120, 150, 180, 300)],
-    "remaining": [spoken_duration(s) for s in (20, 45, 60, 90, 95, 150, 300)],
+    "remaining": [spoken_duration(s) for s in (1, 20, 45, 60, 61, 90, 95, 150, 300)],
+    "part": ["warm-up", "walk", "run", "cool-down"],
     "row": ["3"],
     "column": ["7"],
 }
@@ -91,3 +92,26 @@ def test_a_length_is_never_an_adjective() -> None:
     ]
     assert found == []
     assert adjective.search("We start with a {duration} warm-up walk.")
+
+
+def test_no_line_opens_as_if_something_came_before() -> None:
+    # Any line may be the first a person hears: the tutor's first support once opened "But
+    # please don't worry" (issue 33, item 13).
+    opens = re.compile(r"^(?:but|and|so|also|then)\b", re.IGNORECASE)
+    found = [(f"{a}.{s}", t) for a, s in DIALOGUES.pairings() for t in DIALOGUES.lines(a, s)]
+    assert [f for f in found if opens.match(f[1])] == []
+    assert opens.match("But please don't worry, I am here for you.")
+
+
+def test_every_time_line_names_the_part_it_counts_down() -> None:
+    # "only 3 minutes and 36 seconds to go!" in the warm-up read as the whole run (issue 33).
+    for style in ("positive", "challenging", "sympathetic"):
+        for line in DIALOGUES.lines("time", style):
+            assert "{remaining}" in line and "{part}" in line, (style, line)
+
+
+def test_one_second_is_singular() -> None:
+    assert spoken_duration(1) == "1 second"
+    assert spoken_duration(61) == "a minute and 1 second"
+    assert spoken_duration(121) == "2 minutes and 1 second"
+    assert spoken_duration(2) == "2 seconds"

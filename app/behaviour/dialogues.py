@@ -2,7 +2,8 @@
 
 `dialogues/<action>.<style>.txt` holds one utterance per line (`#` starts a comment). An
 utterance may use {name}, {duration} (the next segment's length, for run and walk) and
-{remaining} (what is left of the current segment, for time).
+{remaining} (what is left of the current segment, for time) with {part} (that segment: "warm-up",
+"walk", "run" or "cool-down").
 """
 
 from __future__ import annotations
@@ -21,21 +22,30 @@ class Utterance:
     index: int
 
 
+def _count(n: int, unit: str) -> str:
+    return f"{n} {unit}" if n == 1 else f"{n} {unit}s"  # "1 second", not "1 seconds"
+
+
 def spoken_duration(seconds: float) -> str:
     """Seconds as the robot says them: "5 minutes", "a minute and a half", "90 seconds"."""
     seconds = round(seconds)
     if seconds < 60:
-        return f"{seconds} seconds"
+        return _count(seconds, "second")
     minutes, rest = divmod(seconds, 60)
     if rest == 30:
         return "a minute and a half" if minutes == 1 else f"{minutes} and a half minutes"
     if rest:
         return (
-            f"{minutes} minutes and {rest} seconds"
+            f"{minutes} minutes and {_count(rest, 'second')}"
             if minutes > 1
-            else f"a minute and {rest} seconds"
+            else f"a minute and {_count(rest, 'second')}"
         )
-    return "1 minute" if minutes == 1 else f"{minutes} minutes"
+    return _count(minutes, "minute")
+
+
+# The segment as the robot names it in a time line: "only 3 minutes of this warm-up to go" (issue
+# 33, item 13: "only 3 minutes and 36 seconds to go!" in the warm-up read as the whole run).
+PART = {"warmup": "warm-up", "walk": "walk", "run": "run", "cooldown": "cool-down"}
 
 
 class Dialogues:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from app.behaviour.dialogues import Dialogues, Utterance, spoken_duration
+from app.behaviour.dialogues import PART, Dialogues, Utterance, spoken_duration
 from app.learning.actions import ActionSpace
 from app.robot.vocabulary import ANIMATE, EYE_COLOUR, LEAN, SAY
 
@@ -36,6 +36,7 @@ class BehaviourManager:
         name: str,
         duration_s: float | None = None,
         remaining_s: float | None = None,
+        segment_kind: str = "run",
     ) -> Performance:
         """The commands for one action; the utterance is the participant's next unheard one."""
         commands: list[tuple[str, str]] = [(EYE_COLOUR, self.space.eye_colour(style))]
@@ -46,6 +47,7 @@ class BehaviourManager:
             "name": name,
             "duration": spoken_duration(duration_s or 0),
             "remaining": spoken_duration(remaining_s or 0),
+            "part": PART.get(segment_kind, segment_kind),
         }
         utterance = self.dialogues.next(action, style, last_index=last_index, **values)
         if action == "animation":

@@ -67,6 +67,21 @@ class TestBehaviourManager:
         assert "5 minutes" in plan.commands[1][1]
         assert plan.speaking_s > 2
 
+    def test_the_time_left_names_the_warm_up(self):
+        manager = BehaviourManager(C25K_ACTIONS, Dialogues())
+        plan = manager.plan(
+            action="time",
+            style="positive",
+            last_index=None,
+            name="Jo",
+            remaining_s=216,
+            segment_kind="warmup",
+        )
+        assert plan.commands[-1] == (
+            "say",
+            "You're doing great, only 3 minutes and 36 seconds of this warm-up to go!",
+        )
+
     def test_get_closer_leans_forward_without_a_word(self):
         manager = BehaviourManager(C25K_ACTIONS, Dialogues())
         plan = manager.plan(action="get_closer", style="neutral", last_index=None, name="Jo")

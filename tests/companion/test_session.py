@@ -118,7 +118,7 @@ class TestFeedback:
         c.pick(0.0, "noise")
         now, events = run_to_end(c, 0.0)
         assert events[-1][0] == "rating_requested"
-        assert "noise" in events[-1][1]["text"] and "listen to" in events[-1][1]["text"]
+        assert events[-1][1]["text"] == "How much did you like listening to some noise?"
         update = next(p for k, p in c.rate(now + 2, 1) if k == "q_updated")
         assert update["reward"] == 1.0
         assert update["q_after"] == 3.0  # 5 + 0.5 (1 - 5)
@@ -221,3 +221,21 @@ class TestSessionLength:
         summary = events[-1][1]
         assert events[-1][0] == "companion_finished"
         assert summary["activities"] == sum(k == "q_updated" for k, _ in events)
+
+
+class TestWords:
+    """What the robot says reads as a sentence (issue 33, item 13)."""
+
+    def test_a_video_is_watched_and_noise_listened_to(self) -> None:
+        from app.scenarios.companion.catalogue import BY_NAME
+
+        assert BY_NAME["comedy"].doing == "watching a comedy sketch"
+        assert BY_NAME["noise"].do == "listen to some noise"
+        assert BY_NAME["animals"].doing == "looking at photos of animals"
+
+    def test_the_robot_announces_and_asks_in_whole_sentences(self) -> None:
+        c = companion(FeedbackCondition.EXPLICIT, user_picks=0.0)
+        events = c.start(0.0)
+        announced = next(p for k, p in events if k == "activity_announced")
+        assert announced["text"].startswith("Next, let's ")
+        assert "enjoy" not in announced["text"]

@@ -91,6 +91,7 @@ def _plan(run: Coaching, c: Candidate, now: float) -> Performance:
         name=run.name,
         duration_s=None if segment is None else segment.seconds,
         remaining_s=position.segment.seconds - position.elapsed_in_segment,
+        segment_kind=position.segment.kind,
     )
 
 

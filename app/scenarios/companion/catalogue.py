@@ -22,6 +22,27 @@ class Activity:
     name: str
     category: str  # photos, videos, music
     label: str  # what the kiosk shows and the robot says
+    spoken: str = ""  # the label in a sentence, where the menu's word alone reads badly
+
+    @property
+    def do(self) -> str:
+        """What the person will do, as the robot says it: "listen to some noise" (issue 33,
+        item 13: it said "Next, let's enjoy noise.")."""
+        return f"{VERBS[self.category][0]} {self.spoken or self.label}"
+
+    @property
+    def doing(self) -> str:
+        """The same as it goes on: "How much did you like watching a comedy sketch?" (it said
+        "How much did you like to watch a comedy sketch?")."""
+        return f"{VERBS[self.category][1]} {self.spoken or self.label}"
+
+
+# Each category's verb, plain and in its -ing form.
+VERBS = {
+    "photos": ("look at", "looking at"),
+    "videos": ("watch", "watching"),
+    "music": ("listen to", "listening to"),
+}
 
 
 ACTIVITIES: tuple[Activity, ...] = (
@@ -39,7 +60,7 @@ ACTIVITIES: tuple[Activity, ...] = (
     Activity("latin", "music", "Latin music"),
     Activity("spanish_rock", "music", "Spanish rock"),
     Activity("english_rock", "music", "English rock"),
-    Activity("noise", "music", "noise"),
+    Activity("noise", "music", "noise", spoken="some noise"),
 )
 BY_NAME = {a.name: a for a in ACTIVITIES}
 CATEGORIES = ("photos", "videos", "music")

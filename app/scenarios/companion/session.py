@@ -126,7 +126,7 @@ class Companion:
                 "reason": reason,
                 "probability": p[activity],
                 "probabilities": p,
-                "text": f"Next, let's enjoy {label}.",
+                "text": f"Next, let's {BY_NAME[activity].do}.",
             },
         )
         return [announced, *self._begin(now, activity, by="robot")]
@@ -175,11 +175,11 @@ class Companion:
             raise CompanionError("nothing_running", "no activity is running")
         self.running.paused_at = now
         self.turn, self.turn_since = "confirm", now
-        label = BY_NAME[self.running.activity].label
+        doing = BY_NAME[self.running.activity].doing
         return [
             (
                 "activity_paused",
-                {"activity": self.running.activity, "source": source, "text": f"Stop {label}?"},
+                {"activity": self.running.activity, "source": source, "text": f"Stop {doing}?"},
             )
         ]
 
@@ -223,11 +223,7 @@ class Companion:
         events: list[Event] = [("activity_finished", dict(self.finished))]
         if self._ask():
             self.turn, self.turn_since = "rating", now
-            label = BY_NAME[self.finished["activity"]].label
-            verb = (
-                "listen to" if BY_NAME[self.finished["activity"]].category == "music" else "watch"
-            )
-            question = f"How much did you like to {verb} {label}?"
+            question = f"How much did you like {BY_NAME[self.finished['activity']].doing}?"
             events.append(("rating_requested", {"activity": r.activity, "text": question}))
             return events
         return events + self._learn(now, explicit=None, asked=False)
