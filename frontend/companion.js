@@ -99,9 +99,11 @@ function receive(event, seq) {
       $("confirm-text").textContent = event.text;
       $("confirm").classList.remove("hidden");
       break;
-    case "activity_resumed": $("confirm").classList.add("hidden"); break;
+    // The stop question was said as a subtitle too: answered, it goes (issue 33, item 15).
+    case "activity_resumed": $("confirm").classList.add("hidden"); say(""); break;
     case "activity_finished":
       $("confirm").classList.add("hidden");
+      say("");
       stopMedia();
       running = null;
       break;
@@ -115,6 +117,7 @@ function receive(event, seq) {
       stopMedia();
       $("rating").classList.add("hidden");
       $("confirm").classList.add("hidden");
+      say(""); // the last announcement is not left under the end screen
       only("done");
       sessionStorage.removeItem("companion");
       setTimeout(() => location.reload(), 20000);
@@ -142,7 +145,9 @@ $("stars").replaceChildren(...[0, 1, 2, 3, 4, 5].map((n) => {
   const b = document.createElement("button");
   b.dataset.rating = n;
   b.setAttribute("aria-label", `${n} out of 5`);
-  b.textContent = n === 0 ? "0" : "★".repeat(n);
+  // The number, and its stars below it: six buttons of one width in one row (the five stars
+  // wrapped onto a row of their own, issue 33, item 15).
+  b.append(el("span", { class: "n", text: String(n) }), el("span", { class: "stars", text: n === 0 ? "–" : "★".repeat(n), "aria-hidden": "true" }));
   b.onclick = () => socket.call("companion.rate", { session_id: sessionId, rating: n })
     .then(() => $("rating").classList.add("hidden"))
     .catch((e) => say(e.message));

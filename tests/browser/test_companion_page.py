@@ -17,6 +17,8 @@ pytestmark = pytest.mark.browser
 
 # Every turn the user's; activities a tenth of their length; a 4-minute session.
 SHORT = {"session_s": 240.0, "time_scale": 0.1, "user_picks": 1.0}
+# How many rows the rating's buttons take.
+ROWS = "new Set([...document.querySelectorAll('#stars button')].map((b) => b.offsetTop)).size"
 
 
 @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
@@ -56,9 +58,15 @@ async def test_a_session_on_the_kiosk(database_url: str) -> None:
         # C1: asked after every activity; rate it 4.
         await expect(kiosk.locator("#rating")).to_be_visible()
         await expect(kiosk.locator("#rating-text")).to_have_text(
-            "How much did you like to watch photos of animals?"
+            "How much did you like looking at photos of animals?"
         )
-        await kiosk.screenshot(path=SHOTS / "companion-rating-1280x800.png")
+        # The six answers in one row at every size: the five stars wrapped onto a row of their
+        # own (issue 33, item 15).
+        for width, height in ((1280, 800), (1024, 600), (390, 844)):
+            await kiosk.set_viewport_size({"width": width, "height": height})
+            rows = await kiosk.evaluate(ROWS)
+            assert rows == 1, (width, rows)
+        assert await at_every_size(kiosk, "companion-rating") == {}
         await kiosk.click('[data-rating="4"]')
         await expect(kiosk.locator("#rating")).to_be_hidden()
 
@@ -69,7 +77,13 @@ async def test_a_session_on_the_kiosk(database_url: str) -> None:
         await expect(kiosk.locator("#stage canvas")).to_be_visible()
         await kiosk.screenshot(path=SHOTS / "companion-music-1280x800.png")
         await kiosk.click("#stop")
-        await expect(kiosk.locator("#confirm-text")).to_have_text("Stop noise?")
+        await expect(kiosk.locator("#confirm-text")).to_have_text("Stop listening to some noise?")
+        await expect(kiosk.locator("#subtitle")).to_have_text("Stop listening to some noise?")
+        # Answered, the question leaves the subtitle too (it stayed, issue 33, item 15).
+        await kiosk.click("#confirm-no")
+        await expect(kiosk.locator("#confirm")).to_be_hidden()
+        await expect(kiosk.locator("#subtitle")).to_have_text("")
+        await kiosk.click("#stop")
         await kiosk.click("#confirm-yes")
         await expect(kiosk.locator("#rating")).to_be_visible()
         await kiosk.click('[data-rating="0"]')
@@ -87,6 +101,8 @@ async def test_a_session_on_the_kiosk(database_url: str) -> None:
                 continue
             await server.advance(2.0)
         await expect(kiosk.locator("#done")).to_be_visible()
-        await kiosk.screenshot(path=SHOTS / "companion-done-1280x800.png")
+        # Nothing the robot said before is left under the end screen (issue 33, item 15).
+        await expect(kiosk.locator("#subtitle")).to_be_hidden()
+        assert await at_every_size(kiosk, "companion-done") == {}
         await browser.close()
         assert outside == []
