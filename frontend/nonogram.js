@@ -67,7 +67,7 @@ async function resume() {
 }
 
 function show(view) {
-  if (view.finished) return finish();
+  if (view.finished) return finish("All puzzles done.");
   $("pick").classList.add("hidden");
   $("play").classList.remove("hidden");
   $("how-to-text").textContent = HOW_TO.join(" ");
@@ -78,14 +78,7 @@ function render(view) {
   const { puzzle } = view;
   board = view.board.map((row) => row.slice());
   const grid = $("grid");
-  const longest = Math.max(...puzzle.rows.map((c) => c.length), 1);
-  const tallest = Math.max(...puzzle.columns.map((c) => c.length), 1);
-  // Fit the grid and its clues into the left of the screen, cells at least 40 px for a finger.
-  const across = puzzle.width + longest * 0.55, down = puzzle.height + tallest * 0.55;
-  const cell = Math.max(40, Math.min((innerWidth * 0.58) / across, (innerHeight * 0.86) / down));
-  grid.style.setProperty("--cell", `${cell}px`);
-  grid.style.setProperty("--clue", `${Math.round(cell * 0.42)}px`);
-  grid.style.gridTemplateColumns = `auto repeat(${puzzle.width}, ${cell}px)`;
+  fit(puzzle);
   const parts = [document.createElement("div")];
   puzzle.columns.forEach((clue, c) => {
     const d = document.createElement("div");
@@ -118,6 +111,22 @@ function render(view) {
   for (let r = 0; r < puzzle.height; r++) for (let c = 0; c < puzzle.width; c++) paint(r, c, board[r][c]);
   $("where").replaceChildren(`Puzzle ${view.index} of ${view.of}`, el("span", { class: "chip", text: PHASE[view.phase] }));
 }
+
+// Fit the grid and its clues into the left of the screen, cells at least 40 px for a finger;
+// again when the screen turns or resizes (a board sized for 1280 px ran off a 390 px one).
+let fitted = null;
+function fit(puzzle) {
+  fitted = puzzle;
+  const grid = $("grid");
+  const longest = Math.max(...puzzle.rows.map((c) => c.length), 1);
+  const tallest = Math.max(...puzzle.columns.map((c) => c.length), 1);
+  const across = puzzle.width + longest * 0.55, down = puzzle.height + tallest * 0.55;
+  const cell = Math.max(40, Math.min((innerWidth * 0.58) / across, (innerHeight * 0.86) / down));
+  grid.style.setProperty("--cell", `${cell}px`);
+  grid.style.setProperty("--clue", `${Math.round(cell * 0.42)}px`);
+  grid.style.gridTemplateColumns = `auto repeat(${puzzle.width}, ${cell}px)`;
+}
+addEventListener("resize", () => { if (fitted) fit(fitted); });
 
 function paint(r, c, value, byRobot = false) {
   const b = $(`cell-${r}-${c}`);
@@ -154,18 +163,47 @@ function receive(event) {
   } else if (event.type === "subtitle") {
     say(event.text);
   } else if (event.type === "puzzle_solved") {
-    say(`Solved in ${Math.round(event.seconds)} seconds!`);
-  } else if (event.type === "tutor_finished" || event.type === "session_ended") {
-    finish();
+    const seconds = Math.round(event.seconds);
+    say(`Solved in ${seconds} ${seconds === 1 ? "second" : "seconds"}!`, { holdMs: SOLVED_HOLD_MS });
+  } else if (event.type === "tutor_finished") {
+    finish("All puzzles done.");
+  } else if (event.type === "session_ended" && !$("finished").classList.contains("hidden")) {
+    // tutor_finished came first: every puzzle was done
+  } else if (event.type === "session_ended") {
+    finish(event.status === "completed" ? "All puzzles done."
+      : event.reason?.startsWith("interrupted") ? "The puzzles stopped because the system had to restart."
+      : "The instructor stopped the puzzles."); // not "All puzzles done" at puzzle 1 of 9 (item 14)
   }
 }
 
-function say(text) {
+// "Solved in 33 seconds!" was replaced in the same instant by the next puzzle's words (issue 33,
+// item 14): it stays this long, and what the robot says meanwhile shows after it.
+const SOLVED_HOLD_MS = 4000;
+let heldUntil = 0;
+let waiting = null;
+
+function say(text, { holdMs = 0 } = {}) {
+  const now = performance.now();
+  if (now < heldUntil) {
+    waiting = text; // only the newest: the ones before it would have been replaced at once
+    return;
+  }
   $("subtitle").classList.add("robot");
   $("subtitle").textContent = text;
+  if (!holdMs) return;
+  heldUntil = now + holdMs;
+  setTimeout(() => {
+    heldUntil = 0;
+    if (waiting !== null) {
+      const next = waiting;
+      waiting = null;
+      say(next);
+    }
+  }, holdMs);
 }
 
-function finish() {
+function finish(what) {
+  $("finished-what").textContent = what;
   $("pick").classList.add("hidden");
   $("play").classList.add("hidden");
   $("finished").classList.remove("hidden");
