@@ -43,7 +43,10 @@ function signOut(why = "") {
 function show() {
   $("login").classList.toggle("hidden", !!token);
   $("app").classList.toggle("hidden", !token);
-  if (token) loadDistributions().catch(report);
+  if (!token) return;
+  loadDistributions().catch(report);
+  // Who is signed in, beside Sign out (issue 33, item 17: the page said neither).
+  json("/api/auth/me").then((me) => { $("whoami").textContent = `Signed in as ${me.email} (${me.role})`; }).catch(report);
 }
 
 function report(error) { console.error(error); }
@@ -302,6 +305,7 @@ $("cmp-b").onchange = checkCompare;
 $("cmp-go").onclick = runCompare;
 $("curve-who").onchange = () => loadCurves().catch(report);
 $("rp-go").onclick = runReplay;
+$("signout").onclick = () => { $("whoami").textContent = ""; signOut("Signed out."); };
 wireSignIn((issued) => {
   token = issued;
   sessionStorage.setItem("research-token", token);

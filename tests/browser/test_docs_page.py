@@ -35,11 +35,15 @@ async def test_the_api_docs_load_everything_from_this_server(database_url: str) 
         await page.screenshot(path=SHOTS / "docs-swagger-1280x800.png")
         assert outside == []  # nothing from a CDN: this is what made /docs blank offline
         assert failed == []
+        errors: list[str] = []
+        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
         await page.goto(f"{server.url}/redoc")
         await expect(page.locator("h1").first).to_contain_text("insitu")
+        await expect(page.get_by_text("API docs by Redocly")).to_be_visible()
         await page.screenshot(path=SHOTS / "docs-redoc-1280x800.png")
         await browser.close()
-        # ReDoc's bundle asks for its maker's logo from their CDN; the docs policy (img-src
-        # 'self' data:) stops it, so it is tried and fails, and the page does not need it.
-        assert outside == ["https://cdn.redoc.ly/redoc/logo-mini.svg"]
-        assert failed == outside
+        # ReDoc's bundle asked for its maker's logo from their CDN, a console error offline
+        # (issue 33, item 17); the vendored bundle no longer draws it.
+        assert outside == []
+        assert failed == []
+        assert errors == []

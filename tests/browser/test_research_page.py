@@ -157,6 +157,11 @@ async def test_the_research_page(database_url: str) -> None:
         await expect(words).not_to_contain_text("check_user")
         await expect(words.locator("thead th").nth(0)).to_have_text("action")
         await expect(words.locator("thead th").nth(1)).to_have_text("autonomous (8 actions)")
+        # Who is signed in, and a way out (issue 33, item 17).
+        await expect(page.locator("#whoami")).to_have_text(
+            f"Signed in as {STAFF[Role.RESEARCHER][0]} (researcher)"
+        )
+        await expect(page.locator("#signout")).to_be_visible()
         assert await at_every_size(page, "research-distributions") == {}
 
         await page.click('nav [data-view="compare"]')
@@ -246,5 +251,10 @@ async def test_the_research_page(database_url: str) -> None:
             await page.click('[data-download="/api/export/bundle"]')
         download = await waiting.value
         assert download.suggested_filename.startswith("insitu-bundle-")
+        # Signing out leaves the page shut (issue 33, item 17).
+        await page.click("#signout")
+        await expect(page.locator("#login")).to_be_visible()
+        await expect(page.locator("#app")).to_be_hidden()
+        assert await page.evaluate("sessionStorage.getItem('research-token')") is None
         await browser.close()
         assert outside == []
