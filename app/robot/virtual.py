@@ -19,6 +19,15 @@ def channel(session_id: int) -> str:
     return f"robot:{session_id}"
 
 
+def rest(hub: Hub, session_id: int, status: str) -> None:
+    """Tell the robot pages the session has ended (`status`: completed or aborted), after its
+    `session_ended` is committed: the page goes idle rather than keep the session's last line
+    and eye colour for ever (issue 33, item 10)."""
+    message = {"type": "robot", "command": "rest", "argument": status, "session_id": session_id}
+    hub.publish(channel(session_id), message)
+    hub.publish(ALL, message)
+
+
 class VirtualRobot:
     name = "virtual"
     capabilities = ALL_CAPABILITIES

@@ -10,6 +10,7 @@ from typing import Any
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.db import writing
+from app.robot import virtual
 from app.sessions import leases, service
 from app.sessions.engine import Engine
 from app.sessions.kinds import Status
@@ -70,3 +71,4 @@ async def close(
             payload=ended,
         ),
     )
+    virtual.rest(engine.hub, session_id, status.value)

@@ -30,6 +30,10 @@ class Desk(Protocol[T_co]):
 
     def get(self, session_id: int) -> T_co: ...
 
+    def names(self) -> dict[int, str]:
+        """Each live session's id here and its participant's name (the robot page's picker)."""
+        ...
+
     async def stop_all(self, *, reason: str) -> None: ...
 
 
@@ -71,6 +75,9 @@ class ScenarioDesk(Generic[R]):
 
     def busy(self) -> set[int]:
         return {r.participant_id for r in self.live.values()}
+
+    def names(self) -> dict[int, str]:
+        return {r.id: r.name for r in self.live.values()}
 
     def everyone_busy(self) -> set[int]:
         if self.desks is not None:

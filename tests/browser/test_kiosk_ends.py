@@ -55,7 +55,9 @@ async def test_the_puzzle_kiosk_holds_the_solved_line_and_says_it_was_stopped(
         async with server.client(token=token) as tablet:
             await tablet.call("nonogram.stop", session_id=sid)
         await expect(kiosk.locator("#finished")).to_be_visible()
-        await expect(kiosk.locator("#finished")).to_contain_text("The instructor stopped the puzzles.")
+        await expect(kiosk.locator("#finished")).to_contain_text(
+            "The instructor stopped the puzzles."
+        )
         await expect(kiosk.locator("#finished")).not_to_contain_text("All puzzles done")
         assert await at_every_size(kiosk, "nonogram-stopped") == {}
         await browser.close()

@@ -28,6 +28,9 @@ class CoachDesk:
     def busy(self) -> set[int]:
         return {r.participant_id for r in runners(self.engine)}
 
+    def names(self) -> dict[int, str]:
+        return {r.id: r.name for r in runners(self.engine)}
+
     def get(self, session_id: int) -> SessionRunner:
         found = runner(self.engine, session_id)
         if found is None:  # not_found: another process may run it (the registry relays it)
