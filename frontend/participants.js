@@ -44,7 +44,7 @@ async function show() {
 }
 
 async function list() {
-  const people = await (await api("/api/participants")).json();
+  people = await (await api("/api/participants")).json();
   $("list").replaceChildren(...people.map((p) => {
     const row = el("li", { data: { participant: p.id } }, picture(p.icon, "avatar small"),
       el("span", { class: "who" }, el("b", { text: p.display_name }), el("span", { class: "muted", text: ` ${p.code} · ${named(p.icon)}` })));
@@ -57,25 +57,64 @@ async function list() {
   }));
 }
 
-// The questionnaire's scores in Table III, each in [0, 1] (app/participants/schemas.py).
-const SCORES = ["extroversion", "agreeableness", "conscientiousness", "emotional_stability", "openness",
-  "activity_level", "elaboration_self", "elaboration_expert"];
+// The questionnaire's scores in Table III, each in [0, 1] (app/participants/schemas.py), in
+// plain words: the form asked for "Elaboration self/expert" and gave no help (issue 33, item 12).
+// A box left empty is "not known": the server stores null and the learner leaves the feature
+// out, as it does a sensor that has not spoken.
+const BIG_FIVE = "Big Five";
+const SCORES = [
+  ["extroversion", "Extroversion", `${BIG_FIVE}: 1 outgoing and sociable, 0 reserved.`],
+  ["agreeableness", "Agreeableness", `${BIG_FIVE}: 1 warm and cooperative, 0 critical.`],
+  ["conscientiousness", "Conscientiousness", `${BIG_FIVE}: 1 organised and dependable, 0 easy-going.`],
+  ["emotional_stability", "Emotional stability", `${BIG_FIVE}: 1 calm under stress, 0 easily worried.`],
+  ["openness", "Openness to experience", `${BIG_FIVE}: 1 curious about new things, 0 keeps to the known.`],
+  ["activity_level", "Activity level", "Their answer to the activity question: 0 not active day to day, 1 very active."],
+  ["elaboration_self", "Thinking it through, their own rating", "Elaboration: three questions on how much they think about and take in the exercise, answered by them; the sum as a share of the highest."],
+  ["elaboration_expert", "Thinking it through, the instructor's rating", "The same three elaboration questions, answered by the instructor about them."],
+];
+const NOT_KNOWN = "not known";
 
 function scoreFields() {
   const first = $("resting_heart_rate").parentElement;
-  for (const name of SCORES) {
-    const input = el("input", { id: name, type: "number", required: "", min: 0, max: 1, step: 0.01 });
-    first.before(el("div", { class: "field" }, el("label", { for: name, text: `${named(name).replaceAll("_", " ")} (0 to 1)` }), input));
+  for (const [name, label, help] of SCORES) {
+    const input = el("input", { id: name, type: "number", min: 0, max: 1, step: 0.01, placeholder: NOT_KNOWN, "aria-describedby": `${name}-help` });
+    first.before(el("div", { class: "field" }, el("label", { for: name, text: `${label} (0 to 1)` }), input,
+      el("small", { id: `${name}-help`, class: "muted help", text: help })));
   }
 }
 
-// The pictures as radio buttons, `checked` picked; `who` names whose they are.
+// A box left empty is null ("not known"); anything else is a number the API checks.
+const value = (id) => ($(id).value.trim() === "" ? null : Number($(id).value));
+
+let people = []; // every participant, for the pictures someone has already
+const initialOf = (name) => ([...(name ?? "").trim()][0] ?? "").toUpperCase();
+
+// The pictures as radio buttons, `checked` picked; `who` names whose they are. A picture that
+// someone else with the same initial has is offered no more: the kiosk shows a picture and an
+// initial, so the two would look the same (the server refuses it too).
 function pictures(who, checked) {
   $("pictures").replaceChildren(el("legend", { text: `Pick ${who} picture` }), ...icons.map((icon) => {
     const radio = el("input", { type: "radio", name: "icon", value: icon, id: `icon-${icon}`, required: "" });
     radio.checked = icon === checked;
-    return el("label", { for: `icon-${icon}`, class: "picture" }, radio, picture(icon, "avatar small"), el("span", { text: named(icon) }));
+    return el("label", { for: `icon-${icon}`, class: "picture", data: { icon } }, radio, picture(icon, "avatar small"),
+      el("span", { text: named(icon) }), el("span", { class: "owner muted" }));
   }));
+  markTaken();
+}
+
+function markTaken() {
+  const name = editing ? editing.display_name : $("display-name").value;
+  const mine = initialOf(name);
+  for (const label of $("pictures").querySelectorAll("label.picture")) {
+    const icon = label.dataset.icon;
+    const owners = people.filter((p) => p.icon === icon && p.id !== editing?.id);
+    const clash = mine !== "" && owners.some((p) => initialOf(p.display_name) === mine);
+    const radio = label.querySelector("input");
+    radio.disabled = clash;
+    if (clash) radio.checked = false;
+    label.classList.toggle("taken", clash);
+    label.querySelector(".owner").textContent = owners.length ? `${owners.map((p) => p.display_name).join(", ")}'s` : "";
+  }
 }
 
 function showForm(enrolling) {
@@ -117,7 +156,7 @@ async function save(event) {
   const icon = $("pictures").querySelector("input:checked")?.value;
   if (!icon) return;
   const record = { code: $("code").value, display_name: $("display-name").value, icon,
-    resting_heart_rate: Number($("resting_heart_rate").value), ...Object.fromEntries(SCORES.map((k) => [k, Number($(k).value)])) };
+    resting_heart_rate: value("resting_heart_rate"), ...Object.fromEntries(SCORES.map(([k]) => [k, value(k)])) };
   const answer = editing
     ? await api(`/api/participants/${editing.id}`, { method: "PATCH", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ icon }) })
     : await api("/api/participants", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(record) });
@@ -133,6 +172,7 @@ async function save(event) {
 }
 
 scoreFields();
+$("display-name").addEventListener("input", markTaken);
 wireSignIn((token) => {
   sessionStorage.setItem("token", token); // the tablet's, too
   show();

@@ -9,6 +9,7 @@ import pytest
 from fastapi import FastAPI
 
 from app.auth.models import Role
+from app.participants.icons import ICONS
 from app.sessions.kinds import Condition
 from app.sessions.models import Session
 from app.settings import ROOT
@@ -30,6 +31,10 @@ def participant(**overrides: Any) -> dict[str, Any]:
         "elaboration_expert": 0.6,
         "resting_heart_rate": 65,
     }
+    if "code" in overrides and "icon" not in overrides:
+        # Another code, another picture: two of the same picture and initial are refused
+        # (issue 33, item 12); codes that differ in one character get different pictures.
+        data["icon"] = ICONS[sum(map(ord, overrides["code"])) % len(ICONS)]
     data.update(overrides)
     return data
 
@@ -146,20 +151,99 @@ class TestBadInput:
         )
         assert answer.status_code == 422
 
-    async def test_setting_a_field_to_null_is_422_and_changes_nothing(self, client, instructor):
+    async def test_setting_a_name_to_null_is_422_and_changes_nothing(self, client, instructor):
         pid = (
             await client.post("/api/participants", json=participant(), headers=instructor)
         ).json()["id"]
         answer = await client.patch(
             f"/api/participants/{pid}",
-            json={"display_name": "New", "openness": None},
+            json={"display_name": None, "openness": 0.1},
             headers=instructor,
         )
         assert answer.status_code == 422
-        assert error_fields(answer) == ["openness"]
+        assert error_fields(answer) == ["display_name"]
         kept = (await client.get(f"/api/participants/{pid}", headers=instructor)).json()
         assert kept["display_name"] == "Robin"
         assert kept["openness"] == 0.8
+
+
+class TestNotKnown:
+    """Issue 33, item 12: a score or the resting heart rate may be "not known" (null)."""
+
+    async def test_enrolment_takes_null_for_what_is_not_known(self, client, instructor):
+        record = participant(resting_heart_rate=None, elaboration_self=None, openness=None)
+        answer = await client.post("/api/participants", json=record, headers=instructor)
+        assert answer.status_code == 201, answer.text
+        body = answer.json()
+        assert body["resting_heart_rate"] is None and body["elaboration_self"] is None
+        assert body["openness"] is None and body["extroversion"] == 0.6
+
+    async def test_a_known_score_can_become_not_known(self, client, instructor):
+        pid = (
+            await client.post("/api/participants", json=participant(), headers=instructor)
+        ).json()["id"]
+        answer = await client.patch(
+            f"/api/participants/{pid}", json={"openness": None}, headers=instructor
+        )
+        assert answer.status_code == 200
+        assert answer.json()["openness"] is None
+
+    async def test_leaving_a_score_out_is_still_422(self, client, instructor):
+        record = participant()
+        del record["openness"]
+        answer = await client.post("/api/participants", json=record, headers=instructor)
+        assert answer.status_code == 422
+        assert error_fields(answer) == ["openness"]
+
+
+class TestPictures:
+    """Issue 33, item 12: the kiosk shows a picture and an initial, so no two people share both."""
+
+    async def test_the_same_picture_and_initial_is_409_naming_who_has_it(self, client, instructor):
+        assert (
+            await client.post("/api/participants", json=participant(), headers=instructor)
+        ).status_code == 201
+        again = await client.post(
+            "/api/participants",
+            json=participant(code="T02", display_name="Rita", icon="fox"),
+            headers=instructor,
+        )
+        assert again.status_code == 409
+        assert again.json()["detail"] == (
+            "participant T01 already has the fox with the initial R: the kiosk could not tell"
+            " them apart, so pick another picture"
+        )
+        listed = (await client.get("/api/participants", headers=instructor)).json()
+        assert [p["code"] for p in listed] == ["T01"]
+
+    async def test_another_initial_or_picture_is_taken(self, client, instructor):
+        for code, name, icon in (("T01", "Robin", "fox"), ("T02", "Sam", "fox"), ("T03", "Rita", "owl")):
+            answer = await client.post(
+                "/api/participants",
+                json=participant(code=code, display_name=name, icon=icon),
+                headers=instructor,
+            )
+            assert answer.status_code == 201, answer.text
+
+    async def test_changing_to_a_taken_picture_is_409_and_keeps_the_old(self, client, instructor):
+        await client.post("/api/participants", json=participant(), headers=instructor)
+        other = await client.post(
+            "/api/participants",
+            json=participant(code="T02", display_name="Rita", icon="owl"),
+            headers=instructor,
+        )
+        pid = other.json()["id"]
+        answer = await client.patch(
+            f"/api/participants/{pid}", json={"icon": "fox"}, headers=instructor
+        )
+        assert answer.status_code == 409
+        renamed = await client.patch(
+            f"/api/participants/{pid}", json={"display_name": "Sam"}, headers=instructor
+        )
+        assert renamed.status_code == 200
+        assert (
+            await client.patch(f"/api/participants/{pid}", json={"icon": "fox"}, headers=instructor)
+        ).status_code == 200
 
 
 class TestConflicts:

@@ -8,7 +8,19 @@ from typing import Any
 
 import httpx
 
+from app.participants.icons import ICONS
+
 STAFF = ("instructor@insitu.local", "instructor-demo")  # the development demo account
+
+
+# A kiosk tile is a picture and an initial, and no two people may share one (issue 33): the
+# bench's people take the tiles nobody has, 25 pictures x 36 initials, 900 a database.
+INITIALS = "ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789"
+
+
+def free_tiles(taken: set[tuple[str, str]]) -> list[tuple[str, str]]:
+    """Every (picture, initial) not in `taken`, a picture a letter before the next letter."""
+    return [(i, a) for a in INITIALS for i in ICONS if (i, a) not in taken]
 
 
 def participant(n: int, rng: random.Random) -> dict[str, Any]:
@@ -52,8 +64,23 @@ def people(
         rng = random.Random(seed)
         people = []
         suffix = random.Random().randrange(10**6)  # several runs against one database
+        listed = http.get("/api/participants", headers=auth)
+        listed.raise_for_status()
+        taken = {(p["icon"], p["display_name"][:1].upper()) for p in listed.json()}
+        tiles = free_tiles(taken)
+        if len(tiles) < sessions:
+            raise RuntimeError(
+                f"{len(tiles)} pictures and initials are free for {sessions} people: bench a"
+                " fresh database"
+            )
         for n in range(sessions):
-            record = {**participant(n, rng), "code": f"B{suffix:06d}{n:04d}"[:32]}
+            icon, letter = tiles[n]
+            record = {
+                **participant(n, rng),
+                "code": f"B{suffix:06d}{n:04d}"[:32],
+                "display_name": f"{letter} Bench {n}",
+                "icon": icon,
+            }
             answer = http.post("/api/participants", json=record, headers=auth)
             answer.raise_for_status()
             people.append(int(answer.json()["id"]))

@@ -27,7 +27,9 @@ async def load_participant(participant_id: PathId, db: DbDep, _staff: AnyStaffDe
 ParticipantDep = Annotated[Participant, Depends(load_participant)]
 
 
-def _conflict(error: service.DuplicateCode) -> HTTPException:
+def _conflict(error: service.DuplicateCode | service.PictureTaken) -> HTTPException:
+    if isinstance(error, service.PictureTaken):
+        return HTTPException(status.HTTP_409_CONFLICT, detail=str(error))
     return HTTPException(status.HTTP_409_CONFLICT, detail=f"the code {error} is taken")
 
 
@@ -47,8 +49,9 @@ async def create_participant(
     data: ParticipantCreate, db: DbDep, _staff: InstructorDep
 ) -> ParticipantOut:
     try:
+        await service.refuse_taken_picture(db, icon=data.icon, name=data.display_name)
         participant = await service.create(db, data=data)
-    except service.DuplicateCode as error:
+    except (service.DuplicateCode, service.PictureTaken) as error:
         raise _conflict(error) from error
     return ParticipantOut.model_validate(participant)
 
@@ -64,7 +67,7 @@ async def update_participant(
 ) -> ParticipantOut:
     try:
         participant = await service.update(db, participant=participant, data=data)
-    except service.DuplicateCode as error:
+    except (service.DuplicateCode, service.PictureTaken) as error:
         raise _conflict(error) from error
     return ParticipantOut.model_validate(participant)
 

@@ -41,16 +41,17 @@ class Participant(Base):
     display_name: Mapped[str] = mapped_column(String(64))
     icon: Mapped[str] = mapped_column(String(32))
 
-    # Static user record, collected before the programme (Table III).
-    extroversion: Mapped[float] = mapped_column(Float)
-    agreeableness: Mapped[float] = mapped_column(Float)
-    conscientiousness: Mapped[float] = mapped_column(Float)
-    emotional_stability: Mapped[float] = mapped_column(Float)
-    openness: Mapped[float] = mapped_column(Float)
-    activity_level: Mapped[float] = mapped_column(Float)
-    elaboration_self: Mapped[float] = mapped_column(Float)
-    elaboration_expert: Mapped[float] = mapped_column(Float)
-    resting_heart_rate: Mapped[int] = mapped_column(Integer)
+    # Static user record, collected before the programme (Table III); None: not known, and
+    # the state leaves the feature out as it does a missing reading (issue 33, item 12).
+    extroversion: Mapped[float | None] = mapped_column(Float, nullable=True)
+    agreeableness: Mapped[float | None] = mapped_column(Float, nullable=True)
+    conscientiousness: Mapped[float | None] = mapped_column(Float, nullable=True)
+    emotional_stability: Mapped[float | None] = mapped_column(Float, nullable=True)
+    openness: Mapped[float | None] = mapped_column(Float, nullable=True)
+    activity_level: Mapped[float | None] = mapped_column(Float, nullable=True)
+    elaboration_self: Mapped[float | None] = mapped_column(Float, nullable=True)
+    elaboration_expert: Mapped[float | None] = mapped_column(Float, nullable=True)
+    resting_heart_rate: Mapped[int | None] = mapped_column(Integer, nullable=True)
 
     # Dynamic user record, updated after every run (Section II.D.2: "iteratively updated").
     time_on_programme_s: Mapped[float] = mapped_column(Float, default=0.0)

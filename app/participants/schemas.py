@@ -17,17 +17,19 @@ RestingHeartRate = Annotated[int, Field(ge=25, le=150)]
 
 
 class StaticRecord(BaseModel):
-    """Table III's static features, collected before the programme."""
+    """Table III's static features, collected before the programme. Each is required and may
+    be null: "not known" (issue 33, item 12), said as such rather than left out by mistake; the
+    state then leaves that feature out, as it does a missing reading."""
 
-    extroversion: Unit
-    agreeableness: Unit
-    conscientiousness: Unit
-    emotional_stability: Unit
-    openness: Unit
-    activity_level: Unit
-    elaboration_self: Unit
-    elaboration_expert: Unit
-    resting_heart_rate: RestingHeartRate
+    extroversion: Unit | None
+    agreeableness: Unit | None
+    conscientiousness: Unit | None
+    emotional_stability: Unit | None
+    openness: Unit | None
+    activity_level: Unit | None
+    elaboration_self: Unit | None
+    elaboration_expert: Unit | None
+    resting_heart_rate: RestingHeartRate | None
 
 
 class ParticipantCreate(StaticRecord):
@@ -39,7 +41,8 @@ class ParticipantCreate(StaticRecord):
 
 
 class ParticipantUpdate(BaseModel):
-    """A partial update; every field optional, none nullable."""
+    """A partial update; every field optional; the record's features may be set to null (not
+    known), the code, name and picture not."""
 
     model_config = ConfigDict(extra="forbid")
 
@@ -56,7 +59,7 @@ class ParticipantUpdate(BaseModel):
     elaboration_expert: Unit | None = None
     resting_heart_rate: RestingHeartRate | None = None
 
-    @field_validator("*")
+    @field_validator("code", "display_name", "icon")
     @classmethod
     def _not_null(cls, value: object) -> object:
         # Runs only for fields that were sent: leaving one out keeps it, sending null is an error.

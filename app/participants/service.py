@@ -17,6 +17,17 @@ class DuplicateCode(ValueError):
     """Another participant already has this code."""
 
 
+class PictureTaken(ValueError):
+    """Another participant has the same picture and initial: the kiosk's tile for both would be
+    the same (issue 33, item 12)."""
+
+    def __init__(self, icon: str, initial: str, code: str) -> None:
+        super().__init__(
+            f"participant {code} already has the {icon} with the initial {initial}: the kiosk"
+            " could not tell them apart, so pick another picture"
+        )
+
+
 class HasSessions(ValueError):
     """The participant has sessions on record; their log must not lose its subject."""
 
@@ -38,6 +49,26 @@ async def _code_taken(session: AsyncSession, *, code: str, other_than: int | Non
     return (await session.scalar(query)) is not None
 
 
+def initial(name: str) -> str:
+    """The first letter of a name, as the kiosk shows it under the picture (frontend/people.js)."""
+    return name.strip()[:1].upper()
+
+
+async def refuse_taken_picture(
+    session: AsyncSession, *, icon: str, name: str, other_than: int | None = None
+) -> None:
+    """Refuse a picture another participant has with the same initial: the kiosk shows a
+    picture and an initial, never a name, so those two must tell people apart. Pictures alone
+    are 25: a gym (and the 500-session bench) has more people than that. The API's enrolment
+    asks this; headless simulations, whose people no kiosk shows, do not."""
+    query = select(Participant.code, Participant.display_name).where(Participant.icon == icon)
+    if other_than is not None:
+        query = query.where(Participant.id != other_than)
+    for code, other in (await session.execute(query)).all():
+        if initial(other) == initial(name):
+            raise PictureTaken(icon, initial(name), code)
+
+
 async def create(session: AsyncSession, *, data: ParticipantCreate) -> Participant:
     """A new participant with an empty dynamic record; refuses a taken code."""
     if await _code_taken(session, code=data.code):
@@ -51,12 +82,20 @@ async def create(session: AsyncSession, *, data: ParticipantCreate) -> Participa
 async def update(
     session: AsyncSession, *, participant: Participant, data: ParticipantUpdate
 ) -> Participant:
-    """Apply the fields that were sent; refuses a code another participant has."""
+    """Apply the fields that were sent; refuses a code another participant has, and (for a
+    new picture or name) a picture and initial another participant has."""
     changes = data.model_dump(exclude_unset=True)
     if changes.get("code") is not None and await _code_taken(
         session, code=changes["code"], other_than=participant.id
     ):
         raise DuplicateCode(changes["code"])
+    if "icon" in changes or "display_name" in changes:
+        await refuse_taken_picture(
+            session,
+            icon=changes.get("icon", participant.icon),
+            name=changes.get("display_name", participant.display_name),
+            other_than=participant.id,
+        )
     for field, value in changes.items():
         setattr(participant, field, value)
     await session.flush()

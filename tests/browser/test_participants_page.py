@@ -7,6 +7,7 @@ between them) and enrols Sam with a picture, and the kiosk's "Tap your picture" 
 
 from __future__ import annotations
 
+import httpx
 import pytest
 from playwright.async_api import async_playwright, expect
 
@@ -19,6 +20,7 @@ from tests.browser.test_teach_screens import sign_in
 from tests.conftest import STAFF
 from tests.sessions.live import running_server
 from tests.sessions.test_session_protocol import make_participant
+from tests.test_participants import participant
 
 pytestmark = pytest.mark.browser
 
@@ -28,10 +30,10 @@ RECORD = [  # Table III's questionnaire scores, as the form labels them
     "Agreeableness",
     "Conscientiousness",
     "Emotional stability",
-    "Openness",
+    "Openness to experience",
     "Activity level",
-    "Elaboration self",
-    "Elaboration expert",
+    "Thinking it through, their own rating",
+    "Thinking it through, the instructor's rating",
 ]
 
 
@@ -139,5 +141,63 @@ async def test_staff_pick_a_picture_the_kiosk_shows(database_url: str) -> None:
         await expect(reader.locator("#enrol")).to_be_hidden()
         await expect(reader.get_by_role("button", name="Change Jo's picture")).to_have_count(0)
         assert await at_every_size(reader, "participants-researcher") == {}
+        await browser.close()
+        assert outside == []
+
+
+@pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
+async def test_enrolment_takes_not_known_and_keeps_kiosk_tiles_apart(database_url: str) -> None:
+    """Issue 33, item 12: every score and the resting heart rate may be left "not known", each
+    is explained in plain words, and a picture someone with the same initial has is not offered
+    (the API refuses it too)."""
+    async with running_server(database_url) as server, async_playwright() as playwright:
+        token = await server.token(Role.INSTRUCTOR)
+        await make_participant(server, token, code="T01", display_name="Jo", icon="otter")
+        browser = await playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        staff = await browser.new_page(viewport={"width": 1280, "height": 800})
+        outside: list[str] = []
+        local_only(staff, server.url, outside)
+        SHOTS.mkdir(exist_ok=True)
+        await sign_in(staff, server.url)
+        await expect(staff.locator("#empty")).to_be_visible()
+        await staff.goto(f"{server.url}/participants")
+        await staff.click("#enrol")
+        await expect(staff.locator("#record-help")).to_contain_text(
+            "Leave a box empty if it is not known"
+        )
+        for score in [*RECORD, "Resting heart rate (beats a minute)"]:
+            box = staff.get_by_label(score if score.startswith("Resting") else f"{score} (0 to 1)")
+            await expect(box).to_have_attribute("placeholder", "not known")
+            described = await box.get_attribute("aria-describedby")
+            assert described and await staff.locator(f"#{described}").text_content()
+        await staff.get_by_label("Code (pseudonymous, e.g. P07)").fill("T05")
+        await staff.get_by_label("First name (staff and the robot say it)").fill("Jules")
+        # Jo has the otter: "J." with the otter would be Jo's tile on the kiosk.
+        otter = staff.get_by_role("radio", name="Otter")
+        await expect(otter).to_be_disabled()
+        await expect(staff.locator('label.picture[data-icon="otter"]')).to_contain_text("Jo's")
+        await staff.get_by_label("First name (staff and the robot say it)").fill("Sam")
+        await expect(otter).to_be_enabled()  # "S." with the otter is another tile
+        await staff.get_by_label("First name (staff and the robot say it)").fill("Jules")
+        await staff.get_by_label("Extroversion (0 to 1)").fill("0.7")
+        await staff.get_by_role("radio", name="Fox").check()
+        await staff.locator('label.picture[data-icon="otter"]').scroll_into_view_if_needed()
+        assert await at_every_size(staff, "participants-not-known") == {}
+        await staff.get_by_role("button", name="Enrol", exact=True).click()
+        await expect(staff.locator("#saved")).to_have_text("Saved: Jules's picture is the fox.")
+        async with httpx.AsyncClient(base_url=server.url) as http:
+            auth = {"Authorization": f"Bearer {token}"}
+            listed = (await http.get("/api/participants", headers=auth)).json()
+            jules = next(p for p in listed if p["code"] == "T05")
+            assert jules["extroversion"] == 0.7
+            assert jules["resting_heart_rate"] is None and jules["elaboration_self"] is None
+            # Behind the form, the API refuses the tile too.
+            again = await http.post(
+                "/api/participants",
+                json=participant(code="T06", display_name="Jan", icon="otter"),
+                headers=auth,
+            )
+            assert again.status_code == 409
+            assert "T01 already has the otter with the initial J" in again.json()["detail"]
         await browser.close()
         assert outside == []

@@ -149,3 +149,18 @@ class TestSchema:
     def test_an_unknown_feature_cannot_be_switched_off(self):
         with pytest.raises(ValueError, match="unknown features: nose"):
             C25K_SCHEMA.without(["nose"])
+
+
+class TestNotKnownAtEnrolment:
+    """Issue 33, item 12: a score or resting rate "not known" is a missing feature."""
+
+    def test_a_resting_rate_not_known_leaves_the_heart_rate_out(self):
+        state = as_dict(record=replace(RECORD, resting_heart_rate=None))
+        assert state["heart_rate"] is None
+        assert as_dict()["heart_rate"] == 0.75  # 97.5 / (2 x 65)
+
+    def test_a_score_not_known_is_missing_and_named(self):
+        record = replace(RECORD, elaboration_self=None, openness=None)
+        state = build_state(INPUTS, record)
+        assert {"elaboration_self", "openness"} <= set(missing(state))
+        assert as_dict(record=record)["extroversion"] == 0.9

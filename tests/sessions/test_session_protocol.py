@@ -9,6 +9,7 @@ from sqlalchemy import select
 
 from app.auth.models import Role
 from app.learning.models import TrainingInstance
+from app.participants.icons import ICONS
 from app.participants.models import Participant
 from app.sessions.models import SessionEvent
 from tests.sessions.live import CommandFailed, running_server
@@ -18,7 +19,15 @@ WEEK_ONE_S = 30 * 60
 
 
 async def make_participant(server, token: str, **overrides) -> int:
+    """Enrol one; without an icon given, the first picture nobody with the same initial has
+    (two tiles alike on the kiosk are refused, issue 33 item 12)."""
     async with httpx.AsyncClient(base_url=server.url) as http:
+        if "icon" not in overrides:
+            auth = {"Authorization": f"Bearer {token}"}
+            taken = (await http.get("/api/participants", headers=auth)).json()
+            first = overrides.get("display_name", participant()["display_name"])[:1]
+            used = {p["icon"] for p in taken if p["display_name"][:1] == first}
+            overrides["icon"] = next(i for i in ICONS if i not in used)
         answer = await http.post(
             "/api/participants",
             json=participant(**overrides),

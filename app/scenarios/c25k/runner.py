@@ -53,7 +53,9 @@ class SessionRunner:
         if engine.sensors_for is not None:
             sensors = engine.sensors_for(participant.id)
         elif engine.settings.simulated_sensors:
-            sensors = SimulatedSensors(resting_heart_rate=participant.resting_heart_rate, seed=seed)
+            # a resting rate not known: a typical adult's 70 bpm for the simulated heart
+            resting = participant.resting_heart_rate or 70
+            sensors = SimulatedSensors(resting_heart_rate=resting, seed=seed)
         self.coach = Coaching(
             engine,
             session_id=session.id,

@@ -53,19 +53,20 @@ AU_MAX = 5.0  # OpenFace action-unit intensities run from 0 to 5
 
 @dataclass(frozen=True, slots=True)
 class UserRecord:
-    """The participant's record as the state needs it."""
+    """The participant's record as the state needs it; None: not known at enrolment, and the
+    features it gives are missing (issue 33, item 12)."""
 
-    resting_heart_rate: float
+    resting_heart_rate: float | None
     average_speed_kmh: float | None
     best_speed_kmh: float | None
-    elaboration_self: float
-    elaboration_expert: float
-    activity_level: float
-    extroversion: float
-    agreeableness: float
-    conscientiousness: float
-    emotional_stability: float
-    openness: float
+    elaboration_self: float | None
+    elaboration_expert: float | None
+    activity_level: float | None
+    extroversion: float | None
+    agreeableness: float | None
+    conscientiousness: float | None
+    emotional_stability: float | None
+    openness: float | None
 
 
 @dataclass(frozen=True, slots=True)
@@ -113,6 +114,7 @@ def build_state(inputs: Inputs, record: UserRecord) -> tuple[float | None, ...]:
         raise ValueError(f"a PRE answer is good, ok or not_great, not {inputs.pre!r}")
     average = None if record.average_speed_kmh is None else 2 * record.average_speed_kmh
     best = None if record.best_speed_kmh is None else 2 * record.best_speed_kmh
+    resting = None if record.resting_heart_rate is None else 2 * record.resting_heart_rate
     return (
         TASK_ACTION_TYPE[inputs.segment_kind],
         _ratio(inputs.session_elapsed_s, inputs.session_duration_s),
@@ -122,7 +124,7 @@ def build_state(inputs: Inputs, record: UserRecord) -> tuple[float | None, ...]:
         _ratio(inputs.since_last_action_s, 60.0),
         _ratio(inputs.speed_kmh, average),
         _ratio(inputs.speed_kmh, best),
-        _ratio(inputs.heart_rate_bpm, 2 * record.resting_heart_rate),
+        _ratio(inputs.heart_rate_bpm, resting),
         None if inputs.pre is None else MOTIVATION[inputs.pre],
         _ratio(inputs.lip_pull_au, AU_MAX),
         _ratio(inputs.mouth_open_au, AU_MAX),
