@@ -5,6 +5,7 @@ import { Socket } from "/static/socket.js";
 import { el } from "/static/dom.js";
 import { showPeople as listPeople, askToStart, tell } from "/static/people.js";
 import { plainWords } from "/static/words.js";
+import { offerHelp } from "/static/help.js";
 import { render, stopMedia } from "/static/media.js";
 
 const $ = (id) => document.getElementById(id);
@@ -153,3 +154,5 @@ $("stars").replaceChildren(...[0, 1, 2, 3, 4, 5].map((n) => {
     .catch((e) => say(e.message));
   return b;
 }));
+// "I need to stop" or "I need help", to the instructor, while there is a session (issue 33, item 16).
+offerHelp(socket, () => ($("done").classList.contains("hidden") && $("pick").classList.contains("hidden") ? sessionId : null));

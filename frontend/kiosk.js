@@ -4,6 +4,7 @@ import { deviceAuth, askToPair, needsPairing } from "/static/pairing.js";
 import { Socket, clock, LABEL } from "/static/socket.js";
 import { showPeople as listPeople, askToStart, tell } from "/static/people.js";
 import { plainWords } from "/static/words.js";
+import { offerHelp } from "/static/help.js";
 
 const $ = (id) => document.getElementById(id);
 const PRE_OPEN_S = 30; // the faces close this long after the question if nobody answers (item 10)
@@ -130,3 +131,5 @@ for (const button of document.querySelectorAll("#pre button")) {
   };
 }
 $("home").onclick = () => location.reload();
+// "I need to stop" or "I need help", to the instructor, while there is a session (issue 33, item 16).
+offerHelp(socket, () => (!$("run").classList.contains("hidden") && $("home").classList.contains("hidden") ? sessionId : null));

@@ -5,6 +5,7 @@ import { deviceAuth, askToPair, needsPairing } from "/static/pairing.js";
 import { Socket } from "/static/socket.js";
 import { showPeople as listPeople, askToStart, tell } from "/static/people.js";
 import { plainWords } from "/static/words.js";
+import { offerHelp } from "/static/help.js";
 
 const $ = (id) => document.getElementById(id);
 const MARK = { 0: "clear", 1: "fill", 2: "empty" };
@@ -219,3 +220,5 @@ function choose(name) {
 $("tool-fill").onclick = () => choose("fill");
 $("tool-empty").onclick = () => choose("empty");
 $("undo").onclick = () => socket.call("nonogram.undo", { session_id: sessionId }).catch((e) => say(e.message));
+// "I need to stop" or "I need help", to the instructor, while there is a session (issue 33, item 16).
+offerHelp(socket, () => ($("finished").classList.contains("hidden") && $("pick").classList.contains("hidden") ? sessionId : null));

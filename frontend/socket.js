@@ -45,6 +45,8 @@ export class Socket {
       if (data.seq <= last) return; // seen already (a replay overlapping the live stream)
       this.subscribed.set(sessionId, data.seq);
       this.onEvent(data.event, data.seq);
+      // For a page's own small modules (the tablet's help calls): every event, once.
+      dispatchEvent(new CustomEvent("insitu:event", { detail: { event: data.event, seq: data.seq } }));
     } else if (data.id != null && this.pending.has(data.id)) {
       const { resolve, reject } = this.pending.get(data.id);
       this.pending.delete(data.id);

@@ -196,7 +196,7 @@ class TestNotKnown:
         assert error_fields(answer) == ["openness"]
 
 
-class TestPictures:
+class TestKioskTiles:
     """Issue 33, item 12: the kiosk shows a picture and an initial, so no two people share both."""
 
     async def test_the_same_picture_and_initial_is_409_naming_who_has_it(self, client, instructor):
@@ -217,7 +217,11 @@ class TestPictures:
         assert [p["code"] for p in listed] == ["T01"]
 
     async def test_another_initial_or_picture_is_taken(self, client, instructor):
-        for code, name, icon in (("T01", "Robin", "fox"), ("T02", "Sam", "fox"), ("T03", "Rita", "owl")):
+        for code, name, icon in (
+            ("T01", "Robin", "fox"),
+            ("T02", "Sam", "fox"),
+            ("T03", "Rita", "owl"),
+        ):
             answer = await client.post(
                 "/api/participants",
                 json=participant(code=code, display_name=name, icon=icon),

@@ -1,6 +1,6 @@
 """What every scenario's sessions share on the websocket: subscribing to a session's events
-(after replaying those logged since a `seq`), unsubscribing, and the other scenarios' live
-sessions to watch."""
+(after replaying those logged since a `seq`), unsubscribing, the other scenarios' live
+sessions to watch, and the live sessions a robot page may act out."""
 
 from __future__ import annotations
 
@@ -10,10 +10,10 @@ from pydantic import Field
 
 from app.deps import SESSIONMAKER
 from app.kit.ids import Id
-from app.kit.roles import KIOSK, STAFF, DeviceRole
+from app.kit.roles import KIOSK, ROBOT, STAFF, DeviceRole
 from app.realtime.keys import HUB
 from app.realtime.protocol import Command, Commands, Context, Registry
-from app.sessions import kiosks, service
+from app.sessions import help, kiosks, service
 from app.sessions.desk import ScenarioDesk
 from app.sessions.keys import DESKS
 from app.sessions.log import channel, wire
@@ -22,8 +22,9 @@ commands = Commands()
 
 
 def register(registry: Registry) -> None:
-    """Add these commands to the app's registry."""
+    """Add these commands, and the kiosk's call for help, to the app's registry."""
     commands.register(registry)
+    help.register(registry)
 
 
 class ListScenarioSessions(Command):
@@ -47,6 +48,21 @@ async def list_scenario_sessions(
         for scenario, desk in desks
         if isinstance(desk, ScenarioDesk)  # the coach's are sessions.list's
         for r in desk.live.values()
+    ]
+
+
+class RobotSessions(Command):
+    pass
+
+
+@commands.command("robot.sessions", RobotSessions, roles=ROBOT)
+async def robot_sessions(context: Context, command: RobotSessions) -> list[dict[str, Any]]:
+    """This process's live sessions, for the robot page's picker (issue 33, item 10): the
+    session, its scenario and the participant's name (which the robot says anyway)."""
+    return [
+        {"session_id": session_id, "scenario": scenario, "display_name": name}
+        for scenario, desk in context.state[DESKS]
+        for session_id, name in sorted(desk.names().items())
     ]
 
 
