@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from app.behaviour.dialogues import Dialogues, Utterance, spoken_duration
+from app.behaviour.dialogues import PART, Dialogues, Utterance, spoken_duration
 from app.learning.actions import ActionSpace
 from app.robot.vocabulary import ANIMATE, EYE_COLOUR, LEAN, SAY
 
@@ -37,6 +37,7 @@ class BehaviourManager:
         avoid: str | None = None,
         duration_s: float | None = None,
         remaining_s: float | None = None,
+        segment_kind: str = "run",
     ) -> Performance:
         """The commands for one action; the utterance is the participant's next unheard one,
         never `avoid` (the line they were offered or told last) while there is another."""
@@ -48,6 +49,7 @@ class BehaviourManager:
             "name": name,
             "duration": spoken_duration(duration_s or 0),
             "remaining": spoken_duration(remaining_s or 0),
+            "part": PART.get(segment_kind, segment_kind),
         }
         utterance = self.dialogues.next(action, style, last_index=last_index, avoid=avoid, **values)
         if action == "animation":

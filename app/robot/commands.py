@@ -1,5 +1,5 @@
 """`robot.subscribe`: the virtual robot page (or an adapter) acts out one session's commands,
-or every session's."""
+or every session's (`robot.sessions`, which lists what it may pick, is the sessions' own)."""
 
 from __future__ import annotations
 

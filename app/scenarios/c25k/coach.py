@@ -30,6 +30,8 @@ class CoachDesk:
 
     def runs(self, session_id: int) -> bool:
         return runner(self.engine, session_id) is not None
+    def names(self) -> dict[int, str]:
+        return {r.id: r.name for r in runners(self.engine)}
 
     def get(self, session_id: int) -> SessionRunner:
         found = runner(self.engine, session_id)
