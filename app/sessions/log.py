@@ -4,7 +4,9 @@ Core inserts rather than ORM objects: the 2 Hz loop writes a state event every t
 unit of work would cost more than the tick itself. A live server commits every tick. A headless
 run with nobody subscribed may let state-only ticks wait for up to `flush_every` ticks: nothing
 is published before it is committed either way, and a commit costs ~2 ms against a simulated
-tick's budget of well under one.
+tick's budget of well under one. A held event keeps its own tick's time: batching changes when
+it is written, never when it happened (a batch of 120 ticks once stamped its states up to 59 s
+ahead of their `elapsed_s`).
 """
 
 from __future__ import annotations
@@ -53,6 +55,7 @@ class EventLog:
         self.seq = seq
         self.flush_every = flush_every
         self._held: list[tuple[str, dict[str, Any], Sequence[TrainingExample]]] = []
+        self._held_at: list[datetime] = []  # each held event's own time
         self._held_ticks = 0
 
     async def commit(
@@ -64,6 +67,7 @@ class EventLog:
     ) -> None:
         """Log the events (and the training instances each gave), then publish them."""
         self._held.extend(events)
+        self._held_at.extend(at for _ in events)
         self._held_ticks += 1
         only_state = all(kind == "state" for kind, _, _ in events)
         watched = self.hub.subscriber_count(channel(self.session_id)) > 0
@@ -84,8 +88,10 @@ class EventLog:
         self.seq = max(self.seq, await group_commit(self.database).run(newest) or 0)
 
     async def flush(self, *, at: datetime, feature_schema_version: int) -> None:
-        """Commit everything held (in the database's shared group commit), then publish it."""
-        events, self._held, self._held_ticks = self._held, [], 0
+        """Commit everything held (in the database's shared group commit), then publish it;
+        each event at the time it was committed with (`at` is the batch's)."""
+        events, times = self._held, self._held_at
+        self._held, self._held_at, self._held_ticks = [], [], 0
         if not events:
             return
         first = self.seq + 1
@@ -95,6 +101,7 @@ class EventLog:
             at=at,
             events=tuple(events),
             feature_schema_version=feature_schema_version,
+            times=tuple(times),
         )
         rows = await group_commit(self.database).run(write)
         self.seq = first + len(events) - 1
@@ -112,6 +119,10 @@ class EventWrite:
     at: datetime
     events: tuple[tuple[str, dict[str, Any], Sequence[TrainingExample]], ...]
     feature_schema_version: int
+    times: tuple[datetime, ...] | None = None  # each event's own time; else all at `at`
+
+    def time(self, index: int) -> datetime:
+        return self.at if self.times is None else self.times[index]
 
     def rows(self) -> list[tuple[dict[str, Any], Sequence[TrainingExample]]]:
         """The events as `session_event` rows with their examples: those that taught first,
@@ -120,14 +131,14 @@ class EventWrite:
             (
                 {
                     "session_id": self.session_id,
-                    "seq": seq,
-                    "at": self.at,
+                    "seq": self.first + index,
+                    "at": self.time(index),
                     "type": kind,
                     "payload": payload,
                 },
                 examples,
             )
-            for seq, (kind, payload, examples) in enumerate(self.events, start=self.first)
+            for index, (kind, payload, examples) in enumerate(self.events)
         ]
         return [m for m in made if m[1]] + [m for m in made if not m[1]]
 
@@ -175,7 +186,7 @@ class EventWrite:
                 feature_schema_version=piece.feature_schema_version,
                 session_id=piece.session_id,
                 event_id=ids[(row["session_id"], row["seq"])],
-                at=piece.at,
+                at=row["at"],
             )
         if instances:
             connection.execute(insert(TrainingInstance), instances)
