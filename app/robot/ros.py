@@ -73,7 +73,7 @@ class RosRobot:
         animation = self.profile.animation(name)  # refuses one the robot does not have
         service = self.topics.animation_service
         if service is not None:
-            await self.bridge.call_service(service.service, [animation])
+            await self.bridge.call_service(service.service, [animation], type_=service.type)
             return
         await self._publish(
             self.topics.animate.topic, self.topics.animate.type, {"data": animation}

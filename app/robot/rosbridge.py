@@ -114,12 +114,15 @@ class Rosbridge:
             await self._send({"op": "unsubscribe", "id": f"subscribe:{topic}", "topic": topic})
 
     async def call_service(self, service: str, args: list[Any], *, type_: str | None = None) -> Any:
-        """Call a service and wait for its `service_response`; its `values`."""
+        """Call a service and wait for its `service_response`; its `values` (the response
+        message's fields, a dict, as rosbridge_suite answers)."""
         call_id = self._id(f"call_service:{service}")
         future = self._register(self._calls, call_id)
         message: Message = {"op": "call_service", "id": call_id, "service": service, "args": args}
         if type_ is not None:
-            message["type"] = type_  # not in the spec's table, but C++ bridges require it
+            # Not in ROSBRIDGE_PROTOCOL.md's table, but rosbridge servers in C++ need it to
+            # build the request (rosbridge_suite's Python server reads and ignores it).
+            message["type"] = type_
         try:
             await self._send(message)
             return await future
@@ -191,7 +194,11 @@ class Rosbridge:
             future = self._calls.get(str(message.get("id")))
             if future is not None and not future.done():
                 if message.get("result") is False:
-                    failed = ServiceFailed(f"{message.get('service')} answered result=false")
+                    # rosbridge_suite's call_service puts the error's words in `values`
+                    # (str(exc)); a service's words, never ours, so no speech: bounded only.
+                    why = message.get("values")
+                    said = f": {why[:200]}" if isinstance(why, str) and why else ""
+                    failed = ServiceFailed(f"{message.get('service')} answered result=false{said}")
                     future.set_exception(failed)
                 else:
                     future.set_result(message.get("values"))

@@ -105,12 +105,17 @@ class FakeRosbridge:
                 self._tasks.add(task)
                 task.add_done_callback(self._tasks.discard)
         elif op == "call_service" and self.answers:
+            # As rosbridge_suite's call_service capability answers: on success `values` is the
+            # response message (a dict of its fields); on failure the error's words, a string.
+            failed = message["service"] in self.failing_services
             reply = {
                 "op": "service_response",
                 "id": message.get("id"),
                 "service": message["service"],
-                "values": [],
-                "result": message["service"] not in self.failing_services,
+                "values": f"Service {message['service']} failed: animation busy"
+                if failed
+                else {"success": True},
+                "result": not failed,
             }
             await socket.send(json.dumps(reply))
 

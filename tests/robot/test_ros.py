@@ -152,9 +152,14 @@ class TestDoneSignals:
         assert await command(robot, "animate", "cheer", timeout_s=TIMEOUT_S) is None
         (call,) = fake.of("call_service")
         assert call["service"] == "/play_animation" and call["args"] == ["cheer"]
+        assert call["type"] == "insitu_msgs/PlayAnimation"  # rosbridge's C++ servers need it
+        assert await robot.bridge.call_service("/play_animation", ["wave"]) == {"success": True}
         fake.failing_services.add("/play_animation")
         error = await command(robot, "animate", "cheer", timeout_s=TIMEOUT_S)
-        assert error == "ros: animate failed: /play_animation answered result=false"
+        assert error == (
+            "ros: animate failed: /play_animation answered result=false: "
+            "Service /play_animation failed: animation busy"
+        )
         fake.answers = False
         error = await command(robot, "animate", "cheer", timeout_s=0.2)
         assert error == "ros: animate timed out after 0.2 s"
