@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, cast
 
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from app.kit.errors import DomainError
 from app.kit.state import AppState
@@ -32,7 +32,7 @@ MAX_ID = 2**53
 class Command(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
-    id: int
+    id: int = Field(ge=0, lt=MAX_ID)  # the range the envelope check holds it to
     type: str
 
 

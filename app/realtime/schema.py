@@ -2,7 +2,10 @@
 
 The root schema validates any client command: `oneOf` the registered commands, each its
 Pydantic model's schema with `type` fixed to the command's name, and `x-roles` the roles it is
-for (null: anyone, even before auth). `x-server-messages` holds the shapes the server sends
+for (null: anyone, even before auth), and `x-role-rules` what each role may do beyond a
+command's shape. Ids are bounded as the server bounds them (a command's `id` in [0, 2^53),
+database ids in [1, 2^31 - 1]), and the coach's styles and action types are Table II's, with
+its pairings for `action.initiate`. `x-server-messages` holds the shapes the server sends
 (result, error, event, alert, virtual robot command). Event payloads are not declared as models
 in the code; their fields are in docs/protocol.md's Events tables, and `event.type` is a string.
 """
@@ -85,6 +88,22 @@ SERVER_MESSAGES: dict[str, dict[str, Any]] = {
 }
 
 
+# What each role of `x-roles` may do beyond the command's shape; the server holds every command
+# to these (docs/protocol.md, "Authenticating" and "Kiosks keep to the study").
+ROLE_RULES: dict[str, str] = {
+    "null": "anyone, before `auth` too: only `auth` and `ping`; every other command before "
+    "`auth` answers `unauthorized`",
+    "instructor": "any live session: starts, answers, initiates, switches mode, stops",
+    "admin": "what an instructor may, and the accounts and devices (over HTTP)",
+    "researcher": "watches: lists and subscribes to any session, steers none (`forbidden`)",
+    "kiosk": "starts a session without `condition`, `week` or `run` (`forbidden`: the study's "
+    "schedule decides); watches any session; answers (`pre.answer`, `nonogram.*`, "
+    "`companion.*`) only in its own session, the one it started or first subscribed to",
+    "robot": "the virtual robot page: receives `robot` messages; a robot's own touch",
+    "device": "a sensor process: readings only for the session its device serves",
+}
+
+
 def document(registry: Registry) -> dict[str, Any]:
     """The protocol of the commands registered now."""
     commands = dict(sorted(registry.registered().items()))
@@ -110,6 +129,7 @@ def document(registry: Registry) -> dict[str, Any]:
         "oneOf": one_of,
         "$defs": defs,
         "x-server-messages": SERVER_MESSAGES,
+        "x-role-rules": ROLE_RULES,
     }
 
 

@@ -7,16 +7,18 @@ from __future__ import annotations
 from typing import Any
 
 from pydantic import Field
+from sqlalchemy import select
 
 from app.deps import SESSIONMAKER
-from app.kit.ids import Id
+from app.kit.ids import MAX_ID, Id
 from app.kit.roles import KIOSK, STAFF, DeviceRole
 from app.realtime.keys import HUB
-from app.realtime.protocol import Command, Commands, Context, Registry
+from app.realtime.protocol import Command, CommandError, Commands, Context, Registry
 from app.sessions import kiosks, service
 from app.sessions.desk import ScenarioDesk
 from app.sessions.keys import DESKS
 from app.sessions.log import channel, wire
+from app.sessions.models import Session
 
 commands = Commands()
 
@@ -52,7 +54,7 @@ async def list_scenario_sessions(
 
 class Subscribe(Command):
     session_id: Id
-    after_seq: int = Field(default=0, ge=0)
+    after_seq: int = Field(default=0, ge=0, le=MAX_ID)
 
 
 @commands.command("session.subscribe", Subscribe, roles=STAFF | KIOSK)
@@ -61,8 +63,12 @@ async def subscribe(context: Context, command: Subscribe) -> dict[str, Any]:
     connection, state = context.connection, context.state
     name = channel(command.session_id)
     shape = kiosks.view if connection.role == DeviceRole.KIOSK else None
-    kiosks.subscribed(context, command.session_id)
     async with state[SESSIONMAKER]() as db:
+        # A session that never existed has no events to wait for: say so, rather than
+        # `replayed: 0` and a client waiting for ever (issue 34). An ended one replays its log.
+        if await db.scalar(select(Session.id).where(Session.id == command.session_id)) is None:
+            raise CommandError("not_found", f"no session {command.session_id}")
+        kiosks.subscribed(context, command.session_id)
         # Hold live events before reading the log: nothing falls between the two.
         connection.hold(name, after_seq=command.after_seq, shape=shape)
         state[HUB].subscribe(name, connection)

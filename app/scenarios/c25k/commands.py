@@ -4,9 +4,9 @@ stopped, from the tablet and the kiosk."""
 from __future__ import annotations
 
 from collections.abc import Awaitable
-from typing import Any, Literal, TypeVar
+from typing import Annotated, Any, Literal, TypeVar
 
-from pydantic import Field
+from pydantic import ConfigDict, Field
 
 from app.kit.ids import Id
 from app.kit.roles import KIOSK, STAFF, TEACHERS
@@ -14,6 +14,7 @@ from app.learning.actions import UnknownAction
 from app.moderation.moderator import Answer
 from app.realtime.protocol import Command, CommandError, Commands, Context, Registry
 from app.scenarios.c25k import control, desk
+from app.scenarios.c25k.actions import C25K_ACTIONS, PAIRINGS, STYLES
 from app.scenarios.c25k.coach import COACH, CoachDesk
 from app.scenarios.c25k.runner import SessionRunner
 from app.sessions import kiosks, service
@@ -111,11 +112,18 @@ async def start(context: Context, command: Start) -> dict[str, Any]:
     }
 
 
+# Table II in /api/protocol.json: a style or action type outside it is refused there as here,
+# where the server answers `unknown_action` (a str, not a Literal, keeps that code).
+Style = Annotated[str, Field(json_schema_extra={"enum": list(STYLES)})]
+ActionType = Annotated[str, Field(json_schema_extra={"enum": list(C25K_ACTIONS.action_types)})]
+PAIRS = {t: [s for s in STYLES if (t, s) in PAIRINGS] for t in C25K_ACTIONS.action_types}
+
+
 class AnswerSuggestion(Command):
     session_id: Id
-    suggestion_id: str
+    suggestion_id: str = Field(max_length=64)  # e.g. "4-17": the session and a count
     answer: Answer
-    style: str | None = None  # for a run or walk: accept it in this style instead
+    style: Style | None = None  # for a run or walk: accept it in this style instead
 
 
 @commands.command("suggestion.answer", AnswerSuggestion, roles=TEACHERS)
@@ -127,9 +135,20 @@ async def answer(context: Context, command: AnswerSuggestion) -> None:
 
 
 class Initiate(Command):
+    # Only the pairings Table II has (social+N has none: `unknown_action`); runs and walks
+    # are in the table but keep the programme's time (`task_keeps_time`).
+    model_config = ConfigDict(
+        json_schema_extra={
+            "anyOf": [
+                {"properties": {"action_type": {"const": t}, "style": {"enum": styles}}}
+                for t, styles in PAIRS.items()
+            ]
+        }
+    )
+
     session_id: Id
-    action_type: str
-    style: str
+    action_type: ActionType
+    style: Style
 
 
 @commands.command("action.initiate", Initiate, roles=TEACHERS)
