@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Awaitable
 from typing import Annotated, Any, Literal, TypeVar
 
-from pydantic import ConfigDict, Field
+from pydantic import ConfigDict, Field, JsonValue
 
 from app.kit.ids import Id
 from app.kit.roles import KIOSK, STAFF, TEACHERS
@@ -116,7 +116,9 @@ async def start(context: Context, command: Start) -> dict[str, Any]:
 # where the server answers `unknown_action` (a str, not a Literal, keeps that code).
 Style = Annotated[str, Field(json_schema_extra={"enum": list(STYLES)})]
 ActionType = Annotated[str, Field(json_schema_extra={"enum": list(C25K_ACTIONS.action_types)})]
-PAIRS = {t: [s for s in STYLES if (t, s) in PAIRINGS] for t in C25K_ACTIONS.action_types}
+PAIRS: dict[str, list[JsonValue]] = {
+    t: [s for s in STYLES if (t, s) in PAIRINGS] for t in C25K_ACTIONS.action_types
+}
 
 
 class AnswerSuggestion(Command):
