@@ -92,7 +92,12 @@ def add_commands(commands: Any, companion: Any) -> None:
     p = companion.add_parser(
         "evaluate", help="paper 002's evaluation (pooled, as the paper, and per user) of a CSV"
     )
-    p.add_argument("--ratings", required=True, help="CSV: user,condition,activity,survey,q")
+    p.add_argument(
+        "--ratings",
+        required=True,
+        help="CSV: user,condition,activity,survey,q; or paper 002's appendix as printed "
+        "(tab separated: Id, Cond, Photos_<Cat>_Real|Pred, ...)",
+    )
     p.add_argument("--json", help="also write the report to this file")
     p.set_defaults(run=companion_evaluate)
 

@@ -85,7 +85,7 @@ def simulate(args: argparse.Namespace) -> int:
     )
     for key in (
         *("acceptance_by_session", "acceptance_by_round"),
-        *("suggestions_per_minute", "expert_actions_per_minute"),
+        *("learner_actions_per_minute", "learner_actions_of", "expert_actions_per_minute"),
         *("distribution_divergence", "personalisation_p", "timing"),
     ):
         print(f"  {key}: {json.dumps(report[key])}")

@@ -89,7 +89,9 @@ DATASETS: dict[str, Dataset] = {
             "run": "run within the week (1-3)",
             "condition": "supervised (ML-S), autonomous (ML-A) or heuristic (H); for the "
             "nonogram tutor, personalised (Exp3) or random",
-            "status": "pending, running, completed or aborted",
+            "status": "pending, running, completed (it ran to its end: the C25K run's last "
+            "segment, the tutor's post puzzle, the companion's session time) or aborted (it "
+            "ended early: stopped by staff, ended by the watchdog, or closed after a restart)",
             "started_at": "start, UTC, ISO 8601",
             "ended_at": "end, UTC, ISO 8601",
             "end_reason": "why it ended",

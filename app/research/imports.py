@@ -2,7 +2,8 @@
 
 - Companion ratings (paper 002): CSV with `user,condition,activity,survey,q`, one row per user
   and activity (activity names as in the catalogue; its category follows from it); extra
-  columns are ignored.
+  columns are ignored. Or the paper's appendix as published: one row per user, tab separated,
+  `Id`, `Cond`, `Photos_<Activity>_Real|Pred`, ... (decimal commas; Cond 1-3 is C1-C3).
 - Events (paper 000's Figs. 4-5 and the Fisher test): another server's `events` export, CSV or
   JSON Lines. A session counts when its `session_started` is a C25K one (it has no `scenario`,
   or `scenario` is `c25k`); its condition is the one that event names, its executed actions are
@@ -17,8 +18,10 @@ listed, and nothing is computed from a file that has one.
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 import math
+import re
 import statistics
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
@@ -99,20 +102,22 @@ def _name(text: object, what: str) -> str:
     return name
 
 
+Rating = tuple[str, str, str, float, float]  # user, condition, activity, survey, Q
+
+
 def read_ratings(lines: Iterable[str]) -> list[Rated]:
-    """Each user's survey ratings (0-5) and learned Q-values (0-5, Eq. 3's range)."""
+    """Each user's survey ratings (0-5) and learned Q-values (0-5, Eq. 3's range), from the
+    long form (a row per user and activity) or the appendix's wide form (a row per user)."""
     refused = Refused()
     users: dict[str, dict[str, Any]] = {}
-    for line, row in _rows(lines, RATING_COLUMNS, refused):
-        try:
-            user, condition = _name(row["user"], "user"), _name(row["condition"], "condition")
-            activity = (row["activity"] or "").strip()
-            if activity not in BY_NAME:
-                raise ValueError(f"unknown activity {activity[:NAME_MAX]!r}")
-            survey, q = _number(row["survey"], 0, 5), _number(row["q"], 0, 5)
-        except (TypeError, ValueError) as error:
-            refused.add(line, str(error))
+    lines = iter(lines)
+    first = next(lines, "")
+    read = _wide if _is_wide(first) else _long
+    for line, found in read(itertools.chain([first], lines), refused):
+        if isinstance(found, str):
+            refused.add(line, found)
             continue
+        user, condition, activity, survey, q = found
         person = users.setdefault(user, {"condition": condition, "survey": {}, "q": {}})
         if person["condition"] != condition:
             refused.add(line, f"user {user} is already in condition {person['condition']}")
@@ -123,6 +128,97 @@ def read_ratings(lines: Iterable[str]) -> list[Rated]:
     if refused.problems:
         raise refused
     return [Rated(u, p["condition"], p["survey"], p["q"]) for u, p in users.items()]
+
+
+def _long(lines: Iterable[str], refused: Refused) -> Iterator[tuple[int, Rating | str]]:
+    for line, row in _rows(lines, RATING_COLUMNS, refused):
+        try:
+            user, condition = _name(row["user"], "user"), _name(row["condition"], "condition")
+            activity = (row["activity"] or "").strip()
+            if activity not in BY_NAME:
+                raise ValueError(f"unknown activity {activity[:NAME_MAX]!r}")
+            survey, q = _number(row["survey"], 0, 5), _number(row["q"], 0, 5)
+        except (TypeError, ValueError) as error:
+            yield line, str(error)
+            continue
+        yield line, (user, condition, activity, survey, q)
+
+
+# Paper 002's appendix (Tables 4-6): a row per user, tab separated, `Id`, `Cond` (or `C`: 1, 2
+# or 3 for C1-C3), then `Photos_Animals_Real`, `Photos_Animals_Pred`, ... (the survey and the
+# learned Q of each activity), decimals with a comma (4,04).
+WIDE_ID, WIDE_CONDITIONS = "id", ("cond", "c")
+WIDE_COLUMN = re.compile(r"(photos|videos|music)[ _]+(.+?)[ _]+(real|pred)", re.IGNORECASE)
+
+
+def _is_wide(header: str) -> bool:
+    names = [n.strip().lower() for n in header.replace("\t", ",").split(",")]
+    return bool(names) and names[0] == WIDE_ID and any(WIDE_COLUMN.fullmatch(n) for n in names)
+
+
+def _wide_number(text: str | None) -> float:
+    return _number((text or "").strip().replace(",", "."), 0, 5)
+
+
+def _wide(lines: Iterable[str], refused: Refused) -> Iterator[tuple[int, Rating | str]]:
+    lines = iter(lines)
+    first = next(lines)
+    delimiter = "\t" if "\t" in first else ","
+    reader = csv.reader(itertools.chain([first], lines), delimiter=delimiter)
+    try:
+        header = [n.strip() for n in next(reader)]
+    except csv.Error as error:
+        refused.add(1, f"not CSV: {error}")
+        raise refused from error
+    columns: dict[str, dict[str, int]] = {}  # activity -> {"real": i, "pred": j}
+    problems = []
+    conditions = [i for i, n in enumerate(header) if n.lower() in WIDE_CONDITIONS]
+    if not conditions:
+        problems.append("missing column: Cond")
+    for i, name in enumerate(header):
+        matched = WIDE_COLUMN.fullmatch(name)
+        if matched is None:
+            continue
+        category, label, side = (g.lower() for g in matched.groups())
+        activity = re.sub(r"[ _]+", "_", label.strip().lower())
+        if BY_NAME.get(activity) is None or BY_NAME[activity].category != category:
+            problems.append(f"unknown activity {name[:NAME_MAX]!r}")
+            continue
+        columns.setdefault(activity, {})[side] = i
+    problems += [f"{a}: Real and Pred needed" for a, c in columns.items() if len(c) != 2]
+    if problems:
+        for problem in problems:
+            refused.add(1, problem)
+        raise refused
+    count = 0
+    while True:
+        line = reader.line_num + 1
+        try:
+            row = next(reader)
+        except StopIteration:
+            return
+        except csv.Error as error:
+            refused.add(line, f"not CSV: {error}")
+            raise refused from error
+        count += 1
+        if count > MAX_ROWS:
+            refused.add(line, f"more than {MAX_ROWS} rows")
+            raise refused
+        if not any(cell.strip() for cell in row):
+            continue
+        cells = row + [""] * (len(header) - len(row))
+        try:
+            user = _name(cells[0], "Id")
+            condition = _name(cells[conditions[0]], "Cond")
+            condition = f"C{condition}" if condition.isdigit() else condition
+            for activity, at in columns.items():
+                real, pred = cells[at["real"]].strip(), cells[at["pred"]].strip()
+                if real == pred == "":
+                    continue  # not rated
+                found = (_wide_number(real), _wide_number(pred))
+                yield line, (user, condition, activity, *found)
+        except ValueError as error:
+            yield line, str(error)
 
 
 @dataclass(frozen=True)

@@ -206,7 +206,10 @@ class TestSummary:
         assert report["acceptance_by_session"] == [0.5]  # 2 of 4 learner suggestions
         # the expert's own: 2 accepted + 1 initiated (the run is the programme's) in 10 minutes
         assert report["expert_actions_per_minute"] == pytest.approx(0.3)
-        assert report["suggestions_per_minute"] == pytest.approx(6 / 10)  # 6 actions in 10 min
+        # 6 autonomous actions in 10 min: the learner's own rate, named for what it is
+        assert report["learner_actions_per_minute"] == pytest.approx(6 / 10)
+        assert report["learner_actions_of"] == "autonomous"
+        assert report["suggestions_per_minute"] == report["learner_actions_per_minute"]  # old name
         expert = {"social/positive": 2 / 3, "reward/positive": 1 / 3}
         assert report["expert_distribution"] == pytest.approx(expert)
         learner = {"social/positive": 2 / 6, "reward/positive": 1 / 6, "time/positive": 3 / 6}
@@ -244,7 +247,8 @@ def test_the_summary_file_names_every_measure(tmp_path: Path) -> None:
     written = json.loads((tmp_path / "summary.json").read_text())
     for key in (
         "acceptance_by_session",
-        "suggestions_per_minute",
+        "learner_actions_per_minute",
+        "learner_actions_of",
         "expert_actions_per_minute",
         "distribution_divergence",
         "personalisation_p",

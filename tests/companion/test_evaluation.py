@@ -18,6 +18,7 @@ from app.scenarios.companion.simulation import compare
 # Table 4 of paper 002 (its appendix), the photos columns typed row by row: user id, condition
 # (C1 explicit, C2 implicit, C3 combined), then survey ("Real") and Q ("Pred") per activity.
 PHOTOS = Path(__file__).parents[1] / "research" / "data" / "paper002_photos.csv"
+PHOTOS_WIDE = PHOTOS.with_name("paper002_photos_wide.tsv")  # as the appendix prints it
 COMMAND = (sys.executable, "-m", "app.cli", "companion", "evaluate")
 
 
@@ -60,6 +61,20 @@ class TestMeasures:
         assert scores["all"]["n"] == 4
         assert scores["photos"]["rmse"] == pytest.approx(math.sqrt((0.25 + 1) / 2))
         assert scores["videos"]["rmse"] is None
+
+    def test_a_category_nobody_rated_says_no_ratings(self) -> None:
+        # Issue 34: not "none: exact permutation test ... needs 3 points" for zero points.
+        scores = user_scores(
+            {"animals": 5, "sad": 0, "noise": 1}, {"animals": 4, "sad": 1, "noise": 2}
+        )
+        assert scores["videos"] == {
+            "rmse": None,
+            "spearman": None,
+            "spearman_p": None,
+            "spearman_method": "none: no ratings",
+            "n": 0,
+        }
+        assert scores["music"]["spearman_method"].startswith("none: exact")  # one point: too few
 
 
 class TestPooledAgainstPerUser:
@@ -162,6 +177,19 @@ class TestPaperAppendix:
 
     def test_without_times_there_is_no_engagement_test(self, report: dict) -> None:
         assert report["tests"]["engagement_anova"] is None
+
+    def test_the_appendix_as_published_gives_the_same(self, report: dict, tmp_path: Path) -> None:
+        """Issue 34, item 9: Table 4 in its wide form (a row per user, tab separated, `Id`,
+        `Cond` 1-3, `Photos_<Cat>_Real|Pred`, decimal commas) through the same command."""
+        out = tmp_path / "wide.json"
+        subprocess.run(
+            [*COMMAND, "--ratings", str(PHOTOS_WIDE), "--json", str(out)],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            check=True,
+        )
+        assert json.loads(out.read_text()) == report
 
 
 class TestRatingsFile:

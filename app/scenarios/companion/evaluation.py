@@ -28,6 +28,8 @@ from app.kit.exact import spearman
 from app.scenarios.companion.catalogue import CATEGORIES, in_category
 
 GROUPS = ("all", *CATEGORIES)
+NO_RATINGS = "none: no ratings"  # a category none of the users rated
+NONE_RATED = {"spearman_method": NO_RATINGS, "n": 0}
 METHODS = {
     "pooled": "paper 002 (Tables 2 and 3): all (survey, Q) pairs of a condition's users together",
     "per_user": "each user's RMSE and Spearman's rho, then their mean over the condition's users",
@@ -61,10 +63,12 @@ def _pairs(user: Rated, group: str) -> list[tuple[float, float]]:
 
 def score(pairs: Sequence[tuple[float, float]]) -> dict[str, Any]:
     """RMSE and Spearman's rho (with p and its method) over (survey, Q) pairs."""
+    if not pairs:  # not a test that could not run: there was nothing to test
+        return {"rmse": None, "spearman": None, "spearman_p": None, **NONE_RATED}
     o, p = [a for a, _ in pairs], [b for _, b in pairs]
     rho = spearman(o, p)
     return {
-        "rmse": rmse(o, p) if pairs else None,
+        "rmse": rmse(o, p),
         "spearman": rho.rho,
         "spearman_p": rho.p_value,
         "spearman_method": rho.method,

@@ -90,15 +90,19 @@ def summarise(
             moments += 1
             i = bisect.bisect_left(times, m - 10)
             caught += i < len(times) and times[i] <= m + 10
+    learner_rate = round(
+        autonomous_actions / _minutes(autonomous_s)
+        if autonomous_s
+        else learner_suggestions / _minutes(supervised_s),
+        4,
+    )
     report: dict[str, Any] = {
         "acceptance_by_session": acceptance,
         "acceptance_by_round": [round(statistics.fmean(by_round[r]), 4) for r in sorted(by_round)],
-        "suggestions_per_minute": round(
-            autonomous_actions / _minutes(autonomous_s)
-            if autonomous_s
-            else learner_suggestions / _minutes(supervised_s),
-            4,
-        ),
+        # The learner's rate: its own actions when it ran alone, else what it suggested.
+        "learner_actions_per_minute": learner_rate,
+        "learner_actions_of": "autonomous" if autonomous_s else "supervised",
+        "suggestions_per_minute": learner_rate,  # the old name of the same figure, for readers
         "expert_actions_per_minute": round(expert_actions / _minutes(supervised_s), 4)
         if supervised_s
         else None,
