@@ -14,6 +14,7 @@ from pydantic import BaseModel, Field, field_validator
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
 from app.deps import DbDep, StateDep
+from app.kit import cells
 from app.kit.state import AppState, Key
 from app.kit.statistics import TooLong, compare_counts
 from app.research import figures, uploads
@@ -43,7 +44,7 @@ def _csv(rows: list[dict[str, Any]], columns: list[str]) -> Response:
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n", extrasaction="ignore")
     writer.writeheader()
-    writer.writerows(rows)
+    writer.writerows(cells.escape_row(row) for row in rows)  # a group may be a code "-P1"
     return Response(buffer.getvalue(), media_type="text/csv; charset=utf-8")
 
 

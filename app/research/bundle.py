@@ -17,6 +17,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from app.kit import cells
+
 if TYPE_CHECKING:
     import pandas as pd
 
@@ -51,10 +53,15 @@ def _typed(frame: pd.DataFrame, fields: list[dict[str, Any]]) -> pd.DataFrame:
         elif kind in ("object", "array"):
             frame[name] = column.map(_json).astype(object)
         elif allowed:
-            frame[name] = pd.Categorical(column, categories=allowed)
+            frame[name] = pd.Categorical(column.map(_text), categories=allowed)
         else:
-            frame[name] = column.astype("string")
+            frame[name] = column.map(_text).astype("string")
     return frame
+
+
+def _text(cell: Any) -> Any:
+    """A text cell as it was before the export kept spreadsheets from running it."""
+    return cells.unescape(cell) if isinstance(cell, str) else cell
 
 
 def load_bundle(path: str | Path) -> dict[str, pd.DataFrame]:

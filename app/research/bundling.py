@@ -49,6 +49,11 @@ async def write_bundle(
 def _readme(dictionary: dict[str, dict[str, str]], filters: Filters) -> str:
     lines = ["# insitu export", "", "Participants appear by code only; names are scrubbed.", ""]
     lines += [
+        "A text cell that starts with =, +, - or @ (a formula to a spreadsheet) is written with",
+        "an apostrophe before it ('-P01); `load_bundle` takes it off (docs/research.md).",
+        "",
+    ]
+    lines += [
         "`datapackage.json` describes every CSV (Frictionless Table Schema: types, units,",
         "allowed values, primary and foreign keys); `app.research.load_bundle` reads it into",
         "pandas DataFrames with those types.",

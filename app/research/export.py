@@ -17,6 +17,7 @@ from typing import Any
 from sqlalchemy import select, true
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
+from app.kit import cells
 from app.learning.models import TrainingInstance
 from app.participants.models import UNIT_FEATURES, Participant
 from app.programme.models import ProgrammeRun, ProgrammeSegment
@@ -62,8 +63,18 @@ def _scrub_payload(
     record: dict[str, Any], payload: dict[str, Any], participant_id: int, names: scrub.Names
 ) -> dict[str, Any]:
     """Events carry the display name (and the robot says it); the export takes it out."""
-    clean = scrub.scrub(record["type"], payload, names.pattern(participant_id))
+    clean = scrub.scrub(record["type"], payload, names, participant_id)
     return {**record, "payload": json.dumps(clean, separators=(",", ":"))}
+
+
+def _scrub_typed(dataset: str) -> Callable[..., dict[str, Any]]:
+    """A dataset's columns of typed words (a stop reason) with every participant's names out."""
+    columns = scrub.TYPED_COLUMNS[dataset]
+
+    def clean(record: dict[str, Any], names: scrub.Names) -> dict[str, Any]:
+        return {**record, **{c: names.typed(record[c]) for c in columns}}
+
+    return clean
 
 
 def _sessions(f: Filters, query: Any) -> Any:
@@ -94,7 +105,7 @@ DATASETS: dict[str, Dataset] = {
             "ended early: stopped by staff, ended by the watchdog, or closed after a restart)",
             "started_at": "start, UTC, ISO 8601",
             "ended_at": "end, UTC, ISO 8601",
-            "end_reason": "why it ended",
+            "end_reason": f"why it ended, in words (names read {NAME_MARK})",
             "scenario": "c25k (the exercise coach) or nonogram (the tutor of paper 001)",
             "study_id": "the study the session belongs to, if any",
         },
@@ -117,6 +128,7 @@ DATASETS: dict[str, Dataset] = {
             .outerjoin(ProgrammeRun, ProgrammeRun.id == Session.programme_run_id)
             .order_by(Session.id),
         ),
+        _scrub_typed("sessions"),
     ),
     "events": Dataset(
         {
@@ -281,7 +293,7 @@ async def rows(
         step = None if dataset.fold is None else dataset.fold()
         people = None
         if dataset.scrub is not None:
-            people = await scrub.names_of(db, participant_code=filters.participant)
+            people = await scrub.names_of(db)
         result = await db.stream(dataset.query(filters).execution_options(yield_per=BATCH))
         async for found_row in result:
             row = (
@@ -309,7 +321,7 @@ async def csv_lines(
     writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
     writer.writeheader()
     async for record in records:
-        writer.writerow(record)
+        writer.writerow(cells.escape_row(record))  # no cell a spreadsheet runs as a formula
         if buffer.tell() > 64 * 1024:
             yield buffer.getvalue()
             buffer.seek(0)

@@ -2,16 +2,17 @@
 
 Every logged event becomes one message, on the channel of its kind, at the time the log gives
 it (`log_time` and `publish_time`, ns since 1970 UTC) and with its `seq` as the MCAP sequence;
-messages are JSON with a JSON Schema per channel. `/readings` is derived, not logged: the sensor
-values each `state` event carried, so a plot of heart rate needs no digging in `/state`. Names
-are scrubbed by the export's own function, as in every other export.
+messages are JSON with a JSON Schema per channel (app/research/channels.py: every field named
+and typed, the ones always written required; `/state`'s features by name). `/readings` is
+derived, not logged: the sensor values each `state` event carried, so a plot of heart rate
+needs no digging in `/state`. Names are scrubbed by the export's own function, as in every
+other export.
 """
 
 from __future__ import annotations
 
 import asyncio
 import json
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -23,87 +24,10 @@ from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
 from app import __version__
 from app.participants.models import Participant
-from app.research import scrub, stamps
+from app.research import channels, scrub
+from app.research.channels import OTHERS, READING_FIELDS, READINGS, TOPICS
 from app.research.export import BATCH
 from app.sessions.models import Session, SessionEvent
-
-READINGS = "/readings"
-# The event types each channel carries; anything else (session_started, segment_started, the
-# tutor's and companion's events) goes on /session, so nothing logged is left out.
-TOPICS = {
-    "state": "/state",
-    "suggestion": "/suggestion",
-    "decision": "/decision",
-    "action_executed": "/robot",
-    "robot_error": "/robot",
-    "robot_online": "/robot",
-    "subtitle": "/subtitle",
-}
-OTHERS = "/session"
-READING_FIELDS = ("heart_rate_bpm", "speed_kmh", "speed_mph", "sensors")
-
-_EVENT = {
-    "seq": {"type": "integer", "minimum": 1, "description": "order in the session's log"},
-    "type": {"type": "string", "description": "event type (docs/protocol.md)"},
-    "at": {"type": "string", "format": "date-time"},
-}
-_NUMBER_OR_NULL = {"type": ["number", "null"]}
-SCHEMAS: dict[str, dict[str, Any]] = {
-    "/state": {
-        "title": "insitu.state",
-        "description": "the 2 Hz state: Table III's 20 features (null: missing) and readings",
-        "properties": {
-            "features": {"type": "array", "items": _NUMBER_OR_NULL, "maxItems": 20},
-            "heart_rate_bpm": _NUMBER_OR_NULL,
-            "speed_kmh": _NUMBER_OR_NULL,
-            "elapsed_s": {"type": "number"},
-            "mode": {"type": "string"},
-        },
-    },
-    "/suggestion": {
-        "title": "insitu.suggestion",
-        "description": "an action the learner or the programme proposes",
-        "properties": {
-            "id": {"type": "string"},
-            "action_type": {"type": "string"},
-            "style": {"type": "string"},
-            "why": {},
-        },
-    },
-    "/decision": {
-        "title": "insitu.decision",
-        "description": "what became of a suggestion, with Algorithm 1's reward",
-        "properties": {
-            "outcome": {"type": "string"},
-            "reward": _NUMBER_OR_NULL,
-            "action_type": {"type": "string"},
-            "style": {"type": "string"},
-        },
-    },
-    "/robot": {
-        "title": "insitu.robot",
-        "description": "robot commands (action_executed), their failures and recovery",
-        "properties": {"commands": {"type": "array"}, "message": {"type": "string"}},
-    },
-    "/subtitle": {
-        "title": "insitu.subtitle",
-        "description": "what the robot said, as the kiosk showed it",
-        "properties": {"text": {"type": "string"}, "style": {"type": "string"}},
-    },
-    "/session": {
-        "title": "insitu.event",
-        "description": "every other logged event: start, segments, PRE, mode, end",
-        "properties": {},
-    },
-    READINGS: {
-        "title": "insitu.readings",
-        "description": "derived: the sensor values of each state event (not a logged event)",
-        "properties": {
-            **{name: _NUMBER_OR_NULL for name in READING_FIELDS[:3]},
-            "sensors": {"type": "object"},
-        },
-    },
-}
 
 
 @dataclass
@@ -118,17 +42,8 @@ class Recording:
         return sum(n for topic, n in self.messages.items() if topic != READINGS)
 
 
-def _schema(topic: str) -> bytes:
-    spec = SCHEMAS[topic]
-    schema = {
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "title": spec["title"],
-        "description": spec["description"],
-        "type": "object",
-        "properties": {**_EVENT, **spec["properties"]},
-        "required": list(_EVENT),
-    }
-    return json.dumps(schema).encode()
+def _utc(at: datetime) -> datetime:
+    return at.replace(tzinfo=UTC) if at.tzinfo is None else at.astimezone(UTC)
 
 
 def _ns(at: datetime) -> int:
@@ -145,19 +60,24 @@ class RecordingWriter:
         output: IO[bytes],
         *,
         session_id: int,
-        names: re.Pattern[str] | None,
+        names: scrub.Names,
+        participant_id: int,
         metadata: dict[str, str],
     ) -> None:
         self.writer = Writer(output)
         self.writer.start(profile="", library=f"insitu {__version__}")
         self.writer.add_metadata("insitu.session", metadata)
-        self.names = names  # every name the participant has had (app/research/scrub.py)
+        self.names = names  # every name each participant has had (app/research/scrub.py)
+        self.participant_id = participant_id
         self.channels: dict[str, int] = {}
         self.recording = Recording(session_id)
 
     def add(self, seq: int, at: datetime, kind: str, payload: dict[str, Any]) -> None:
-        body = scrub.scrub(kind, payload, self.names)
+        body = scrub.scrub(kind, payload, self.names, self.participant_id)
+        at = _utc(at)  # SQLite's are naive UTC
         message = {"seq": seq, "type": kind, "at": at.isoformat(), **body}
+        if kind == "state":  # by name, so that Foxglove plots /state.features.heart_rate
+            message["features"] = channels.named(body.get("features"))
         time = _ns(at)
         self._add(TOPICS.get(kind, OTHERS), time, seq, message)
         if kind == "state":
@@ -184,7 +104,7 @@ class RecordingWriter:
     def _channel(self, topic: str) -> int:
         if topic not in self.channels:
             schema = self.writer.register_schema(
-                name=SCHEMAS[topic]["title"], encoding="jsonschema", data=_schema(topic)
+                name=channels.TITLES[topic], encoding="jsonschema", data=channels.encoded(topic)
             )
             self.channels[topic] = self.writer.register_channel(
                 topic=topic, message_encoding="json", schema_id=schema
@@ -208,18 +128,25 @@ async def write_session(
         if found is None:
             return None
         session, code = found
-        names = (await scrub.names_of(db, participant_code=code)).pattern(session.participant_id)
+        names = await scrub.names_of(db)
         metadata = {
             "session_id": str(session.id),
             "participant_code": code,
             "scenario": session.scenario,
             "condition": session.condition,
             "status": session.status,
+            # with its offset whatever the database (SQLite gives naive UTC)
             "started_at": ""
             if session.started_at is None
-            else stamps.as_written(session.started_at, offset=stamps.with_offset(db)).isoformat(),
+            else _utc(session.started_at).isoformat(),
         }
-        writer = RecordingWriter(output, session_id=session_id, names=names, metadata=metadata)
+        writer = RecordingWriter(
+            output,
+            session_id=session_id,
+            names=names,
+            participant_id=session.participant_id,
+            metadata=metadata,
+        )
         result = await db.stream(
             select(SessionEvent.seq, SessionEvent.at, SessionEvent.type, SessionEvent.payload)
             .where(SessionEvent.session_id == session_id)

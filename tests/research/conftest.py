@@ -29,6 +29,7 @@ T0 = datetime(2026, 2, 2, 10, tzinfo=UTC)
 # alpha 0.5 from Q = 5: animals 5 -> 3: 4.0, then -> 1: 2.5; noise 5 -> 0: 2.5; the rest stay 5.
 SURVEY = {"animals": 2, "noise": 1, "latin": 4}
 REWARDS = [("animals", 3.0), ("noise", 0.0), ("animals", 1.0)]
+Q_BEFORE_AFTER = [(5.0, 4.0, 1), (5.0, 2.5, 1), (4.0, 2.5, 2)]  # and the activity's updates
 LEARNED = {"animals": 2.5, "noise": 2.5, "latin": 5.0}
 
 
@@ -98,9 +99,16 @@ async def _other_scenarios(url: str) -> None:
                 "seq": n,
                 "at": T0 + timedelta(hours=1, minutes=n),
                 "type": "q_updated",
-                "payload": {"activity": activity, "reward": reward, "explicit": reward},
+                "payload": {
+                    **{"activity": activity, "by": "user", "completed": True},
+                    **{"execution_s": 60.0, "typical_time": True, "asked": True},
+                    **{"explicit": reward, "implicit": None, "reward": reward},
+                    **{"q_before": before, "q_after": after, "updates": count},
+                },
             }
-            for n, (activity, reward) in enumerate(REWARDS, start=1)
+            for n, ((activity, reward), (before, after, count)) in enumerate(
+                zip(REWARDS, Q_BEFORE_AFTER, strict=True), start=1
+            )
         ]
         await db.execute(insert(SessionEvent), rows)
         db.add_all(

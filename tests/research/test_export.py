@@ -18,7 +18,8 @@ from tests.sessions.test_session_protocol import make_participant
 
 async def get(server, path: str, token: str | None, **params) -> httpx.Response:
     headers = {} if token is None else {"Authorization": f"Bearer {token}"}
-    async with httpx.AsyncClient(base_url=server.url) as http:
+    # 60 s: a bundle on a machine other tests load takes longer than httpx's default 5 s
+    async with httpx.AsyncClient(base_url=server.url, timeout=60) as http:
         return await http.get(path, params=params, headers=headers)
 
 

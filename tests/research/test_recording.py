@@ -7,12 +7,16 @@ import json
 import zipfile
 from datetime import UTC
 
+from jsonschema import Draft202012Validator
 from mcap.reader import make_reader
 from sqlalchemy import select
 
 from app.auth.models import Role
-from app.research.recording import READINGS, TOPICS
-from app.sessions.models import SessionEvent
+from app.db import create_engine, create_sessionmaker
+from app.research import channels
+from app.research.recording import READINGS, TOPICS, write_session
+from app.scenarios.c25k.state import C25K_SCHEMA
+from app.sessions.models import Session, SessionEvent
 from tests.research.test_export import get
 from tests.sessions.live import running_server
 from tests.sessions.test_session_protocol import make_participant
@@ -67,7 +71,8 @@ async def test_a_session_recording_holds_every_event_once_in_order(database_url:
         assert {"/state", "/decision", "/robot", "/subtitle", "/session", READINGS} <= topics
         schemas = {s.name: json.loads(s.data) for s, _, _ in messages}
         assert all(s.encoding == "jsonschema" for s, _, _ in messages)
-        assert schemas["insitu.state"]["properties"]["features"]["maxItems"] == 20
+        (state_schema,) = [v["then"] for v in schemas["insitu.state"]["allOf"]]
+        assert state_schema["properties"]["features"]["required"] == list(C25K_SCHEMA.names)
         # readings: one per state, with its heart rate
         states = [json.loads(m.data) for _, c, m in messages if c.topic == "/state"]
         readings = [json.loads(m.data) for _, c, m in messages if c.topic == READINGS]
@@ -96,3 +101,43 @@ async def test_a_session_recording_holds_every_event_once_in_order(database_url:
         assert [
             json.loads(m.data)["seq"] for _, c, m in read(inside)[1] if c.topic != READINGS
         ] == [seq for seq, _, _ in logged]
+
+
+async def test_every_message_of_a_simulated_study_validates_against_schemas_requiring_its_fields(
+    study_url: str,
+):
+    """Issue 34, item 6: the C25K sessions of `insitu simulate`, a tutored nonogram session and
+    a companion user; each channel's schema requires the fields of each type it carries."""
+    engine = create_engine(study_url)
+    sessionmaker = create_sessionmaker(engine)
+    async with sessionmaker() as db:
+        ids = list(await db.scalars(select(Session.id).order_by(Session.id)))
+    seen: dict[str, int] = {}
+    for sid in ids:
+        output = io.BytesIO()
+        assert await write_session(sessionmaker, sid, output) is not None
+        reader, messages = read(output.getvalue())
+        (metadata,) = list(reader.iter_metadata())
+        assert metadata.metadata["started_at"].endswith("+00:00")  # main: no time zone
+        validators = {}
+        for schema, channel, message in messages:
+            if channel.topic not in validators:
+                spec = json.loads(schema.data)
+                Draft202012Validator.check_schema(spec)
+                validators[channel.topic] = Draft202012Validator(spec, format_checker=None)
+            body = json.loads(message.data)
+            kind = body["type"]
+            errors = [e.message for e in validators[channel.topic].iter_errors(body)]
+            assert errors == [], (kind, errors)
+            if channel.topic != READINGS:
+                # a type the schemas know: its fields are required, not merely allowed
+                assert kind in channels.EVENTS or kind == "session_started", kind
+                for field in channels.EVENTS.get(kind, {}):
+                    broken = {k: v for k, v in body.items() if k != field}
+                    assert not validators[channel.topic].is_valid(broken), (kind, field)
+            seen[kind] = seen.get(kind, 0) + 1
+            if kind == "state":
+                assert list(body["features"]) == list(C25K_SCHEMA.names)
+    await engine.dispose()
+    assert {"state", "suggestion", "decision", "action_executed", "subtitle"} <= set(seen)
+    assert {"move", "support_given", "puzzle_solved", "tutor_finished", "q_updated"} <= set(seen)

@@ -12,6 +12,7 @@ from pydantic import BaseModel, Field, field_validator
 from app.auth.deps import AnyStaffDep, InstructorDep, require
 from app.auth.models import Role, StaffAccount
 from app.deps import DbDep
+from app.kit import cells
 from app.kit.ids import PathId
 from app.participants.models import Participant
 from app.scenarios.companion import service
@@ -81,7 +82,7 @@ async def evaluation(
             buffer, fieldnames=[*columns, "q_value", "updates"], lineterminator="\n"
         )
         writer.writeheader()
-        writer.writerows(table)
+        writer.writerows(cells.escape_row(row) for row in table)  # codes may start with "-"
         return Response(buffer.getvalue(), media_type="text/csv; charset=utf-8")
     rated = [
         Rated(
