@@ -13,13 +13,38 @@ import contextlib
 import itertools
 import json
 import threading
+import weakref
 from collections.abc import AsyncGenerator, Awaitable, Iterator
+from datetime import datetime
+from pathlib import Path
 from types import TracebackType
 from typing import Any, TypeVar
 
 import httpx
 import websockets
 
+# The refusals a script meets most; every code's class is in app.client.errors.
+from app.client.errors import (
+    AlreadyResolved,
+    CommandError,
+    Ended,
+    Forbidden,
+    NotFound,
+    Unauthorized,
+    UnknownSuggestion,
+    refusal,
+)
+from app.client.records import Record, StudyRecords
+
+__all__ = ["AsyncClient", "Client", "CommandError", "Event", "Record", "refusal"]
+__all__ += [
+    "AlreadyResolved",
+    "Ended",
+    "Forbidden",
+    "NotFound",
+    "Unauthorized",
+    "UnknownSuggestion",
+]
 T = TypeVar("T")
 MAX_MESSAGE_BYTES = 4 * 1024 * 1024  # a replay page of a long session stays well under this
 # Events held for a script that reads slowly; past this the client reconnects and resumes from
@@ -27,17 +52,21 @@ MAX_MESSAGE_BYTES = 4 * 1024 * 1024  # a replay page of a long session stays wel
 QUEUE_EVENTS = 4096
 RECONNECTS = 5  # in a row, one second apart, before events() gives up
 TIMEOUT_S = 10.0  # for one command's answer or one HTTP request
+ENDED = "session_ended"  # the last event of every session: events() stops after it
 
 
-class CommandError(Exception):
-    """The server refused a command; `code` is the protocol's (docs/protocol.md, Errors)."""
-
-    def __init__(self, code: str, message: str) -> None:
-        super().__init__(f"{code}: {message}")
-        self.code = code
+Event = dict[str, Any]  # the payload of docs/protocol.md, with `seq`, `session_id`, `type`, `at`
 
 
-class AsyncClient:
+def _typed(event: dict[str, Any]) -> Event:
+    """An event with `at` as an aware datetime (the wire's ISO 8601 string)."""
+    at = event.get("at")
+    if isinstance(at, str):
+        event["at"] = datetime.fromisoformat(at)
+    return event
+
+
+class AsyncClient(StudyRecords):
     def __init__(
         self,
         url: str,
@@ -61,6 +90,7 @@ class AsyncClient:
         self._connecting = asyncio.Lock()
         self._closing = False
         self._dropping: set[asyncio.Task[None]] = set()
+        self._streams: weakref.WeakSet[AsyncGenerator[Event, None]] = weakref.WeakSet()
 
     # -- HTTP ----------------------------------------------------------------------------------
 
@@ -120,6 +150,9 @@ class AsyncClient:
             await self.connect()
         message_id = next(self._ids)
         future: asyncio.Future[Any] = asyncio.get_running_loop().create_future()
+        # A future the connection fails after its caller stopped waiting (a timeout, a closed
+        # client) must not be reported as "exception never retrieved".
+        future.add_done_callback(_retrieve)
         self._answers[message_id] = future
         try:
             await self._socket.send(json.dumps({"id": message_id, "type": type_, **fields}))
@@ -165,14 +198,19 @@ class AsyncClient:
             return
         if message.get("type") == "error":
             error = message["error"]
-            future.set_exception(CommandError(error["code"], error["message"]))
+            future.set_exception(refusal(error["code"], error["message"]))
         else:
             future.set_result(message.get("result"))
 
-    async def events(
-        self, session_id: int, *, after_seq: int = 0
-    ) -> AsyncGenerator[dict[str, Any], None]:
-        """A session's events, from `after_seq` on, each once and in order, across reconnects."""
+    def events(self, session_id: int, *, after_seq: int = 0) -> AsyncGenerator[Event, None]:
+        """A session's events, from `after_seq` on, each once and in order, across reconnects,
+        up to and including its `session_ended` (an ended session: its log, then the end);
+        NotFound if there never was such a session. `close()` ends every stream left open."""
+        stream = self._events(session_id, after_seq=after_seq)
+        self._streams.add(stream)
+        return stream
+
+    async def _events(self, session_id: int, *, after_seq: int) -> AsyncGenerator[Event, None]:
         queue: asyncio.Queue[dict[str, Any] | None] = asyncio.Queue(QUEUE_EVENTS + 1)
         self._queues[session_id] = queue
         self.last_seq[session_id] = after_seq
@@ -196,7 +234,9 @@ class AsyncClient:
                 if event["seq"] <= self.last_seq[session_id]:
                     continue  # already yielded before a reconnect
                 self.last_seq[session_id] = event["seq"]
-                yield event
+                yield _typed(event)
+                if event["type"] == ENDED:
+                    return  # nothing comes after: whoever stopped it, the stream ends
         finally:
             self._queues.pop(session_id, None)
             if self._socket is not None:
@@ -249,6 +289,9 @@ class AsyncClient:
         return result
 
     async def close(self) -> None:
+        """End open event streams (a script that left its `async for` early), then the socket."""
+        for stream in list(self._streams):
+            await stream.aclose()
         self._closing = True
         if self._socket is not None:
             await self._socket.close()
@@ -263,6 +306,11 @@ class AsyncClient:
 
     async def __aexit__(self, *exc: object) -> None:
         await self.close()
+
+
+def _retrieve(future: asyncio.Future[Any]) -> None:
+    if not future.cancelled():
+        future.exception()
 
 
 def _drain(queue: asyncio.Queue[Any]) -> None:
@@ -315,6 +363,33 @@ class Client:
 
     def call(self, type_: str, **fields: Any) -> Any:
         return self._run(self._async.call(type_, **fields))
+
+    def enrol(self, code: str, display_name: str, icon: str, **record: Any) -> Record:
+        return self._run(self._async.enrol(code, display_name, icon, **record))
+
+    def update_participant(self, participant_id: int, **fields: Any) -> Record:
+        return self._run(self._async.update_participant(participant_id, **fields))
+
+    def participant(self, participant_id: int) -> Record:
+        return self._run(self._async.participant(participant_id))
+
+    def create_study(self, name: str, description: str = "") -> Record:
+        return self._run(self._async.create_study(name, description))
+
+    def enrol_in_study(self, study_id: int, participant_id: int, **schedule: Any) -> Any:
+        return self._run(self._async.enrol_in_study(study_id, participant_id, **schedule))
+
+    def pair(self, name: str, *, role: str = "kiosk") -> Record:
+        return self._run(self._async.pair(name, role=role))
+
+    def export(self, dataset: str, **filters: Any) -> list[Record]:
+        return self._run(self._async.export(dataset, **filters))
+
+    def download_bundle(self, path: str | Path, **filters: Any) -> Path:
+        return self._run(self._async.download_bundle(path, **filters))
+
+    def download_recording(self, session_id: int, path: str | Path) -> Path:
+        return self._run(self._async.download_recording(session_id, path))
 
     def events(self, session_id: int, *, after_seq: int = 0) -> Iterator[dict[str, Any]]:
         """As AsyncClient.events; leaving the loop early unsubscribes."""
