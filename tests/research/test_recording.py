@@ -13,7 +13,6 @@ from sqlalchemy import select
 
 from app.auth.models import Role
 from app.db import create_engine, create_sessionmaker
-from app.research import channels
 from app.research.recording import READINGS, TOPICS, write_session
 from app.scenarios.c25k.state import C25K_SCHEMA
 from app.sessions.models import Session, SessionEvent
@@ -108,6 +107,8 @@ async def test_every_message_of_a_simulated_study_validates_against_schemas_requ
 ):
     """Issue 34, item 6: the C25K sessions of `insitu simulate`, a tutored nonogram session and
     a companion user; each channel's schema requires the fields of each type it carries."""
+    from app.research import channels
+
     engine = create_engine(study_url)
     sessionmaker = create_sessionmaker(engine)
     async with sessionmaker() as db:

@@ -17,7 +17,6 @@ from sqlalchemy import update
 
 from app.auth.models import Role
 from app.db import create_engine, create_sessionmaker, transaction
-from app.kit import cells
 from app.participants.models import Participant
 from app.research import load_bundle, scrub
 from app.research.datapackage import DATASETS
@@ -25,6 +24,7 @@ from tests.sessions.live import running_server
 
 NAME = "Zebedee Quattlebaum"  # S001, renamed before the export
 FORMULA = '=HYPERLINK("http://evil.example","help") ' + NAME + " asked for water"
+FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")  # what a spreadsheet runs as a formula
 CODE = "-S002"  # a code may start with "-": it must read back as it was
 
 
@@ -144,7 +144,7 @@ async def test_no_export_carries_a_typed_name_and_every_text_field_is_classified
     for where, text in texts.items():
         if where.endswith(".csv"):
             for row in csv.reader(io.StringIO(text)):
-                assert not any(cell.startswith(cells.FORMULA_STARTS) for cell in row), where
+                assert not any(cell.startswith(FORMULA_STARTS) for cell in row), where
     assert f"'{CODE}," in texts["sessions.csv"] and f"'{CODE}," in texts["fig5.csv"]
     folder = load_bundle(_unzipped(bundle))
     sessions = folder["sessions"]
