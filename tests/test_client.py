@@ -232,8 +232,7 @@ class TestTheLiveLoopEnds:
             sid = (await client.start(pid))["session_id"]
             await server.advance(2)
             async for _event in client.events(sid):
-                break  # the script has what it wanted
-            await client.stop(sid)
+                break  # the script has what it wanted, and closes at once
             await client.close()
             gc.collect()
             await asyncio.sleep(0.1)

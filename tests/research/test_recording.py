@@ -130,15 +130,17 @@ async def test_every_message_of_a_simulated_study_validates_against_schemas_requ
             kind = body["type"]
             errors = [e.message for e in validators[channel.topic].iter_errors(body)]
             assert errors == [], (kind, errors)
-            if channel.topic != READINGS:
+            if channel.topic != READINGS and kind not in seen:
                 # a type the schemas know: its fields are required, not merely allowed
                 assert kind in channels.EVENTS or kind == "session_started", kind
                 for field in channels.EVENTS.get(kind, {}):
                     broken = {k: v for k, v in body.items() if k != field}
                     assert not validators[channel.topic].is_valid(broken), (kind, field)
-            seen[kind] = seen.get(kind, 0) + 1
-            if kind == "state":
+                seen[kind] = 0
+            if channel.topic == "/state":  # by name, for Foxglove's plots
                 assert list(body["features"]) == list(C25K_SCHEMA.names)
+            if channel.topic != READINGS:
+                seen[kind] += 1
     await engine.dispose()
     assert {"state", "suggestion", "decision", "action_executed", "subtitle"} <= set(seen)
     assert {"move", "support_given", "puzzle_solved", "tutor_finished", "q_updated"} <= set(seen)
