@@ -8,11 +8,12 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from pydantic import Field
+from sqlalchemy import select
 
 from app.deps import SESSIONMAKER
 from app.kit import workers
 from app.kit.gates import Busy, Gate
-from app.kit.ids import Id
+from app.kit.ids import MAX_ID, Id
 from app.kit.roles import KIOSK, ROBOT, STAFF, DeviceRole
 from app.kit.state import Key
 from app.realtime.connection import Encoded
@@ -22,6 +23,7 @@ from app.sessions import help, kiosks, service
 from app.sessions.desk import ScenarioDesk
 from app.sessions.keys import DESKS
 from app.sessions.log import channel, wire
+from app.sessions.models import Session
 
 commands = Commands()
 
@@ -73,7 +75,7 @@ async def robot_sessions(context: Context, command: RobotSessions) -> list[dict[
 
 class Subscribe(Command):
     session_id: Id
-    after_seq: int = Field(default=0, ge=0)
+    after_seq: int = Field(default=0, ge=0, le=MAX_ID)
 
 
 # A replay (a tablet that reconnects with after_seq=0 to a 30-minute session: ~4,000 events)
@@ -112,6 +114,11 @@ async def subscribe(context: Context, command: Subscribe) -> dict[str, Any]:
     connection, state = context.connection, context.state
     name = channel(command.session_id)
     shape = kiosks.view if connection.role == DeviceRole.KIOSK else None
+    async with state[SESSIONMAKER]() as db:
+        # A session that never existed has no events to wait for: say so, rather than
+        # `replayed: 0` and a client waiting for ever (issue 34). An ended one replays its log.
+        if await db.scalar(select(Session.id).where(Session.id == command.session_id)) is None:
+            raise CommandError("not_found", f"no session {command.session_id}")
     kiosks.subscribed(context, command.session_id)
     # Hold live events before reading the log: nothing falls between the two.
     connection.hold(name, after_seq=command.after_seq, shape=shape)
