@@ -138,6 +138,7 @@ def bench(args: argparse.Namespace) -> int:
             out=Path(args.out),
             processes=args.processes,
             database=args.database,
+            floor_seconds=args.floor_seconds,
         )
         print(sweep.table(rows))
         name = "sweep" if args.processes == 1 else f"sweep-{args.processes}"
@@ -155,8 +156,10 @@ def bench(args: argparse.Namespace) -> int:
             json_path=Path(args.json) if args.json else None,
             servers=[u.rstrip("/") for u in args.servers.split(",")] if args.servers else None,
             pin=not args.no_pin,
+            floor_seconds=args.floor_seconds,
         )
         print(json.dumps(report, indent=2))
+        print(load.verdict(report), file=sys.stderr)
         return 0
     from app.bench import learner as learner_bench
 
@@ -331,6 +334,13 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--seconds", type=float, default=60, help="server: how long they run")
     p.add_argument("--json", help="server: also write the report to this file")
     p.add_argument("--sweep", help="server: the capacity curve at these sizes, e.g. 10,50,100")
+    p.add_argument(
+        "--floor-seconds",
+        type=float,
+        default=10.0,
+        help="server: the bare websocket push (the transport's floor) before and after, this long"
+        " each (0: none)",
+    )
     p.add_argument("--out", default="var/sweep", help="server --sweep: folder for table and plot")
     p.add_argument(
         "--no-pin",

@@ -26,7 +26,7 @@ def report(sessions: int, tick99: float) -> dict:
 def test_the_table_has_a_row_per_size_in_order():
     lines = sweep.table([report(10, 20.0), report(100, 60.0)]).splitlines()
     assert lines[0].startswith("| sessions | processes | tick p50 (ms) | tick p99 (ms)")
-    assert lines[2] == "| 10 | 1 | 5.0 | 20.0 | 4.0 | 10.0 | 0.004 | 0.09 | 0 |"
+    assert lines[2] == "| 10 | 1 | 5.0 | 20.0 | 4.0 | 10.0 | 0.004 | 0.09 | 0 | - | - | - | - |"
     assert lines[3].startswith("| 100 | 1 | 5.0 | 60.0 |")
 
 

@@ -37,7 +37,7 @@ from typing import Any
 
 import websockets
 
-from app.bench import enrol, process
+from app.bench import enrol, floor, process
 
 TICK_S = 0.5
 
@@ -63,6 +63,7 @@ class Socket:
         self.waiting: dict[int, asyncio.Future[dict[str, Any]]] = {}
         self.events: list[tuple[float, dict[str, Any]]] = []
         self.on_event: Any = None
+        self.size = 0  # of the frame being handled, in bytes (as text)
         self.ended = asyncio.Event()  # session_ended arrived
         self.reader = asyncio.create_task(self._read())
 
@@ -70,6 +71,7 @@ class Socket:
         try:
             async for raw in self.ws:
                 arrived = time.time()
+                self.size = len(raw)
                 message = json.loads(raw)
                 if message.get("type") == "event":
                     self.events.append((arrived, message))
@@ -106,6 +108,7 @@ class Measured:
     lost: int = 0
     received: int = 0
     suggestions: int = 0
+    state_bytes: list[int] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
 
 
@@ -149,6 +152,7 @@ async def _session(
         event = message["event"]
         if event["type"] == "state":
             measured.tick_ms.append((arrived - _at(message)) * 1e3)
+            measured.state_bytes.append(tablet.size)
             bpm = event.get("heart_rate_bpm")
             if bpm is not None and int(bpm) in sent:
                 measured.sensor_ms.append((arrived - sent.pop(int(bpm))) * 1e3)
@@ -302,6 +306,10 @@ async def _drive(
         "tick_to_tablet_ms": percentiles(measured.tick_ms),
         "suggestion_to_tablet_ms": percentiles(measured.suggestion_ms),
         "suggestions": measured.suggestions,
+        # The floor's messages are this long (app/bench/floor.py): the median state event.
+        "state_bytes": round(statistics.median(measured.state_bytes))
+        if measured.state_bytes
+        else None,
         "events_received": measured.received,
         "events_lost": measured.lost,
         "command_errors": len(measured.errors),
@@ -338,10 +346,12 @@ def run(
     pids: list[int] | None = None,
     staff: tuple[str, str] = enrol.STAFF,
     pin: bool = True,
+    floor_seconds: float = 10.0,
 ) -> dict[str, Any]:
     """Against `servers` if given (already running, sharing one database; the sensors post as
     the instructor, typing readings in), else against an `insitu serve` started here (`pin`: on
-    one core of its own, where there are two or more)."""
+    one core of its own, where there are two or more), between two runs of the transport's
+    floor of `floor_seconds` each (0: none) to the same number of tablets, pinned the same."""
     if servers:
         token, people = enrol.people(servers[0], sessions=sessions, seed=seed, staff=staff)
         print(
@@ -363,6 +373,11 @@ def run(
         if json_path is not None:
             json_path.write_text(json.dumps(report, indent=2) + "\n")
         return report
+    where = floor.machine()
+    floors = []
+    if floor_seconds > 0:
+        print(f"  the floor: {sessions} sockets for {floor_seconds:g} s ...", file=sys.stderr)
+        floors.append(floor.run(sockets=sessions, seconds=floor_seconds, pin=pin))
     folder = Path(tempfile.mkdtemp(prefix="insitu-bench-"))
     database = folder / "bench.db"
     env = server_env(f"sqlite+aiosqlite:///{database}")
@@ -401,9 +416,25 @@ def run(
     finally:
         process.stop(server)
         os.sched_setaffinity(0, cpus)
+    if floor_seconds > 0:
+        print(f"  the floor again for {floor_seconds:g} s ...", file=sys.stderr)
+        floors.append(floor.run(sockets=sessions, seconds=floor_seconds, pin=pin))
     report["pinned"] = pinned
     report["learner"] = _decision_ms(database)
     report["seed"] = seed
+    report = floor.judged(report, floors)
+    report["machine"] = {**where, "load_1min_after": round(os.getloadavg()[0], 2)}
     if json_path is not None:
         json_path.write_text(json.dumps(report, indent=2) + "\n")
     return report
+
+
+def verdict(report: dict[str, Any]) -> str:
+    """The p99s beside the floor, in a line each (what `insitu bench` prints last)."""
+    base = report.get("floor", {}).get("p99_ms")
+    lines = [f"  floor p99 {base} ms (the lower of {len(report.get('floor', {}).get('runs', []))})"]
+    for key, name in (("tick_to_tablet_ms", "tick"), ("suggestion_to_tablet_ms", "suggestion")):
+        times = report.get("p99_of_floor", {}).get(key)
+        shown = "no floor" if times is None else f"{times:g}x the floor"
+        lines.append(f"  {name} -> tablet p99 {report[key]['p99']} ms = {shown}")
+    return "\n".join(lines)

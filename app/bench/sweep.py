@@ -29,12 +29,25 @@ COLUMNS = (
     ("CPU per session (core)", ("cpu_per_session",)),
     ("MB per session", ("mb_per_session",)),
     ("events lost", ("events_lost",)),
+    # The bare push to as many sockets, the same sitting (issue 35): the lower of two runs.
+    ("floor p99 (ms)", ("floor", "p99_ms")),
+    ("floor CPU per session (core)", ("floor", "cpu_per_session")),
+    ("tick p99 / floor", ("p99_of_floor", "tick_to_tablet_ms")),
+    ("suggestion p99 / floor", ("p99_of_floor", "suggestion_to_tablet_ms")),
 )
+
+
+def floor_cpu(report: dict[str, Any]) -> float | None:
+    """The floor's CPU per socket, the lower of its runs (None without a floor)."""
+    runs = report.get("floor", {}).get("runs") or []
+    return min(r["cpu_per_session"] for r in runs) if runs else None
 
 
 def _get(report: dict[str, Any], path: Any) -> Any:
     if isinstance(path, str):
         return report.get(path)
+    if path == ("floor", "cpu_per_session"):
+        return floor_cpu(report)
     value: Any = report
     for key in path:
         value = None if value is None else value.get(key)
@@ -47,7 +60,8 @@ def table(rows: list[dict[str, Any]]) -> str:
         "|" + "---|" * len(COLUMNS),
     ]
     for row in rows:
-        lines.append("| " + " | ".join(str(_get(row, path)) for _, path in COLUMNS) + " |")
+        cells = (_get(row, path) for _, path in COLUMNS)
+        lines.append("| " + " | ".join("-" if c is None else str(c) for c in cells) + " |")
     return "\n".join(lines)
 
 
@@ -65,12 +79,19 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
     ):
         for q, marker in (("p50", "o"), ("p99", "s")):
             latency.plot(n, [r[key][q] for r in rows], style, marker=marker, label=f"{label} {q}")
+    floors = [_get(r, ("floor", "p99_ms")) for r in rows]
+    if any(f is not None for f in floors):
+        latency.plot(n, floors, ":", color="grey", marker="^", label="floor p99 (bare push)")
     latency.set(xlabel="live sessions", ylabel="latency (ms)", title="Latency to the tablet")
     latency.set_yscale("log")
     latency.legend(fontsize=8)
     latency.grid(alpha=0.3)
     # One quantity per axis: CPU and memory have their own panels.
-    cpu.plot(n, [r["cpu_per_session"] * 100 for r in rows], "-o")
+    cpu.plot(n, [r["cpu_per_session"] * 100 for r in rows], "-o", label="server")
+    floor_cpus = [floor_cpu(r) for r in rows]
+    if any(f is not None for f in floor_cpus):
+        cpu.plot(n, [None if f is None else f * 100 for f in floor_cpus], ":^", color="grey")
+        cpu.legend(["server", "floor (bare push)"], fontsize=8)
     cpu.set(xlabel="live sessions", ylabel="% of one core", title="Server CPU per session")
     memory.plot(n, [r["mb_per_session"] for r in rows], "-s")
     memory.set(xlabel="live sessions", ylabel="MB", title="Server memory per session")
@@ -90,6 +111,7 @@ def run(
     out: Path,
     processes: int = 1,
     database: str | None = None,
+    floor_seconds: float = 10.0,
 ) -> list[dict[str, Any]]:
     """The curve with one server process (started by `load.run`), or `processes` of them
     sharing one database (a new SQLite file, or `database`, e.g. PostgreSQL) and a Redis hub,
@@ -98,7 +120,9 @@ def run(
     rows = []
     for sessions in sizes:
         if processes == 1:
-            report = load.run(sessions=sessions, seconds=seconds, seed=seed)
+            report = load.run(
+                sessions=sessions, seconds=seconds, seed=seed, floor_seconds=floor_seconds
+            )
         else:
             report = _cluster_run(
                 sessions=sessions, seconds=seconds, seed=seed, n=processes, database=database
