@@ -134,7 +134,7 @@ def run(
 ) -> dict[str, Any]:
     """The bare push to `sockets` tablets for `seconds`: its latency and CPU per socket."""
     server, url = process.serve(
-        {BYTES_VARIABLE: str(size)}, command=[sys.executable, "-m", "app.bench.floor"]
+        {BYTES_VARIABLE: str(size)}, command=[sys.executable, "-m", "app.bench.floor"], wait_s=180
     )
     cpus = os.sched_getaffinity(0)
     pinned = pin and len(cpus) >= 2

@@ -391,7 +391,7 @@ def run(
     # One sensor per treadmill: a sensor serves one live session at a time (issue 17).
     tokens = [made.stdout.strip().splitlines()[-1]]
     tokens += asyncio.run(enrol.sensors(env["APP_DATABASE_URL"], sessions - 1))
-    server, url = process.serve(env)
+    server, url = process.serve(env, wait_s=180)  # a loaded machine starts slowly
     # The server on one core, this client on the others: the client's bursts of decoding never
     # take the server's core, so the figures are the server's (issue 24).
     cpus = os.sched_getaffinity(0)

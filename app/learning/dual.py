@@ -140,11 +140,17 @@ class DualLearner:
         raise ValueError(f"unknown learner {name!r}; known: {STYLE}, {ACTION_TYPE}")
 
     def decide(
-        self, state: Sequence[float | None], *, rng: random.Random | None = None
+        self,
+        state: Sequence[float | None],
+        *,
+        rng: random.Random | None = None,
+        action_why: Explanation | None = None,
     ) -> Decision:
-        """Algorithm 2: a style, an action type and their composition for a full state."""
+        """Algorithm 2: a style, an action type and their composition for a full state
+        (`action_why`: the action-type learner's explanation of it, if the caller has it)."""
         x = self.schema.project(state)
-        action_why = self.action_type.explain(x)
+        if action_why is None:
+            action_why = self.action_type.explain(x)
         if isinstance(self.style, TimingLearner):
             # The style learned for this action type (Table II pairs them), not for any.
             style_why: Explanation = self.style.explain(x, context=action_why.suggestion)

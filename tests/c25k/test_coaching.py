@@ -170,3 +170,41 @@ def test_a_resumed_run_carries_on_where_the_elapsed_time_says():
     batch = run.tick(500.5, WALL)
     assert "segment_started" not in kinds(batch)  # the run's segment was already announced
     assert run.moderator.pending is None  # the run's cue (due at 45 s) is not offered again
+
+
+class TestTheStyleLearnerIsAskedOnlyWhenItMatters:
+    """Algorithm 2 suggests only when both learners do: a tick whose action-type learner says
+    nothing needs no style and no explanation (issue 35: they cost ~20% of the server's loop
+    at 100 sessions, every tick)."""
+
+    @staticmethod
+    def counted(run: Coaching) -> list[int]:
+        style = run.shared.learner.style
+        asked = [0]
+        explain = style.explain
+
+        def counting(*args, **kwargs):
+            asked[0] += 1
+            return explain(*args, **kwargs)
+
+        style.explain = counting  # type: ignore[method-assign]
+        return asked
+
+    def test_a_learner_with_nothing_to_suggest_does_not_ask_for_a_style(self):
+        run = coaching()
+        tick(run, START + 0.5)  # the warm-up's cue asks the style learner for its style
+        asked = self.counted(run)
+        batches = [tick(run, START + i * 0.5) for i in range(2, 41)]  # 20 s, no cue due
+        assert asked[0] == 0
+        assert not any("suggestion" in kinds(b) for b in batches)
+        assert run.readiness.snapshot(START + 20)["projected_per_min"] == 0
+
+    def test_once_the_action_type_would_act_the_style_is_asked_and_it_suggests(self):
+        run = coaching()
+        tick(run, START + 0.5)
+        # One exemplar: its state is nearly the next ticks', so both KNNs score it ~1 > 0.8.
+        run.initiate(START + 0.6, "reward", "positive")
+        asked = self.counted(run)
+        batches = [tick(run, START + 0.5 * i) for i in range(2, 40)]
+        assert asked[0] > 0
+        assert any("suggestion" in kinds(b) for b in batches)
