@@ -84,13 +84,13 @@ class Socket:
         except websockets.ConnectionClosed:
             pass
 
-    async def call(self, type_: str, **body: Any) -> Any:
+    async def call(self, type_: str, *, wait_s: float = 30.0, **body: Any) -> Any:
         message_id = self.next_id
         self.next_id += 1
         future: asyncio.Future[dict[str, Any]] = asyncio.get_running_loop().create_future()
         self.waiting[message_id] = future
         await self.ws.send(json.dumps({"id": message_id, "type": type_, **body}))
-        answer = await asyncio.wait_for(future, 30)
+        answer = await asyncio.wait_for(future, wait_s)
         if answer["type"] == "error":
             raise RuntimeError(f"{type_}: {answer['error']['code']}: {answer['error']['message']}")
         return answer.get("result")
@@ -143,7 +143,10 @@ async def _session(
     await started.wait()
     # People do not step on their treadmills in the same millisecond: starts spread over 2 s.
     await asyncio.sleep(rng.uniform(0, 2.0))
-    sid = (await kiosk.call("session.start", participant_id=participant_id))["session_id"]
+    # A hundred starts in 2 s on a loaded machine can take more than 30 s (issue 35): the
+    # figures are taken once the sessions run, so the start may take its time.
+    started_session = await kiosk.call("session.start", participant_id=participant_id, wait_s=180)
+    sid = started_session["session_id"]
     sent: dict[int, float] = {}  # bpm value -> when it left the device
     answered: set[str] = set()
     answers: list[asyncio.Task[Any]] = []
