@@ -84,7 +84,9 @@ class Socket:
         except websockets.ConnectionClosed:
             pass
 
-    async def call(self, type_: str, *, wait_s: float = 30.0, **body: Any) -> Any:
+    async def call(self, type_: str, *, wait_s: float = 180.0, **body: Any) -> Any:
+        # 180 s, not 30: at load 20 on two cores, a hundred sockets' auth and session starts
+        # took longer than 30 s (issue 35); a slow answer is a figure, not a crash of the bench.
         message_id = self.next_id
         self.next_id += 1
         future: asyncio.Future[dict[str, Any]] = asyncio.get_running_loop().create_future()
@@ -143,10 +145,7 @@ async def _session(
     await started.wait()
     # People do not step on their treadmills in the same millisecond: starts spread over 2 s.
     await asyncio.sleep(rng.uniform(0, 2.0))
-    # A hundred starts in 2 s on a loaded machine can take more than 30 s (issue 35): the
-    # figures are taken once the sessions run, so the start may take its time.
-    started_session = await kiosk.call("session.start", participant_id=participant_id, wait_s=180)
-    sid = started_session["session_id"]
+    sid = (await kiosk.call("session.start", participant_id=participant_id))["session_id"]
     sent: dict[int, float] = {}  # bpm value -> when it left the device
     answered: set[str] = set()
     answers: list[asyncio.Task[Any]] = []
