@@ -15,6 +15,8 @@ a kiosk and a sensor device posting heart rate and speed at 2 Hz. Measured:
 - `mb_per_session`, `cpu_per_session`: the server's resident memory growth and CPU time over the
   run, divided by the sessions.
 - the learner's decision time at the instance count the run reached.
+- `floor`, `p99_of_floor`: the transport's floor (app/bench/floor.py), run before and after,
+  and each p99 as a multiple of the lower; `machine`: which machine, and how loaded.
 """
 
 from __future__ import annotations
