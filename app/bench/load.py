@@ -15,6 +15,8 @@ a kiosk and a sensor device posting heart rate and speed at 2 Hz. Measured:
 - `mb_per_session`, `cpu_per_session`: the server's resident memory growth and CPU time over the
   run, divided by the sessions.
 - the learner's decision time at the instance count the run reached.
+- `floor`, `p99_of_floor`: the transport's floor (app/bench/floor.py), run before and after,
+  and each p99 as a multiple of the lower; `machine`: which machine, and how loaded.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from typing import Any
 
 import websockets
 
-from app.bench import enrol, process
+from app.bench import enrol, floor, process
 
 TICK_S = 0.5
 
@@ -63,6 +65,7 @@ class Socket:
         self.waiting: dict[int, asyncio.Future[dict[str, Any]]] = {}
         self.events: list[tuple[float, dict[str, Any]]] = []
         self.on_event: Any = None
+        self.size = 0  # of the frame being handled, in bytes (as text)
         self.ended = asyncio.Event()  # session_ended arrived
         self.reader = asyncio.create_task(self._read())
 
@@ -70,6 +73,7 @@ class Socket:
         try:
             async for raw in self.ws:
                 arrived = time.time()
+                self.size = len(raw)
                 message = json.loads(raw)
                 if message.get("type") == "event":
                     self.events.append((arrived, message))
@@ -82,13 +86,15 @@ class Socket:
         except websockets.ConnectionClosed:
             pass
 
-    async def call(self, type_: str, **body: Any) -> Any:
+    async def call(self, type_: str, *, wait_s: float = 180.0, **body: Any) -> Any:
+        # 180 s, not 30: at load 20 on two cores, a hundred sockets' auth and session starts
+        # took longer than 30 s (issue 35); a slow answer is a figure, not a crash of the bench.
         message_id = self.next_id
         self.next_id += 1
         future: asyncio.Future[dict[str, Any]] = asyncio.get_running_loop().create_future()
         self.waiting[message_id] = future
         await self.ws.send(json.dumps({"id": message_id, "type": type_, **body}))
-        answer = await asyncio.wait_for(future, 30)
+        answer = await asyncio.wait_for(future, wait_s)
         if answer["type"] == "error":
             raise RuntimeError(f"{type_}: {answer['error']['code']}: {answer['error']['message']}")
         return answer.get("result")
@@ -106,6 +112,7 @@ class Measured:
     lost: int = 0
     received: int = 0
     suggestions: int = 0
+    state_bytes: list[int] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
 
 
@@ -149,6 +156,7 @@ async def _session(
         event = message["event"]
         if event["type"] == "state":
             measured.tick_ms.append((arrived - _at(message)) * 1e3)
+            measured.state_bytes.append(tablet.size)
             bpm = event.get("heart_rate_bpm")
             if bpm is not None and int(bpm) in sent:
                 measured.sensor_ms.append((arrived - sent.pop(int(bpm))) * 1e3)
@@ -305,6 +313,10 @@ async def _drive(
         "tick_to_tablet_ms": percentiles(measured.tick_ms),
         "suggestion_to_tablet_ms": percentiles(measured.suggestion_ms),
         "suggestions": measured.suggestions,
+        # The floor's messages are this long (app/bench/floor.py): the median state event.
+        "state_bytes": round(statistics.median(measured.state_bytes))
+        if measured.state_bytes
+        else None,
         "events_received": measured.received,
         "events_lost": measured.lost,
         "command_errors": len(measured.errors),
@@ -346,10 +358,12 @@ def run(
     pids: list[int] | None = None,
     staff: tuple[str, str] = enrol.STAFF,
     pin: bool = True,
+    floor_seconds: float = 10.0,
 ) -> dict[str, Any]:
     """Against `servers` if given (already running, sharing one database; the sensors post as
     the instructor, typing readings in), else against an `insitu serve` started here (`pin`: on
-    one core of its own, where there are two or more)."""
+    one core of its own, where there are two or more), between two runs of the transport's
+    floor of `floor_seconds` each (0: none) to the same number of tablets, pinned the same."""
     if servers:
         token, people = enrol.people(servers[0], sessions=sessions, seed=seed, staff=staff)
         print(
@@ -371,6 +385,11 @@ def run(
         if json_path is not None:
             json_path.write_text(json.dumps(report, indent=2) + "\n")
         return report
+    where = floor.machine()
+    floors = []
+    if floor_seconds > 0:
+        print(f"  the floor: {sessions} sockets for {floor_seconds:g} s ...", file=sys.stderr)
+        floors.append(floor.run(sockets=sessions, seconds=floor_seconds, pin=pin))
     folder = Path(tempfile.mkdtemp(prefix="insitu-bench-"))
     database = folder / "bench.db"
     env = server_env(f"sqlite+aiosqlite:///{database}")
@@ -384,7 +403,7 @@ def run(
     # One sensor per treadmill: a sensor serves one live session at a time (issue 17).
     tokens = [made.stdout.strip().splitlines()[-1]]
     tokens += asyncio.run(enrol.sensors(env["APP_DATABASE_URL"], sessions - 1))
-    server, url = process.serve(env)
+    server, url = process.serve(env, wait_s=180)  # a loaded machine starts slowly
     # The server on one core, this client on the others: the client's bursts of decoding never
     # take the server's core, so the figures are the server's (issue 24).
     cpus = os.sched_getaffinity(0)
@@ -409,9 +428,25 @@ def run(
     finally:
         process.stop(server)
         os.sched_setaffinity(0, cpus)
+    if floor_seconds > 0:
+        print(f"  the floor again for {floor_seconds:g} s ...", file=sys.stderr)
+        floors.append(floor.run(sockets=sessions, seconds=floor_seconds, pin=pin))
     report["pinned"] = pinned
     report["learner"] = _decision_ms(database)
     report["seed"] = seed
+    report = floor.judged(report, floors)
+    report["machine"] = {**where, "load_1min_after": round(os.getloadavg()[0], 2)}
     if json_path is not None:
         json_path.write_text(json.dumps(report, indent=2) + "\n")
     return report
+
+
+def verdict(report: dict[str, Any]) -> str:
+    """The p99s beside the floor, in a line each (what `insitu bench` prints last)."""
+    base = report.get("floor", {}).get("p99_ms")
+    lines = [f"  floor p99 {base} ms (the lower of {len(report.get('floor', {}).get('runs', []))})"]
+    for key, name in (("tick_to_tablet_ms", "tick"), ("suggestion_to_tablet_ms", "suggestion")):
+        times = report.get("p99_of_floor", {}).get(key)
+        shown = "no floor" if times is None else f"{times:g}x the floor"
+        lines.append(f"  {name} -> tablet p99 {report[key]['p99']} ms = {shown}")
+    return "\n".join(lines)

@@ -145,12 +145,15 @@ class DualLearner:
         *,
         rng: random.Random | None = None,
         avoid: Collection[tuple[str, str]] = (),
+        action_why: Explanation | None = None,
     ) -> Decision:
         """Algorithm 2: a style, an action type and their composition for a full state; never
         an {action type, style} in `avoid` (just turned down here: the next best style of that
-        action type, if the style learner has one, else no suggestion)."""
+        action type, if the style learner has one, else no suggestion). `action_why`: the
+        action-type learner's explanation of the state, if the caller has it."""
         x = self.schema.project(state)
-        action_why = self.action_type.explain(x)
+        if action_why is None:
+            action_why = self.action_type.explain(x)
         if isinstance(self.style, TimingLearner):
             # The style learned for this action type (Table II pairs them), not for any.
             style_why: Explanation = self.style.explain(x, context=action_why.suggestion)
