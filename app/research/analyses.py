@@ -13,10 +13,8 @@ from pydantic import BaseModel, Field, field_validator
 from app.auth.deps import require
 from app.auth.models import Role, StaffAccount
 from app.deps import DbDep, StateDep
-from app.kit import workers
+from app.kit import cells, workers
 from app.kit.gates import Busy
-from app.kit import cells
-from app.kit.state import AppState, Key
 from app.kit.statistics import TooLong, compare_counts
 from app.research import figures, gates, uploads
 from app.research import replay as replays

@@ -42,9 +42,7 @@ def downgrade() -> None:
         sa.column("resting_heart_rate", sa.Integer),
     )
     for name in UNITS:
-        op.execute(
-            participant.update().where(participant.c[name].is_(None)).values({name: 0.5})
-        )
+        op.execute(participant.update().where(participant.c[name].is_(None)).values({name: 0.5}))
     op.execute(
         participant.update()
         .where(participant.c.resting_heart_rate.is_(None))

@@ -30,6 +30,7 @@ class CoachDesk:
 
     def runs(self, session_id: int) -> bool:
         return runner(self.engine, session_id) is not None
+
     def names(self) -> dict[int, str]:
         return {r.id: r.name for r in runners(self.engine)}
 
