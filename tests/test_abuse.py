@@ -1,8 +1,9 @@
 """Issue 31: each attack of its table against a live C25K session, on the real clock, on both
 databases. The session must keep its 2 Hz beat (no gap between two states at the tablet of
 3 s or more, NO_STALL_S), the watchdog must never restart or end it, and the attacked
-requests must be refused or served within their bounds. The attacks are app/bench/abuse.py's, at `TEST` scale: far
-past what the old code bore (there, one 16 MiB body gave a 15.6 s gap), small enough for CI.
+requests must be refused or served within their bounds. The attacks are app/bench/abuse.py's,
+at `TEST` scale: far past what the old code bore (there, one 16 MiB body gave a 15.6 s gap),
+small enough for CI.
 """
 
 from __future__ import annotations
