@@ -16,5 +16,5 @@ export function plainWords(error, name) {
 
 // A grid button names what the robot will do, not the row's action type again: the "time" row's
 // buttons said "time" (issue 33, item 13). For the tablet's grid (frontend/teach/grid.js).
-const DOES = { time: "say the time left", animation: "cheer", get_closer: "lean in", back_off: "lean back" };
+const DOES = { time: "time left", animation: "cheer", get_closer: "lean in", back_off: "lean back" };
 export const actionWords = (action) => DOES[action] ?? action.replaceAll("_", " ");
