@@ -118,6 +118,10 @@ EVENTS: dict[str, dict[str, dict[str, Any]]] = {
     "loop_restarted": {"cause": S, "stalled_s": N, "restarts": INT},
     "session_ended": {"status": {"enum": ["completed", "aborted"]}, "reason": S, "summary": ANY},
     # the tutor's (paper 001)
+    "puzzle_started": {
+        **{"phase": S, "index": INT, "of": INT, "puzzle": OBJECT, "board": ARRAY},
+        **{"rows_state": ARRAY, "columns_state": ARRAY},
+    },
     "move": {"row": INT, "column": INT, "mark": S, "by": S, "correct": B, "seconds": N},
     "difficulty": {"rule": S},
     "support_given": {"category": S, "arm": INT, "probability": N, "condition": S, "rule": S},
@@ -137,6 +141,7 @@ EVENTS: dict[str, dict[str, dict[str, Any]]] = {
     "activity_resumed": {"activity": S},
     "activity_finished": {"activity": S, "by": S, "completed": B, "execution_s": N},
     "rating_requested": {"activity": S, "text": S},
+    "rating_timeout": {},
     "q_updated": {"activity": S, "reward": _or_null(N), "q_before": N, "q_after": N},
     "companion_finished": {"condition": S, "seconds": N, "activities": INT},
 }
