@@ -170,7 +170,7 @@ def test_companion_simulate_writes_its_report(tmp_path) -> None:
 @pytest.mark.slow  # a benchmark process: `make test-fast` leaves it out
 def test_bench_server_measures_real_sessions_over_websockets(tmp_path) -> None:
     out = tmp_path / "bench.json"
-    command = ["bench", "--sessions", "2", "--seconds", "4"]
+    command = ["bench", "--sessions", "2", "--seconds", "4", "--floor-seconds", "1.5"]
     done = subprocess.run(
         [sys.executable, "-m", "app.cli", *command, "--json", str(out)],
         capture_output=True,
@@ -192,6 +192,16 @@ def test_bench_server_measures_real_sessions_over_websockets(tmp_path) -> None:
     assert json.loads(done.stdout) == report
     # the server had a core of its own where there are two (issue 24)
     assert report["pinned"] is (len(os.sched_getaffinity(0)) >= 2)
+    # the floor ran before and after, to as many sockets; the multiples are read off the lower
+    # (issue 35)
+    runs = report["floor"]["runs"]
+    assert len(runs) == 2 and all(r["latency_ms"]["count"] >= 2 for r in runs)
+    assert report["floor"]["p99_ms"] == min(r["latency_ms"]["p99"] for r in runs)
+    tick99 = report["tick_to_tablet_ms"]["p99"]
+    assert report["p99_of_floor"]["tick_to_tablet_ms"] == round(
+        tick99 / report["floor"]["p99_ms"], 1
+    )
+    assert report["machine"]["cores"] == os.cpu_count()
 
 
 @pytest.mark.slow  # two server processes and Redis: `make test-fast` leaves it out
