@@ -50,7 +50,11 @@ export function offerHelp(socket, sessionOf) {
   }
 
   // Shown while there is a session to call about; the pick screen has no one to call for.
-  const show = () => open.classList.toggle("hidden", !sessionOf());
+  const show = () => {
+    const on = !!sessionOf();
+    open.classList.toggle("hidden", !on);
+    document.body.classList.toggle("has-help", on); // room below the page for the button
+  };
   show();
   setInterval(show, 500);
 }
