@@ -1,3 +1,4 @@
+import { LABEL } from "/static/socket.js";
 // What the kiosk says when something goes wrong: plain words with the person's name, never an
 // internal number or code (issue 23, item 11). The server's message stays in the console.
 const SAY = {
@@ -17,4 +18,4 @@ export function plainWords(error, name) {
 // A grid button names what the robot will do, not the row's action type again: the "time" row's
 // buttons said "time" (issue 33, item 13). For the tablet's grid (frontend/teach/grid.js).
 const DOES = { time: "time left", animation: "cheer", get_closer: "lean in", back_off: "lean back" };
-export const actionWords = (action) => DOES[action] ?? action.replaceAll("_", " ");
+export const actionWords = (action) => DOES[action] ?? LABEL(action);

@@ -3,6 +3,7 @@
 // autonomous, heuristic), so no tap goes to a session that is over (issue 23, item 8).
 import { el } from "/static/dom.js";
 import { COLOURS, LABEL } from "/static/socket.js";
+import { actionWords } from "/static/words.js";
 import { store, shown, onPaint } from "/static/teach/store.js";
 import { declared } from "/static/teach/scenarios.js";
 
@@ -24,7 +25,7 @@ function build() {
     for (const st of space.styles) {
       const pairing = space.pairings.find((p) => p.action_type === type && p.style === st);
       // Its style under its words, shown where the grid is a flow of buttons, not a table.
-      const b = el("button", {}, el("span", { class: "act", text: pairing ? pairing.actions.map(LABEL).join(" / ") : "–" }),
+      const b = el("button", {}, el("span", { class: "act", text: pairing ? pairing.actions.map(actionWords).join(" / ") : "–" }),
         el("span", { class: "sty" }, el("span", { class: "dot", style: { background: COLOURS[space.eye_colours[st]] } }), ` ${st}`));
       b.dataset.action = `${type}/${st}`;
       b.dataset.exists = pairing ? "yes" : "no";
