@@ -104,7 +104,6 @@ class TreeLearner(TimingLearner):
         self._fitted = 0  # instances the splits were fitted on (all rows below this one)
         self._next_fit = REFIT_MIN
         self._b: NDArray[np.intp] = np.zeros((0, n_features), dtype=np.intp)
-        self._leaf: NDArray[np.intp] = np.zeros(0, dtype=np.intp)  # each row's leaf, as counted
         # The feature that says how long since the robot last acted, if the state has one (the
         # dual learner sets it): the instructor's own gap between actions is read off it.
         self.gap_feature: int | None = None
@@ -135,7 +134,6 @@ class TreeLearner(TimingLearner):
             tree.acted = np.pad(tree.acted, ((0, 0), (0, pad)))
             tree.refused = np.pad(tree.refused, ((0, 0), (0, pad)))
         nodes = tree.path(self._b[row])
-        self._leaf[row] = nodes[-1]
         col = int(self._label[row])
         tree.still[nodes] += sign * still
         tree.acted[nodes, col] += sign * acted
@@ -155,9 +153,6 @@ class TreeLearner(TimingLearner):
             grown = np.zeros((len(self._reward), self.n_features), dtype=np.intp)
             grown[: len(self._b)] = self._b
             self._b = grown
-            self._leaf = np.concatenate(
-                [self._leaf, np.zeros(len(grown) - len(self._leaf), np.intp)]
-            )
         f = self.n_features
         self._b[row] = codes(self._x[row], self._z[row, 2 * f :].astype(bool))
         self._count_gap(row, 1.0)
@@ -206,7 +201,6 @@ class TreeLearner(TimingLearner):
         tree.acted = np.zeros((nodes, width))
         tree.refused = np.zeros((nodes, width))
         node = tree.leaves(b)
-        self._leaf[:n] = node
         parent = tree.ancestors()
         rows = np.arange(n)
         while len(rows):  # every node on each row's path, leaf to root
@@ -234,7 +228,6 @@ class TreeLearner(TimingLearner):
         index = int(self._label[row])
         n = self._size
         self._b[row : n - 1] = self._b[row + 1 : n]
-        self._leaf[row : n - 1] = self._leaf[row + 1 : n]
         forgot = super().forget_last(label)
         if forgot and label not in self._counts:  # the label went: its columns go too
             self._tree.acted = np.delete(self._tree.acted, index, axis=1)
@@ -303,14 +296,10 @@ class TreeLearner(TimingLearner):
         return scores, evidence
 
     def _nearest_label(
-        self, x: FloatArray, present: NDArray[np.bool_], labels: Sequence[str], leaf: int
+        self, x: FloatArray, present: NDArray[np.bool_], labels: Sequence[str]
     ) -> str:
-        """Of `labels` (each acted at this leaf), the one whose own nearest moments here read
-        best (the leaf's rows only: a decision stays a walk down the tree and a few rows)."""
-        rows = self._group(False)
-        rows = rows[self._leaf[rows] == leaf]
-        wanted = [self._labels.index(label) for label in labels]
-        rows = rows[np.isin(self._label[rows], wanted)]
+        """Of `labels` (each acted at this leaf), the one whose own nearest moments read best."""
+        rows = np.sort(np.concatenate([self._rows[label].view() for label in labels]))
         d = self._distances(x, present, self._what.weights(), rows=rows)[:, 0]
         scores, _ = self._per_label(d, rows)
         return max(labels, key=lambda label: scores[label])  # first of equals: stored first
@@ -335,7 +324,7 @@ class TreeLearner(TimingLearner):
         best = max(labels, key=lambda label: scores[label])  # first of equals: stored first
         here = [label for label in labels if scores[label] > 0]  # acted here, net of refusals
         if len(here) > 1:
-            best = self._nearest_label(x, present, here, leaf)
+            best = self._nearest_label(x, present, here)
         still = float(tree.still[leaf])
         acted = scores[best]
         total = sum(scores[label] for label in here) if here else acted
