@@ -130,6 +130,7 @@ function receive(event) {
     case "session_started": s.info = event; s.mode = event.condition; touch(s.id, "all"); break;
     case "state":
       stalls.beat(event.session_id);
+      if (s.state?.readiness?.needs_examples !== event.readiness?.needs_examples) touch(s.id, "card");
       s.state = event;
       if (s.mode !== event.mode) touch(s.id, "side", "card");
       s.mode = event.mode;
