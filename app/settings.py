@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from functools import lru_cache
+from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Literal
 
@@ -55,6 +56,26 @@ class WebSettings(BaseModel):
     allowed_hosts: list[str] = ["localhost", "127.0.0.1", "[::1]"]
 
 
+# The shipped learners' names (app/learning/registry.py's CLASSIFIERS: tests/test_plugins.py
+# holds the two equal), here so that a setting is checked without importing the learners (numpy),
+# and without an arrow up the part map from settings to learning.
+SHIPPED_LEARNERS = ("knn", "mlp", "timing", "tree")
+
+
+def known_learners() -> list[str]:
+    """Every learner that can be named: the shipped ones and the installed plug-ins."""
+    plugins = {point.name for point in entry_points(group="insitu.learners")}
+    return sorted({*SHIPPED_LEARNERS, *plugins})
+
+
+def check_learner(name: str) -> str:
+    """`name` if a learner of that name is shipped or installed, else a ValueError naming them."""
+    known = known_learners()
+    if name in known:
+        return name
+    raise ValueError(f"unknown classifier {name!r}; known: {', '.join(known)}")
+
+
 class SessionSettings(BaseModel):
     # The paper's safety limit was 10 s between suggestions; its phase 3 used 30 s.
     min_interval_s: float = Field(default=10.0, ge=0)
@@ -83,9 +104,7 @@ class SessionSettings(BaseModel):
     @field_validator("classifier")
     @classmethod
     def _known_learner(cls, name: str) -> str:
-        from app.learning.registry import check_name  # the learners import numpy: not at start
-
-        return check_name(name)
+        return check_learner(name)
 
 
 class RosSettings(BaseModel):

@@ -20,8 +20,11 @@ export class Socket {
       this.open = true;
       try {
         await this.call("auth", this.auth);
-        for (const [sessionId, afterSeq] of this.subscribed) {
-          await this.call("session.subscribe", { session_id: sessionId, after_seq: afterSeq });
+        for (const [sessionId, afterSeq] of [...this.subscribed]) {
+          // A session that is not there (a restart took it) is forgotten here; the page finds
+          // out from `sessions.list` once online, as before `not_found` existed (issue 34).
+          await this.call("session.subscribe", { session_id: sessionId, after_seq: afterSeq })
+            .catch((error) => { if (error.code !== "not_found") throw error; this.subscribed.delete(sessionId); });
         }
         this.onStatus("online");
       } catch (error) {

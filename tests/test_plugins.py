@@ -185,3 +185,12 @@ class TestPluginLearnersEverywhere:
         # At its first tick, not after a session (one is about 2 s of CPU on an idle machine;
         # before, the run never ended: the clock moved on with no loop to tick).
         assert time.process_time() - started < 2.0
+
+
+def test_the_settings_know_the_shipped_learners_by_the_registry_s_names():
+    """Settings check a learner's name without importing the learners (the part map's floors):
+    their list of shipped names is the registry's."""
+    from app.learning.registry import CLASSIFIERS
+    from app.settings import SHIPPED_LEARNERS
+
+    assert set(SHIPPED_LEARNERS) == set(CLASSIFIERS)

@@ -21,10 +21,11 @@ def test_the_classifier_setting_names_the_codes_default_and_every_learner() -> N
 
 
 def test_the_learner_options_of_the_commands_list_every_learner() -> None:
-    offered = re.findall(r"--learner ([a-z|]+)\]", README)
+    offered = re.findall(r"--learner ([A-Za-z|]+)\]", README)
     assert len(offered) >= 2  # insitu simulate and insitu replay
     for names in offered:
-        assert set(names.split("|")) == set(CLASSIFIERS), names
+        # PLUGIN: any `insitu.learners` entry point (issue 32, item 5)
+        assert set(names.split("|")) - {"PLUGIN"} == set(CLASSIFIERS), names
 
 
 def test_status_says_what_completed_and_aborted_mean() -> None:

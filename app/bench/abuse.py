@@ -140,7 +140,9 @@ async def history(app: Any, *, events: int, number: int) -> int:
 
     start = datetime(2026, 1, 5, 9, 0, tzinfo=UTC)
     async with app.state.sessionmaker() as db, db.begin():
-        person = Participant(**enrol.participant(9000 + number, random.Random(0)))
+        # Not the picture the attacked session's runner gets: the API refuses a picture and
+        # initial another participant has (issue 33, item 12).
+        person = Participant(**enrol.participant(9000 + number, random.Random(0)) | {"icon": "owl"})
         db.add(person)
         await db.flush()
         session = Session(

@@ -28,6 +28,7 @@ import websockets
 from fastapi import FastAPI, WebSocket, WebSocketDisconnect
 
 from app.bench import process
+from app.bench.process import percentiles
 
 TICK_S = 0.5  # the state analyser's 2 Hz
 # A state event as the tablet receives it (a bench run's median, `state_bytes` in its report,
@@ -120,8 +121,6 @@ async def _drive(url: str, *, sockets: int, seconds: float, pid: int) -> dict[st
     ended.set()
     await asyncio.gather(*tasks)
     cpu, wall = process.cpu_s(pid) - cpu_before, time.monotonic() - wall_before
-    from app.bench.load import percentiles
-
     return {
         "latency_ms": percentiles(samples),
         "cpu_per_session": round(cpu / wall / sockets, 5),

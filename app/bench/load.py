@@ -40,20 +40,9 @@ from typing import Any
 import websockets
 
 from app.bench import enrol, floor, process
+from app.bench.process import percentiles
 
 TICK_S = 0.5
-
-
-def percentiles(samples: list[float]) -> dict[str, float | int | None]:
-    if not samples:
-        return {"p50": None, "p99": None, "count": 0}
-    ordered = sorted(samples)
-    p99 = ordered[min(len(ordered) - 1, round(0.99 * (len(ordered) - 1)))]
-    return {
-        "p50": round(statistics.median(ordered), 2),
-        "p99": round(p99, 2),
-        "count": len(ordered),
-    }
 
 
 class Socket:

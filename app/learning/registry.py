@@ -21,6 +21,7 @@ from app.learning.knn import AdaptedKNN, Explanation
 from app.learning.mlp import OnlineMLP
 from app.learning.timing import TimingLearner
 from app.learning.tree import TreeLearner
+from app.settings import check_learner, known_learners
 
 
 class Classifier(Protocol):
@@ -132,16 +133,8 @@ def _plugins() -> dict[str, EntryPoint]:
     return {point.name: point for point in entry_points(group="insitu.learners")}
 
 
-def known() -> list[str]:
-    """Every learner that can be named: the shipped ones and the installed plug-ins."""
-    return sorted({*CLASSIFIERS, *_plugins()})
-
-
-def check_name(name: str) -> str:
-    """`name` if a learner of that name is shipped or installed, else a ValueError naming them."""
-    if name in CLASSIFIERS or name in _plugins():
-        return name
-    raise ValueError(f"unknown classifier {name!r}; known: {', '.join(known())}")
+known = known_learners
+check_name = check_learner
 
 
 def make_classifier(name: str, *, n_features: int, seed: int = 0) -> Classifier:

@@ -14,7 +14,7 @@ from __future__ import annotations
 from app.kit.roles import DeviceRole
 from app.kit.state import AppState, HasState, Key
 from app.realtime.protocol import CommandError, Context
-from app.sessions.kiosks import Seats
+from app.realtime.seats import Seats
 
 SEATS: Key[Seats] = Key("robot_seats")
 

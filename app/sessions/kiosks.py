@@ -13,50 +13,16 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
-from starlette.websockets import WebSocketState
-
 from app.kit.roles import DeviceRole
 from app.kit.state import AppState, HasState, Key
-from app.realtime.connection import Connection
 from app.realtime.protocol import CommandError, Context
+from app.realtime.seats import Seats
 from app.sessions.desk import Desk
 
 # Fields a kiosk may not send to `session.start`: the study's schedule decides the condition
 # and the programme the run (issue 17: an unpaired kiosk started a participant as autonomous,
 # week 9 run 3).
 STAFF_ONLY_START = frozenset({"condition", "week", "run"})
-
-
-def _alive(connection: Connection) -> bool:
-    socket = connection.websocket
-    return (
-        socket is not None  # None: a command relayed from another process, gone once answered
-        and not connection.dropped
-        and socket.client_state == WebSocketState.CONNECTED
-        and socket.application_state == WebSocketState.CONNECTED
-    )
-
-
-@dataclass
-class Seats:
-    """Per session: the paired kiosk's device id, or the unpaired kiosk's connection."""
-
-    holders: dict[int, int | Connection] = field(default_factory=dict)
-
-    def holds(self, session_id: int, connection: Connection) -> bool:
-        holder = self.holders.get(session_id)
-        if connection.device_id is not None:
-            return holder == connection.device_id
-        return holder is connection
-
-    def free(self, session_id: int) -> bool:
-        holder = self.holders.get(session_id)
-        return holder is None or (isinstance(holder, Connection) and not _alive(holder))
-
-    def take(self, session_id: int, connection: Connection) -> None:
-        self.holders[session_id] = (
-            connection.device_id if connection.device_id is not None else connection
-        )
 
 
 SEATS: Key[Seats] = Key("kiosk_seats")
