@@ -30,15 +30,29 @@ def run_migrations_offline() -> None:
 
 
 def _run(connection: Connection) -> None:
+    sqlite = connection.dialect.name == "sqlite"
+    if sqlite:
+        # SQLite alters a table by copying it and dropping the old one, and with foreign keys
+        # on, dropping a participant table that sessions point at fails (0011 on a database
+        # with sessions). The pragma is a no-op inside a transaction, so it is set before one;
+        # the keys are checked after the migrations, as SQLite's ALTER TABLE page says.
+        connection.exec_driver_sql("PRAGMA foreign_keys=OFF")
+        connection.commit()
     # render_as_batch: SQLite can only alter tables by copying them.
     context.configure(
         connection=connection,
         target_metadata=target_metadata,
-        render_as_batch=connection.dialect.name == "sqlite",
+        render_as_batch=sqlite,
         compare_type=True,
     )
     with context.begin_transaction():
         context.run_migrations()
+    if sqlite:
+        broken = connection.exec_driver_sql("PRAGMA foreign_key_check").fetchall()
+        connection.exec_driver_sql("PRAGMA foreign_keys=ON")
+        connection.commit()
+        if broken:
+            raise RuntimeError(f"foreign keys broken by the migrations: {broken[:5]}")
 
 
 async def run_migrations_online() -> None:
