@@ -12,7 +12,9 @@ from pathlib import Path
 import asyncpg
 import httpx
 import pytest
+from argon2 import PasswordHasher
 from fastapi import FastAPI
+from sqlalchemy.ext.asyncio import AsyncSession
 
 from app import migrate
 from app.auth import service as staff_service
@@ -86,13 +88,27 @@ STAFF = {
 }
 
 
+# The test accounts' hashes: argon2id at its least cost. A sign-in verifies with the stored hash's
+# own parameters, so the suite's ~hundreds of sign-ins cost microseconds, not ~190 ms of a core
+# each; new accounts still get the production parameters (tests/test_auth.py pins them).
+CHEAP_HASHER = PasswordHasher(time_cost=1, memory_cost=8, parallelism=1)
+
+
+async def add_test_staff(session: AsyncSession) -> None:
+    """One staff account per role (`STAFF`), hashed cheaply."""
+    for role, (email, password) in STAFF.items():
+        account = await staff_service.create_staff(
+            session, email=email, password=password, role=role
+        )
+        account.password_hash = CHEAP_HASHER.hash(password)
+
+
 async def _fill_template(url: str) -> None:
     await asyncio.to_thread(migrate.upgrade, url)
     engine = create_engine(url)
     async with transaction(create_sessionmaker(engine)) as session:
         await seed_empty(session, demo=False)
-        for role, (email, password) in STAFF.items():
-            await staff_service.create_staff(session, email=email, password=password, role=role)
+        await add_test_staff(session)
     await engine.dispose()
 
 

@@ -3,10 +3,45 @@
 from __future__ import annotations
 
 import httpx
+import pytest
+from argon2 import Parameters, Type, extract_parameters
 
-from app.auth import tokens
+from app.auth import passwords, tokens
 from app.auth.models import Role
+from app.auth.service import create_staff
+from app.db import create_engine, create_sessionmaker, transaction
 from tests.conftest import STAFF, TEST_SECRET, sign_in
+
+# argon2-cffi's default (RFC 9106's low-memory choice): 64 MiB, 3 passes, 4 lanes, ~190 ms of a
+# core per sign-in on the gym's server. The suite's own accounts are hashed cheaply
+# (tests/conftest.py's CHEAP_HASHER); every account the app makes has these.
+PRODUCTION = Parameters(
+    type=Type.ID,
+    version=19,
+    salt_len=16,
+    hash_len=32,
+    time_cost=3,
+    memory_cost=65536,
+    parallelism=4,
+)
+
+
+class TestPasswordHashes:
+    @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)  # not about the database
+    async def test_a_new_account_is_hashed_with_the_production_parameters(self, database_url: str):
+        engine = create_engine(database_url)
+        async with transaction(create_sessionmaker(engine)) as db:
+            account = await create_staff(
+                db, email="new@test.lab", password="new-pass-123", role=Role.INSTRUCTOR
+            )
+        await engine.dispose()
+        assert extract_parameters(account.password_hash) == PRODUCTION
+        assert passwords.verify_password(account.password_hash, "new-pass-123")
+        assert not passwords.verify_password(account.password_hash, "new-pass-124")
+
+    def test_an_unknown_email_costs_one_production_verification(self):
+        assert extract_parameters(passwords._DUMMY_HASH) == PRODUCTION
+        assert not passwords.verify_password(None, "insitu-no-such-account")
 
 
 class TestLogin:

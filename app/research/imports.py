@@ -59,18 +59,10 @@ class Refused(ValueError):
         return listed + (f"; and {self.more} more" if self.more else "")
 
 
-def _rows(lines: Iterable[str], required: tuple[str, ...], refused: Refused) -> Iterator[Any]:
-    """(line number, row) for each CSV row; a missing column refuses the header."""
-    reader = csv.DictReader(iter(lines))
-    try:  # csv's own refusals (a field past its limit, 128 KiB unless raised) are bad rows
-        header = reader.fieldnames or []
-    except csv.Error as error:  # the header is a row too (the fuzzer's 300 KB one-field file)
-        refused.add(1, f"not CSV: {error}")
-        raise refused from error
-    missing = [c for c in required if c not in header]
-    if missing:
-        refused.add(1, f"missing columns: {', '.join(missing)}")
-        raise refused
+def _rows(reader: Any, refused: Refused) -> Iterator[Any]:
+    """(line number, row) for each row a csv reader (plain or dict) gives after its header;
+    csv's own refusals (a field past its limit, 128 KiB unless raised) and a row past `MAX_ROWS`
+    refuse the file."""
     count = 0
     while True:
         line = reader.line_num + 1  # where the row starts (a quoted field may span lines)
@@ -86,6 +78,21 @@ def _rows(lines: Iterable[str], required: tuple[str, ...], refused: Refused) -> 
             refused.add(line, f"more than {MAX_ROWS} rows")
             raise refused
         yield line, row
+
+
+def _named_rows(lines: Iterable[str], required: tuple[str, ...], refused: Refused) -> Iterator[Any]:
+    """(line number, row) for each CSV row, by column name; a missing column refuses the header."""
+    reader = csv.DictReader(iter(lines))
+    try:  # csv's own refusals (a field past its limit, 128 KiB unless raised) are bad rows
+        header = reader.fieldnames or []
+    except csv.Error as error:  # the header is a row too (the fuzzer's 300 KB one-field file)
+        refused.add(1, f"not CSV: {error}")
+        raise refused from error
+    missing = [c for c in required if c not in header]
+    if missing:
+        refused.add(1, f"missing columns: {', '.join(missing)}")
+        raise refused
+    yield from _rows(reader, refused)
 
 
 def _number(text: str | None, low: float, high: float) -> float:
@@ -131,7 +138,7 @@ def read_ratings(lines: Iterable[str]) -> list[Rated]:
 
 
 def _long(lines: Iterable[str], refused: Refused) -> Iterator[tuple[int, Rating | str]]:
-    for line, row in _rows(lines, RATING_COLUMNS, refused):
+    for line, row in _named_rows(lines, RATING_COLUMNS, refused):
         try:
             user, condition = _name(row["user"], "user"), _name(row["condition"], "condition")
             activity = (row["activity"] or "").strip()
@@ -190,20 +197,7 @@ def _wide(lines: Iterable[str], refused: Refused) -> Iterator[tuple[int, Rating 
         for problem in problems:
             refused.add(1, problem)
         raise refused
-    count = 0
-    while True:
-        line = reader.line_num + 1
-        try:
-            row = next(reader)
-        except StopIteration:
-            return
-        except csv.Error as error:
-            refused.add(line, f"not CSV: {error}")
-            raise refused from error
-        count += 1
-        if count > MAX_ROWS:
-            refused.add(line, f"more than {MAX_ROWS} rows")
-            raise refused
+    for line, row in _rows(reader, refused):
         if not any(cell.strip() for cell in row):
             continue
         cells = row + [""] * (len(header) - len(row))
@@ -240,7 +234,7 @@ def read_events(lines: Iterable[str], *, jsonl: bool) -> Iterator[Logged]:
             (n, line) for n, line in enumerate(lines, start=1) if line.strip()
         )
     else:
-        numbered = _rows(lines, EVENT_COLUMNS, refused)
+        numbered = _named_rows(lines, EVENT_COLUMNS, refused)
     for line, raw in numbered:
         try:
             row = json.loads(raw) if jsonl else raw
@@ -323,7 +317,7 @@ def compare(counts: dict[str, dict[str, int]], a: str, b: str) -> TestResult:
 def read_puzzles(lines: Iterable[str]) -> list[dict[str, Any]]:
     refused = Refused()
     found = []
-    for line, row in _rows(lines, PUZZLE_COLUMNS, refused):
+    for line, row in _named_rows(lines, PUZZLE_COLUMNS, refused):
         try:
             phase = row["phase"]
             if phase not in ("pre", "interaction", "post"):

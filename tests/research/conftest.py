@@ -12,7 +12,6 @@ from typing import Any
 import pytest
 from sqlalchemy import insert, select
 
-from app.auth import service as staff_service
 from app.db import create_engine, create_sessionmaker, transaction
 from app.participants.models import Participant
 from app.scenarios.c25k.simulation.run import run
@@ -22,7 +21,7 @@ from app.scenarios.nonogram.simulation import STEP_S, make_solver
 from app.scenarios.nonogram.tutor import Tutor, TutorCondition
 from app.sessions.kinds import Condition
 from app.sessions.models import Session, SessionEvent
-from tests.conftest import STAFF
+from tests.conftest import add_test_staff
 
 T0 = datetime(2026, 2, 2, 10, tzinfo=UTC)
 # The companion user's survey and the rewards their sessions logged, in order. Eq. 3 with
@@ -120,8 +119,7 @@ async def _other_scenarios(url: str) -> None:
 async def _add_staff(url: str) -> None:
     engine = create_engine(url)
     async with transaction(create_sessionmaker(engine)) as session:
-        for role, (email, password) in STAFF.items():
-            await staff_service.create_staff(session, email=email, password=password, role=role)
+        await add_test_staff(session)
     await engine.dispose()
 
 
