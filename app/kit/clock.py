@@ -111,3 +111,36 @@ class SimulatedClock:
             self._settled = asyncio.Event()
             await self._settled.wait()
         self._settled = None
+
+
+async def sleep_unless(clock: Clock, seconds: float, stopping: asyncio.Event) -> bool:
+    """`clock.sleep(seconds)` in this task, cut short when `stopping` is set; whether it is.
+
+    For a loop that checks `stopping` between rounds: it ends as soon as the event is set, not
+    after the sleep it is in (a simulated clock no longer moves at shutdown: the lease keeper and
+    the learner's follower each held a test server's shutdown for its 10 s limit). Only the
+    sleep is cut, never a round: once the sleep is over, the event no longer cancels anything.
+    """
+    if stopping.is_set():
+        return True
+    task = asyncio.current_task()
+    assert task is not None, "sleep_unless runs in a task"
+    sleeping, cut = True, False
+
+    def wake(_: object) -> None:
+        nonlocal cut
+        if sleeping and stopping.is_set():
+            cut = True
+            task.cancel()
+
+    waiter = asyncio.ensure_future(stopping.wait())
+    waiter.add_done_callback(wake)
+    try:
+        await clock.sleep(seconds)
+    except asyncio.CancelledError:
+        if not cut or task.uncancel() > 0:  # cancelled by someone else too: theirs goes on
+            raise
+    finally:
+        sleeping = False
+        waiter.cancel()
+    return stopping.is_set()

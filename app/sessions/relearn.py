@@ -25,6 +25,7 @@ from sqlalchemy import func, select, update
 from sqlalchemy.ext.asyncio import AsyncConnection
 
 from app.db import group_commit
+from app.kit.clock import sleep_unless
 from app.learning import service as learning
 from app.learning.dual import DualLearner, StoredInstance
 from app.learning.models import TrainingInstance
@@ -124,8 +125,7 @@ async def follow_once(engine: Engine) -> bool:
 async def follow(engine: Engine, stopping: asyncio.Event) -> None:
     """`follow_once` every tick until `stopping` is set: a decision waits at most one tick."""
     while not stopping.is_set():
-        await engine.clock.sleep(engine.settings.tick_s)
-        if stopping.is_set():
+        if await sleep_unless(engine.clock, engine.settings.tick_s, stopping):
             return
         try:
             await follow_once(engine)

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import asyncio
 
-from app.kit.clock import SIMULATION_EPOCH, SimulatedClock
+import pytest
+
+from app.kit.clock import SIMULATION_EPOCH, SimulatedClock, sleep_unless
 
 
 class TestSimulatedClock:
@@ -57,3 +59,56 @@ class TestSimulatedClock:
         await clock.advance(1800)
         await task
         assert count == 3600
+
+
+class TestSleepUnless:
+    """A loop that checks its stop event between rounds ends when it is set, not a sleep later."""
+
+    async def test_the_event_cuts_the_sleep_short_and_the_loop_ends_at_once(self):
+        clock, stopping = SimulatedClock(), asyncio.Event()
+        rounds: list[float] = []
+
+        async def loop() -> str:
+            while not stopping.is_set():
+                if await sleep_unless(clock, 1.0, stopping):
+                    return "stopped"
+                rounds.append(clock.now())
+            return "ended"
+
+        task = asyncio.create_task(loop())
+        clock.watch(task)
+        await clock.advance(2.0)
+        assert rounds == [1.0, 2.0]
+        stopping.set()  # the clock stands still (a server shutting down): no tick comes
+        assert await asyncio.wait_for(task, 1.0) == "stopped"
+        assert clock.now() == 2.0
+
+    async def test_the_round_after_the_sleep_is_never_cut(self):
+        clock, stopping = SimulatedClock(), asyncio.Event()
+        done: list[str] = []
+
+        async def loop() -> None:
+            while not stopping.is_set():
+                if await sleep_unless(clock, 0.5, stopping):
+                    return
+                stopping.set()  # set mid-round (the shutdown begins): the round goes on
+                await asyncio.sleep(0.01)  # like a commit
+                done.append("round")
+
+        task = asyncio.create_task(loop())
+        clock.watch(task)
+        await clock.advance(0.5)
+        await asyncio.wait_for(task, 1.0)
+        assert done == ["round"]
+        assert await sleep_unless(clock, 5.0, stopping)  # already set: no sleep at all
+        assert clock.now() == 0.5
+
+    async def test_a_cancel_from_elsewhere_still_cancels(self):
+        clock, stopping = SimulatedClock(), asyncio.Event()
+        task = asyncio.create_task(sleep_unless(clock, 1.0, stopping))
+        await asyncio.sleep(0)  # asleep on the clock
+        task.cancel()
+        stopping.set()  # at once after: the outside cancel is not swallowed for a stop
+        with pytest.raises(asyncio.CancelledError):
+            await task
+        assert task.cancelled()

@@ -7,6 +7,7 @@ import asyncio
 import logging
 
 from app.db import writing
+from app.kit.clock import sleep_unless
 from app.scenarios.c25k import live
 from app.sessions import leases
 from app.sessions.engine import Engine
@@ -22,8 +23,7 @@ async def keep(engine: Engine, stopping: asyncio.Event) -> None:
     owner = engine.owner
     assert owner is not None
     while not stopping.is_set():
-        await engine.clock.sleep(leases.RENEW_S)
-        if stopping.is_set():
+        if await sleep_unless(engine.clock, leases.RENEW_S, stopping):
             return
         try:
             now = engine.clock.wall()
