@@ -10,12 +10,9 @@ suggestion every 10 s at most.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from datetime import UTC, datetime, timedelta
+from datetime import timedelta
 from typing import Any
 
-from app.behaviour.dialogues import Dialogues
-from app.behaviour.manager import BehaviourManager
 from app.learning.dual import DualLearner
 from app.learning.quiet import QuietSampler
 from app.learning.rewards import Validation
@@ -23,27 +20,11 @@ from app.moderation.moderator import Answer
 from app.programme.plan import Segment
 from app.scenarios.c25k.actions import C25K_ACTIONS
 from app.scenarios.c25k.coaching import Coaching
-from app.scenarios.c25k.state import C25K_SCHEMA, UserRecord
-from app.sensors.simulated import SimulatedSensors
-from app.sessions.engine import EngineSettings
-from app.sessions.kinds import Condition
+from app.scenarios.c25k.state import C25K_SCHEMA
+from tests.c25k.conftest import START, WALL, Shared
+from tests.c25k.conftest import coaching as base_coaching
 
-START = 100.0
-WALL = datetime(2026, 12, 15, 9, 0, tzinfo=UTC)
 GAP_S = 30.0  # the learned gap: time_since_last_action 0.5 of its 60 s
-RECORD = UserRecord(
-    resting_heart_rate=70.0,
-    average_speed_kmh=None,
-    best_speed_kmh=None,
-    elaboration_self=0.5,
-    elaboration_expert=0.5,
-    activity_level=0.5,
-    extroversion=0.5,
-    agreeableness=0.5,
-    conscientiousness=0.5,
-    emotional_stability=0.5,
-    openness=0.5,
-)
 
 
 def praising() -> DualLearner:
@@ -61,33 +42,9 @@ def praising() -> DualLearner:
     return learner
 
 
-@dataclass
-class Shared:
-    learner: DualLearner = field(default_factory=praising)
-    behaviour: BehaviourManager = field(
-        default_factory=lambda: BehaviourManager(C25K_ACTIONS, Dialogues())
-    )
-    settings: EngineSettings = field(default_factory=EngineSettings)
-    programme_duration_s: float = 3600.0
-
-
 def coaching() -> Coaching:
-    run = Coaching(
-        Shared(),
-        session_id=7,
-        condition=Condition.SUPERVISED,
-        participant_id=3,
-        name="Jo",
-        record=RECORD,
-        programme_before_s=0.0,
-        week=1,
-        run=1,
-        segments=[Segment("warmup", 600), Segment("walk", 60)],
-        heard={},
-        sensors=SimulatedSensors(resting_heart_rate=70.0, seed=1),
-        seed=1,
-        started_at=START,
-    )
+    segments = (Segment("warmup", 600), Segment("walk", 60))
+    run = base_coaching(shared=Shared(learner=praising()), segments=segments)
     run.quiet = QuietSampler(every=10**9)  # no quiet tick: the praises alone decide
     return run
 

@@ -18,7 +18,7 @@ from app.moderation.screens import LEASE_S, MAX_SCREENS, SEEN_S, Screens
 from app.robot.vocabulary import EYE_COLOUR, SAY
 from app.scenarios.c25k.coaching import Coaching
 from app.sessions.engine import EngineSettings
-from tests.c25k.test_coaching import START, Shared, coaching, kinds, tick
+from tests.c25k.conftest import START, Shared, coaching, kinds, tick
 from tests.moderation.test_moderator import social, task
 
 LIVE = EngineSettings(unseen_never_runs=True)
