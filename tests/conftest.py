@@ -19,6 +19,7 @@ from sqlalchemy.ext.asyncio import AsyncSession
 from app import migrate
 from app.auth import service as staff_service
 from app.auth.models import Role
+from app.auth.passwords import hash_password
 from app.db import create_engine, create_sessionmaker, transaction
 from app.main import create_app
 from app.seeding import seed_empty
@@ -90,7 +91,8 @@ STAFF = {
 
 # The test accounts' hashes: argon2id at its least cost. A sign-in verifies with the stored hash's
 # own parameters, so the suite's ~hundreds of sign-ins cost microseconds, not ~190 ms of a core
-# each; new accounts still get the production parameters (tests/test_auth.py pins them).
+# each; new accounts still get the production parameters (tests/test_auth.py pins them), and
+# so do the test accounts of a test marked `production_hashes` (the abuse rows, which time them).
 CHEAP_HASHER = PasswordHasher(time_cost=1, memory_cost=8, parallelism=1)
 
 
@@ -127,15 +129,30 @@ def templates(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, st
         asyncio.run(_drop_postgres_database(made["postgres"]))
 
 
+async def _production_hashes(url: str) -> None:
+    """The test accounts hashed again with the production parameters (`production_hashes`)."""
+    engine = create_engine(url)
+    async with transaction(create_sessionmaker(engine)) as session:
+        for email, password in STAFF.values():
+            account = await staff_service.get_by_email(session, email=email)
+            assert account is not None
+            account.password_hash = await asyncio.to_thread(hash_password, password)
+    await engine.dispose()
+
+
 @pytest.fixture
 async def database_url(
-    backend: str, templates: dict[str, str], tmp_path: Path
+    backend: str, templates: dict[str, str], tmp_path: Path, request: pytest.FixtureRequest
 ) -> AsyncIterator[str]:
     """A migrated database holding the programme and one staff account per role."""
+    production = request.node.get_closest_marker("production_hashes") is not None
     if backend == "sqlite":
         copy = tmp_path / "insitu.db"
         shutil.copyfile(templates["sqlite"], copy)
-        yield f"sqlite+aiosqlite:///{copy}"
+        url = f"sqlite+aiosqlite:///{copy}"
+        if production:
+            await _production_hashes(url)
+        yield url
         return
     if "postgres" not in templates:
         name = await _create_postgres_database()
@@ -143,7 +160,10 @@ async def database_url(
         templates["postgres"] = name
     name = await _create_postgres_database(template=templates["postgres"])
     try:
-        yield _postgres_url(name)
+        url = _postgres_url(name)
+        if production:
+            await _production_hashes(url)
+        yield url
     finally:
         await _drop_postgres_database(name)
 
@@ -185,7 +205,10 @@ async def sign_in(client: httpx.AsyncClient, role: Role) -> dict[str, str]:
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """A browser test is a slow one: `make test-fast` leaves both out."""
+    """A browser test is a slow one: `make test-fast` leaves both out. The abuse rows time real
+    sign-ins (wrong passwords at once for a known email): their accounts cost what a gym's do."""
     for item in items:
         if item.get_closest_marker("browser") is not None:
             item.add_marker(pytest.mark.slow)
+        if item.path.name.startswith("test_abuse"):
+            item.add_marker(pytest.mark.production_hashes)

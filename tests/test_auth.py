@@ -8,7 +8,7 @@ from argon2 import Parameters, Type, extract_parameters
 
 from app.auth import passwords, tokens
 from app.auth.models import Role
-from app.auth.service import create_staff
+from app.auth.service import create_staff, get_by_email
 from app.db import create_engine, create_sessionmaker, transaction
 from tests.conftest import STAFF, TEST_SECRET, sign_in
 
@@ -104,3 +104,22 @@ class TestTokens:
     async def test_garbage_in_the_header_is_401(self, client: httpx.AsyncClient):
         answer = await client.get("/api/auth/me", headers={"Authorization": "Bearer not.a.jwt"})
         assert answer.status_code == 401
+
+
+async def _instructor_hash(database_url: str) -> str:
+    engine = create_engine(database_url)
+    async with create_sessionmaker(engine)() as db:
+        account = await get_by_email(db, email=STAFF[Role.INSTRUCTOR][0])
+    await engine.dispose()
+    assert account is not None
+    return account.password_hash
+
+
+class TestTheSuitesAccounts:
+    @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
+    async def test_are_hashed_cheaply(self, database_url: str):
+        assert extract_parameters(await _instructor_hash(database_url)).time_cost == 1
+
+    @pytest.mark.production_hashes  # as the abuse rows' are (tests/conftest.py)
+    async def test_marked_they_have_the_production_parameters(self, database_url: str):
+        assert extract_parameters(await _instructor_hash(database_url)) == PRODUCTION

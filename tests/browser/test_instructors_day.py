@@ -15,15 +15,10 @@ from __future__ import annotations
 from typing import Any
 
 import pytest
-from playwright.async_api import Page, async_playwright, expect
+from playwright.async_api import Page, expect
 
-from app.auth.models import Role
-from app.settings import SessionSettings
-from tests.browser.chromium import ARGS, CHROMIUM, SHOTS
-from tests.browser.test_pages import local_only
-from tests.browser.test_teach_screens import sign_in
-from tests.sessions.live import running_server
-from tests.sessions.test_session_protocol import make_participant
+from tests.browser.chromium import SHOTS
+from tests.browser.conftest import signed_in_tablet
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -76,23 +71,14 @@ async def show(tablet: Page, name: str) -> None:
 
 @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
 async def test_an_instructors_day_with_two_runners(database_url: str) -> None:
-    async with (
-        running_server(database_url, session=SessionSettings(classifier="knn")) as server,
-        async_playwright() as playwright,
-    ):
-        token = await server.token(Role.INSTRUCTOR)
-        maya = await make_participant(server, token, code="T01", display_name="Maya")
-        chris = await make_participant(server, token, code="T02", display_name="Chris")
-        browser = await playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        tablet = await browser.new_page(viewport={"width": 1024, "height": 600})
-        # Count the buzzes (a headless page has no motor, and no speaker to listen to).
-        await tablet.add_init_script(
-            "window.buzzes = 0; navigator.vibrate = () => ++window.buzzes;"
-        )
-        outside: list[str] = []
-        local_only(tablet, server.url, outside)
-        SHOTS.mkdir(exist_ok=True)
-        await sign_in(tablet, server.url)
+    runners = [("T01", "Maya"), ("T02", "Chris")]
+    # Count the buzzes (a headless page has no motor, and no speaker to listen to).
+    buzzes = "window.buzzes = 0; navigator.vibrate = () => ++window.buzzes;"
+    async with signed_in_tablet(
+        database_url, runners, viewport=(1024, 600), init_script=buzzes
+    ) as gym:
+        server, token, tablet = gym.server, gym.token, gym.tablet
+        maya, chris = gym.people["Maya"], gym.people["Chris"]
         async with server.client(token=token) as control:
             ids = {}
             for name, pid in (("Maya", maya), ("Chris", chris)):
@@ -198,5 +184,3 @@ async def test_an_instructors_day_with_two_runners(database_url: str) -> None:
                 assert shown_when[d_id] == d["session_id"], d
         assert chimed_for_chris
         assert looked >= DAY_S / STEP_S - 20
-        await browser.close()
-        assert outside == []

@@ -14,16 +14,11 @@ from __future__ import annotations
 import itertools
 
 import pytest
-from playwright.async_api import Page, async_playwright, expect
+from playwright.async_api import Page, expect
 
-from app.auth.models import Role
-from app.settings import SessionSettings
 from tests.browser.axe import at_every_size
-from tests.browser.chromium import ARGS, CHROMIUM, SHOTS
-from tests.browser.test_pages import local_only
-from tests.browser.test_teach_screens import sign_in
-from tests.sessions.live import Server, running_server
-from tests.sessions.test_session_protocol import make_participant
+from tests.browser.conftest import signed_in_tablet
+from tests.sessions.live import Server
 
 pytestmark = pytest.mark.browser
 
@@ -64,18 +59,8 @@ async def watch(tablet: Page, server: Server, until: float) -> list[tuple[float,
 
 @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
 async def test_the_card_rests_a_check_in_and_backs_off_unanswered(database_url: str) -> None:
-    async with (
-        running_server(database_url, session=SessionSettings(classifier="knn")) as server,
-        async_playwright() as playwright,
-    ):
-        token = await server.token(Role.INSTRUCTOR)
-        jo = await make_participant(server, token, code="T01", display_name="Jo")
-        browser = await playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        tablet = await browser.new_page(viewport={"width": 1280, "height": 800})
-        outside: list[str] = []
-        local_only(tablet, server.url, outside)
-        SHOTS.mkdir(exist_ok=True)
-        await sign_in(tablet, server.url)
+    async with signed_in_tablet(database_url, [("T01", "Jo")]) as gym:
+        server, token, tablet, jo = gym.server, gym.token, gym.tablet, gym.people["Jo"]
         async with server.client(token=token) as control:
             await control.call("session.start", participant_id=jo)
         await server.advance(1)
@@ -115,5 +100,3 @@ async def test_the_card_rests_a_check_in_and_backs_off_unanswered(database_url: 
         assert gaps[1] == pytest.approx(4 * GAP_S, abs=SLACK_S)  # after two in a row
         await expect(tablet.locator("#history")).to_contain_text("timed out, ran")
         assert not any("check PRE" in what for _, what in unanswered)
-        await browser.close()
-        assert outside == []

@@ -7,16 +7,13 @@ sessions (one runner's name a 30-letter word), the tutor and the companion watch
 from __future__ import annotations
 
 import pytest
-from playwright.async_api import Page, async_playwright, expect
+from playwright.async_api import Page, expect
 
-from app.auth.models import Role
-from app.settings import SessionSettings
 from tests.browser.axe import at_every_size
-from tests.browser.chromium import ARGS, CHROMIUM, SHOTS
-from tests.browser.test_pages import local_only
-from tests.browser.test_teach_screens import SMALL, sign_in
-from tests.sessions.live import Server, running_server
-from tests.sessions.test_session_protocol import make_participant
+from tests.browser.chromium import SHOTS
+from tests.browser.conftest import signed_in_tablet
+from tests.browser.test_teach_screens import SMALL
+from tests.sessions.live import Server
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -54,28 +51,9 @@ async def pending(tablet: Page, server: Server) -> None:
 
 @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
 async def test_the_tablet_in_a_gym(database_url: str) -> None:
-    async with (
-        running_server(
-            database_url, nonogram=SMALL, session=SessionSettings(classifier="knn")
-        ) as server,
-        async_playwright() as playwright,
-    ):
-        token = await server.token(Role.INSTRUCTOR)
-        people = {}
-        for code, name in (
-            ("T01", "Maya"),
-            ("T02", "Chris"),
-            ("T03", LONG),
-            ("T04", "Kim"),
-            ("T05", "Ana"),
-        ):
-            people[name] = await make_participant(server, token, code=code, display_name=name)
-        browser = await playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        tablet = await browser.new_page(viewport={"width": 1280, "height": 800})
-        outside: list[str] = []
-        local_only(tablet, server.url, outside)
-        SHOTS.mkdir(exist_ok=True)
-        await sign_in(tablet, server.url)
+    runners = [("T01", "Maya"), ("T02", "Chris"), ("T03", LONG), ("T04", "Kim"), ("T05", "Ana")]
+    async with signed_in_tablet(database_url, runners, nonogram=SMALL) as gym:
+        server, token, tablet, people = gym.server, gym.token, gym.tablet, gym.people
         async with server.client(token=token) as control:
             for name in ("Maya", "Chris", LONG):
                 await control.call("session.start", participant_id=people[name])
@@ -167,5 +145,3 @@ async def test_the_tablet_in_a_gym(database_url: str) -> None:
             await tablet.wait_for_timeout(3200)
             await expect(tablet.locator("#tabs button")).to_have_count(0)
             assert await at_every_size(tablet, "teach-gym-empty-again") == {}
-        await browser.close()
-        assert outside == []
