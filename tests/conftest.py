@@ -17,6 +17,7 @@ from fastapi import FastAPI
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app import migrate
+from app.auth import passwords
 from app.auth import service as staff_service
 from app.auth.models import Role
 from app.auth.passwords import hash_password
@@ -92,8 +93,19 @@ STAFF = {
 # The test accounts' hashes: argon2id at its least cost. A sign-in verifies with the stored hash's
 # own parameters, so the suite's ~hundreds of sign-ins cost microseconds, not ~190 ms of a core
 # each; new accounts still get the production parameters (tests/test_auth.py pins them), and
-# so do the test accounts of a test marked `production_hashes` (the abuse rows, which time them).
+# so do the test accounts of a test marked `production_hashes` (the abuse rows, which time them),
+# and the hash an unknown email is verified against.
 CHEAP_HASHER = PasswordHasher(time_cost=1, memory_cost=8, parallelism=1)
+
+
+CHEAP_DUMMY = CHEAP_HASHER.hash("insitu-no-such-account")
+
+
+@pytest.fixture(autouse=True)
+def cheap_unknown_emails(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An unknown email costs what the suite's known ones do: one cheap verification."""
+    if request.node.get_closest_marker("production_hashes") is None:
+        monkeypatch.setattr(passwords, "dummy_hash", lambda: CHEAP_DUMMY)
 
 
 async def add_test_staff(session: AsyncSession) -> None:

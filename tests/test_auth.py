@@ -39,8 +39,9 @@ class TestPasswordHashes:
         assert passwords.verify_password(account.password_hash, "new-pass-123")
         assert not passwords.verify_password(account.password_hash, "new-pass-124")
 
+    @pytest.mark.production_hashes  # the suite's own stand-in is cheap (tests/conftest.py)
     def test_an_unknown_email_costs_one_production_verification(self):
-        assert extract_parameters(passwords._DUMMY_HASH) == PRODUCTION
+        assert extract_parameters(passwords.dummy_hash()) == PRODUCTION
         assert not passwords.verify_password(None, "insitu-no-such-account")
 
 

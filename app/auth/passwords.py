@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
+import functools
+
 from argon2 import PasswordHasher
 from argon2.exceptions import InvalidHashError, VerificationError
 
 _hasher = PasswordHasher()
 
-# Verified against when the email is unknown, so both paths cost one argon2 verification.
-_DUMMY_HASH = _hasher.hash("insitu-no-such-account")
+
+@functools.cache
+def dummy_hash() -> str:
+    """Verified against when the email is unknown, so both paths cost one argon2 verification.
+    Made at the first unknown email: a process that signs nobody in (the CLI's) never pays."""
+    return _hasher.hash("insitu-no-such-account")
 
 
 def hash_password(password: str) -> str:
@@ -19,7 +25,7 @@ def hash_password(password: str) -> str:
 def verify_password(password_hash: str | None, password: str) -> bool:
     """Whether `password` matches; with no hash, spend the same time and say no."""
     try:
-        _hasher.verify(password_hash or _DUMMY_HASH, password)
+        _hasher.verify(password_hash or dummy_hash(), password)
     except (VerificationError, InvalidHashError):
         return False
     return password_hash is not None
