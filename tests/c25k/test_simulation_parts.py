@@ -5,14 +5,16 @@ from __future__ import annotations
 import json
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
 from app.kit.statistics import compare_counts, distribution, jensen_shannon
-from app.moderation.moderator import Answer
+from app.moderation.moderator import Answer, Origin
 from app.scenarios.c25k.simulation import expert as experts
 from app.scenarios.c25k.simulation.metrics import summarise
 from app.scenarios.c25k.simulation.people import make_person
+from app.scenarios.c25k.simulation.run import Driver
 from app.scenarios.c25k.state import C25K_SCHEMA
 
 NAMES = C25K_SCHEMA.names
@@ -290,6 +292,50 @@ class TestPrecisionAndRecall:
         # One moment, starting at 30 s; the action 9.5 s later meets it.
         assert timing["expert_moments"] == 1
         assert timing["expert_moments_met_within_10_s"] == 1.0 and timing["recall"] == 1.0
+
+    def test_a_learner_two_seconds_before_the_window_opens_is_on_time(self) -> None:
+        # The coach's mid-run rule opens at 40.5 s into a run (0.45 of 90 s); its gap is 30 s and
+        # the run's cue came at 0. The learner acts at 38.5 s: its action restarts the gap, so
+        # read from the state as it is, the expert wants nothing until 58.5 s (20 s, the gap
+        # read 10 s short), when the window has closed at 54 s. Read as if that action had not
+        # been made yet (for 10 s after it), the expert wants it from 40.5 s to 48 s: 2 s after.
+        policy = experts.ExpertPolicy(
+            name="mid-run",
+            description="",
+            rules=(experts.Rule({"action_progress": (0.45, 0.6)}, ("social", "challenging")),),
+            reaction_s=(1.0, 1.0),
+            silence=0.0,
+            mistakes=0.0,
+            min_gap_s=30,
+        )
+        coach = SimpleNamespace(
+            state=(),
+            last_action_at=38.5,
+            action_before_at=0.0,
+            last_origin=Origin.LEARNER,
+            elapsed=lambda now: 100.0 + now,
+        )
+        clock = SimpleNamespace(now=lambda: 0.0)
+        driver = Driver.__new__(Driver)
+        driver.runner, driver.clock = SimpleNamespace(coach=coach), clock  # type: ignore[assignment]
+
+        def wants(t: float) -> str | None:
+            clock.now = lambda: t
+            coach.state = state(action_progress=t / 90, time_since_last_action=(t - 38.5) / 60)
+            wanted = policy.wanted(driver._unprompted(), slack_s=10)
+            return None if wanted is None else "/".join(wanted)
+
+        ticks = [k / 2 for k in range(78, 110)]  # 39 s to 54.5 s
+        marks = [(at(t), w) for t in ticks if (w := wants(t)) is not None]
+        assert marks[0] == (at(40.5), "social/challenging") and marks[-1][0] == at(48)
+        report = summarise(
+            ALONE, acted((38.5, "social/challenging")), {1: marks}, pair=None, seed=0
+        )
+        assert report["timing"]["precision"] == 1.0 and report["timing"]["recall"] == 1.0
+        # 10 s after the learner's action, or after the programme's own cue, the state is as is.
+        assert wants(48.5) is None and wants(54) is None
+        coach.last_origin = Origin.PROGRAMME
+        assert wants(41) is None
 
     def test_ten_seconds_either_way_counts_and_a_tenth_more_does_not(self) -> None:
         marks = {1: [(at(100), "time/positive"), (at(300), "time/positive")]}

@@ -116,6 +116,10 @@ class Coaching:
         self.robot_online = True
         self.segment_index = -1
         self.last_action_at: float | None = None
+        # The robot's action before the last, and who made the last (the simulation's metrics
+        # read the expert's moments as if a learner action just made had not happened yet).
+        self.action_before_at: float | None = None
+        self.last_origin: Origin | None = None
         self.speaking_until = 0.0
         self.state: tuple[float | None, ...] = ()
         self.stats = Stats()

@@ -125,7 +125,7 @@ def _execute(
     respond = getattr(run.analyser.sensors, "respond", None)
     if respond is not None:  # a simulated person reacts to what the robot does
         respond(c.action, c.style, now)
-    run.last_action_at = now
+    run.action_before_at, run.last_action_at, run.last_origin = run.last_action_at, now, c.origin
     run.speaking_until = now + plan.speaking_s
     run.stats.executed += 1
     text = None if plan.utterance is None else plan.utterance.text

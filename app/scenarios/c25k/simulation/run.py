@@ -40,6 +40,7 @@ from app.scenarios.c25k.simulation.oracle import NAME as ORACLE
 from app.scenarios.c25k.simulation.oracle import ExpertOracle
 from app.scenarios.c25k.simulation.people import SimulatedPerson, make_person
 from app.scenarios.c25k.simulation.population import Instructor
+from app.scenarios.c25k.state import SINCE_SCALE_S
 from app.seeding import seed_empty
 from app.sessions.engine import EngineSettings
 from app.sessions.kinds import Condition
@@ -94,9 +95,27 @@ class Driver:
             if runner.mode == "supervised":
                 await self._expert(expert)
             else:
-                wanted = expert.wanted(runner.coach.state, slack_s=WINDOW_S)
+                wanted = expert.wanted(self._unprompted(), slack_s=WINDOW_S)
                 if wanted is not None:
                     self.would_act.append((clock.wall(), "/".join(wanted)))
+
+    def _unprompted(self) -> tuple[float | None, ...]:
+        """The state as the expert would read it had the learner's last action not been made
+        yet, for `WINDOW_S` after it: a learner acting 2 s before the instructor's window opens
+        restarts the gap, and the moment it met would vanish from the metrics (the instructor
+        at the tablet, answering a reaction time later, would have accepted it)."""
+        coach = self.runner.coach
+        state, at = coach.state, coach.last_action_at
+        if not state or at is None or coach.last_origin is not Origin.LEARNER:
+            return state
+        now = self.clock.now()
+        if now - at >= WINDOW_S:
+            return state
+        before = coach.action_before_at
+        since = coach.elapsed(now) if before is None else now - before
+        held = list(state)
+        held[experts.SINCE_LAST] = min(max(since / SINCE_SCALE_S, 0.0), 1.0)
+        return tuple(held)
 
     async def _participant(self) -> None:
         now = self.clock.now()
