@@ -150,6 +150,16 @@ class TestPluginLearnersEverywhere:
         learner = DualLearner(C25K_ACTIONS, C25K_SCHEMA, classifier=chosen)
         assert learner.action_type.name == "lab-knn" and learner.style.name == "lab-knn"
 
+    def test_the_research_replay_takes_a_plugin_and_refuses_an_unknown_one(self, installed: Path):
+        from pydantic import ValidationError
+
+        from app.research.analyses import ReplayRequest
+
+        assert ReplayRequest(learner="lab-knn").learner == "lab-knn"
+        assert ReplayRequest().learner == "tree"
+        with pytest.raises(ValidationError, match="unknown classifier 'svm'; known: broken, knn"):
+            ReplayRequest(learner="svm")
+
     def test_the_setting_refuses_an_unknown_learner_naming_the_known(
         self, installed: Path, monkeypatch: pytest.MonkeyPatch
     ):

@@ -19,6 +19,7 @@ from app.kit.statistics import TooLong, compare_counts
 from app.research import figures, gates, uploads
 from app.research import replay as replays
 from app.scenarios.c25k.state import C25K_SCHEMA
+from app.settings import check_learner
 
 router = APIRouter(prefix="/api/research", tags=["research"])
 router.include_router(uploads.router)  # analyses of uploaded files, under the same prefix
@@ -135,9 +136,15 @@ async def tutor(
 
 
 class ReplayRequest(BaseModel):
-    learner: Literal["knn", "mlp", "timing", "tree"] = "tree"
+    # Any learner that can be named: the shipped ones or an installed plug-in's (issue 32)
+    learner: str = Field(default="tree", max_length=64)
     without: list[str] = Field(default_factory=list, max_length=20)
     participant: str | None = Field(default=None, max_length=32)
+
+    @field_validator("learner")
+    @classmethod
+    def known_learner(cls, name: str) -> str:
+        return check_learner(name)
 
     @field_validator("without")
     @classmethod
