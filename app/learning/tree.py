@@ -109,6 +109,46 @@ class TreeLearner(TimingLearner):
         self.gap_feature: int | None = None
         self._gap = np.zeros(CODES)  # weight of the instructor's +1 actions per code of it
         self._actions = 0  # instances acted on (not quiet, not refused) ever added: eager fits
+        # Asked at 2 Hz by every live session of a shared learner, and changed only by an add,
+        # a forget or a refit (issue 32 item 6: `acts_anywhere` and `gap` were a third of the
+        # decision's time): each is kept until the next change.
+        self._acts: bool | None = None
+        self._gap_read: tuple[int | None, float | None] | None = None
+        self._splits()
+
+    def _splits(self) -> None:
+        """After the splits change: the tree as lists (a path in plain Python, no numpy scalars)
+        and no leaf's path read yet."""
+        t = self._tree
+        self._walk = (t.feature.tolist(), t.threshold.tolist(), t.left.tolist(), t.right.tolist())
+        self._leaf_paths: dict[int, tuple[tuple[Condition, ...], tuple[float, ...]]] = {}
+
+    def _leaf_of(self, b: list[int]) -> int:
+        """The leaf bin codes `b` reach (`Tree.path`'s last node)."""
+        feature, threshold, left, right = self._walk
+        node = 0
+        while (f := feature[node]) >= 0:
+            node = left[node] if b[f] <= threshold[node] else right[node]
+        return node
+
+    def _leaf_path(self, b: list[int]) -> tuple[int, tuple[Condition, ...], tuple[float, ...]]:
+        """The leaf bin codes `b` reach, the conditions on the way and the share of them on each
+        feature (the explanation's *when* weights): one leaf, one path, so read once a fit."""
+        leaf = self._leaf_of(b)
+        known = self._leaf_paths.get(leaf)
+        if known is None:
+            feature, threshold, left, right = self._walk
+            steps: list[Condition] = []
+            node = 0
+            while (f := feature[node]) >= 0:
+                below = b[f] <= threshold[node]
+                steps.append(Condition(f, threshold[node], below))
+                node = left[node] if below else right[node]
+            features = np.array([c.feature for c in steps], dtype=np.intp)
+            used = np.bincount(features, minlength=self.n_features).astype(np.float64)
+            known = tuple(steps), tuple((used / max(float(used.sum()), 1.0)).tolist())
+            self._leaf_paths[leaf] = known
+        return leaf, *known
 
     # -- memory ---------------------------------------------------------------------------------
 
@@ -164,20 +204,27 @@ class TreeLearner(TimingLearner):
             self.refit()
         else:
             self._count(row, 1.0)
+        self._acts = None
 
     def _count_gap(self, row: int, sign: float) -> None:
         if self.gap_feature is not None and not self._still[row] and self._reward[row] > 0:
             self._gap[self._b[row, self.gap_feature]] += sign
+            self._gap_read = None
 
     def gap(self) -> float | None:
         """The instructor's gap between actions: the lower edge of the code below which
         `GAP_QUANTILE` of its own (+1) actions fall; None before `GAP_MIN` of them."""
+        read = self._gap_read
+        if read is not None and read[0] == self.gap_feature:
+            return read[1]
         present = self._gap[1:]
         total = float(present.sum())
-        if self.gap_feature is None or total < GAP_MIN:
-            return None
-        code = int(np.searchsorted(np.cumsum(present), GAP_QUANTILE * total, side="right")) + 1
-        return (code - 1) / BINS
+        gap: float | None = None
+        if self.gap_feature is not None and total >= GAP_MIN:
+            code = int(np.searchsorted(np.cumsum(present), GAP_QUANTILE * total, side="right"))
+            gap = code / BINS
+        self._gap_read = (self.gap_feature, gap)
+        return gap
 
     def refit(self) -> None:
         """Fit the splits again on the stored instances and count every one at its nodes."""
@@ -212,6 +259,8 @@ class TreeLearner(TimingLearner):
             node[rows] = parent[at]
             rows = rows[node[rows] >= 0]
         self._tree = tree
+        self._splits()
+        self._acts = None
         self._fitted = n
         self._next_fit = n + max(REFIT_MIN, math.ceil(REFIT_GROWTH * n))
 
@@ -232,12 +281,18 @@ class TreeLearner(TimingLearner):
         if forgot and label not in self._counts:  # the label went: its columns go too
             self._tree.acted = np.delete(self._tree.acted, index, axis=1)
             self._tree.refused = np.delete(self._tree.refused, index, axis=1)
+        self._acts = None
         return forgot
 
     # -- asking ---------------------------------------------------------------------------------
 
     def acts_anywhere(self) -> bool:
         """Whether any leaf would act (gap aside): has the instructor shown it a moment yet?"""
+        if self._acts is None:
+            self._acts = self._acts_anywhere()
+        return self._acts
+
+    def _acts_anywhere(self) -> bool:
         if not self.has_when:
             return bool(self._what_labels())
         tree = self._tree
@@ -249,7 +304,7 @@ class TreeLearner(TimingLearner):
     def leaf(self, state: Sequence[float] | FloatArray) -> int:
         """The leaf of the current splits this state reaches: the moment it is to the tree."""
         x, present = as_state(state, self.n_features)
-        return self._tree.path(codes(x, present))[-1]
+        return self._leaf_of(codes(x, present).tolist())
 
     def _what_vote(
         self, d: NDArray[np.float32], context: str | None
@@ -316,11 +371,11 @@ class TreeLearner(TimingLearner):
             pad = self._columns() - tree.acted.shape[1]
             tree.acted = np.pad(tree.acted, ((0, 0), (0, pad)))
             tree.refused = np.pad(tree.refused, ((0, 0), (0, pad)))
-        b = codes(x, present)
-        nodes = tree.path(b)
-        leaf = nodes[-1]
-        net = tree.acted[leaf] - tree.refused[leaf]
-        scores = {label: float(net[self._labels.index(label)]) for label in labels}
+        b = codes(x, present).tolist()
+        leaf, path, when_weights = self._leaf_path(b)
+        net = (tree.acted[leaf] - tree.refused[leaf]).tolist()
+        index = {label: i for i, label in enumerate(self._labels)}
+        scores = {label: net[index[label]] for label in labels}
         best = max(labels, key=lambda label: scores[label])  # first of equals: stored first
         here = [label for label in labels if scores[label] > 0]  # acted here, net of refusals
         if len(here) > 1:
@@ -333,17 +388,6 @@ class TreeLearner(TimingLearner):
         soon = gap is not None and g is not None and bool(present[g]) and x[g] < gap
         act = total >= ACT_SUPPORT and total > ACT_ODDS * still and not soon
         chosen = best if act and acted > WHAT_THRESHOLD else None
-        path = tuple(
-            Condition(
-                int(tree.feature[a]),
-                int(tree.threshold[a]),
-                bool(b[tree.feature[a]] <= tree.threshold[a]),
-            )
-            for a in nodes[:-1]
-        )
-        used = np.zeros(self.n_features)
-        for c in path:
-            used[c.feature] += 1.0
         quiet = self._counts.get("quiet", 0)
         return TreeExplanation(
             chosen,
@@ -354,7 +398,7 @@ class TreeLearner(TimingLearner):
             p_act=total / (total + still) if total + still > 0 else 0.0,
             moments=(round(acted), quiet, self._counts.get("wait", 0)),
             acted_at=(),
-            when_weights=tuple(float(v) for v in used / max(used.sum(), 1.0)),
+            when_weights=when_weights,
             has_when=True,
             act_threshold=ACT_ODDS / (1.0 + ACT_ODDS),
             path=path,
