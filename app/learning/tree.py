@@ -44,7 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.learning.knn import Evidence, as_state
-from app.learning.splits import BINS, CODES, Condition, Tree, codes, edge, fit, ranges, thinned
+from app.learning.splits import BINS, Condition, Tree, codes, edge, fit, ranges, thinned
 from app.learning.timing import (
     ACT_WEIGHT,
     NEAR,
@@ -69,6 +69,7 @@ REFIT_GROWTH = 0.1  # ...or 10 % of the memory, whichever is more
 EAGER_ACTIONS = 32
 GAP_QUANTILE = 0.05  # the instructor's gap: this share of its own actions came sooner
 GAP_MIN = 10  # actions needed before a gap is read off them
+GAP_RECENT = 20  # the instructor's last actions it is read off
 ACT_ODDS = 1.0  # acted weight above the weight of doing nothing at the leaf
 ACT_SUPPORT = 1.0  # and at least one moment's worth
 # *What*'s scale of likeness: d is a mean of weighted squared differences (weights sum to 1);
@@ -107,7 +108,6 @@ class TreeLearner(TimingLearner):
         # The feature that says how long since the robot last acted, if the state has one (the
         # dual learner sets it): the instructor's own gap between actions is read off it.
         self.gap_feature: int | None = None
-        self._gap = np.zeros(CODES)  # weight of the instructor's +1 actions per code of it
         self._actions = 0  # instances acted on (not quiet, not refused) ever added: eager fits
         # Asked at 2 Hz by every live session of a shared learner, and changed only by an add,
         # a forget or a refit (issue 32 item 6: `acts_anywhere` and `gap` were a third of the
@@ -208,22 +208,27 @@ class TreeLearner(TimingLearner):
 
     def _count_gap(self, row: int, sign: float) -> None:
         if self.gap_feature is not None and not self._still[row] and self._reward[row] > 0:
-            self._gap[self._b[row, self.gap_feature]] += sign
-            self._gap_read = None
+            self._gap_read = None  # its last actions changed
 
     def gap(self) -> float | None:
         """The instructor's gap between actions: the lower edge of the code below which
-        `GAP_QUANTILE` of its own (+1) actions fall; None before `GAP_MIN` of them."""
+        `GAP_QUANTILE` of its last `GAP_RECENT` own (+1) actions fall; None before `GAP_MIN`
+        of them. The recent ones only: a gap drifts over the weeks (issue 32), and one read off
+        all of them lagged the instructor's, who then always acted first (a learner silent for
+        17 minutes of a supervised session while its instructor acted 10 times)."""
         read = self._gap_read
         if read is not None and read[0] == self.gap_feature:
             return read[1]
-        present = self._gap[1:]
-        total = float(present.sum())
         gap: float | None = None
-        if self.gap_feature is not None and total >= GAP_MIN:
-            code = int(np.searchsorted(np.cumsum(present), GAP_QUANTILE * total, side="right"))
-            gap = code / BINS
-        self._gap_read = (self.gap_feature, gap)
+        g = self.gap_feature
+        if g is not None:
+            n = self._size
+            own = np.flatnonzero(~self._still[:n] & (self._reward[:n] > 0))
+            recent = self._b[own[-GAP_RECENT:], g]
+            recent = np.sort(recent[recent > 0])  # code 0: missing
+            if len(recent) >= GAP_MIN:
+                gap = (int(recent[int(GAP_QUANTILE * len(recent))]) - 1) / BINS
+        self._gap_read = (g, gap)
         return gap
 
     def refit(self) -> None:

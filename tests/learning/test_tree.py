@@ -367,3 +367,27 @@ class TestTurnedDown:
         later[progress] = 0.53
         assert learner.same_moment(halfway, tuple(later))
         assert not learner.same_moment(halfway, tuple(early))
+
+
+def test_the_gap_is_read_off_the_instructors_last_twenty_actions():
+    # Issue 32: an instructor whose gap drifts. Twenty +1 actions at since = 0.5 (code 21), then
+    # twenty at 0.75 (code 31): read off all forty, the 5 % quantile (2 of 40) would still be
+    # 0.5; read off the last 20 it is 0.75 (code 31's lower edge, 30/40). One mistake among
+    # those at 0.25 (code 11) moves nothing: the quantile is the 2nd lowest of 20 (⌊0.05·20⌋ = 1).
+    learner = TreeLearner(2)
+    learner.gap_feature = 1
+    for _ in range(20):
+        learner.add([0.1, 0.5], "praise", 1.0)
+    assert learner.gap() == 0.5
+    for k in range(20):
+        learner.add([0.1, 0.75], "praise", 1.0)
+        # 0.5 while two of the last 20 are at 0.5 (k + 1 = 18 added); one alone is an outlier
+        assert learner.gap() == (0.5 if k < 18 else 0.75)
+    learner.add([0.1, 0.25], "praise", 1.0)
+    assert learner.gap() == 0.75
+    learner.add([0.1, 0.25], "praise", 1.0)  # two: now the 2nd lowest of the last 20
+    assert learner.gap() == 0.25
+    # A refusal or a quiet tick is no action of its own: the window is unchanged.
+    learner.add([0.1, 0.9], "praise", -1.0)
+    learner.add([0.1, 0.9], QUIET, 0.0)
+    assert learner.gap() == 0.25

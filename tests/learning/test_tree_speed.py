@@ -24,6 +24,7 @@ from app.learning.tree import (
     ACT_SUPPORT,
     GAP_MIN,
     GAP_QUANTILE,
+    GAP_RECENT,
     TreeExplanation,
     TreeLearner,
 )
@@ -32,7 +33,11 @@ LABELS = ("praise", "humour", "time", "check")
 
 
 def reference_gap(learner: TreeLearner) -> float | None:
-    present = learner._gap[1:]
+    # Since i32learn: over the last GAP_RECENT (+1) actions only (a histogram of them here)
+    n, g = learner._size, learner.gap_feature
+    own = np.flatnonzero(~learner._still[:n] & (learner._reward[:n] > 0))[-GAP_RECENT:]
+    hist = np.zeros(BINS + 1) if g is None else np.bincount(learner._b[own, g], minlength=BINS + 1)
+    present = hist[1:].astype(np.float64)
     total = float(present.sum())
     if learner.gap_feature is None or total < GAP_MIN:
         return None
