@@ -8,7 +8,14 @@ import pytest
 
 from app.scenarios.c25k.actions import PAIRINGS
 from app.scenarios.c25k.simulation import population as drawn
-from app.scenarios.c25k.simulation.cohort import ROWS, figures, spread, summary
+from app.scenarios.c25k.simulation.cohort import (
+    ROWS,
+    _weeks,
+    figures,
+    never_acts,
+    spread,
+    summary,
+)
 from app.scenarios.c25k.simulation.expert import Rule, ScriptedInstructor
 from app.scenarios.c25k.simulation.run import plan
 from app.scenarios.c25k.state import C25K_SCHEMA
@@ -63,6 +70,30 @@ class TestTheGenerator:
         assert dropping.for_week(2).rules == rules and dropping.for_week(3).rules == rules[:1]
         adding = replace(dropping, change="added", drift_per_week=0.0)
         assert adding.for_week(2).rules == rules[:1] and adding.for_week(3).rules == rules
+
+    def test_one_whose_gap_is_over_the_states_60_s_in_every_week_run_never_acts(self) -> None:
+        base = drawn.draw(0, seed=1)
+        still = replace(base, policy=replace(base.policy, min_gap_s=75.0), drift_per_week=0.0)
+        # time_since_last_action stops at 1 (60 s): 75 s never passes, nor 65 s (75 read 10 s
+        # short), at the tablet or in the seat.
+        assert never_acts(still, 9)
+        # 65 s read 10 s short is 55 s: the seat's moments exist (metrics), so it is run.
+        assert not never_acts(replace(still, policy=replace(still.policy, min_gap_s=65.0)), 1)
+        # 75 s drifting 15 % down a week is 63.75 s in week 2 (53.75 s read short): inert in a
+        # run of week 1 only, not in one that reaches week 2.
+        easing = replace(still, drift_per_week=-0.15)
+        assert never_acts(easing, 1) and not never_acts(easing, 2)
+        # Four sessions then one alone: five runs, the last run 2 of week 2.
+        options = {"sessions": 4, "autonomous": 1, "condition": S}
+        assert _weeks(options) == 2 and _weeks({**options, "autonomous": 0}) == 2
+        assert _weeks({**options, "sessions": 2}) == 1
+
+    def test_those_that_never_act_are_counted_apart_with_no_figures(self) -> None:
+        lines = [{key: None for key, _, _ in ROWS} | {"rate_vs_seat": None, "never_acts": True}]
+        lines.append({key: 1.0 for key, _, _ in ROWS})
+        result = summary(lines)
+        assert result["never_act"] == 1 and result["instructors"] == 2
+        assert result["precision"]["n"] == 1
 
 
 class TestOffRuleInitiatives:

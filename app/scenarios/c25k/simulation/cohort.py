@@ -18,10 +18,18 @@ from pathlib import Path
 from typing import Any
 
 from app.scenarios.c25k.simulation.compare import against_seat, row
+from app.scenarios.c25k.simulation.metrics import WINDOW_S
 from app.scenarios.c25k.simulation.oracle import NAME as ORACLE
-from app.scenarios.c25k.simulation.population import population
+from app.scenarios.c25k.simulation.population import Instructor, population
+from app.scenarios.c25k.simulation.run import plan
+from app.scenarios.c25k.state import SINCE_SCALE_S
 
 RATE_BAND = 0.15  # "rate within ±15 % of the seat"
+RUNS_A_WEEK = 3  # Couch to 5K's: session k of a participant is run k % 3 + 1 of week k // 3 + 1
+FIGURES = (
+    *("precision", "seat_precision", "recall", "seat_recall", "recall_minus_seat"),
+    *("rate_vs_seat", "acceptance", "seat_acceptance", "acceptance_vs_seat"),
+)
 
 
 def _one(job: tuple[int, int, str, dict[str, Any]]) -> tuple[int, str, dict[str, Any]]:
@@ -33,6 +41,30 @@ def _one(job: tuple[int, int, str, dict[str, Any]]) -> tuple[int, str, dict[str,
     out = Path(options.pop("out")) / instructor.name / learner
     report = run(classifier=learner, out=out, instructor=instructor, quiet=True, **options)
     return n, learner, row(report) | {"last_acceptance": _last(report["acceptance_by_round"])}
+
+
+def _weeks(options: dict[str, Any]) -> int:
+    """The programme weeks a run reaches: three runs a week, every session one run."""
+    shape = plan(
+        options.get("protocol", "default"),
+        0,
+        sessions=options["sessions"],
+        autonomous=options.get("autonomous", 0),
+        condition=options["condition"],
+    )
+    return (len(shape) - 1) // RUNS_A_WEEK + 1
+
+
+def never_acts(instructor: Instructor, weeks: int) -> bool:
+    """Whether its gap is over `time_since_last_action`'s cap (60 s) in each of the first
+    `weeks` weeks: the state never says that much time has passed, so it never initiates nor
+    wants anything, at the tablet or in the seat (even read `WINDOW_S` short, once over 70 s),
+    and has no figures. Run, it would cost as much as any other; it is reported, not run."""
+    return all(
+        (instructor.for_week(week).min_gap_s - WINDOW_S) / SINCE_SCALE_S > 1.0
+        and instructor.for_week(week).min_gap_s / SINCE_SCALE_S > 1.0
+        for week in range(1, weeks + 1)
+    )
 
 
 def _last(rounds: Sequence[float]) -> float | None:
@@ -96,6 +128,7 @@ def summary(lines: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "rate_within_15_percent": sum(abs(r - 1) <= RATE_BAND + 1e-9 for r in rates),
         "rates_compared": len(rates),  # an instructor who never acted alone has no rate
         "instructors": len(lines),
+        "never_act": sum(bool(line.get("never_acts")) for line in lines),
     }
 
 
@@ -111,7 +144,9 @@ def table(result: dict[str, Any], *, learner: str, title: str) -> str:
         "",
         f"rate within ±15 % of the seat's: {result['rate_within_15_percent']} of the "
         f"{result['rates_compared']} instructors with a rate ({result['instructors']} drawn; "
-        "one whose seat never acted alone has none, nor figures)",
+        "one whose seat never acted alone has none, nor figures; "
+        f"{result['never_act']} with a gap over the state's 60 s in every week run never act "
+        "and were not run)",
     ]
     return "\n".join(lines)
 
@@ -120,9 +155,13 @@ def run_population(
     *, size: int, population_seed: int, learner: str, out: Path, jobs: int = 1, **options: Any
 ) -> tuple[dict[str, Any], str]:
     """Run every instructor with `learner` and the expert in its seat; the spread and a table."""
+    drawn = population(size, seed=population_seed)
+    weeks = _weeks(options)
+    inert = {n for n, one in enumerate(drawn) if never_acts(one, weeks)}
     jobs_list = [
         (n, population_seed, name, {**options, "out": str(out)})
         for n in range(size)
+        if n not in inert
         for name in (learner, ORACLE)
     ]
     done: dict[tuple[int, str], dict[str, Any]] = {}
@@ -134,9 +173,10 @@ def run_population(
         with ProcessPoolExecutor(max_workers=jobs) as pool:
             for n, name, result in pool.map(_one, jobs_list):
                 done[n, name] = result
-    drawn = population(size, seed=population_seed)
     lines = [
-        {"instructor": drawn[n].name, **figures(done[n, learner], done[n, ORACLE])}
+        {"instructor": drawn[n].name, "never_acts": True, **dict.fromkeys(FIGURES)}
+        if n in inert
+        else {"instructor": drawn[n].name, **figures(done[n, learner], done[n, ORACLE])}
         for n in range(size)
     ]
     result = {
