@@ -71,7 +71,7 @@ GAP_QUANTILE = 0.05  # the instructor's gap: this share of its own actions came 
 GAP_MIN = 10  # actions needed before a gap is read off them
 GAP_RECENT = 20  # the instructor's last actions it is read off
 ACT_ODDS = 1.0  # acted weight above the weight of doing nothing at the leaf
-ACT_SUPPORT = 1.0  # and at least one moment's worth
+ACT_SUPPORT = 2.0  # and at least two moments' worth: one moment alone is not a rule (MIN_LEAF)
 # *What*'s scale of likeness: d is a mean of weighted squared differences (weights sum to 1);
 # another kind of segment (walk against run) or another person's traits is about 0.02 away, the
 # same person later in the same kind of moment about 0.001: so 0.01, between the two.

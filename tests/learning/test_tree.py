@@ -391,3 +391,24 @@ def test_the_gap_is_read_off_the_instructors_last_twenty_actions():
     learner.add([0.1, 0.9], "praise", -1.0)
     learner.add([0.1, 0.9], QUIET, 0.0)
     assert learner.gap() == 0.25
+
+
+def test_a_leaf_acts_on_two_moments_worth_not_one_and_a_half():
+    # Three quiet ticks at 0.1 and, at 0.9, one initiated praise (1), one passively accepted
+    # (½) and one quiet tick: the split between them leaves 1.5 acted against 1 quiet at 0.9.
+    # More than the quiet, but under ACT_SUPPORT = 2 (one moment and a half is not a rule yet).
+    learner = TreeLearner(1)
+    for _ in range(3):
+        learner.add([0.1], QUIET, 0.0)
+    learner.add([0.9], QUIET, 0.0)
+    learner.add([0.9], "praise", 1.0)
+    learner.add([0.9], "praise", 0.0)
+    learner.refit()
+    why = learner.explain([0.9])
+    assert isinstance(why, TreeExplanation)
+    assert (why.leaf_acted, why.leaf_still) == (1.5, 1.0) and why.suggestion is None
+    assert not learner.acts_anywhere()
+    learner.add([0.9], "praise", 0.0)  # another passive acceptance: 2 against 1
+    why = learner.explain([0.9])
+    assert (why.leaf_acted, why.leaf_still) == (2.0, 1.0) and why.suggestion == "praise"
+    assert learner.acts_anywhere() and learner.explain([0.1]).suggestion is None
