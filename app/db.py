@@ -10,6 +10,7 @@ from collections.abc import AsyncIterator, Awaitable, Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import asynccontextmanager
 from datetime import UTC, datetime
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -64,23 +65,32 @@ class UTCDateTime(TypeDecorator[datetime]):
         return value.replace(tzinfo=UTC) if value.tzinfo is None else value.astimezone(UTC)
 
 
-def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:
+def _sqlite_pragmas(dbapi_connection: Any, _record: Any, *, durable: bool = True) -> None:
     cursor = dbapi_connection.cursor()
     # WAL lets the 2 Hz loop write while the tablet and exports read; FULL makes every commit
-    # survive a power cut (the event log is the source of truth).
+    # survive a power cut (the event log is the source of truth). NORMAL (a file rebuilt by
+    # each run, `insitu simulate`'s): a power cut may lose the newest commits, never corrupts
+    # the file, and a commit waits for no fsync (issue 32 item 6: half a headless run's time
+    # went waiting on them, 1832 for 8 sessions).
     cursor.execute("PRAGMA journal_mode=WAL")
-    cursor.execute("PRAGMA synchronous=FULL")
+    cursor.execute(f"PRAGMA synchronous={'FULL' if durable else 'NORMAL'}")
     cursor.execute("PRAGMA foreign_keys=ON")
     cursor.execute("PRAGMA busy_timeout=5000")
     cursor.close()
 
 
-def create_engine(url: str, *, pool_size: int | None = None) -> AsyncEngine:
+# Engines made with durable=False (a weak map: an engine is not ours to add attributes to).
+_NOT_DURABLE: weakref.WeakSet[AsyncEngine] = weakref.WeakSet()
+
+
+def create_engine(url: str, *, pool_size: int | None = None, durable: bool = True) -> AsyncEngine:
     """An async engine for `url`; SQLite gets WAL and foreign keys, and its folder is created.
 
     `hide_parameters`: a failed statement's error (and so its logged traceback) names no bound
     values, which hold participants' names and personality traits. `pool_size`: at most that
-    many connections, none beyond (the exports' engine, app/research/offloop.py)."""
+    many connections, none beyond (the exports' engine, app/research/offloop.py). `durable`:
+    False for a file nobody keeps (a headless simulation's): commits are not flushed to the
+    disk one by one; what is written, and its order, is the same."""
     parsed = make_url(url)
     bounded: dict[str, Any] = {}
     if pool_size is not None:
@@ -89,7 +99,9 @@ def create_engine(url: str, *, pool_size: int | None = None) -> AsyncEngine:
         if parsed.database and parsed.database != ":memory:":
             Path(parsed.database).parent.mkdir(parents=True, exist_ok=True)
         engine = create_async_engine(url, hide_parameters=True, **bounded)
-        event.listen(engine.sync_engine, "connect", _sqlite_pragmas)
+        event.listen(engine.sync_engine, "connect", partial(_sqlite_pragmas, durable=durable))
+        if not durable:
+            _NOT_DURABLE.add(engine)
         return engine
     return create_async_engine(url, pool_pre_ping=True, hide_parameters=True, **bounded)
 
@@ -118,12 +130,12 @@ class ThreadWriter:
     to its thread per statement (cursor, execute, fetch, close) and one more to commit, each
     waiting its turn on the busy loop (issue 24). The pieces' class gives `write_merged`."""
 
-    def __init__(self, url: URL) -> None:
+    def __init__(self, url: URL, *, durable: bool = True) -> None:
         # One connection, used and closed in the thread only (sqlite3 ties it to its thread).
         self.engine = create_sync_engine(
             url.set(drivername="sqlite"), hide_parameters=True, poolclass=StaticPool
         )
-        event.listen(self.engine, "connect", _sqlite_pragmas)
+        event.listen(self.engine, "connect", partial(_sqlite_pragmas, durable=durable))
         self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="group-commit")
 
     def close(self) -> None:
@@ -155,7 +167,7 @@ def _thread_writer(database: AsyncEngine) -> ThreadWriter | None:
     url = database.url
     if url.get_backend_name() != "sqlite" or url.database in (None, "", ":memory:"):
         return None
-    writer = ThreadWriter(url)
+    writer = ThreadWriter(url, durable=database not in _NOT_DURABLE)
     event.listen(database.sync_engine, "engine_disposed", lambda _engine: writer.close())
     return writer
 

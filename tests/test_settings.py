@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import asyncio
 from pathlib import Path
 
 import pytest
 from pydantic import ValidationError
 from sqlalchemy import text
 
-from app.db import create_engine
+from app.db import create_engine, group_commit
 from app.settings import DEFAULT_SECRET_KEY, ROOT, Settings
 
 
@@ -59,3 +60,21 @@ class TestSqlite:
         assert synchronous == 2  # FULL
         assert foreign_keys == 1
         assert (tmp_path / "sub").is_dir()
+
+    async def test_a_simulations_file_waits_for_no_fsync_on_either_connection(self, tmp_path: Path):
+        # durable=False (`insitu simulate`'s file, rebuilt by every run): NORMAL, 1, on the
+        # engine's connections and on the group commit's thread writer alike; WAL kept.
+        engine = create_engine(f"sqlite+aiosqlite:///{tmp_path / 'sim.db'}", durable=False)
+        async with engine.connect() as connection:
+            journal = (await connection.execute(text("PRAGMA journal_mode"))).scalar()
+            synchronous = (await connection.execute(text("PRAGMA synchronous"))).scalar()
+        writer = group_commit(engine)._thread
+        assert writer is not None
+
+        def in_thread() -> object:
+            with writer.engine.connect() as connection:
+                return connection.execute(text("PRAGMA synchronous")).scalar()
+
+        threaded = await asyncio.get_running_loop().run_in_executor(writer._thread, in_thread)
+        await engine.dispose()
+        assert (journal, synchronous, threaded) == ("wal", 1, 1)

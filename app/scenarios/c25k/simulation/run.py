@@ -185,7 +185,7 @@ async def simulate(
     path = out / "insitu.db"
     url = f"sqlite+aiosqlite:///{path}"
     await asyncio.to_thread(migrate.upgrade, url)
-    database = create_engine(url)
+    database = create_engine(url, durable=False)  # rebuilt by every run: no fsync per commit
     sessionmaker = create_sessionmaker(database)
     async with transaction(sessionmaker) as db:
         await seed_empty(db, demo=False)
