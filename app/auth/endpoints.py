@@ -12,7 +12,7 @@ from fastapi.security import OAuth2PasswordRequestForm
 from app.auth import service, tokens
 from app.auth.deps import StaffDep
 from app.auth.limits import Attempt, LoginLimiter, SharedLoginLimiter
-from app.auth.passwords import verify_password
+from app.auth.passwords import dummy_hash, verify_password
 from app.auth.schemas import StaffOut, Token
 from app.deps import CLOCK, SETTINGS, SessionmakerDep, SettingsDep
 from app.kit import workers
@@ -22,6 +22,7 @@ from app.realtime.keys import HUB
 from app.realtime.redis_hub import RedisHub
 
 router = APIRouter(prefix="/api/auth", tags=["auth"])
+dummy_hash()  # before the first sign-in: an unknown email costs one verification, as a known
 
 
 LOGIN_LIMITER: Key[LoginLimiter | SharedLoginLimiter] = Key("login_limiter")

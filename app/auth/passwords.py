@@ -2,13 +2,21 @@
 
 from __future__ import annotations
 
+from functools import cache
+
 from argon2 import PasswordHasher
 from argon2.exceptions import InvalidHashError, VerificationError
 
 _hasher = PasswordHasher()
 
-# Verified against when the email is unknown, so both paths cost one argon2 verification.
-_DUMMY_HASH = _hasher.hash("insitu-no-such-account")
+
+@cache
+def dummy_hash() -> str:
+    """Verified against when the email is unknown, so both paths cost one argon2 verification.
+    Made once, when the sign-in endpoints are imported (`app.auth.endpoints`): a command that
+    signs nobody in (`insitu simulate`, which seeds through `app.auth.service`) spends no
+    argon2 hash (~0.2-0.7 s of a core) on it."""
+    return _hasher.hash("insitu-no-such-account")
 
 
 def hash_password(password: str) -> str:
@@ -19,7 +27,7 @@ def hash_password(password: str) -> str:
 def verify_password(password_hash: str | None, password: str) -> bool:
     """Whether `password` matches; with no hash, spend the same time and say no."""
     try:
-        _hasher.verify(password_hash or _DUMMY_HASH, password)
+        _hasher.verify(password_hash or dummy_hash(), password)
     except (VerificationError, InvalidHashError):
         return False
     return password_hash is not None

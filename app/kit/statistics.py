@@ -22,7 +22,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import special, stats
+from scipy import special
 
 EXACT_LIMIT = 200_000
 PERMUTATIONS = 20_000
@@ -134,6 +134,8 @@ def _exact_two_rows(table: np.ndarray, *, deadline: float | None = None) -> floa
 def _monte_carlo(table: np.ndarray, *, seed: int) -> float:
     """SciPy's Monte Carlo Fisher test: random tables with the observed margins; the share at
     most as probable as the observed one."""
+    from scipy import stats  # on use: ~1-2 s of imports that most tables here never need
+
     method = stats.MonteCarloMethod(n_resamples=PERMUTATIONS, rng=np.random.default_rng(seed))
     return float(stats.fisher_exact(table, method=method).pvalue)
 
@@ -155,6 +157,8 @@ def compare_counts(
     if len(columns) < 2 or table.sum(axis=1).min() == 0:
         return TestResult(1.0, "none: fewer than two actions or an empty row", listed, columns)
     if len(columns) == 2:
+        from scipy import stats
+
         result = stats.fisher_exact(table)
         return TestResult(float(result.pvalue), "Fisher's exact test (2x2)", listed, columns)
     if _two_row_tables(int(table[0].sum()), [int(c) for c in table.sum(axis=0)]) <= EXACT_LIMIT:
