@@ -37,6 +37,7 @@ moment it was given, so it turns that label down there at once.
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -114,6 +115,7 @@ class TreeLearner(TimingLearner):
         # decision's time): each is kept until the next change.
         self._acts: bool | None = None
         self._gap_read: tuple[int | None, float | None] | None = None
+        self._float32 = struct.Struct(f"{n_features}f")
         self._splits()
 
     def _splits(self) -> None:
@@ -130,6 +132,18 @@ class TreeLearner(TimingLearner):
         while (f := feature[node]) >= 0:
             node = left[node] if b[f] <= threshold[node] else right[node]
         return node
+
+    def _read(self, state: Sequence[float] | FloatArray) -> tuple[tuple[float, ...], list[int]]:
+        """`as_state` and `codes` for one state in plain Python (a dozen numpy calls on 20 values
+        were most of a decision): the values as the store rounds them (float32; NaN: missing)
+        and their bin codes. A state `as_state` refuses is refused by it, with its reason."""
+        x = np.asarray(state, dtype=np.float64)
+        values = x.tolist()
+        if x.shape != (self.n_features,) or not all(0.0 <= v <= 1.0 for v in values if v == v):
+            x, present = as_state(x, self.n_features)  # raises, saying what is wrong
+            values = np.where(present, x, math.nan).tolist()
+        stored = self._float32.unpack(self._float32.pack(*values))
+        return stored, [0 if v != v else min(int(v * BINS), BINS - 1) + 1 for v in stored]
 
     def _leaf_path(self, b: list[int]) -> tuple[int, tuple[Condition, ...], tuple[float, ...]]:
         """The leaf bin codes `b` reach, the conditions on the way and the share of them on each
@@ -303,8 +317,7 @@ class TreeLearner(TimingLearner):
 
     def leaf(self, state: Sequence[float] | FloatArray) -> int:
         """The leaf of the current splits this state reaches: the moment it is to the tree."""
-        x, present = as_state(state, self.n_features)
-        return self._leaf_of(codes(x, present).tolist())
+        return self._leaf_of(self._read(state)[1])
 
     def _what_vote(
         self, d: NDArray[np.float32], context: str | None
@@ -365,13 +378,12 @@ class TreeLearner(TimingLearner):
         labels = self._what_labels()
         if not labels or not self.has_when:
             return super().explain(state, context=context)
-        x, present = as_state(state, self.n_features)
+        x, b = self._read(state)
         tree = self._tree
         if tree.acted.shape[1] < self._columns():
             pad = self._columns() - tree.acted.shape[1]
             tree.acted = np.pad(tree.acted, ((0, 0), (0, pad)))
             tree.refused = np.pad(tree.refused, ((0, 0), (0, pad)))
-        b = codes(x, present).tolist()
         leaf, path, when_weights = self._leaf_path(b)
         net = (tree.acted[leaf] - tree.refused[leaf]).tolist()
         index = {label: i for i, label in enumerate(self._labels)}
@@ -379,13 +391,13 @@ class TreeLearner(TimingLearner):
         best = max(labels, key=lambda label: scores[label])  # first of equals: stored first
         here = [label for label in labels if scores[label] > 0]  # acted here, net of refusals
         if len(here) > 1:
-            best = self._nearest_label(x, present, here)
+            best = self._nearest_label(*as_state(state, self.n_features), here)
         still = float(tree.still[leaf])
         acted = scores[best]
         total = sum(scores[label] for label in here) if here else acted
         gap = self.gap()
         g = self.gap_feature
-        soon = gap is not None and g is not None and bool(present[g]) and x[g] < gap
+        soon = gap is not None and g is not None and x[g] == x[g] and x[g] < gap
         act = total >= ACT_SUPPORT and total > ACT_ODDS * still and not soon
         chosen = best if act and acted > WHAT_THRESHOLD else None
         quiet = self._counts.get("quiet", 0)

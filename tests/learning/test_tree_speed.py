@@ -166,3 +166,32 @@ def test_a_cached_gap_follows_the_gap_feature_set_after_it_was_read():
         assert learner.gap() == (None if i + 1 < GAP_MIN else 0.5)
     learner.gap_feature = None
     assert learner.gap() is None
+
+
+def test_one_state_is_read_in_plain_python_as_as_state_and_codes_read_it():
+    rng = random.Random(11)
+    learner = TreeLearner(8)
+    # Edges and the values just below them whose float32 rounding lands on the edge (a bin up).
+    tricky = [0.0, 1.0, 0.025, 0.5, 0.975, 0.9999999999, 0.0249999999, 0.74999999999]
+    for _ in range(400):
+        q = [rng.choice([*tricky, float("nan"), rng.random()]) for _ in range(8)]
+        x, present = as_state(q, 8)
+        stored, b = learner._read(q)
+        assert b == codes(x, present).tolist()
+        assert [v if p else None for v, p in zip(stored, present, strict=True)] == [
+            float(v) if p else None for v, p in zip(x, present, strict=True)
+        ]
+        assert [v != v for v in stored] == (~present).tolist()
+    assert learner._read(tricky)[1] == [1, 40, 2, 21, 40, 40, 2, 31]
+
+
+@pytest.mark.parametrize(
+    "bad", [[0.5] * 7, [0.5] * 7 + [1.5], [0.5] * 7 + [-0.1], [0.5] * 7 + [float("inf")]]
+)
+def test_a_state_as_state_refuses_is_refused_with_its_reason(bad):
+    learner = TreeLearner(8)
+    with pytest.raises(ValueError) as fast:
+        learner._read(bad)
+    with pytest.raises(ValueError) as reference:
+        as_state(bad, 8)
+    assert str(fast.value) == str(reference.value)
