@@ -280,14 +280,21 @@ class GroupCommit:
         return time.monotonic() - self._since
 
     async def run(self, work: Work) -> Any:
-        future: asyncio.Future[Any] = asyncio.get_running_loop().create_future()
+        return (await self.run_many([work]))[0]
+
+    async def run_many(self, works: Sequence[Work]) -> list[Any]:
+        """Queue the pieces together, in order (so they share a group), and answer each."""
+        loop = asyncio.get_running_loop()
+        futures: list[asyncio.Future[Any]] = []
         queued = time.monotonic()
-        self._queue.append((work, future, queued))
+        for work in works:
+            futures.append(loop.create_future())
+            self._queue.append((work, futures[-1], queued))
         if self._since is None:
             self._since = queued
         if self._task is None or self._task.done():
             self._task = asyncio.create_task(self._write(), name="group-commit")
-        return await future
+        return [await future for future in futures]
 
     async def _write(self) -> None:
         group: list[tuple[Work, asyncio.Future[Any], float]] = []

@@ -7,6 +7,14 @@ is published before it is committed either way, and a commit costs ~2 ms against
 tick's budget of well under one. A held event keeps its own tick's time: batching changes when
 it is written, never when it happened (a batch of 120 ticks once stamped its states up to 59 s
 ahead of their `elapsed_s`).
+
+Such a run may hold more than state: a batch that would be committed on its own, but that
+nobody watches and nobody outside is told of (`telling=False`: no robot command follows it),
+is cut as the same batch, with the same seqs, and written with the next one that must be, in
+one transaction (issue 32 item 6: 1832 commits for 8 simulated sessions, most of them a quiet
+tick's instance, were a fifth of the run's CPU). The same rows go in, in the same order, with
+the same ids; `seq` is still the newest committed, and a flush (the session's end, a handover)
+writes everything first.
 """
 
 from __future__ import annotations
@@ -57,6 +65,9 @@ class EventLog:
         self._held: list[tuple[str, dict[str, Any], Sequence[TrainingExample]]] = []
         self._held_at: list[datetime] = []  # each held event's own time
         self._held_ticks = 0
+        self._cut: list[EventWrite] = []  # batches cut but not yet written, in order
+        self._cut_events = 0  # their events: the next batch's seqs come after them
+        self._unwritten_ticks = 0  # commits since the last write
 
     async def commit(
         self,
@@ -64,16 +75,23 @@ class EventLog:
         *,
         at: datetime,
         feature_schema_version: int,
+        telling: bool = True,
     ) -> None:
-        """Log the events (and the training instances each gave), then publish them."""
+        """Log the events (and the training instances each gave), then publish them.
+        `telling=False`: the caller tells nobody of them when this returns (see the module's
+        doc); by default it does, and they are committed first."""
         self._held.extend(events)
         self._held_at.extend(at for _ in events)
         self._held_ticks += 1
+        self._unwritten_ticks += 1
         only_state = all(kind == "state" for kind, _, _ in events)
         watched = self.hub.subscriber_count(channel(self.session_id)) > 0
         if only_state and not watched and self._held_ticks < self.flush_every:
             return
-        await self.flush(at=at, feature_schema_version=feature_schema_version)
+        if watched or telling or self._unwritten_ticks >= self.flush_every:
+            await self.flush(at=at, feature_schema_version=feature_schema_version)
+        else:
+            self._cut_held(at=at, feature_schema_version=feature_schema_version)
 
     async def resync(self) -> None:
         """Carry on after the newest seq in storage: a commit whose caller was cancelled (a stuck
@@ -85,28 +103,45 @@ class EventLog:
             )
             return found
 
+        await self._write()
         self.seq = max(self.seq, await group_commit(self.database).run(newest) or 0)
 
-    async def flush(self, *, at: datetime, feature_schema_version: int) -> None:
-        """Commit everything held (in the database's shared group commit), then publish it;
-        each event at the time it was committed with (`at` is the batch's)."""
+    def _cut_held(self, *, at: datetime, feature_schema_version: int) -> None:
+        """Everything held becomes one batch, numbered after those cut before it."""
         events, times = self._held, self._held_at
         self._held, self._held_at, self._held_ticks = [], [], 0
         if not events:
             return
-        first = self.seq + 1
-        write = EventWrite(
-            session_id=self.session_id,
-            first=first,
-            at=at,
-            events=tuple(events),
-            feature_schema_version=feature_schema_version,
-            times=tuple(times),
+        self._cut.append(
+            EventWrite(
+                session_id=self.session_id,
+                first=self.seq + self._cut_events + 1,
+                at=at,
+                events=tuple(events),
+                feature_schema_version=feature_schema_version,
+                times=tuple(times),
+            )
         )
-        rows = await group_commit(self.database).run(write)
-        self.seq = first + len(events) - 1
-        for row in rows:
-            self.hub.publish(channel(self.session_id), wire(**row))
+        self._cut_events += len(events)
+
+    async def _write(self) -> None:
+        """Commit the batches cut (in the database's shared group commit: together, in one
+        transaction where it can), then publish their events in seq order."""
+        writes, self._cut, self._unwritten_ticks = self._cut, [], 0
+        if not writes:
+            return
+        answers = await group_commit(self.database).run_many(writes)
+        self._cut_events -= sum(len(w.events) for w in writes)
+        self.seq = writes[-1].first + len(writes[-1].events) - 1
+        for rows in answers:
+            for row in rows:
+                self.hub.publish(channel(self.session_id), wire(**row))
+
+    async def flush(self, *, at: datetime, feature_schema_version: int) -> None:
+        """Commit everything held, then publish it; each event at the time it was committed
+        with (`at` is the batch's)."""
+        self._cut_held(at=at, feature_schema_version=feature_schema_version)
+        await self._write()
 
 
 @dataclass(frozen=True)

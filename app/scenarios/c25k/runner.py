@@ -180,7 +180,10 @@ class SessionRunner:
     async def commit(self, batch: Batch) -> None:
         """Log the batch in one transaction; after it commits, publish it and tell the robot."""
         await self.log.commit(
-            batch.events, at=self.engine.clock.wall(), feature_schema_version=C25K_SCHEMA.version
+            batch.events,
+            at=self.engine.clock.wall(),
+            feature_schema_version=C25K_SCHEMA.version,
+            telling=bool(batch.commands),
         )
         if batch.commands:
             task = asyncio.create_task(self._perform(list(batch.commands)))
