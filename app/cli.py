@@ -137,6 +137,16 @@ def bench(args: argparse.Namespace) -> int:
         chosen = [int(n) for n in args.rows.split(",")]
         found = abuse.main(rows=chosen, full=not args.small, database=args.database)
         return 0 if all(r.held for r in found) else 1
+    if args.target == "simulate":
+        from app.bench import simulate as simulate_bench
+
+        simulate_bench.main(
+            baseline=args.baseline,
+            simulate_args=args.simulate_args,
+            rounds=args.rounds,
+            code=args.code,
+        )
+        return 0
     if args.target == "export":
         from app.bench import export as export_bench
 
@@ -365,15 +375,30 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--json", help="also write the report to this file")
     p.set_defaults(run=replay)
 
+    from app.bench import simulate as simulate_bench  # its defaults; stdlib only
+
     p = commands.add_parser("bench", help="benchmarks that print figures")
     p.add_argument(
         "target",
         nargs="?",
-        choices=["server", "learner", "export"],
+        choices=["server", "learner", "export", "simulate"],
         default="server",
         help="server (default): sessions over websockets; learner: the KNN against Algorithm 3;"
-        " export: memory while a million events stream out",
+        " export: memory while a million events stream out; simulate: insitu simulate's"
+        " seconds per session against a baseline commit, in turn",
     )
+    p.add_argument(
+        "--baseline",
+        default=simulate_bench.BASELINE,
+        help="simulate: the commit to compare with (default: the one before issue 32's speed work)",
+    )
+    p.add_argument(
+        "--simulate-args",
+        default=simulate_bench.DEFAULT_ARGS,
+        help="simulate: the arguments of both runs of insitu simulate (a --compare too)",
+    )
+    p.add_argument("--rounds", type=int, default=2, help="simulate: runs of each, in turn")
+    p.add_argument("--code", help="simulate: measure this commit, not the working tree")
     p.add_argument("--events", type=int, default=1_000_000, help="export: events to export")
     p.add_argument("--sessions", type=int, default=10, help="server: concurrent sessions")
     p.add_argument("--seconds", type=float, default=60, help="server: how long they run")
