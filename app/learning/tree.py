@@ -115,8 +115,19 @@ class TreeLearner(TimingLearner):
         # decision's time): each is kept until the next change.
         self._acts: bool | None = None
         self._gap_read: tuple[int | None, float | None] | None = None
+        # A leaf's explanation, while nothing changed and its path does not depend on the state
+        # beyond the leaf and the gap (one label acted there, or none): most ticks of a session
+        # stay in one leaf, and each asked again what the last tick was told.
+        self._changes = 0
+        self._explained: dict[tuple[int, bool], TreeExplanation] = {}
+        self._explained_at: tuple[int, int | None] = (0, None)
         self._float32 = struct.Struct(f"{n_features}f")
         self._splits()
+
+    def _changed(self) -> None:
+        """An add, a forget or a refit: what was kept until one is read afresh."""
+        self._acts = None
+        self._changes += 1
 
     def _splits(self) -> None:
         """After the splits change: the tree as lists (a path in plain Python, no numpy scalars)
@@ -218,7 +229,7 @@ class TreeLearner(TimingLearner):
             self.refit()
         else:
             self._count(row, 1.0)
-        self._acts = None
+        self._changed()
 
     def _count_gap(self, row: int, sign: float) -> None:
         if self.gap_feature is not None and not self._still[row] and self._reward[row] > 0:
@@ -274,7 +285,7 @@ class TreeLearner(TimingLearner):
             rows = rows[node[rows] >= 0]
         self._tree = tree
         self._splits()
-        self._acts = None
+        self._changed()
         self._fitted = n
         self._next_fit = n + max(REFIT_MIN, math.ceil(REFIT_GROWTH * n))
 
@@ -295,7 +306,7 @@ class TreeLearner(TimingLearner):
         if forgot and label not in self._counts:  # the label went: its columns go too
             self._tree.acted = np.delete(self._tree.acted, index, axis=1)
             self._tree.refused = np.delete(self._tree.refused, index, axis=1)
-        self._acts = None
+        self._changed()
         return forgot
 
     # -- asking ---------------------------------------------------------------------------------
@@ -385,6 +396,14 @@ class TreeLearner(TimingLearner):
             tree.acted = np.pad(tree.acted, ((0, 0), (0, pad)))
             tree.refused = np.pad(tree.refused, ((0, 0), (0, pad)))
         leaf, path, when_weights = self._leaf_path(b)
+        gap = self.gap()
+        g = self.gap_feature
+        soon = gap is not None and g is not None and x[g] == x[g] and x[g] < gap
+        if self._explained_at != (self._changes, g):
+            self._explained, self._explained_at = {}, (self._changes, g)
+        known = self._explained.get((leaf, soon))
+        if known is not None:
+            return known
         net = (tree.acted[leaf] - tree.refused[leaf]).tolist()
         index = {label: i for i, label in enumerate(self._labels)}
         scores = {label: net[index[label]] for label in labels}
@@ -395,13 +414,10 @@ class TreeLearner(TimingLearner):
         still = float(tree.still[leaf])
         acted = scores[best]
         total = sum(scores[label] for label in here) if here else acted
-        gap = self.gap()
-        g = self.gap_feature
-        soon = gap is not None and g is not None and x[g] == x[g] and x[g] < gap
         act = total >= ACT_SUPPORT and total > ACT_ODDS * still and not soon
         chosen = best if act and acted > WHAT_THRESHOLD else None
         quiet = self._counts.get("quiet", 0)
-        return TreeExplanation(
+        why = TreeExplanation(
             chosen,
             best,
             WHAT_THRESHOLD,
@@ -419,3 +435,6 @@ class TreeLearner(TimingLearner):
             gap=gap,
             within_gap=soon,
         )
+        if len(here) <= 1:  # else the nearest moments of this very state chose among them
+            self._explained[(leaf, soon)] = why
+        return why

@@ -3,8 +3,9 @@
 `reference_explain`, `reference_gap` and `reference_acts_anywhere` are the code of commit
 43614ac, kept here verbatim but for reading the learner's arrays: numpy's path walk, the gap and
 the leaf test recomputed at every call, the path and its feature shares built per state. The
-learner now walks plain lists, reads each leaf's path once a fit and keeps the gap and "acts
-anywhere" until the next add, forget or refit; every answer must be equal, float for float.
+learner now walks plain lists, reads each leaf's path once a fit, keeps the gap, "acts
+anywhere" and a leaf's explanation until the next add, forget or refit; every answer must be
+equal, float for float.
 """
 
 from __future__ import annotations
@@ -129,7 +130,8 @@ def instance(rng: random.Random, x: list[float]) -> tuple[str, float]:
 def same(learner: TreeLearner, queries: list[list[float]]) -> None:
     assert learner.acts_anywhere() == reference_acts_anywhere(learner)
     assert learner.gap() == reference_gap(learner)
-    for q in queries:
+    for q in queries:  # twice: the second is the leaf's kept explanation, where one is kept
+        assert learner.explain(q) == reference_explain(learner, q)
         assert learner.explain(q) == reference_explain(learner, q)
         assert learner.leaf(q) == learner._tree.path(codes(*as_state(q, learner.n_features)))[-1]
 
