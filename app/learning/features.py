@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,9 +40,16 @@ class FeatureSchema:
     def active(self) -> tuple[str, ...]:
         return tuple(f.name for f in self.features if f.name not in self.disabled)
 
-    @property
+    @cached_property
     def active_indices(self) -> NDArray[np.intp]:
-        return np.array([i for i, f in enumerate(self.features) if f.name not in self.disabled])
+        """Read at every tick (`project`): made once per schema, which is frozen."""
+        indices = np.array([i for i, f in enumerate(self.features) if f.name not in self.disabled])
+        indices.flags.writeable = False
+        return indices
+
+    @cached_property
+    def _all_active(self) -> bool:
+        return not self.disabled
 
     def without(self, names: Iterable[str]) -> FeatureSchema:
         """The same layout with more features switched off."""
@@ -54,4 +62,4 @@ class FeatureSchema:
                 f"schema v{self.version} has {len(self.features)} features, the state {len(state)}"
             )
         full = np.array([np.nan if v is None else v for v in state], dtype=np.float64)
-        return full[self.active_indices]
+        return full if self._all_active else full[self.active_indices]

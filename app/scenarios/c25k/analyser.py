@@ -28,6 +28,9 @@ class StateAnalyser:
         self.face: dict[str, float] | None = None
         self.pre: str | None = None
         self.running = RunningSpeed()
+        # The live record changes only with a run's sample: kept between (it was remade every
+        # tick, issue 32 item 6), for the record and the count it was made from.
+        self._live: tuple[UserRecord, int, UserRecord] | None = None
 
     def read(self, now: float, *, wall: datetime, position: Position) -> None:
         """Take this tick's readings: simulated ones go through the same checks as a device's."""
@@ -69,16 +72,21 @@ class StateAnalyser:
         """The user record with this session's running folded in: best and, at first, average."""
         if not self.running.count:
             return self.record
+        live = self._live
+        if live is not None and live[0] is self.record and live[1] == self.running.count:
+            return live[2]
         best = self.running.top
         average = self.record.average_speed_kmh
         if average is None:
             average = self.running.mean
         previous_best = self.record.best_speed_kmh
-        return replace(
+        made = replace(
             self.record,
             average_speed_kmh=average,
             best_speed_kmh=best if previous_best is None else max(previous_best, best),
         )
+        self._live = (self.record, self.running.count, made)
+        return made
 
     def state(
         self,
