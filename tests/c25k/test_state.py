@@ -13,6 +13,7 @@ from app.scenarios.c25k.state import (
     UserRecord,
     build_state,
     missing,
+    record_traits,
 )
 
 RECORD = UserRecord(
@@ -109,6 +110,15 @@ class TestFeatures:
 
     def test_running_faster_than_twice_the_best_is_clipped(self):
         assert as_dict(replace(INPUTS, speed_kmh=20.0))["relative_speed_best"] == 1.0
+
+
+class TestTraitsKept:
+    def test_the_traits_a_caller_keeps_are_the_records_last_eight(self):
+        # record_traits: elaboration self 0.6, expert 0.4, activity 0.3, then the Big Five.
+        assert record_traits(RECORD) == (0.6, 0.4, 0.3, 0.9, 0.8, 0.7, 0.2, 0.1)
+        kept = build_state(INPUTS, RECORD, traits=record_traits(RECORD))
+        assert kept == build_state(INPUTS, RECORD)
+        assert kept[12:] == record_traits(RECORD)
 
 
 class TestMissing:

@@ -13,7 +13,7 @@ from datetime import datetime
 
 from app.programme.manager import Position
 from app.scenarios.c25k.records import RunningSpeed
-from app.scenarios.c25k.state import Inputs, UserRecord, build_state
+from app.scenarios.c25k.state import Inputs, UserRecord, build_state, record_traits
 from app.sensors.readings import FaceIn, HeartRateIn, ReadingRejected, SensorHub, SpeedIn
 from app.sensors.simulated import SensorSource
 
@@ -31,6 +31,7 @@ class StateAnalyser:
         # The live record changes only with a run's sample: kept between (it was remade every
         # tick, issue 32 item 6), for the record and the count it was made from.
         self._live: tuple[UserRecord, int, UserRecord] | None = None
+        self._traits: tuple[UserRecord, tuple[float | None, ...]] | None = None  # the same
 
     def read(self, now: float, *, wall: datetime, position: Position) -> None:
         """Take this tick's readings: simulated ones go through the same checks as a device's."""
@@ -114,4 +115,6 @@ class StateAnalyser:
             lip_pull_au=None if self.face is None else self.face["au12"],
             mouth_open_au=None if self.face is None else self.face["mouth"],
         )
-        return build_state(inputs, self.live_record())
+        if self._traits is None or self._traits[0] is not self.record:
+            self._traits = (self.record, record_traits(self.record))  # a live one's are these
+        return build_state(inputs, self.live_record(), traits=self._traits[1])

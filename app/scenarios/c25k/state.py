@@ -107,8 +107,11 @@ def _action_duration(seconds: float) -> float:
     return 0.5
 
 
-def build_state(inputs: Inputs, record: UserRecord) -> tuple[float | None, ...]:
-    """The 20 features in Table III's order."""
+def build_state(
+    inputs: Inputs, record: UserRecord, *, traits: tuple[float | None, ...] | None = None
+) -> tuple[float | None, ...]:
+    """The 20 features in Table III's order. `traits`: `record_traits(record)`, if the caller
+    keeps them (they are the same at every tick of a session)."""
     if inputs.segment_kind not in TASK_ACTION_TYPE:
         raise ValueError(f"unknown segment kind {inputs.segment_kind!r}")
     if inputs.pre is not None and inputs.pre not in MOTIVATION:
@@ -116,6 +119,15 @@ def build_state(inputs: Inputs, record: UserRecord) -> tuple[float | None, ...]:
     average = None if record.average_speed_kmh is None else 2 * record.average_speed_kmh
     best = None if record.best_speed_kmh is None else 2 * record.best_speed_kmh
     resting = None if record.resting_heart_rate is None else 2 * record.resting_heart_rate
+    return (
+        *_dynamic(inputs, average=average, best=best, resting=resting),
+        *(record_traits(record) if traits is None else traits),
+    )
+
+
+def _dynamic(
+    inputs: Inputs, *, average: float | None, best: float | None, resting: float | None
+) -> tuple[float | None, ...]:
     return (
         TASK_ACTION_TYPE[inputs.segment_kind],
         _ratio(inputs.session_elapsed_s, inputs.session_duration_s),
@@ -129,6 +141,12 @@ def build_state(inputs: Inputs, record: UserRecord) -> tuple[float | None, ...]:
         None if inputs.pre is None else MOTIVATION[inputs.pre],
         _ratio(inputs.lip_pull_au, AU_MAX),
         _ratio(inputs.mouth_open_au, AU_MAX),
+    )
+
+
+def record_traits(record: UserRecord) -> tuple[float | None, ...]:
+    """The last eight features: the person's traits as the record gives them."""
+    return (
         _unit(record.elaboration_self),
         _unit(record.elaboration_expert),
         _unit(record.activity_level),
@@ -140,6 +158,9 @@ def build_state(inputs: Inputs, record: UserRecord) -> tuple[float | None, ...]:
     )
 
 
+NAMES = tuple(f.name for f in FEATURES)
+
+
 def missing(state: tuple[float | None, ...]) -> tuple[str, ...]:
     """The names of the features whose input has not arrived."""
-    return tuple(f.name for f, v in zip(FEATURES, state, strict=True) if v is None)
+    return tuple(name for name, v in zip(NAMES, state, strict=True) if v is None)

@@ -80,7 +80,8 @@ class SimulatedPerson:
             self.fitness = min(1.0, self.fitness + 0.01)
 
     def _active(self, now: float) -> list[Effect]:
-        self.effects = [e for e in self.effects if e.until > now]
+        if self.effects:  # most ticks have none: no list remade for them
+            self.effects = [e for e in self.effects if e.until > now]
         return self.effects
 
     def read(self, now: float, *, kind: str, elapsed_in_segment: float) -> Reading:
@@ -101,8 +102,9 @@ class SimulatedPerson:
             rise, pace = 0.25, (4.6 + 1.0 * self.fitness)
         else:
             rise, pace = 0.35 + 0.2 * self.fatigue, (4.8 + 1.2 * self.fitness)
-        rise += sum(e.heart_rate for e in effects)
-        pace += sum(e.speed_kmh for e in effects) * (1.0 if running else 0.3)
+        if effects:  # (with none, both sums add 0)
+            rise += sum(e.heart_rate for e in effects)
+            pace += sum(e.speed_kmh for e in effects) * (1.0 if running else 0.3)
         target = r * (1 + rise)
         hr = r * 1.1 if self._hr is None else self._hr
         self._hr = hr + (target - hr) * (1 - math.exp(-dt / TIME_CONSTANT_S))
@@ -122,10 +124,7 @@ class SimulatedPerson:
         # still, about 6 % at 10 km/h).
         enter = 0.01 + 0.005 * speed_kmh
         self._dropped = rng.random() < (STAY_DROPPED if self._dropped else enter)
-
-        def au(value: float) -> float:
-            return round(min(max(value + rng.gauss(0, AU_NOISE), 0.0), 5.0), 2)
-
+        au = self._au
         laugh = 0.5 * smile
         return FaceFrame(
             au12=au(0.3 + 1.5 * self.mood + smile),
@@ -136,6 +135,10 @@ class SimulatedPerson:
             ),
             success=not self._dropped,
         )
+
+    def _au(self, value: float) -> float:
+        """An action unit's intensity as a frame reads it: with noise, on OpenFace's 0-5."""
+        return round(min(max(value + self._face_rng.gauss(0, AU_NOISE), 0.0), 5.0), 2)
 
     def respond(self, action: str, style: str, now: float) -> None:
         """What the robot's action does to this person for the next minute."""
