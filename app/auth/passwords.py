@@ -13,7 +13,9 @@ _hasher = PasswordHasher()
 @functools.cache
 def dummy_hash() -> str:
     """Verified against when the email is unknown, so both paths cost one argon2 verification.
-    Made at the first unknown email: a process that signs nobody in (the CLI's) never pays."""
+    Made once, when the sign-in endpoints are imported (`app.auth.endpoints`), or at the first
+    unknown email: a command that signs nobody in (`insitu simulate`, which seeds through
+    `app.auth.service`) never pays its argon2 hash (~0.2-0.7 s of a core)."""
     return _hasher.hash("insitu-no-such-account")
 
 

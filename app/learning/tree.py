@@ -37,6 +37,7 @@ moment it was given, so it turns that label down there at once.
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -44,7 +45,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.learning.knn import Evidence, as_state
-from app.learning.splits import BINS, CODES, Condition, Tree, codes, edge, fit, ranges, thinned
+from app.learning.splits import BINS, Condition, Tree, codes, edge, fit, ranges, thinned
 from app.learning.timing import (
     ACT_WEIGHT,
     NEAR,
@@ -69,8 +70,9 @@ REFIT_GROWTH = 0.1  # ...or 10 % of the memory, whichever is more
 EAGER_ACTIONS = 32
 GAP_QUANTILE = 0.05  # the instructor's gap: this share of its own actions came sooner
 GAP_MIN = 10  # actions needed before a gap is read off them
+GAP_RECENT = 20  # the instructor's last actions it is read off
 ACT_ODDS = 1.0  # acted weight above the weight of doing nothing at the leaf
-ACT_SUPPORT = 1.0  # and at least one moment's worth
+ACT_SUPPORT = 2.0  # and at least two moments' worth: one moment alone is not a rule (MIN_LEAF)
 # *What*'s scale of likeness: d is a mean of weighted squared differences (weights sum to 1);
 # another kind of segment (walk against run) or another person's traits is about 0.02 away, the
 # same person later in the same kind of moment about 0.001: so 0.01, between the two.
@@ -107,8 +109,71 @@ class TreeLearner(TimingLearner):
         # The feature that says how long since the robot last acted, if the state has one (the
         # dual learner sets it): the instructor's own gap between actions is read off it.
         self.gap_feature: int | None = None
-        self._gap = np.zeros(CODES)  # weight of the instructor's +1 actions per code of it
         self._actions = 0  # instances acted on (not quiet, not refused) ever added: eager fits
+        # Asked at 2 Hz by every live session of a shared learner, and changed only by an add,
+        # a forget or a refit (issue 32 item 6: `acts_anywhere` and `gap` were a third of the
+        # decision's time): each is kept until the next change.
+        self._acts: bool | None = None
+        self._gap_read: tuple[int | None, float | None] | None = None
+        # A leaf's explanation, while nothing changed and its path does not depend on the state
+        # beyond the leaf and the gap (one label acted there, or none): most ticks of a session
+        # stay in one leaf, and each asked again what the last tick was told.
+        self._changes = 0
+        self._explained: dict[tuple[int, bool], TreeExplanation] = {}
+        self._explained_at: tuple[int, int | None] = (0, None)
+        self._float32 = struct.Struct(f"{n_features}f")
+        self._splits()
+
+    def _changed(self) -> None:
+        """An add, a forget or a refit: what was kept until one is read afresh."""
+        self._acts = None
+        self._changes += 1
+
+    def _splits(self) -> None:
+        """After the splits change: the tree as lists (a path in plain Python, no numpy scalars)
+        and no leaf's path read yet."""
+        t = self._tree
+        self._walk = (t.feature.tolist(), t.threshold.tolist(), t.left.tolist(), t.right.tolist())
+        self._leaf_paths: dict[int, tuple[tuple[Condition, ...], tuple[float, ...]]] = {}
+
+    def _leaf_of(self, b: list[int]) -> int:
+        """The leaf bin codes `b` reach (`Tree.path`'s last node)."""
+        feature, threshold, left, right = self._walk
+        node = 0
+        while (f := feature[node]) >= 0:
+            node = left[node] if b[f] <= threshold[node] else right[node]
+        return node
+
+    def _read(self, state: Sequence[float] | FloatArray) -> tuple[tuple[float, ...], list[int]]:
+        """`as_state` and `codes` for one state in plain Python (a dozen numpy calls on 20 values
+        were most of a decision): the values as the store rounds them (float32; NaN: missing)
+        and their bin codes. A state `as_state` refuses is refused by it, with its reason."""
+        x = np.asarray(state, dtype=np.float64)
+        values = x.tolist()
+        if x.shape != (self.n_features,) or not all(0.0 <= v <= 1.0 for v in values if v == v):
+            x, present = as_state(x, self.n_features)  # raises, saying what is wrong
+            values = np.where(present, x, math.nan).tolist()
+        stored = self._float32.unpack(self._float32.pack(*values))
+        return stored, [0 if v != v else min(int(v * BINS), BINS - 1) + 1 for v in stored]
+
+    def _leaf_path(self, b: list[int]) -> tuple[int, tuple[Condition, ...], tuple[float, ...]]:
+        """The leaf bin codes `b` reach, the conditions on the way and the share of them on each
+        feature (the explanation's *when* weights): one leaf, one path, so read once a fit."""
+        leaf = self._leaf_of(b)
+        known = self._leaf_paths.get(leaf)
+        if known is None:
+            feature, threshold, left, right = self._walk
+            steps: list[Condition] = []
+            node = 0
+            while (f := feature[node]) >= 0:
+                below = b[f] <= threshold[node]
+                steps.append(Condition(f, threshold[node], below))
+                node = left[node] if below else right[node]
+            features = np.array([c.feature for c in steps], dtype=np.intp)
+            used = np.bincount(features, minlength=self.n_features).astype(np.float64)
+            known = tuple(steps), tuple((used / max(float(used.sum()), 1.0)).tolist())
+            self._leaf_paths[leaf] = known
+        return leaf, *known
 
     # -- memory ---------------------------------------------------------------------------------
 
@@ -164,20 +229,32 @@ class TreeLearner(TimingLearner):
             self.refit()
         else:
             self._count(row, 1.0)
+        self._changed()
 
     def _count_gap(self, row: int, sign: float) -> None:
         if self.gap_feature is not None and not self._still[row] and self._reward[row] > 0:
-            self._gap[self._b[row, self.gap_feature]] += sign
+            self._gap_read = None  # its last actions changed
 
     def gap(self) -> float | None:
         """The instructor's gap between actions: the lower edge of the code below which
-        `GAP_QUANTILE` of its own (+1) actions fall; None before `GAP_MIN` of them."""
-        present = self._gap[1:]
-        total = float(present.sum())
-        if self.gap_feature is None or total < GAP_MIN:
-            return None
-        code = int(np.searchsorted(np.cumsum(present), GAP_QUANTILE * total, side="right")) + 1
-        return (code - 1) / BINS
+        `GAP_QUANTILE` of its last `GAP_RECENT` own (+1) actions fall; None before `GAP_MIN`
+        of them. The recent ones only: a gap drifts over the weeks (issue 32), and one read off
+        all of them lagged the instructor's, who then always acted first (a learner silent for
+        17 minutes of a supervised session while its instructor acted 10 times)."""
+        read = self._gap_read
+        if read is not None and read[0] == self.gap_feature:
+            return read[1]
+        gap: float | None = None
+        g = self.gap_feature
+        if g is not None:
+            n = self._size
+            own = np.flatnonzero(~self._still[:n] & (self._reward[:n] > 0))
+            recent = self._b[own[-GAP_RECENT:], g]
+            recent = np.sort(recent[recent > 0])  # code 0: missing
+            if len(recent) >= GAP_MIN:
+                gap = (int(recent[int(GAP_QUANTILE * len(recent))]) - 1) / BINS
+        self._gap_read = (g, gap)
+        return gap
 
     def refit(self) -> None:
         """Fit the splits again on the stored instances and count every one at its nodes."""
@@ -212,6 +289,8 @@ class TreeLearner(TimingLearner):
             node[rows] = parent[at]
             rows = rows[node[rows] >= 0]
         self._tree = tree
+        self._splits()
+        self._changed()
         self._fitted = n
         self._next_fit = n + max(REFIT_MIN, math.ceil(REFIT_GROWTH * n))
 
@@ -232,12 +311,18 @@ class TreeLearner(TimingLearner):
         if forgot and label not in self._counts:  # the label went: its columns go too
             self._tree.acted = np.delete(self._tree.acted, index, axis=1)
             self._tree.refused = np.delete(self._tree.refused, index, axis=1)
+        self._changed()
         return forgot
 
     # -- asking ---------------------------------------------------------------------------------
 
     def acts_anywhere(self) -> bool:
         """Whether any leaf would act (gap aside): has the instructor shown it a moment yet?"""
+        if self._acts is None:
+            self._acts = self._acts_anywhere()
+        return self._acts
+
+    def _acts_anywhere(self) -> bool:
         if not self.has_when:
             return bool(self._what_labels())
         tree = self._tree
@@ -248,8 +333,7 @@ class TreeLearner(TimingLearner):
 
     def leaf(self, state: Sequence[float] | FloatArray) -> int:
         """The leaf of the current splits this state reaches: the moment it is to the tree."""
-        x, present = as_state(state, self.n_features)
-        return self._tree.path(codes(x, present))[-1]
+        return self._leaf_of(self._read(state)[1])
 
     def _what_vote(
         self, d: NDArray[np.float32], context: str | None
@@ -310,42 +394,35 @@ class TreeLearner(TimingLearner):
         labels = self._what_labels()
         if not labels or not self.has_when:
             return super().explain(state, context=context)
-        x, present = as_state(state, self.n_features)
+        x, b = self._read(state)
         tree = self._tree
         if tree.acted.shape[1] < self._columns():
             pad = self._columns() - tree.acted.shape[1]
             tree.acted = np.pad(tree.acted, ((0, 0), (0, pad)))
             tree.refused = np.pad(tree.refused, ((0, 0), (0, pad)))
-        b = codes(x, present)
-        nodes = tree.path(b)
-        leaf = nodes[-1]
-        net = tree.acted[leaf] - tree.refused[leaf]
-        scores = {label: float(net[self._labels.index(label)]) for label in labels}
+        leaf, path, when_weights = self._leaf_path(b)
+        gap = self.gap()
+        g = self.gap_feature
+        soon = gap is not None and g is not None and x[g] == x[g] and x[g] < gap
+        if self._explained_at != (self._changes, g):
+            self._explained, self._explained_at = {}, (self._changes, g)
+        known = self._explained.get((leaf, soon))
+        if known is not None:
+            return known
+        net = (tree.acted[leaf] - tree.refused[leaf]).tolist()
+        index = {label: i for i, label in enumerate(self._labels)}
+        scores = {label: net[index[label]] for label in labels}
         best = max(labels, key=lambda label: scores[label])  # first of equals: stored first
         here = [label for label in labels if scores[label] > 0]  # acted here, net of refusals
         if len(here) > 1:
-            best = self._nearest_label(x, present, here)
+            best = self._nearest_label(*as_state(state, self.n_features), here)
         still = float(tree.still[leaf])
         acted = scores[best]
         total = sum(scores[label] for label in here) if here else acted
-        gap = self.gap()
-        g = self.gap_feature
-        soon = gap is not None and g is not None and bool(present[g]) and x[g] < gap
         act = total >= ACT_SUPPORT and total > ACT_ODDS * still and not soon
         chosen = best if act and acted > WHAT_THRESHOLD else None
-        path = tuple(
-            Condition(
-                int(tree.feature[a]),
-                int(tree.threshold[a]),
-                bool(b[tree.feature[a]] <= tree.threshold[a]),
-            )
-            for a in nodes[:-1]
-        )
-        used = np.zeros(self.n_features)
-        for c in path:
-            used[c.feature] += 1.0
         quiet = self._counts.get("quiet", 0)
-        return TreeExplanation(
+        why = TreeExplanation(
             chosen,
             best,
             WHAT_THRESHOLD,
@@ -354,7 +431,7 @@ class TreeLearner(TimingLearner):
             p_act=total / (total + still) if total + still > 0 else 0.0,
             moments=(round(acted), quiet, self._counts.get("wait", 0)),
             acted_at=(),
-            when_weights=tuple(float(v) for v in used / max(used.sum(), 1.0)),
+            when_weights=when_weights,
             has_when=True,
             act_threshold=ACT_ODDS / (1.0 + ACT_ODDS),
             path=path,
@@ -363,3 +440,6 @@ class TreeLearner(TimingLearner):
             gap=gap,
             within_gap=soon,
         )
+        if len(here) <= 1:  # else the nearest moments of this very state chose among them
+            self._explained[(leaf, soon)] = why
+        return why

@@ -367,3 +367,48 @@ class TestTurnedDown:
         later[progress] = 0.53
         assert learner.same_moment(halfway, tuple(later))
         assert not learner.same_moment(halfway, tuple(early))
+
+
+def test_the_gap_is_read_off_the_instructors_last_twenty_actions():
+    # Issue 32: an instructor whose gap drifts. Twenty +1 actions at since = 0.5 (code 21), then
+    # twenty at 0.75 (code 31): read off all forty, the 5 % quantile (2 of 40) would still be
+    # 0.5; read off the last 20 it is 0.75 (code 31's lower edge, 30/40). One mistake among
+    # those at 0.25 (code 11) moves nothing: the quantile is the 2nd lowest of 20 (⌊0.05·20⌋ = 1).
+    learner = TreeLearner(2)
+    learner.gap_feature = 1
+    for _ in range(20):
+        learner.add([0.1, 0.5], "praise", 1.0)
+    assert learner.gap() == 0.5
+    for k in range(20):
+        learner.add([0.1, 0.75], "praise", 1.0)
+        # 0.5 while two of the last 20 are at 0.5 (k + 1 = 18 added); one alone is an outlier
+        assert learner.gap() == (0.5 if k < 18 else 0.75)
+    learner.add([0.1, 0.25], "praise", 1.0)
+    assert learner.gap() == 0.75
+    learner.add([0.1, 0.25], "praise", 1.0)  # two: now the 2nd lowest of the last 20
+    assert learner.gap() == 0.25
+    # A refusal or a quiet tick is no action of its own: the window is unchanged.
+    learner.add([0.1, 0.9], "praise", -1.0)
+    learner.add([0.1, 0.9], QUIET, 0.0)
+    assert learner.gap() == 0.25
+
+
+def test_a_leaf_acts_on_two_moments_worth_not_one_and_a_half():
+    # Three quiet ticks at 0.1 and, at 0.9, one initiated praise (1), one passively accepted
+    # (½) and one quiet tick: the split between them leaves 1.5 acted against 1 quiet at 0.9.
+    # More than the quiet, but under ACT_SUPPORT = 2 (one moment and a half is not a rule yet).
+    learner = TreeLearner(1)
+    for _ in range(3):
+        learner.add([0.1], QUIET, 0.0)
+    learner.add([0.9], QUIET, 0.0)
+    learner.add([0.9], "praise", 1.0)
+    learner.add([0.9], "praise", 0.0)
+    learner.refit()
+    why = learner.explain([0.9])
+    assert isinstance(why, TreeExplanation)
+    assert (why.leaf_acted, why.leaf_still) == (1.5, 1.0) and why.suggestion is None
+    assert not learner.acts_anywhere()
+    learner.add([0.9], "praise", 0.0)  # another passive acceptance: 2 against 1
+    why = learner.explain([0.9])
+    assert (why.leaf_acted, why.leaf_still) == (2.0, 1.0) and why.suggestion == "praise"
+    assert learner.acts_anywhere() and learner.explain([0.1]).suggestion is None

@@ -13,7 +13,7 @@ from datetime import datetime
 
 from app.programme.manager import Position
 from app.scenarios.c25k.records import RunningSpeed
-from app.scenarios.c25k.state import Inputs, UserRecord, build_state
+from app.scenarios.c25k.state import Inputs, UserRecord, build_state, record_traits
 from app.sensors.readings import FaceIn, HeartRateIn, ReadingRejected, SensorHub, SpeedIn
 from app.sensors.simulated import SensorSource
 
@@ -28,6 +28,10 @@ class StateAnalyser:
         self.face: dict[str, float] | None = None
         self.pre: str | None = None
         self.running = RunningSpeed()
+        # The live record changes only with a run's sample: kept between (it was remade every
+        # tick, issue 32 item 6), for the record and the count it was made from.
+        self._live: tuple[UserRecord, int, UserRecord] | None = None
+        self._traits: tuple[UserRecord, tuple[float | None, ...]] | None = None  # the same
 
     def read(self, now: float, *, wall: datetime, position: Position) -> None:
         """Take this tick's readings: simulated ones go through the same checks as a device's."""
@@ -69,16 +73,21 @@ class StateAnalyser:
         """The user record with this session's running folded in: best and, at first, average."""
         if not self.running.count:
             return self.record
+        live = self._live
+        if live is not None and live[0] is self.record and live[1] == self.running.count:
+            return live[2]
         best = self.running.top
         average = self.record.average_speed_kmh
         if average is None:
             average = self.running.mean
         previous_best = self.record.best_speed_kmh
-        return replace(
+        made = replace(
             self.record,
             average_speed_kmh=average,
             best_speed_kmh=best if previous_best is None else max(previous_best, best),
         )
+        self._live = (self.record, self.running.count, made)
+        return made
 
     def state(
         self,
@@ -106,4 +115,6 @@ class StateAnalyser:
             lip_pull_au=None if self.face is None else self.face["au12"],
             mouth_open_au=None if self.face is None else self.face["mouth"],
         )
-        return build_state(inputs, self.live_record())
+        if self._traits is None or self._traits[0] is not self.record:
+            self._traits = (self.record, record_traits(self.record))  # a live one's are these
+        return build_state(inputs, self.live_record(), traits=self._traits[1])
