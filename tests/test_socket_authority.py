@@ -11,6 +11,7 @@ import asyncio
 import json
 import logging
 import time
+from typing import Any
 
 import httpx
 import pytest
@@ -268,11 +269,72 @@ async def test_due_rechecks_share_one_round_of_reads(database_url: str) -> None:
 
     sql_event.listen(database.sync_engine, "before_cursor_execute", seen)
     rounds = Rounds()
-    answers = await asyncio.gather(
+    asked = time.monotonic()
+    answered = await asyncio.gather(
         *(rounds.verdict(sessionmaker, c) for c in [*holding, stale, revoked])
     )
-    sql_event.remove(database.sync_engine, "before_cursor_execute", seen)
+    answers = [ended for ended, _ in answered]
     assert len(holding) >= 5 and answers[: len(holding)] == [None] * len(holding)
     assert answers[-2:] == [Close(REVOKED_CLOSE, WITHDRAWN), Close(REVOKED_CLOSE, REVOKED)]
     assert len(reads) == 2
+    # each answer read after it was asked, all by the same round
+    assert len({read_at for _, read_at in answered}) == 1 and answered[0][1] >= asked
+
+    # Issue 35: within CHECK_S of that round, a socket it read is answered from it, with no
+    # read; one it did not read (a device signed in since) starts a round of its own.
+    again = await rounds.verdict(sessionmaker, holding[0])
+    assert again == (None, answered[0][1]) and len(reads) == 2
+    newer = await sensors_added(sessionmaker)
+    fresh = socket(device_id=newer.id, role="sensor", token_key=newer.token_hash)
+    before = len(reads)
+    ended, read_at = await rounds.verdict(sessionmaker, fresh, among=holding)
+    assert ended is None and read_at > answered[0][1] and len(reads) == before + 2
+    # that round read the others too: the first socket is answered from it now
+    assert await rounds.verdict(sessionmaker, holding[0]) == (None, read_at)
+    assert len(reads) == before + 2
+    sql_event.remove(database.sync_engine, "before_cursor_execute", seen)
+    await database.dispose()
+
+
+async def sensors_added(sessionmaker: Any) -> Any:
+    from app.db import transaction
+
+    async with transaction(sessionmaker) as db:
+        device, _ = await sensors.add_device(db, name="round-late")
+    return device
+
+
+@pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
+async def test_a_round_older_than_check_s_is_read_again(
+    database_url: str,
+) -> None:
+    """Issue 35: a round answers for at most CHECK_S; the next ask after that reads again and
+    sees what changed (a revoked device), so a change holds within CHECK_S as before."""
+    from app.auth import principals
+    from app.db import create_engine, create_sessionmaker, transaction
+    from app.realtime.connection import REVOKED_CLOSE, Close, Connection
+    from app.sensors import service as sensors
+
+    database = create_engine(database_url)
+    sessionmaker = create_sessionmaker(database)
+    async with transaction(sessionmaker) as db:
+        device, _ = await sensors.add_device(db, name="round-old")
+    connection = Connection(None)  # type: ignore[arg-type]
+    connection.device_id, connection.role, connection.token_key = (
+        device.id,
+        "sensor",
+        device.token_hash,
+    )
+    clock = [1000.0]
+    rounds = principals.Rounds(clock=lambda: clock[0])
+    assert await rounds.verdict(sessionmaker, connection) == (None, 1000.0)
+    async with transaction(sessionmaker) as db:
+        await sensors.revoke_device(db, name="round-old")
+    clock[0] = 1000.0 + principals.CHECK_S  # exactly CHECK_S: still answered from the round
+    assert await rounds.verdict(sessionmaker, connection) == (None, 1000.0)
+    clock[0] += 0.01
+    assert await rounds.verdict(sessionmaker, connection) == (
+        Close(REVOKED_CLOSE, principals.REVOKED),
+        clock[0],
+    )
     await database.dispose()

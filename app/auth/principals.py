@@ -15,7 +15,8 @@ import asyncio
 import logging
 import time
 import weakref
-from collections.abc import Sequence
+from collections.abc import Callable, Collection, Iterable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from sqlalchemy import select
@@ -131,12 +132,10 @@ def bind_device(app: Any, connection: Connection, device: Device, role: str) -> 
     principals(app).checked[connection] = time.monotonic()
 
 
-async def verdicts(db: AsyncSession, connections: Sequence[Connection]) -> list[Close | None]:
-    """Why each connection's authority has ended, or None while it holds: one read of the
-    staff accounts and one of the devices, whatever the number of sockets."""
-    now = time.time()
-    staff_ids = {c.staff_id for c in connections if c.staff_id is not None}
-    device_ids = {c.device_id for c in connections if c.staff_id is None and c.device_id}
+async def _read(
+    db: AsyncSession, staff_ids: Collection[int], device_ids: Collection[int]
+) -> tuple[dict[int, tuple[str, str]], dict[int, str]]:
+    """The accounts' (token key, role) and the devices' token hashes: one read of each."""
     accounts: dict[int, tuple[str, str]] = {}
     if staff_ids:
         rows = await db.execute(
@@ -151,6 +150,25 @@ async def verdicts(db: AsyncSession, connections: Sequence[Connection]) -> list[
             select(Device.id, Device.token_hash).where(Device.id.in_(device_ids))
         )
         devices = {found: token_hash for found, token_hash in held}
+    return accounts, devices
+
+
+def _ids(connections: Iterable[Connection]) -> tuple[set[int], set[int]]:
+    staff_ids: set[int] = set()
+    device_ids: set[int] = set()
+    for c in connections:
+        if c.staff_id is not None:
+            staff_ids.add(c.staff_id)
+        elif c.device_id is not None:
+            device_ids.add(c.device_id)
+    return staff_ids, device_ids
+
+
+async def verdicts(db: AsyncSession, connections: Sequence[Connection]) -> list[Close | None]:
+    """Why each connection's authority has ended, or None while it holds: one read of the
+    staff accounts and one of the devices, whatever the number of sockets."""
+    now = time.time()
+    accounts, devices = await _read(db, *_ids(connections))
     return [_verdict(c, now=now, accounts=accounts, devices=devices) for c in connections]
 
 
@@ -175,41 +193,83 @@ def _verdict(
     return None
 
 
-class Rounds:
-    """The due re-checks of this process's sockets, answered together: every socket that asks
-    while a round's reads are under way waits for the next round, so each answer is read from
-    the database after it was asked (issue 24: one read per socket per second, each in its own
-    database session, was 16% of the server's loop at 100 sessions)."""
+@dataclass(frozen=True)
+class Snapshot:
+    """What one round read: every principal of this process's sockets at the time, and when
+    the read began (monotonic: a change committed after that may be missing from it)."""
 
-    def __init__(self) -> None:
-        self._asked: dict[Connection, asyncio.Future[Close | None]] = {}
-        self._task: asyncio.Task[None] | None = None
+    read_at: float
+    staff_ids: frozenset[int]
+    device_ids: frozenset[int]
+    accounts: dict[int, tuple[str, str]]
+    devices: dict[int, str]
+
+    def covers(self, connection: Connection) -> bool:
+        if connection.staff_id is not None:
+            return connection.staff_id in self.staff_ids
+        return connection.device_id is None or connection.device_id in self.device_ids
+
+    def verdict(self, connection: Connection) -> Close | None:
+        return _verdict(connection, now=time.time(), accounts=self.accounts, devices=self.devices)
+
+
+class Rounds:
+    """The due re-checks of this process's sockets, answered from one read of every principal
+    the process holds, at most every `CHECK_S` (issue 35). A socket due a re-check is answered
+    from the newest round if that round began at most `CHECK_S` before it asked and read its
+    principal; otherwise it waits for a round (begun after it asked, or under way and reading
+    its principal). So each answer is at most `CHECK_S` old, as the rule asks, and the process
+    makes about one pair of reads a second, not one per turn of the loop that had a socket due
+    (issue 24's rounds: at 100 sessions they were 10% of the loop and most of its database
+    trips, since the sensors' readings fall due all through the second)."""
+
+    def __init__(self, clock: Callable[[], float] = time.monotonic) -> None:
+        self.clock = clock
+        self.snapshot: Snapshot | None = None
+        self._round: asyncio.Task[Snapshot] | None = None
+        self._asking: list[Connection] | None = None  # what the round not yet begun reads for
 
     async def verdict(
-        self, sessionmaker: async_sessionmaker[AsyncSession], connection: Connection
-    ) -> Close | None:
-        future = self._asked.get(connection)
-        if future is None:
-            future = self._asked[connection] = asyncio.get_running_loop().create_future()
-        if self._task is None or self._task.done():
-            self._task = asyncio.create_task(self._rounds(sessionmaker), name="principal rounds")
-        return await asyncio.shield(future)
+        self,
+        sessionmaker: async_sessionmaker[AsyncSession],
+        connection: Connection,
+        *,
+        among: Iterable[Connection] = (),
+    ) -> tuple[Close | None, float]:
+        """Why the connection's authority ended (or None), and when the answer was read
+        (monotonic). `among`: the other sockets a new round should read for as well."""
+        asked = self.clock()
+        while True:
+            snapshot = self.snapshot
+            if (
+                snapshot is not None
+                and snapshot.read_at >= asked - CHECK_S
+                and snapshot.covers(connection)
+            ):
+                return snapshot.verdict(connection), snapshot.read_at
+            under_way = self._round
+            if under_way is None or under_way.done():
+                self._asking = [connection, *among]
+                under_way = self._round = asyncio.create_task(
+                    self._read(sessionmaker), name="principal rounds"
+                )
+            elif self._asking is not None:  # not begun yet: it reads this socket's too
+                self._asking.append(connection)
+            # A failed read: each asker learns it. A round under way that does not read this
+            # socket's principal is followed by one that does (this socket starts it).
+            await asyncio.shield(under_way)
 
-    async def _rounds(self, sessionmaker: async_sessionmaker[AsyncSession]) -> None:
-        await asyncio.sleep(0)  # the sockets asking in this turn of the loop share the first
-        while self._asked:
-            asked, self._asked = self._asked, {}
-            try:
-                async with sessionmaker() as db:
-                    found = await verdicts(db, list(asked))
-            except Exception as error:  # each asker learns it; the next round tries again
-                for future in asked.values():
-                    if not future.done():
-                        future.set_exception(error)
-                continue
-            for future, ended in zip(asked.values(), found, strict=True):
-                if not future.done():
-                    future.set_result(ended)
+    async def _read(self, sessionmaker: async_sessionmaker[AsyncSession]) -> Snapshot:
+        await asyncio.sleep(0)  # the sockets asking in this turn of the loop share it
+        connections, self._asking = self._asking or [], None
+        read_at = self.clock()
+        staff_ids, device_ids = _ids(connections)
+        async with sessionmaker() as db:
+            accounts, devices = await _read(db, staff_ids, device_ids)
+        snapshot = Snapshot(read_at, frozenset(staff_ids), frozenset(device_ids), accounts, devices)
+        if self.snapshot is None or self.snapshot.read_at < read_at:
+            self.snapshot = snapshot
+        return snapshot
 
 
 async def recheck(context: Context) -> None:
@@ -225,9 +285,11 @@ async def recheck(context: Context) -> None:
     now = time.monotonic()
     if not expired and now - last < CHECK_S:
         return
-    ended = await known.rounds.verdict(context.state[SESSIONMAKER], connection)
+    ended, read_at = await known.rounds.verdict(
+        context.state[SESSIONMAKER], connection, among=known.checked
+    )
     if ended is None:
-        known.checked[connection] = now
+        known.checked[connection] = read_at
         return
     known.checked.pop(connection, None)
     connection.close(ended.code, ended.reason)
@@ -238,10 +300,10 @@ async def sweep(app: Any) -> int:
     """Re-check every socket of this process that has a principal; close those that lost it."""
     known = principals(app).checked
     connections = list(known.keys())
+    now = time.monotonic()  # before the read: a change after it may be missing from it
     async with AppState(app)[SESSIONMAKER]() as db:
         found = await verdicts(db, connections)
     closed = 0
-    now = time.monotonic()
     for connection, ended in zip(connections, found, strict=True):
         if ended is None:
             if connection in known:  # not let go meanwhile
