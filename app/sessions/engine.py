@@ -73,3 +73,29 @@ class Engine:
     instances_seen: int = 0  # the newest training instance this learner is known to include
     draining: bool = False  # shutting down: no new sessions, the live ones are handed over
     takeovers: int = 0  # sessions this process took over from a dead one (the metrics)
+    # Changes the sessions made to the learner (`taught`): `needs_examples` is asked by every
+    # session's state at 2 Hz and reduces over the tree's leaves; it changes only with these.
+    changes: int = 0
+    _needs: tuple[DualLearner, object, tuple[int, int], bool] | None = field(
+        default=None, repr=False
+    )
+
+    def taught(self) -> None:
+        """The learner was taught or made to forget (its answers may change)."""
+        self.changes += 1
+
+    def needs_examples(self) -> bool:
+        """The learner's `needs_examples`, worked out again only when it may have changed: a
+        session taught it or made it forget, a rebuild replaced it, or it holds another number
+        of instances (issue 35: the same reduction for every session's state, 200 a second at
+        100 sessions, was 5% of the loop)."""
+        learner, held = self.learner, self._needs
+        counts = (self.changes, len(learner.action_type))
+        if (
+            held is None
+            or held[0] is not learner
+            or held[1] is not learner.action_type
+            or held[2] != counts
+        ):
+            held = self._needs = (learner, learner.action_type, counts, learner.needs_examples)
+        return held[3]

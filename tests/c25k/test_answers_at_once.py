@@ -70,6 +70,12 @@ class Shared:
     settings: EngineSettings = field(default_factory=EngineSettings)
     programme_duration_s: float = 3600.0
 
+    def taught(self) -> None:
+        pass
+
+    def needs_examples(self) -> bool:
+        return self.learner.needs_examples
+
 
 def coaching() -> Coaching:
     run = Coaching(

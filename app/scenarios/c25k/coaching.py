@@ -68,6 +68,12 @@ class Shared(Protocol):
     @property
     def programme_duration_s(self) -> float: ...
 
+    def taught(self) -> None:
+        """Say the learner was taught or made to forget (`needs_examples` may change)."""
+
+    def needs_examples(self) -> bool:
+        """The learner's `needs_examples` (the engine keeps it until the learner changes)."""
+
 
 class Coaching:
     def __init__(
@@ -245,7 +251,7 @@ class Coaching:
     def _needs_examples(self) -> bool:
         """Supervised, and the learner would suggest nothing anywhere yet: the tablet asks the
         instructor to show it (issue 32's cold start)."""
-        return self.mode == "supervised" and self.shared.learner.needs_examples
+        return self.mode == "supervised" and self.shared.needs_examples()
 
     def _follow_programme(self, now: float, elapsed: float, batch: Batch) -> None:
         """The runs and walks due (to the moderator, first in line) and the countdown's words."""
@@ -286,6 +292,7 @@ class Coaching:
         idle = self.moderator.pending is None and now >= self.speaking_until
         for state in self.quiet.tick(now, self.state, idle=idle):
             examples = learner.learn_quiet(state)
+            self.shared.taught()
             self.stats.instances += len(examples)
             batch.add("quiet_tick", {"instances": len(examples)}, examples)
 

@@ -49,6 +49,7 @@ async def undo(runner: SessionRunner) -> dict[str, object]:
         outcome, examples = runner.coach.take_back(engine.clock.now())
         revoked = await relearn.revoke_newest(engine, session_id=runner.id)
         in_place = engine.learner.forget(examples)
+        engine.taught()
         await runner.commit(runner.coach.undone(outcome, instances=revoked, rebuilt=not in_place))
     if not in_place:
         await relearn.rebuild_learner(engine)

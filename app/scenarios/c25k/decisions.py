@@ -44,6 +44,7 @@ def resolve(run: Coaching, resolution: Resolution, batch: Batch, now: float) -> 
         examples = run.shared.learner.learn(
             action_type=c.action_type, style=c.style, state=c.state, validation=validation
         )
+        run.shared.taught()
     run.stats.instances += len(examples)
     _note(run, resolution, now)
     if examples:
