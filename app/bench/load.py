@@ -120,6 +120,7 @@ async def _session(
     seed: int,
     measured: Measured,
     started: asyncio.Event,
+    signed_in: asyncio.Queue[None],
 ) -> None:
     ws_url = url.replace("http", "ws") + "/ws"
     rng = random.Random(seed)
@@ -133,6 +134,7 @@ async def _session(
     await tablet.call("auth", token=token)
     await kiosk.call("auth", kiosk=True)
     await device.call("auth", **device_auth)
+    signed_in.put_nowait(None)
     await started.wait()
     # People do not step on their treadmills in the same millisecond: starts spread over 2 s.
     await asyncio.sleep(rng.uniform(0, 2.0))
@@ -257,6 +259,7 @@ async def _drive(
 ) -> dict[str, Any]:
     measured = Measured()
     started = asyncio.Event()
+    signed_in: asyncio.Queue[None] = asyncio.Queue()
     # The client's own full collections (up to 90 ms here) would count as the server's latency.
     gc.collect()
     gc.freeze()
@@ -272,11 +275,25 @@ async def _drive(
                 seed=seed * 7919 + n,
                 measured=measured,
                 started=started,
+                signed_in=signed_in,
             )
         )
         for n, p in enumerate(people)
     ]
-    await asyncio.sleep(1.0)  # every socket open and signed in before the clock starts
+    # Every socket open and signed in before the clock starts (issue 35: at 400-500 sessions,
+    # 1,200-1,500 sockets' auth takes longer than the second this used to wait, and their
+    # sign-ins were counted in the run's CPU and latency).
+    signing_in = time.monotonic()
+    for _ in people:
+        getter = asyncio.ensure_future(signed_in.get())
+        await asyncio.wait([getter, *tasks], return_when=asyncio.FIRST_COMPLETED)
+        if not getter.done():  # a session failed before signing in: its error ends the bench
+            getter.cancel()
+            for t in tasks:
+                if t.done():
+                    t.result()
+    sign_in_s = time.monotonic() - signing_in
+    await asyncio.sleep(0.5)  # the last answers written and read
 
     def rss() -> float:
         return sum(process.rss_mb(pid) for pid in pids)
@@ -312,6 +329,7 @@ async def _drive(
         # "command: code" of each kind of error (the messages name sessions: one line a kind)
         "command_error_kinds": sorted({": ".join(e.split(": ")[:2]) for e in measured.errors}),
         "servers": len(urls),
+        "sign_in_s": round(sign_in_s, 2),  # every session's three sockets, before the clock
         # Memory and CPU of the server processes this run started (unknown for --servers).
         "server_rss_mb": {"idle": round(rss_before, 1), "peak": round(rss_peak, 1)}
         if pids
