@@ -111,14 +111,14 @@ class TestSweepColumns:
         header, _, line = sweep.table(rows).splitlines()
         assert header.endswith(
             "| floor p99 (ms) | floor CPU per session (core) | tick p99 / floor"
-            " | suggestion p99 / floor |"
+            " | suggestion p99 / floor | load | sign-in (s) |"
         )
-        # the lower floor, the lower floor CPU, 12 / 2.5 and 9 / 2.5
-        assert line.endswith("| 2.5 | 0.001 | 4.8 | 3.6 |")
+        # the lower floor, the lower floor CPU, 12 / 2.5 and 9 / 2.5 (no load or sign-in given)
+        assert line.endswith("| 2.5 | 0.001 | 4.8 | 3.6 | - | - |")
 
     def test_a_run_without_a_floor_shows_dashes(self):
         line = sweep.table([run_report(12.0, 9.0)]).splitlines()[2]
-        assert line.endswith("| - | - | - | - |")
+        assert line.endswith("| - | - | - | - | - | - |")
 
 
 @pytest.mark.slow

@@ -34,6 +34,9 @@ COLUMNS = (
     ("floor CPU per session (core)", ("floor", "cpu_per_session")),
     ("tick p99 / floor", ("p99_of_floor", "tick_to_tablet_ms")),
     ("suggestion p99 / floor", ("p99_of_floor", "suggestion_to_tablet_ms")),
+    # How loaded the machine was (1-minute load before the run), and the sockets' sign-in time
+    ("load", ("machine", "load_1min")),
+    ("sign-in (s)", ("sign_in_s",)),
 )
 
 
@@ -117,23 +120,30 @@ def run(
     sharing one database (a new SQLite file, or `database`, e.g. PostgreSQL) and a Redis hub,
     each session's tablet on another process than its session."""
     out.mkdir(parents=True, exist_ok=True)
-    rows = []
+    rows: list[dict[str, Any]] = []
+    name = "sweep" if processes == 1 else f"sweep-{processes}"
     for sessions in sizes:
-        if processes == 1:
-            report = load.run(
-                sessions=sessions, seconds=seconds, seed=seed, floor_seconds=floor_seconds
-            )
-        else:
-            report = _cluster_run(
-                sessions=sessions, seconds=seconds, seed=seed, n=processes, database=database
-            )
+        try:
+            if processes == 1:
+                report = load.run(
+                    sessions=sessions, seconds=seconds, seed=seed, floor_seconds=floor_seconds
+                )
+            else:
+                report = _cluster_run(
+                    sessions=sessions, seconds=seconds, seed=seed, n=processes, database=database
+                )
+        except Exception as error:  # a size that cannot run: say why, keep the rows before it
+            print(f"  {sessions} sessions did not run: {error!r}"[:2000], file=sys.stderr)
+            (out / f"{name}-failed.txt").write_text(f"{sessions} sessions: {error!r}\n")
+            break
         report["sessions"] = sessions
         rows.append(report)
         print(table(rows[-1:]).splitlines()[-1], file=sys.stderr, flush=True)
-    name = "sweep" if processes == 1 else f"sweep-{processes}"
-    (out / f"{name}.json").write_text(json.dumps(rows, indent=2) + "\n")
-    (out / f"{name}.md").write_text(table(rows) + "\n")
-    plot(rows, out / f"{name}.png")
+        # Written after each size: a long sweep that fails late keeps what it measured.
+        (out / f"{name}.json").write_text(json.dumps(rows, indent=2) + "\n")
+        (out / f"{name}.md").write_text(table(rows) + "\n")
+    if rows:
+        plot(rows, out / f"{name}.png")
     return rows
 
 
