@@ -42,14 +42,29 @@ async def websocket(websocket: WebSocket) -> None:
     connection.writer_task = writer
     context = Context(connection, websocket.app)
     hub = context.state[HUB]
+    # The writer ends when the socket is to close (dropped, authority ended): a read waiting
+    # then is cancelled; a command under way is finished first. One awaited read a frame, not a
+    # task and an asyncio.wait (issue 35: ~600 frames a second at 100 sessions).
+    reader = asyncio.current_task()
+    reading = False
+
+    def writer_ended(_: object) -> None:
+        if reading and reader is not None:
+            reader.cancel()
+
+    writer.add_done_callback(writer_ended)
     try:
         while not writer.done():
-            received = asyncio.ensure_future(websocket.receive())
-            done, _ = await asyncio.wait({received, writer}, return_when=asyncio.FIRST_COMPLETED)
-            if received not in done:
-                received.cancel()
-                break
-            message = received.result()
+            reading = True
+            try:
+                message = await websocket.receive()
+            except asyncio.CancelledError:
+                if writer.done() and reader is not None:  # it ended: close, as on disconnect
+                    reader.uncancel()
+                    break
+                raise
+            finally:
+                reading = False
             if message["type"] == "websocket.disconnect":
                 break
             text = message.get("text")

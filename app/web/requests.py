@@ -34,6 +34,7 @@ class RequestIdMiddleware:
             await send(message)
 
         try:
-            await self.app(scope, receive, send_with_id)
+            # A websocket sends no http.response.start: its frames skip the wrapper (issue 35)
+            await self.app(scope, receive, send_with_id if scope["type"] == "http" else send)
         finally:
             logs.request_id.reset(token)
