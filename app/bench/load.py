@@ -103,6 +103,13 @@ class Measured:
     suggestions: int = 0
     state_bytes: list[int] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
+    ended_by_server: int = 0  # sessions ended before the bench stopped them
+
+
+def _said(error: Exception) -> str:
+    """A command's refusal as the server gave it, or that no answer came in time (an overloaded
+    server: issue 35's sweep at 200 sessions on a loaded machine). A figure, not a crash."""
+    return str(error) if isinstance(error, RuntimeError) else "no answer: timeout: in 180 s"
 
 
 def _at(event: dict[str, Any]) -> float:
@@ -178,8 +185,8 @@ async def _session(
                 session_id=sid,
                 reading={"kind": "speed", "value": round(rng.uniform(5, 9), 2), "unit": "kmh"},
             )
-        except RuntimeError as error:
-            measured.errors.append(str(error))
+        except (RuntimeError, TimeoutError) as error:
+            measured.errors.append(_said(error))
         if time.monotonic() >= next_initiative:
             next_initiative += rng.uniform(15, 30)
             action = rng.choice(
@@ -189,17 +196,20 @@ async def _session(
                 await tablet.call(
                     "action.initiate", session_id=sid, action_type=action[0], style=action[1]
                 )
-            except RuntimeError as error:
-                measured.errors.append(str(error))
+            except (RuntimeError, TimeoutError) as error:
+                measured.errors.append(_said(error))
         # 2 Hz on average, in no fixed phase with the server's tick, as a real strap or treadmill
         await asyncio.sleep(rng.uniform(0.5 * TICK_S, 1.5 * TICK_S))
     await asyncio.gather(*answers, return_exceptions=True)
     try:  # a refused stop is one command error among the run's, not the end of the bench
         await tablet.call("session.stop", session_id=sid, reason="bench finished")
-    except RuntimeError as error:
-        measured.errors.append(str(error))
+    except (RuntimeError, TimeoutError) as error:
+        measured.errors.append(_said(error))
     with contextlib.suppress(TimeoutError):
         await asyncio.wait_for(tablet.ended.wait(), 10)
+    ended = [m["event"] for _, m in tablet.events if m["event"]["type"] == "session_ended"]
+    if ended and ended[-1].get("reason") != "bench finished":
+        measured.ended_by_server += 1  # the watchdog ended it (its loop stuck 4 times), say
     seqs = [m["seq"] for _, m in tablet.events]
     last = max(seqs, default=0)
     measured.received += len(set(seqs))
@@ -211,7 +221,7 @@ async def _session(
 async def _answer(tablet: Socket, sid: int, suggestion_id: str, rng: random.Random) -> None:
     await asyncio.sleep(rng.uniform(0.8, 2.5))  # the instructor's reaction time
     # it timed out first (passive acceptance), or the run ended and the socket with it
-    with contextlib.suppress(RuntimeError, websockets.ConnectionClosed):
+    with contextlib.suppress(RuntimeError, TimeoutError, websockets.ConnectionClosed):
         await tablet.call(
             "suggestion.answer",
             session_id=sid,
@@ -326,6 +336,7 @@ async def _drive(
         "events_received": measured.received,
         "events_lost": measured.lost,
         "command_errors": len(measured.errors),
+        "sessions_ended_by_server": measured.ended_by_server,
         # "command: code" of each kind of error (the messages name sessions: one line a kind)
         "command_error_kinds": sorted({": ".join(e.split(": ")[:2]) for e in measured.errors}),
         "servers": len(urls),
