@@ -348,6 +348,11 @@ async def _drive(
         "mb_per_session": round((rss_peak - rss_before) / n, 3) if pids else None,
         "cpu_per_session": round(cpu / wall / n, 5) if pids else None,  # fraction of one core
         "server_cpu_s": round(cpu, 2) if pids else None,
+        # The server's CPU per state its tablets received (all its work included): unlike the
+        # share of a core, it does not move with how long the run's start and stop took.
+        "cpu_ms_per_state": round(cpu * 1e3 / len(measured.tick_ms), 3)
+        if pids and measured.tick_ms
+        else None,
     }
 
 
