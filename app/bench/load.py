@@ -106,6 +106,13 @@ class Measured:
     ended_by_server: int = 0  # sessions ended before the bench stopped them
 
 
+async def _signed_in(url: str, **auth: Any) -> Socket:
+    """A socket opened and signed in at once."""
+    socket = Socket(await websockets.connect(url, max_size=2**22))
+    await socket.call("auth", **auth)
+    return socket
+
+
 def _said(error: Exception) -> str:
     """A command's refusal as the server gave it, or that no answer came in time (an overloaded
     server: issue 35's sweep at 200 sessions on a loaded machine). A figure, not a crash."""
@@ -133,14 +140,14 @@ async def _session(
     rng = random.Random(seed)
     # The kiosk and the sensor at the treadmill talk to the process that runs the session; the
     # tablet may be on another (several processes: its commands are relayed to the owner).
-    tablet = Socket(
-        await websockets.connect(tablet_url.replace("http", "ws") + "/ws", max_size=2**22)
+    # Each socket signs in as soon as it is open, as a real client does: the server closes one
+    # that has not within 10 s (4001), which a device socket opened beside two others and
+    # signed in after theirs were answered outlasted at 400 sessions on a loaded machine.
+    tablet, kiosk, device = await asyncio.gather(
+        _signed_in(tablet_url.replace("http", "ws") + "/ws", token=token),
+        _signed_in(ws_url, kiosk=True),
+        _signed_in(ws_url, **device_auth),
     )
-    kiosk = Socket(await websockets.connect(ws_url, max_size=2**22))
-    device = Socket(await websockets.connect(ws_url, max_size=2**22))
-    await tablet.call("auth", token=token)
-    await kiosk.call("auth", kiosk=True)
-    await device.call("auth", **device_auth)
     signed_in.put_nowait(None)
     await started.wait()
     # People do not step on their treadmills in the same millisecond: starts spread over 2 s.
