@@ -104,6 +104,7 @@ class Measured:
     state_bytes: list[int] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
     ended_by_server: int = 0  # sessions ended before the bench stopped them
+    not_started: int = 0  # session.start not answered within the wait
 
 
 async def _signed_in(url: str, **auth: Any) -> Socket:
@@ -116,7 +117,7 @@ async def _signed_in(url: str, **auth: Any) -> Socket:
 def _said(error: Exception) -> str:
     """A command's refusal as the server gave it, or that no answer came in time (an overloaded
     server: issue 35's sweep at 200 sessions on a loaded machine). A figure, not a crash."""
-    return str(error) if isinstance(error, RuntimeError) else "no answer: timeout: in 180 s"
+    return str(error) if isinstance(error, RuntimeError) else "timeout: no answer in 180 s"
 
 
 def _at(event: dict[str, Any]) -> float:
@@ -152,7 +153,14 @@ async def _session(
     await started.wait()
     # People do not step on their treadmills in the same millisecond: starts spread over 2 s.
     await asyncio.sleep(rng.uniform(0, 2.0))
-    sid = (await kiosk.call("session.start", participant_id=participant_id))["session_id"]
+    try:
+        sid = (await kiosk.call("session.start", participant_id=participant_id))["session_id"]
+    except TimeoutError as error:  # an overloaded server: this session never ran
+        measured.errors.append(f"session.start: {_said(error)}")
+        measured.not_started += 1
+        for s in (tablet, kiosk, device):
+            await s.close()
+        return
     sent: dict[int, float] = {}  # bpm value -> when it left the device
     answered: set[str] = set()
     answers: list[asyncio.Task[Any]] = []
@@ -174,8 +182,11 @@ async def _session(
             measured.suggestions += 1
 
     tablet.on_event = seen
-    await tablet.call("session.subscribe", session_id=sid, after_seq=0)
-    await kiosk.call("session.subscribe", session_id=sid, after_seq=0)
+    try:
+        await tablet.call("session.subscribe", session_id=sid, after_seq=0)
+        await kiosk.call("session.subscribe", session_id=sid, after_seq=0)
+    except TimeoutError as error:  # carried on: its live events may still come
+        measured.errors.append(f"session.subscribe: {_said(error)}")
     k = rng.randrange(90)
     end = time.monotonic() + seconds
     next_initiative = time.monotonic() + rng.uniform(15, 30)
@@ -344,6 +355,7 @@ async def _drive(
         "events_lost": measured.lost,
         "command_errors": len(measured.errors),
         "sessions_ended_by_server": measured.ended_by_server,
+        "sessions_not_started": measured.not_started,
         # "command: code" of each kind of error (the messages name sessions: one line a kind)
         "command_error_kinds": sorted({": ".join(e.split(": ")[:2]) for e in measured.errors}),
         "servers": len(urls),
