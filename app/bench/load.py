@@ -103,6 +103,21 @@ class Measured:
     suggestions: int = 0
     state_bytes: list[int] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
+    ended_by_server: int = 0  # sessions ended before the bench stopped them
+    not_started: int = 0  # session.start not answered within the wait
+
+
+async def _signed_in(url: str, **auth: Any) -> Socket:
+    """A socket opened and signed in at once."""
+    socket = Socket(await websockets.connect(url, max_size=2**22))
+    await socket.call("auth", **auth)
+    return socket
+
+
+def _said(error: Exception) -> str:
+    """A command's refusal as the server gave it, or that no answer came in time (an overloaded
+    server: issue 35's sweep at 200 sessions on a loaded machine). A figure, not a crash."""
+    return str(error) if isinstance(error, RuntimeError) else "timeout: no answer in 180 s"
 
 
 def _at(event: dict[str, Any]) -> float:
@@ -120,23 +135,32 @@ async def _session(
     seed: int,
     measured: Measured,
     started: asyncio.Event,
+    signed_in: asyncio.Queue[None],
 ) -> None:
     ws_url = url.replace("http", "ws") + "/ws"
     rng = random.Random(seed)
     # The kiosk and the sensor at the treadmill talk to the process that runs the session; the
     # tablet may be on another (several processes: its commands are relayed to the owner).
-    tablet = Socket(
-        await websockets.connect(tablet_url.replace("http", "ws") + "/ws", max_size=2**22)
+    # Each socket signs in as soon as it is open, as a real client does: the server closes one
+    # that has not within 10 s (4001), which a device socket opened beside two others and
+    # signed in after theirs were answered outlasted at 400 sessions on a loaded machine.
+    tablet, kiosk, device = await asyncio.gather(
+        _signed_in(tablet_url.replace("http", "ws") + "/ws", token=token),
+        _signed_in(ws_url, kiosk=True),
+        _signed_in(ws_url, **device_auth),
     )
-    kiosk = Socket(await websockets.connect(ws_url, max_size=2**22))
-    device = Socket(await websockets.connect(ws_url, max_size=2**22))
-    await tablet.call("auth", token=token)
-    await kiosk.call("auth", kiosk=True)
-    await device.call("auth", **device_auth)
+    signed_in.put_nowait(None)
     await started.wait()
     # People do not step on their treadmills in the same millisecond: starts spread over 2 s.
     await asyncio.sleep(rng.uniform(0, 2.0))
-    sid = (await kiosk.call("session.start", participant_id=participant_id))["session_id"]
+    try:
+        sid = (await kiosk.call("session.start", participant_id=participant_id))["session_id"]
+    except TimeoutError as error:  # an overloaded server: this session never ran
+        measured.errors.append(f"session.start: {_said(error)}")
+        measured.not_started += 1
+        for s in (tablet, kiosk, device):
+            await s.close()
+        return
     sent: dict[int, float] = {}  # bpm value -> when it left the device
     answered: set[str] = set()
     answers: list[asyncio.Task[Any]] = []
@@ -158,8 +182,11 @@ async def _session(
             measured.suggestions += 1
 
     tablet.on_event = seen
-    await tablet.call("session.subscribe", session_id=sid, after_seq=0)
-    await kiosk.call("session.subscribe", session_id=sid, after_seq=0)
+    try:
+        await tablet.call("session.subscribe", session_id=sid, after_seq=0)
+        await kiosk.call("session.subscribe", session_id=sid, after_seq=0)
+    except TimeoutError as error:  # carried on: its live events may still come
+        measured.errors.append(f"session.subscribe: {_said(error)}")
     k = rng.randrange(90)
     end = time.monotonic() + seconds
     next_initiative = time.monotonic() + rng.uniform(15, 30)
@@ -176,8 +203,8 @@ async def _session(
                 session_id=sid,
                 reading={"kind": "speed", "value": round(rng.uniform(5, 9), 2), "unit": "kmh"},
             )
-        except RuntimeError as error:
-            measured.errors.append(str(error))
+        except (RuntimeError, TimeoutError) as error:
+            measured.errors.append(_said(error))
         if time.monotonic() >= next_initiative:
             next_initiative += rng.uniform(15, 30)
             action = rng.choice(
@@ -187,17 +214,20 @@ async def _session(
                 await tablet.call(
                     "action.initiate", session_id=sid, action_type=action[0], style=action[1]
                 )
-            except RuntimeError as error:
-                measured.errors.append(str(error))
+            except (RuntimeError, TimeoutError) as error:
+                measured.errors.append(_said(error))
         # 2 Hz on average, in no fixed phase with the server's tick, as a real strap or treadmill
         await asyncio.sleep(rng.uniform(0.5 * TICK_S, 1.5 * TICK_S))
     await asyncio.gather(*answers, return_exceptions=True)
     try:  # a refused stop is one command error among the run's, not the end of the bench
         await tablet.call("session.stop", session_id=sid, reason="bench finished")
-    except RuntimeError as error:
-        measured.errors.append(str(error))
+    except (RuntimeError, TimeoutError) as error:
+        measured.errors.append(_said(error))
     with contextlib.suppress(TimeoutError):
         await asyncio.wait_for(tablet.ended.wait(), 10)
+    ended = [m["event"] for _, m in tablet.events if m["event"]["type"] == "session_ended"]
+    if ended and ended[-1].get("reason") != "bench finished":
+        measured.ended_by_server += 1  # the watchdog ended it (its loop stuck 4 times), say
     seqs = [m["seq"] for _, m in tablet.events]
     last = max(seqs, default=0)
     measured.received += len(set(seqs))
@@ -209,7 +239,7 @@ async def _session(
 async def _answer(tablet: Socket, sid: int, suggestion_id: str, rng: random.Random) -> None:
     await asyncio.sleep(rng.uniform(0.8, 2.5))  # the instructor's reaction time
     # it timed out first (passive acceptance), or the run ended and the socket with it
-    with contextlib.suppress(RuntimeError, websockets.ConnectionClosed):
+    with contextlib.suppress(RuntimeError, TimeoutError, websockets.ConnectionClosed):
         await tablet.call(
             "suggestion.answer",
             session_id=sid,
@@ -257,6 +287,7 @@ async def _drive(
 ) -> dict[str, Any]:
     measured = Measured()
     started = asyncio.Event()
+    signed_in: asyncio.Queue[None] = asyncio.Queue()
     # The client's own full collections (up to 90 ms here) would count as the server's latency.
     gc.collect()
     gc.freeze()
@@ -272,11 +303,25 @@ async def _drive(
                 seed=seed * 7919 + n,
                 measured=measured,
                 started=started,
+                signed_in=signed_in,
             )
         )
         for n, p in enumerate(people)
     ]
-    await asyncio.sleep(1.0)  # every socket open and signed in before the clock starts
+    # Every socket open and signed in before the clock starts (issue 35: at 400-500 sessions,
+    # 1,200-1,500 sockets' auth takes longer than the second this used to wait, and their
+    # sign-ins were counted in the run's CPU and latency).
+    signing_in = time.monotonic()
+    for _ in people:
+        getter = asyncio.ensure_future(signed_in.get())
+        await asyncio.wait([getter, *tasks], return_when=asyncio.FIRST_COMPLETED)
+        if not getter.done():  # a session failed before signing in: its error ends the bench
+            getter.cancel()
+            for t in tasks:
+                if t.done():
+                    t.result()
+    sign_in_s = time.monotonic() - signing_in
+    await asyncio.sleep(0.5)  # the last answers written and read
 
     def rss() -> float:
         return sum(process.rss_mb(pid) for pid in pids)
@@ -309,9 +354,12 @@ async def _drive(
         "events_received": measured.received,
         "events_lost": measured.lost,
         "command_errors": len(measured.errors),
+        "sessions_ended_by_server": measured.ended_by_server,
+        "sessions_not_started": measured.not_started,
         # "command: code" of each kind of error (the messages name sessions: one line a kind)
         "command_error_kinds": sorted({": ".join(e.split(": ")[:2]) for e in measured.errors}),
         "servers": len(urls),
+        "sign_in_s": round(sign_in_s, 2),  # every session's three sockets, before the clock
         # Memory and CPU of the server processes this run started (unknown for --servers).
         "server_rss_mb": {"idle": round(rss_before, 1), "peak": round(rss_peak, 1)}
         if pids
@@ -319,6 +367,11 @@ async def _drive(
         "mb_per_session": round((rss_peak - rss_before) / n, 3) if pids else None,
         "cpu_per_session": round(cpu / wall / n, 5) if pids else None,  # fraction of one core
         "server_cpu_s": round(cpu, 2) if pids else None,
+        # The server's CPU per state its tablets received (all its work included): unlike the
+        # share of a core, it does not move with how long the run's start and stop took.
+        "cpu_ms_per_state": round(cpu * 1e3 / len(measured.tick_ms), 3)
+        if pids and measured.tick_ms
+        else None,
     }
 
 
