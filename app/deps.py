@@ -3,7 +3,7 @@ and a transactional DB session; and the keys of the shared objects of the floors
 
 from __future__ import annotations
 
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncIterator, Awaitable, Callable
 from typing import Annotated, TypeVar
 
 from fastapi import Depends, Request
@@ -23,7 +23,10 @@ SESSIONMAKER: Key[async_sessionmaker[AsyncSession]] = Key("sessionmaker")
 CLOCK: Key[Clock] = Key("clock")
 
 
-def get_state(request: Request) -> AppState:
+# Every dependency here is `async def`, though none awaits: FastAPI runs a plain `def` dependency
+# in its thread pool, one hop there and back per dependency per request, each taking the GIL
+# from the live loop's thread (3 hops per sign-in; 100 sign-ins at once held the loop 0.5 s).
+async def get_state(request: Request) -> AppState:
     """The app's shared objects."""
     return AppState(request.app)
 
@@ -31,17 +34,17 @@ def get_state(request: Request) -> AppState:
 StateDep = Annotated[AppState, Depends(get_state)]
 
 
-def reads(key: Key[T]) -> Callable[[Request], T]:
+def reads(key: Key[T]) -> Callable[[Request], Awaitable[T]]:
     """A dependency that reads one shared object: `Annotated[Hub, Depends(reads(HUB))]`."""
 
-    def read(request: Request) -> T:
+    async def read(request: Request) -> T:
         return AppState(request.app)[key]
 
     read.__name__ = f"read_{key.name}"
     return read
 
 
-def get_settings(request: Request) -> Settings:
+async def get_settings(request: Request) -> Settings:
     """The settings the app was built with."""
     return AppState(request.app)[SETTINGS]
 

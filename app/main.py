@@ -21,6 +21,7 @@ from app.auth.pairing import router as pairing_router
 from app.db import create_engine, create_sessionmaker
 from app.deps import CLOCK, DATABASE, SESSIONMAKER, SETTINGS
 from app.errors import domain_error, validation_error
+from app.kit import workers
 from app.kit.clock import Clock, RealClock
 from app.kit.errors import DomainError
 from app.kit.state import AppState
@@ -132,6 +133,7 @@ def create_app(
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        workers.prefer_the_loop()  # the live loop gets the GIL back within 1 ms (app/kit/workers)
         if isinstance(hub, RedisHub):
             await hub.start()
 

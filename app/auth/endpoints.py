@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, HTTPException, Request, status
-from fastapi.security import OAuth2PasswordRequestForm
+from fastapi import APIRouter, Depends, Form, HTTPException, Request, status
 
 from app.auth import service, tokens
 from app.auth.deps import StaffDep
@@ -32,6 +32,22 @@ LOGIN_LIMITER: Key[LoginLimiter | SharedLoginLimiter] = Key("login_limiter")
 HASHING: Key[Gate] = Key("password_hashing")
 HASHES_AT_ONCE = 1
 HASHES_WAITING = 16
+
+
+@dataclass(frozen=True)
+class SignIn:
+    """The OAuth2 password flow's form (its other fields, grant_type and scope, are ignored)."""
+
+    username: str
+    password: str
+
+
+async def sign_in_form(
+    username: Annotated[str, Form()], password: Annotated[str, Form()]
+) -> SignIn:
+    """The form, read on the loop: FastAPI's `OAuth2PasswordRequestForm` is a class, so FastAPI
+    makes it in its thread pool, a hop there and back per sign-in (see app/deps.py)."""
+    return SignIn(username, password)
 
 
 def _limiter(request: Request) -> LoginLimiter | SharedLoginLimiter:
@@ -67,7 +83,7 @@ def _limiter(request: Request) -> LoginLimiter | SharedLoginLimiter:
     },
 )
 async def login(
-    form: Annotated[OAuth2PasswordRequestForm, Depends()],
+    form: Annotated[SignIn, Depends(sign_in_form)],
     request: Request,
     sessionmaker: SessionmakerDep,
     settings: SettingsDep,
@@ -91,7 +107,7 @@ async def login(
     try:
         async with hashing.enter():
             stored = account.password_hash if account else None
-            ok = await workers.run(verify_password, stored, form.password)
+            ok = await workers.run_gil_free(verify_password, stored, form.password)
     except Busy:
         await limiter.release(attempt)  # not tried: not a failure either
         raise HTTPException(

@@ -35,6 +35,7 @@ from sqlalchemy import insert
 
 from app.bench import enrol
 from app.bench.attacks import FULL, TEST, Accounts, Scale, attack, ready, token_of
+from app.kit import workers
 
 MAX_GAP_S = 1.0  # the bound on a live session's longest gap between two states
 
@@ -117,7 +118,12 @@ async def serving(app: Any) -> AsyncIterator[str]:
     port = _port()
     server = uvicorn.Server(
         uvicorn.Config(
-            app, host="127.0.0.1", port=port, log_level="critical", ws="websockets-sansio"
+            app,
+            host="127.0.0.1",
+            port=port,
+            log_level="critical",
+            ws="websockets-sansio",
+            ws_per_message_deflate=False,  # as `insitu serve` runs it (app/cli.py)
         )
     )
     task = asyncio.create_task(server.serve())
@@ -188,7 +194,11 @@ async def run_row(
     loop = asyncio.get_running_loop()
     # The attacker runs in a process of its own: in a thread here, its decoding (80,000 replayed
     # events in row 5) would hold the GIL in 5 ms turns against every I/O of the server's loop.
-    attacker = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+    # It stands for a machine of its own, so it runs at a low priority: on two cores its client
+    # (100 httpx requests at once) would otherwise take a core the server has in the field.
+    attacker = ProcessPoolExecutor(
+        1, mp_context=multiprocessing.get_context("spawn"), initializer=workers.lower_priority
+    )
     with attacker:
         return await _run(row, app, accounts, scale, loop, attacker)
 

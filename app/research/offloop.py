@@ -28,7 +28,6 @@ from sqlalchemy import event, make_url
 from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
 
 from app.db import create_engine, create_sessionmaker
-from app.kit import workers
 from app.kit.state import Key
 
 T = TypeVar("T")
@@ -63,7 +62,7 @@ class ExportLoop:
         self._thread.start()
 
     def _serve(self) -> None:
-        workers.lower_priority()  # the live loop first when both want a core (app/kit/workers)
+        # At the loop's own priority: this thread holds the GIL while it encodes (app/kit/workers)
         self._loop.run_forever()
 
     def _reading(self) -> async_sessionmaker[AsyncSession]:

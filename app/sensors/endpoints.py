@@ -32,7 +32,7 @@ async def current_device(
 DeviceDep = Annotated[Device, Depends(current_device)]
 
 
-def live_session(session_id: PathId, state: StateDep) -> ReadingSink:
+async def live_session(session_id: PathId, state: StateDep) -> ReadingSink:
     """The live session `session_id` of this process; 404 otherwise."""
     runner = state[READING_SINKS](session_id)
     if runner is None:

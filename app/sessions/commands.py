@@ -4,6 +4,7 @@ sessions to watch, and the live sessions a robot page may act out."""
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -22,7 +23,7 @@ from app.realtime.protocol import Command, CommandError, Commands, Context, Regi
 from app.sessions import help, kiosks, service
 from app.sessions.desk import ScenarioDesk
 from app.sessions.keys import DESKS
-from app.sessions.log import channel, wire
+from app.sessions.log import channel, wire, wire_logged
 from app.sessions.models import Session
 
 commands = Commands()
@@ -79,8 +80,10 @@ class Subscribe(Command):
 
 
 # A replay (a tablet that reconnects with after_seq=0 to a 30-minute session: ~4,000 events)
-# is read and sent a page at a time: each page is one short query without ORM objects, then
-# shaped and encoded in a worker thread. At most 4 pages are read at once (each holds one of
+# is read and sent a page at a time: each page is one short query without ORM objects, its
+# payloads left as their stored JSON text; staff get each text spliced into its message on the
+# loop (no decoding, no worker: `wire_logged`), a kiosk its view of each event shaped and
+# encoded in a worker thread. At most 4 pages are read at once (each holds one of
 # the pool's connections, which the live sessions write with), 256 more may wait; a socket
 # beyond that is told `busy`. Issue 31: 40 sockets replaying a 4,064-event log, each loaded
 # and encoded whole on the loop, gave a live session a 3.9 s gap.
@@ -93,19 +96,27 @@ REPLAYS_WAITING = 256
 def _encoded(
     session_id: int,
     rows: Sequence[Any],
-    shape: Callable[[dict[str, Any]], dict[str, Any] | None] | None,
+    shape: Callable[[dict[str, Any]], dict[str, Any] | None],
 ) -> list[dict[str, Any]]:
-    """A page of the log as this client may see it, each encoded once (in a worker thread)."""
+    """A page of the log as a kiosk may see it, each encoded once (in a worker thread)."""
     messages: list[dict[str, Any]] = []
-    for seq, at, kind, payload in rows:
-        message = wire(session_id=session_id, seq=seq, at=at, type=kind, payload=payload)
-        shaped = message if shape is None else shape(message)
+    for seq, at, kind, text in rows:
+        message = wire(session_id=session_id, seq=seq, at=at, type=kind, payload=json.loads(text))
+        shaped = shape(message)
         if shaped is None:
             continue
         encoded = shaped if isinstance(shaped, Encoded) else Encoded(shaped)
         encoded.text  # noqa: B018 (encoded here, off the loop; the writer sends the text)
         messages.append(encoded)
     return messages
+
+
+def _spliced(session_id: int, rows: Sequence[Any]) -> list[dict[str, Any]]:
+    """A page of the log as staff see it: each payload's stored text spliced, on the loop."""
+    return [
+        wire_logged(session_id=session_id, seq=seq, at=at, type=kind, payload=text)
+        for seq, at, kind, text in rows
+    ]
 
 
 @commands.command("session.subscribe", Subscribe, roles=STAFF | KIOSK)
@@ -132,9 +143,11 @@ async def subscribe(context: Context, command: Subscribe) -> dict[str, Any]:
                     rows = await service.event_page(
                         db, session_id=command.session_id, after_seq=after, limit=REPLAY_PAGE
                     )
-                messages = await workers.run(
-                    _encoded, command.session_id, rows, connection.shape_of(name)
-                )
+                shape_now = connection.shape_of(name)
+                if shape_now is None:
+                    messages = _spliced(command.session_id, rows)
+                else:
+                    messages = await workers.run(_encoded, command.session_id, rows, shape_now)
         except Busy:
             state[HUB].unsubscribe(name, connection)
             connection.forget(name)

@@ -11,6 +11,8 @@ ahead of their `elapsed_s`).
 
 from __future__ import annotations
 
+import functools
+import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 from datetime import datetime
@@ -43,6 +45,26 @@ def wire(
         seq=seq,
         event={"session_id": session_id, "type": type, "at": at.isoformat(), **payload},
     )
+
+
+@functools.lru_cache(maxsize=256)
+def _quoted(kind: str) -> str:
+    """An event type as a JSON string (a few dozen types: each quoted once)."""
+    return json.dumps(kind)
+
+
+def wire_logged(*, session_id: int, seq: int, at: datetime, type: str, payload: str) -> Encoded:
+    """`wire`'s message for a logged event whose payload is still the JSON text it was stored
+    as (a JSON object): its text is spliced, not decoded and encoded again, so that a replay
+    page of 500 costs the loop a fraction of a millisecond and no worker thread (whose GIL turns
+    a loop sending 20 replays at once waited for, issue 31's row 5). The text parses to
+    `wire`'s message; the dict holds only what a connection reads of it (type and seq)."""
+    head = f'"session_id":{session_id},"type":{_quoted(type)},"at":"{at.isoformat()}"'
+    inner = payload.strip()[1:-1]  # the object's members, without its braces
+    fields = "{" + (head if not inner.strip() else f"{head},{inner}")
+    message = Encoded(type="event", seq=seq)
+    message._text = f'{{"type":"event","seq":{seq},"event":{fields}}}}}'
+    return message
 
 
 class EventLog:

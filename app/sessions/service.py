@@ -6,7 +6,7 @@ from collections.abc import Sequence
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import func, select
+from sqlalchemy import Text, cast, func, select
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.participants.models import Participant
@@ -70,11 +70,15 @@ async def events_after(
 
 async def event_page(
     db: AsyncSession, *, session_id: int, after_seq: int, limit: int
-) -> Sequence[tuple[int, datetime, str, dict[str, Any]]]:
+) -> Sequence[tuple[int, datetime, str, str]]:
     """Up to `limit` of the session's events after `after_seq`, in order, as plain rows
-    (seq, at, type, payload): a replay's page, without building ORM objects."""
+    (seq, at, type, payload as JSON text): a replay's page, without building ORM objects. The
+    payload is left as text for the worker that encodes the page to decode: read as JSON, its
+    500 decodes ran on the loop, where SQLAlchemy's async results are processed."""
     query = (
-        select(SessionEvent.seq, SessionEvent.at, SessionEvent.type, SessionEvent.payload)
+        select(
+            SessionEvent.seq, SessionEvent.at, SessionEvent.type, cast(SessionEvent.payload, Text)
+        )
         .where(SessionEvent.session_id == session_id, SessionEvent.seq > after_seq)
         .order_by(SessionEvent.seq)
         .limit(limit)

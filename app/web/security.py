@@ -1,9 +1,9 @@
-"""The web edge, in one place: allowed hosts, security headers, body limits, odd text.
+"""The web edge, in one place: turns, allowed hosts, security headers, body limits, odd text.
 
-Order matters, outermost first: every answer, refusals included, carries the security headers; a
-wrong Host is refused before anything else is looked at (400 on HTTP, 403 on a websocket); a
-body over its route's limit is refused (413) before the odd-text check buffers it to look for
-NUL and lone surrogates (422).
+Order matters, outermost first: a request waits for its turn of the loop (app/web/turns.py);
+every answer, refusals included, carries the security headers; a wrong Host is refused before
+anything else is looked at (400 on HTTP, 403 on a websocket); a body over its route's limit is
+refused (413) before the odd-text check buffers it to look for NUL and lone surrogates (422).
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from app.web.headers import SecurityHeadersMiddleware
 from app.web.limits import BodyLimitMiddleware
 from app.web.requests import RequestIdMiddleware
 from app.web.text import OddTextMiddleware
+from app.web.turns import TurnsMiddleware
 
 DEFAULT_PORTS = {"http": 80, "https": 443, "ws": 80, "wss": 443}
 
@@ -30,7 +31,8 @@ def install(app: FastAPI, settings: Settings) -> None:
     app.add_middleware(BodyLimitMiddleware)
     app.add_middleware(TrustedHostMiddleware, allowed_hosts=settings.web.allowed_hosts)
     app.add_middleware(SecurityHeadersMiddleware)
-    app.add_middleware(RequestIdMiddleware)  # outermost: even a refusal's log line has its id
+    app.add_middleware(RequestIdMiddleware)  # even a refusal's log line has its id
+    app.add_middleware(TurnsMiddleware)  # outermost: a burst goes in a few per turn of the loop
 
 
 def origin_allowed(origin: str, *, host: str | None, settings: Settings) -> bool:
