@@ -1,9 +1,9 @@
 """Issue 31: each attack of its table against a live C25K session, on the real clock, on both
-databases. The session must keep its 2 Hz beat (no gap between two states at the tablet of
-3 s or more, NO_STALL_S), the watchdog must never restart or end it, and the attacked
-requests must be refused or served within their bounds. The attacks are app/bench/abuse.py's,
-at `TEST` scale: far past what the old code bore (there, one 16 MiB body gave a 15.6 s gap),
-small enough for CI.
+databases. The session must keep its 2 Hz beat (no gap between two states at the tablet over
+1 s, beside a baseline: see `assert_the_session_held`), the watchdog must never restart or end
+it, and the attacked requests must be refused or served within their bounds. The attacks are
+app/bench/abuse.py's, at `TEST` scale: far past what the old code bore (there, one 16 MiB
+body gave a 15.6 s gap), small enough for CI.
 """
 
 from __future__ import annotations
@@ -36,15 +36,23 @@ async def attacked(database_url: str, number: int) -> abuse.Row:
     return row
 
 
-# The issue's target is a gap of at most 1 s (abuse.MAX_GAP_S): `insitu bench --abuse` prints
-# it per row. A test on a shared CI machine asserts no stall, the watchdog's 3 s alert: the old
-# code gave gaps of 7 to 104 s on these rows; the new one 0.5-1.3 s here, 2-3 s for rows 2
-# and 5 on a machine at load 20 on two cores (timings are the bench's, never a test's target).
-NO_STALL_S = 3.0
+ATTACK_ADDS_S = 0.5  # one tick: under attack a state may come one late, never two
 
 
 def assert_the_session_held(row: abuse.Row) -> None:
-    assert row.gap_s < NO_STALL_S, row
+    """The issue's bound: the session's longest gap between two states at most 1 s
+    (abuse.MAX_GAP_S; 0.5 s unattacked), beside a baseline measured in the same test: the same
+    session's longest gap in the QUIET_S before the attack (abuse.QUIET_S).
+
+    On this 2-core machine, quiet, that baseline is ~0.51 s and the bound is 1 s itself. When
+    other jobs load both cores (CI beside other jobs; five helpers' suites at load 13-17) the
+    unattacked session's gap grows too, to 0.6-0.9 s, and then the attack may add at most
+    ATTACK_ADDS_S to what the machine already costs it. A bound of 1 s alone would fail there
+    for reasons that are not the attack's; the baseline keeps the test honest there without
+    loosening it on a quiet machine. The old code (5a64c22) took 7-104 s on these rows.
+    """
+    bound = max(abuse.MAX_GAP_S, row.quiet_gap_s + ATTACK_ADDS_S)
+    assert row.gap_s <= bound, row
     assert row.restarts == 0 and row.ended == 0 and row.live, row
     assert row.states >= 2, row  # it was beating all along
 

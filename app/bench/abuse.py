@@ -5,8 +5,9 @@ starts a live session from a tablet socket and notes when each of its 2 Hz state
 there; then runs the attack (app/bench/attacks.py) from a process of its own (the attacker's
 decoding must not take the server's loop, nor its GIL) and reports the session's longest gap
 between two states while it lasted (normal: 0.5 s; the watchdog alerts at 3 s), the watchdog's
-restarts and ends, and what the attacked requests got. The same rows, at a smaller scale
-(`TEST`), are the tests in tests/test_abuse.py, which assert the bounds.
+restarts and ends, and what the attacked requests got; beside it, the same session's longest
+gap in the QUIET_S just before the attack (what the machine gives it unattacked). The same rows,
+at a smaller scale (`TEST`), are the tests in tests/test_abuse.py, which assert the bounds.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ from app.bench.attacks import FULL, TEST, Accounts, Scale, attack, ready, token_
 from app.kit import workers
 
 MAX_GAP_S = 1.0  # the issue's bound on a live session's longest gap between two states
+QUIET_S = 4.0  # the same session, unattacked, just before: its longest gap is the baseline
 
 
 WHAT = {
@@ -54,6 +56,7 @@ class Row:
     number: int
     what: str
     gap_s: float = 0.0
+    quiet_gap_s: float = 0.0  # the longest gap in the QUIET_S before the attack
     states: int = 0
     restarts: int = 0
     ended: int = 0
@@ -236,7 +239,10 @@ async def _run(
                 while len(tablet.states) < 3:  # noqa: ASYNC110 (the session is beating)
                     await asyncio.sleep(0.05)
             await loop.run_in_executor(attacker, ready)  # started before the clock runs
+            quiet = time.monotonic()
+            await asyncio.sleep(QUIET_S)
             begin = time.monotonic()
+            row.quiet_gap_s, _ = tablet.gap_since(quiet, begin)
             answers, slowest, detail, probes = await loop.run_in_executor(
                 attacker, attack, number, base, scale, accounts, target
             )
@@ -259,14 +265,16 @@ def table(rows: list[Row], *, title: str) -> str:
     lines = [
         f"## {title}",
         "",
-        "| # | what | longest gap | states | restarts | ended | answers | slowest | detail |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| # | what | longest gap | quiet | states | restarts | ended | answers | slowest "
+        "| detail |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         answers = ", ".join(f"{k}: {v}" for k, v in sorted(r.answers.items()))
         probe = f"; /healthz + sign-in {r.probes_s:.2f} s" if r.number == 4 else ""
         lines.append(
-            f"| {r.number} | {r.what} | {r.gap_s:.2f} s | {r.states} | {r.restarts} | "
+            f"| {r.number} | {r.what} | {r.gap_s:.2f} s | {r.quiet_gap_s:.2f} s | {r.states} | "
+            f"{r.restarts} | "
             f"{r.ended + (0 if r.live else 1)} | {answers} | {r.slowest_s:.2f} s | "
             f"{r.detail}{probe} |"
         )
