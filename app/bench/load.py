@@ -72,8 +72,13 @@ class Socket:
                         self.on_event(arrived, message)
                 elif message.get("id") in self.waiting:
                     self.waiting.pop(message["id"]).set_result(message)
-        except websockets.ConnectionClosed:
-            pass
+        except websockets.ConnectionClosed as closed:
+            # An unanswered command fails now, with the server's reason, not after its wait
+            # (a socket closed for taking more than 10 s to sign in waited 180 s for nothing).
+            for future in self.waiting.values():
+                if not future.done():
+                    future.set_exception(RuntimeError(f"socket closed: {closed}"))
+            self.waiting.clear()
 
     async def call(self, type_: str, *, wait_s: float = 180.0, **body: Any) -> Any:
         # 180 s, not 30: at load 20 on two cores, a hundred sockets' auth and session starts
@@ -109,6 +114,12 @@ def _at(event: dict[str, Any]) -> float:
     return datetime.fromisoformat(event["event"]["at"]).timestamp()
 
 
+async def _signed_in(ws_url: str, **auth: Any) -> Socket:
+    socket = Socket(await websockets.connect(ws_url, max_size=2**22))
+    await socket.call("auth", **auth)
+    return socket
+
+
 async def _session(
     url: str,
     *,
@@ -125,14 +136,11 @@ async def _session(
     rng = random.Random(seed)
     # The kiosk and the sensor at the treadmill talk to the process that runs the session; the
     # tablet may be on another (several processes: its commands are relayed to the owner).
-    tablet = Socket(
-        await websockets.connect(tablet_url.replace("http", "ws") + "/ws", max_size=2**22)
-    )
-    kiosk = Socket(await websockets.connect(ws_url, max_size=2**22))
-    device = Socket(await websockets.connect(ws_url, max_size=2**22))
-    await tablet.call("auth", token=token)
-    await kiosk.call("auth", kiosk=True)
-    await device.call("auth", **device_auth)
+    # Each signs in as soon as it is open: a server closes a socket that has not signed in
+    # within 10 s, and 600 sockets opened at once, then signed in one after another, were.
+    tablet = await _signed_in(tablet_url.replace("http", "ws") + "/ws", token=token)
+    kiosk = await _signed_in(ws_url, kiosk=True)
+    device = await _signed_in(ws_url, **device_auth)
     await started.wait()
     # People do not step on their treadmills in the same millisecond: starts spread over 2 s.
     await asyncio.sleep(rng.uniform(0, 2.0))

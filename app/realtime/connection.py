@@ -34,8 +34,9 @@ class Encoded(dict[str, Any]):
 
 # A writer with a full queue (a replay: up to 2,048 messages) would send them all in one turn
 # of the loop, since neither `queue.get` nor a send that fits the socket's buffer suspends;
-# 40 of them held the live sessions' ticks for seconds (issue 31). It yields every 64.
-WRITES_PER_TURN = 64
+# 40 of them held the live sessions' ticks for seconds (issue 31). It yields every 8: 20
+# replaying writers at 64 a turn made turns of 1,280 sends, 0.3-0.6 s on two loaded cores.
+WRITES_PER_TURN = 8
 SLOW_CLIENT_CLOSE = 1013  # "try again later"
 # Every client sends `auth` as its first frame, right after the handshake; 10 s is ample on a
 # slow gym network, and an anonymous socket costs a task and a queue for no more than that.
