@@ -257,7 +257,8 @@ async def _run(
             row.restarts = app.state.watchdog.restarted
             row.ended = app.state.watchdog.ended
             row.live = session_id in app.state.engine.live
-            await tablet.call("session.stop", session_id=session_id, reason="bench over")
+            if row.live:  # the old code's watchdog ended it (5a64c22: row 1, five bodies)
+                await tablet.call("session.stop", session_id=session_id, reason="bench over")
     return row
 
 

@@ -43,6 +43,7 @@ from app.bench import enrol, floor, process
 from app.bench.process import percentiles
 
 TICK_S = 0.5
+SETTING_UP = 16  # sessions opening their three sockets at once
 
 
 class Socket:
@@ -108,6 +109,9 @@ class Measured:
     suggestions: int = 0
     state_bytes: list[int] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
+    sessions: int = 0
+    signed_in: int = 0  # sessions whose three sockets are open and signed in
+    all_in: asyncio.Event = field(default_factory=asyncio.Event)
 
 
 def _at(event: dict[str, Any]) -> float:
@@ -131,16 +135,22 @@ async def _session(
     seed: int,
     measured: Measured,
     started: asyncio.Event,
+    setting_up: asyncio.Semaphore,
 ) -> None:
     ws_url = url.replace("http", "ws") + "/ws"
     rng = random.Random(seed)
     # The kiosk and the sensor at the treadmill talk to the process that runs the session; the
     # tablet may be on another (several processes: its commands are relayed to the owner).
-    # Each signs in as soon as it is open: a server closes a socket that has not signed in
-    # within 10 s, and 600 sockets opened at once, then signed in one after another, were.
-    tablet = await _signed_in(tablet_url.replace("http", "ws") + "/ws", token=token)
-    kiosk = await _signed_in(ws_url, kiosk=True)
-    device = await _signed_in(ws_url, **device_auth)
+    # Each signs in as soon as it is open, SETTING_UP sessions at a time: a server closes a
+    # socket that has not signed in within 10 s, and of 600 opened at once on two loaded
+    # servers many were (a gym's tablets and kiosks do not all open in the same second).
+    async with setting_up:
+        tablet = await _signed_in(tablet_url.replace("http", "ws") + "/ws", token=token)
+        kiosk = await _signed_in(ws_url, kiosk=True)
+        device = await _signed_in(ws_url, **device_auth)
+    measured.signed_in += 1
+    if measured.signed_in == measured.sessions:
+        measured.all_in.set()
     await started.wait()
     # People do not step on their treadmills in the same millisecond: starts spread over 2 s.
     await asyncio.sleep(rng.uniform(0, 2.0))
@@ -263,8 +273,9 @@ async def _drive(
     seed: int,
     pids: list[int],
 ) -> dict[str, Any]:
-    measured = Measured()
+    measured = Measured(sessions=len(people))
     started = asyncio.Event()
+    setting_up = asyncio.Semaphore(SETTING_UP)
     # The client's own full collections (up to 90 ms here) would count as the server's latency.
     gc.collect()
     gc.freeze()
@@ -280,11 +291,20 @@ async def _drive(
                 seed=seed * 7919 + n,
                 measured=measured,
                 started=started,
+                setting_up=setting_up,
             )
         )
         for n, p in enumerate(people)
     ]
-    await asyncio.sleep(1.0)  # every socket open and signed in before the clock starts
+    # Every socket open and signed in before the clock starts (a session that failed to set
+    # up ends the bench with its error).
+    everyone = asyncio.create_task(measured.all_in.wait())
+    await asyncio.wait([everyone, *tasks], return_when=asyncio.FIRST_COMPLETED)
+    for t in tasks:
+        if t.done():
+            t.result()
+    await everyone
+    await asyncio.sleep(1.0)
 
     def rss() -> float:
         return sum(process.rss_mb(pid) for pid in pids)
