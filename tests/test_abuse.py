@@ -44,12 +44,13 @@ def assert_the_session_held(row: abuse.Row) -> None:
     (abuse.MAX_GAP_S; 0.5 s unattacked), beside a baseline measured in the same test: the same
     session's longest gap in the QUIET_S before the attack (abuse.QUIET_S).
 
-    On this 2-core machine, quiet, that baseline is ~0.51 s and the bound is 1 s itself. When
-    other jobs load both cores (CI beside other jobs; five helpers' suites at load 13-17) the
-    unattacked session's gap grows too, to 0.6-0.9 s, and then the attack may add at most
-    ATTACK_ADDS_S to what the machine already costs it. A bound of 1 s alone would fail there
-    for reasons that are not the attack's; the baseline keeps the test honest there without
-    loosening it on a quiet machine. The old code (5a64c22) took 7-104 s on these rows.
+    Measured here (2 cores) the baseline was 0.51-0.55 s even at load 13-22, so the bound is
+    1 s itself: the clause only loosens it on a machine so loaded that the session misses its
+    beat unattacked, and then the attack may add at most ATTACK_ADDS_S to what the machine
+    already costs it; failing there would be the machine's doing, not the attack's. What
+    the clause does not absorb: under attack the loop has more to do and a loaded machine
+    stretches that work, not the quiet tick's; at load 15-20 rows 4 and 5 took 1.1-1.6 s.
+    The old code (5a64c22) took 7-104 s on these rows.
     """
     bound = max(abuse.MAX_GAP_S, row.quiet_gap_s + ATTACK_ADDS_S)
     assert row.gap_s <= bound, row
