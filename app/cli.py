@@ -406,7 +406,8 @@ def parser() -> argparse.ArgumentParser:
         "--servers",
         help="server: URLs of running processes sharing one database (APP_REDIS_URL set, and "
         "APP_AUTH__SOCKETS_PER_PRINCIPAL above the sessions: one sign-in serves every tablet); "
-        "each session's kiosk on one, its tablet on the next",
+        "each session's kiosk on one, its tablet on the next. `--sweep N --processes 2 "
+        "--database URL` starts such processes itself, with what they need",
     )
     p.add_argument(
         "--abuse",
