@@ -308,6 +308,7 @@ async def _bench(rows: list[int], scale: Scale, database: str | None) -> list[Ro
         }
         print(f"  row {number}: {WHAT[number]} ...", file=sys.stderr, flush=True)
         found.append(await run_row(number, app, accounts, scale))
+        print(table(found[-1:], title="").splitlines()[-1], file=sys.stderr, flush=True)
     return found
 
 
