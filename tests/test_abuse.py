@@ -49,7 +49,8 @@ def assert_the_session_held(row: abuse.Row) -> None:
     beat unattacked, and then the attack may add at most ATTACK_ADDS_S to what the machine
     already costs it; failing there would be the machine's doing, not the attack's. What
     the clause does not absorb: under attack the loop has more to do and a loaded machine
-    stretches that work, not the quiet tick's; at load 15-20 rows 4 and 5 took 1.1-1.6 s.
+    stretches that work, not the quiet tick's: at load 3.7 every row gave 0.51-0.80 s, at load
+    7 row 5 gave 1.01 s, and at load 15-20 rows 4 and 5 gave 1.1-1.6 s.
     The old code (5a64c22) took 7-104 s on these rows.
     """
     bound = max(abuse.MAX_GAP_S, row.quiet_gap_s + ATTACK_ADDS_S)
