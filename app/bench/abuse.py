@@ -5,8 +5,9 @@ starts a live session from a tablet socket and notes when each of its 2 Hz state
 there; then runs the attack (app/bench/attacks.py) from a process of its own (the attacker's
 decoding must not take the server's loop, nor its GIL) and reports the session's longest gap
 between two states while it lasted (normal: 0.5 s; the watchdog alerts at 3 s), the watchdog's
-restarts and ends, and what the attacked requests got. The same rows, at a smaller scale
-(`TEST`), are the tests in tests/test_abuse.py, which assert the bounds.
+restarts and ends, and what the attacked requests got; beside it, the same session's longest
+gap in the QUIET_S just before the attack (what the machine gives it unattacked). The same rows,
+at a smaller scale (`TEST`), are the tests in tests/test_abuse.py, which assert the bounds.
 """
 
 from __future__ import annotations
@@ -35,8 +36,10 @@ from sqlalchemy import insert
 
 from app.bench import enrol
 from app.bench.attacks import FULL, TEST, Accounts, Scale, attack, ready, token_of
+from app.kit import workers
 
 MAX_GAP_S = 1.0  # the issue's bound on a live session's longest gap between two states
+QUIET_S = 4.0  # the same session, unattacked, just before: its longest gap is the baseline
 
 
 WHAT = {
@@ -53,6 +56,7 @@ class Row:
     number: int
     what: str
     gap_s: float = 0.0
+    quiet_gap_s: float = 0.0  # the longest gap in the QUIET_S before the attack
     states: int = 0
     restarts: int = 0
     ended: int = 0
@@ -117,7 +121,12 @@ async def serving(app: Any) -> AsyncIterator[str]:
     port = _port()
     server = uvicorn.Server(
         uvicorn.Config(
-            app, host="127.0.0.1", port=port, log_level="critical", ws="websockets-sansio"
+            app,
+            host="127.0.0.1",
+            port=port,
+            log_level="critical",
+            ws="websockets-sansio",
+            ws_per_message_deflate=False,  # as `insitu serve` runs it (app/cli.py)
         )
     )
     task = asyncio.create_task(server.serve())
@@ -188,7 +197,11 @@ async def run_row(
     loop = asyncio.get_running_loop()
     # The attacker runs in a process of its own: in a thread here, its decoding (80,000 replayed
     # events in row 5) would hold the GIL in 5 ms turns against every I/O of the server's loop.
-    attacker = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+    # It stands for a machine of its own, so it runs at a low priority: on two cores its client
+    # (100 httpx requests at once) would otherwise take a core the server has in the field.
+    attacker = ProcessPoolExecutor(
+        1, mp_context=multiprocessing.get_context("spawn"), initializer=workers.lower_priority
+    )
     with attacker:
         return await _run(row, app, accounts, scale, loop, attacker)
 
@@ -226,7 +239,10 @@ async def _run(
                 while len(tablet.states) < 3:  # noqa: ASYNC110 (the session is beating)
                     await asyncio.sleep(0.05)
             await loop.run_in_executor(attacker, ready)  # started before the clock runs
+            quiet = time.monotonic()
+            await asyncio.sleep(QUIET_S)
             begin = time.monotonic()
+            row.quiet_gap_s, _ = tablet.gap_since(quiet, begin)
             answers, slowest, detail, probes = await loop.run_in_executor(
                 attacker, attack, number, base, scale, accounts, target
             )
@@ -241,7 +257,8 @@ async def _run(
             row.restarts = app.state.watchdog.restarted
             row.ended = app.state.watchdog.ended
             row.live = session_id in app.state.engine.live
-            await tablet.call("session.stop", session_id=session_id, reason="bench over")
+            if row.live:  # the old code's watchdog ended it (5a64c22: row 1, five bodies)
+                await tablet.call("session.stop", session_id=session_id, reason="bench over")
     return row
 
 
@@ -249,14 +266,16 @@ def table(rows: list[Row], *, title: str) -> str:
     lines = [
         f"## {title}",
         "",
-        "| # | what | longest gap | states | restarts | ended | answers | slowest | detail |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| # | what | longest gap | quiet | states | restarts | ended | answers | slowest "
+        "| detail |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         answers = ", ".join(f"{k}: {v}" for k, v in sorted(r.answers.items()))
         probe = f"; /healthz + sign-in {r.probes_s:.2f} s" if r.number == 4 else ""
         lines.append(
-            f"| {r.number} | {r.what} | {r.gap_s:.2f} s | {r.states} | {r.restarts} | "
+            f"| {r.number} | {r.what} | {r.gap_s:.2f} s | {r.quiet_gap_s:.2f} s | {r.states} | "
+            f"{r.restarts} | "
             f"{r.ended + (0 if r.live else 1)} | {answers} | {r.slowest_s:.2f} s | "
             f"{r.detail}{probe} |"
         )
@@ -289,6 +308,7 @@ async def _bench(rows: list[int], scale: Scale, database: str | None) -> list[Ro
         }
         print(f"  row {number}: {WHAT[number]} ...", file=sys.stderr, flush=True)
         found.append(await run_row(number, app, accounts, scale))
+        print(table(found[-1:], title="").splitlines()[-1], file=sys.stderr, flush=True)
     return found
 
 

@@ -43,6 +43,7 @@ from app.bench import enrol, floor, process
 from app.bench.process import percentiles
 
 TICK_S = 0.5
+SETTING_UP = 16  # sessions opening their three sockets at once
 
 
 class Socket:
@@ -72,8 +73,13 @@ class Socket:
                         self.on_event(arrived, message)
                 elif message.get("id") in self.waiting:
                     self.waiting.pop(message["id"]).set_result(message)
-        except websockets.ConnectionClosed:
-            pass
+        except websockets.ConnectionClosed as closed:
+            # An unanswered command fails now, with the server's reason, not after its wait
+            # (a socket closed for taking more than 10 s to sign in waited 180 s for nothing).
+            for future in self.waiting.values():
+                if not future.done():
+                    future.set_exception(RuntimeError(f"socket closed: {closed}"))
+            self.waiting.clear()
 
     async def call(self, type_: str, *, wait_s: float = 180.0, **body: Any) -> Any:
         # 180 s, not 30: at load 20 on two cores, a hundred sockets' auth and session starts
@@ -105,6 +111,7 @@ class Measured:
     errors: list[str] = field(default_factory=list)
     ended_by_server: int = 0  # sessions ended before the bench stopped them
     not_started: int = 0  # session.start not answered within the wait
+    sessions: int = 0
 
 
 async def _signed_in(url: str, **auth: Any) -> Socket:
@@ -136,6 +143,7 @@ async def _session(
     measured: Measured,
     started: asyncio.Event,
     signed_in: asyncio.Queue[None],
+    setting_up: asyncio.Semaphore,
 ) -> None:
     ws_url = url.replace("http", "ws") + "/ws"
     rng = random.Random(seed)
@@ -144,11 +152,14 @@ async def _session(
     # Each socket signs in as soon as it is open, as a real client does: the server closes one
     # that has not within 10 s (4001), which a device socket opened beside two others and
     # signed in after theirs were answered outlasted at 400 sessions on a loaded machine.
-    tablet, kiosk, device = await asyncio.gather(
-        _signed_in(tablet_url.replace("http", "ws") + "/ws", token=token),
-        _signed_in(ws_url, kiosk=True),
-        _signed_in(ws_url, **device_auth),
-    )
+    # SETTING_UP sessions at a time: of 600 sockets opened at once on two loaded servers many
+    # outlasted the deadline (a gym's tablets and kiosks do not all open in the same second).
+    async with setting_up:
+        tablet, kiosk, device = await asyncio.gather(
+            _signed_in(tablet_url.replace("http", "ws") + "/ws", token=token),
+            _signed_in(ws_url, kiosk=True),
+            _signed_in(ws_url, **device_auth),
+        )
     signed_in.put_nowait(None)
     await started.wait()
     # People do not step on their treadmills in the same millisecond: starts spread over 2 s.
@@ -285,9 +296,10 @@ async def _drive(
     seed: int,
     pids: list[int],
 ) -> dict[str, Any]:
-    measured = Measured()
+    measured = Measured(sessions=len(people))
     started = asyncio.Event()
     signed_in: asyncio.Queue[None] = asyncio.Queue()
+    setting_up = asyncio.Semaphore(SETTING_UP)
     # The client's own full collections (up to 90 ms here) would count as the server's latency.
     gc.collect()
     gc.freeze()
@@ -304,6 +316,7 @@ async def _drive(
                 measured=measured,
                 started=started,
                 signed_in=signed_in,
+                setting_up=setting_up,
             )
         )
         for n, p in enumerate(people)
