@@ -19,6 +19,7 @@ writes everything first.
 
 from __future__ import annotations
 
+import asyncio
 import functools
 import json
 from collections.abc import Sequence
@@ -90,6 +91,8 @@ class EventLog:
         self._cut: list[EventWrite] = []  # batches cut but not yet written, in order
         self._cut_events = 0  # their events: the next batch's seqs come after them
         self._unwritten_ticks = 0  # commits since the last write
+        # A write still going on whose caller was cancelled (or that failed), with its batches
+        self._pending: tuple[asyncio.Future[list[Any]], list[EventWrite]] | None = None
 
     async def commit(
         self,
@@ -102,6 +105,7 @@ class EventLog:
         """Log the events (and the training instances each gave), then publish them.
         `telling=False`: the caller tells nobody of them when this returns (see the module's
         doc); by default it does, and they are committed first."""
+        await self._settle()  # before anything is numbered
         self._held.extend(events)
         self._held_at.extend(at for _ in events)
         self._held_ticks += 1
@@ -149,12 +153,38 @@ class EventLog:
     async def _write(self) -> None:
         """Commit the batches cut (in the database's shared group commit: together, in one
         transaction where it can), then publish their events in seq order."""
+        await self._settle()
         writes, self._cut, self._unwritten_ticks = self._cut, [], 0
         if not writes:
             return
-        answers = await group_commit(self.database).run_many(writes)
+        pending = asyncio.ensure_future(group_commit(self.database).run_many(writes))
+        self._pending = (pending, writes)
+        # Shielded: a caller cancelled here (the watchdog ending a stuck loop) leaves the write
+        # going on, and whoever writes next settles it first (`_settle`).
+        answers = await asyncio.shield(pending)
+        self._pending = None
+        self._written(writes, answers)
+
+    async def _settle(self) -> None:
+        """Account for a write whose caller was cancelled or failed, before anything else is
+        numbered: a write that landed is counted and published (its events were committed), one
+        that did not gives its seqs back. Without this a watchdog restart skipped the cancelled
+        batch's seqs (a gap every tablet read as lost events) or, once counted, wrote them twice
+        (`UniqueViolation` on (session_id, seq))."""
+        if self._pending is None:
+            return
+        pending, writes = self._pending
+        self._pending = None
+        try:
+            answers = await pending
+        except Exception:
+            self._cut_events -= sum(len(w.events) for w in writes)
+            return
+        self._written(writes, answers)
+
+    def _written(self, writes: list[EventWrite], answers: list[list[dict[str, Any]]]) -> None:
         self._cut_events -= sum(len(w.events) for w in writes)
-        self.seq = writes[-1].first + len(writes[-1].events) - 1
+        self.seq = max(self.seq, writes[-1].first + len(writes[-1].events) - 1)
         for rows in answers:
             for row in rows:
                 self.hub.publish(channel(self.session_id), wire(**row))
@@ -162,6 +192,7 @@ class EventLog:
     async def flush(self, *, at: datetime, feature_schema_version: int) -> None:
         """Commit everything held, then publish it; each event at the time it was committed
         with (`at` is the batch's)."""
+        await self._settle()
         self._cut_held(at=at, feature_schema_version=feature_schema_version)
         await self._write()
 
