@@ -90,7 +90,9 @@ def create_engine(url: str, *, pool_size: int | None = None, durable: bool = Tru
     values, which hold participants' names and personality traits. `pool_size`: at most that
     many connections, none beyond (the exports' engine, app/research/offloop.py). `durable`:
     False for a file nobody keeps (a headless simulation's): commits are not flushed to the
-    disk one by one; what is written, and its order, is the same."""
+    disk one by one, and the group commit writes on the loop's own thread (nobody waits for a
+    headless run's loop; two thread hops a commit, each waiting for a core on a loaded
+    machine, were a third of its wall time); what is written, and its order, is the same."""
     parsed = make_url(url)
     bounded: dict[str, Any] = {}
     if pool_size is not None:
@@ -131,17 +133,22 @@ class ThreadWriter:
     waiting its turn on the busy loop (issue 24). The pieces' class gives `write_merged`."""
 
     def __init__(self, url: URL, *, durable: bool = True) -> None:
-        # One connection, used and closed in the thread only (sqlite3 ties it to its thread).
+        # One connection, used and closed in the thread only (sqlite3 ties it to its thread):
+        # the writer's, or (not durable: a headless run's file) the loop's own.
         self.engine = create_sync_engine(
             url.set(drivername="sqlite"), hide_parameters=True, poolclass=StaticPool
         )
         event.listen(self.engine, "connect", partial(_sqlite_pragmas, durable=durable))
+        self.inline = not durable
         self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="group-commit")
 
     def close(self) -> None:
         """Close the connection (in its thread; waited for): when the async engine is disposed,
         none may outlive its connections, since the last to close checkpoints the WAL into the
         database file (a copy of the file alone would miss the newest events)."""
+        if self.inline:
+            self.engine.dispose()
+            return
         try:
             self._thread.submit(self.engine.dispose).result(timeout=30)
         except RuntimeError:  # the thread is gone (the interpreter is exiting): close here
@@ -160,6 +167,8 @@ class ThreadWriter:
             with self.engine.begin() as connection:
                 return list(write_merged(connection, works))
 
+        if self.inline:
+            return write()
         return await asyncio.get_running_loop().run_in_executor(self._thread, write)
 
 

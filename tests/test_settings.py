@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import asyncio
 from pathlib import Path
 
 import pytest
@@ -63,18 +62,15 @@ class TestSqlite:
 
     async def test_a_simulations_file_waits_for_no_fsync_on_either_connection(self, tmp_path: Path):
         # durable=False (`insitu simulate`'s file, rebuilt by every run): NORMAL, 1, on the
-        # engine's connections and on the group commit's thread writer alike; WAL kept.
+        # engine's connections and on the group commit's writer alike, which writes on the
+        # loop's own thread; WAL kept.
         engine = create_engine(f"sqlite+aiosqlite:///{tmp_path / 'sim.db'}", durable=False)
         async with engine.connect() as connection:
             journal = (await connection.execute(text("PRAGMA journal_mode"))).scalar()
             synchronous = (await connection.execute(text("PRAGMA synchronous"))).scalar()
         writer = group_commit(engine)._thread
-        assert writer is not None
-
-        def in_thread() -> object:
-            with writer.engine.connect() as connection:
-                return connection.execute(text("PRAGMA synchronous")).scalar()
-
-        threaded = await asyncio.get_running_loop().run_in_executor(writer._thread, in_thread)
+        assert writer is not None and writer.inline
+        with writer.engine.connect() as connection:
+            own = connection.execute(text("PRAGMA synchronous")).scalar()
         await engine.dispose()
-        assert (journal, synchronous, threaded) == ("wal", 1, 1)
+        assert (journal, synchronous, own) == ("wal", 1, 1)
