@@ -12,6 +12,7 @@ from app.auth.models import Role
 from app.db import GroupCommit, create_engine
 from app.sessions.models import SessionEvent
 from tests.sessions.live import running_server
+from tests.sessions.test_event_log_times import ended_session
 from tests.sessions.test_session_protocol import make_participant
 
 
@@ -29,12 +30,7 @@ def event(session_id: int, seq: int) -> dict[str, object]:
 
 @pytest.mark.parametrize("backend", ["sqlite", "postgres"], indirect=True)
 async def test_batches_share_a_transaction_and_a_bad_one_fails_alone(database_url: str) -> None:
-    async with running_server(database_url) as server:
-        token = await server.token(Role.INSTRUCTOR)
-        pid = await make_participant(server, token)
-        async with server.client(token=token) as tablet:
-            sid = (await tablet.call("session.start", participant_id=pid))["session_id"]
-            await tablet.call("session.stop", session_id=sid)
+    sid = await ended_session(database_url)
     database = create_engine(database_url)
     writer = GroupCommit(database)
 

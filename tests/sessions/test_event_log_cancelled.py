@@ -14,13 +14,11 @@ from typing import Any
 import pytest
 from sqlalchemy import select
 
-from app.auth.models import Role
 from app.db import create_engine, group_commit
 from app.realtime.hub import Hub
 from app.sessions.log import EventLog, channel
 from app.sessions.models import SessionEvent
-from tests.sessions.live import running_server
-from tests.sessions.test_session_protocol import make_participant
+from tests.sessions.test_event_log_times import ended_session
 
 AT = datetime(2026, 1, 5, 9, tzinfo=UTC)
 
@@ -31,16 +29,6 @@ class Tablet:
 
     def push(self, channel: str, message: dict[str, Any]) -> None:
         self.seqs.append(message["seq"])
-
-
-async def ended_session(database_url: str) -> int:
-    async with running_server(database_url) as server:
-        token = await server.token(Role.INSTRUCTOR)
-        pid = await make_participant(server, token)
-        async with server.client(token=token) as tablet:
-            sid = (await tablet.call("session.start", participant_id=pid))["session_id"]
-            await tablet.call("session.stop", session_id=sid)
-    return int(sid)
 
 
 async def stored_seqs(database_url: str, sid: int) -> list[int]:
@@ -60,7 +48,7 @@ def state(t: int) -> list[tuple[str, dict[str, Any], tuple[()]]]:
     return [("state", {"t": t}, ()), ("subtitle", {"t": t}, ())]
 
 
-@pytest.mark.parametrize("backend", ["sqlite", "postgresql"], indirect=True)
+@pytest.mark.parametrize("backend", ["sqlite", "postgres"], indirect=True)
 async def test_a_cancelled_write_that_lands_is_counted_and_published(database_url: str) -> None:
     sid = await ended_session(database_url)
     database = create_engine(database_url)

@@ -19,14 +19,20 @@ from tests.sessions.live import running_server
 from tests.sessions.test_session_protocol import make_participant
 
 
-@pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
-async def test_batched_ticks_are_stamped_each_with_its_own_time(database_url: str) -> None:
+async def ended_session(database_url: str) -> int:
+    """A session started and stopped on a server that has gone: its log is the test's alone."""
     async with running_server(database_url) as server:
         token = await server.token(Role.INSTRUCTOR)
         pid = await make_participant(server, token)
         async with server.client(token=token) as tablet:
             sid = (await tablet.call("session.start", participant_id=pid))["session_id"]
             await tablet.call("session.stop", session_id=sid)
+    return int(sid)
+
+
+@pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
+async def test_batched_ticks_are_stamped_each_with_its_own_time(database_url: str) -> None:
+    sid = await ended_session(database_url)
     database = create_engine(database_url)
     log = EventLog(database, Hub(), sid, seq=1000, flush_every=4)  # nobody subscribed
     start = datetime(2026, 1, 5, 9, tzinfo=UTC)
@@ -75,12 +81,7 @@ async def test_batches_nobody_is_told_of_wait_and_go_in_as_if_written_one_by_one
     # C = {1006 state, 1007 subtitle} go in, in one transaction. Each batch's taught events
     # come first (EventWrite.rows), so by id: 1003, 1001, 1002 | 1005, 1004 | 1006, 1007,
     # exactly as three commits would have numbered them.
-    async with running_server(database_url) as server:
-        token = await server.token(Role.INSTRUCTOR)
-        pid = await make_participant(server, token)
-        async with server.client(token=token) as tablet:
-            sid = (await tablet.call("session.start", participant_id=pid))["session_id"]
-            await tablet.call("session.stop", session_id=sid)
+    sid = await ended_session(database_url)
     database = create_engine(database_url)
     log = EventLog(database, Hub(), sid, seq=1000, flush_every=8)
     start = datetime(2026, 1, 5, 9, tzinfo=UTC)
@@ -130,12 +131,7 @@ async def test_batches_nobody_is_told_of_wait_and_go_in_as_if_written_one_by_one
 @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
 async def test_batches_that_wait_are_written_within_flush_every_ticks(database_url: str) -> None:
     # flush_every=3: two cut batches wait; the third commit since the last write writes them.
-    async with running_server(database_url) as server:
-        token = await server.token(Role.INSTRUCTOR)
-        pid = await make_participant(server, token)
-        async with server.client(token=token) as tablet:
-            sid = (await tablet.call("session.start", participant_id=pid))["session_id"]
-            await tablet.call("session.stop", session_id=sid)
+    sid = await ended_session(database_url)
     database = create_engine(database_url)
     log = EventLog(database, Hub(), sid, seq=1000, flush_every=3)
     at = datetime(2026, 1, 5, 9, tzinfo=UTC)
