@@ -39,64 +39,11 @@ from typing import Any
 
 import websockets
 
-from app.bench import enrol, floor, process
+from app.bench import enrol, floor, process, sockets
 from app.bench.process import percentiles
 
 TICK_S = 0.5
 SETTING_UP = 16  # sessions opening their three sockets at once
-
-
-class Socket:
-    """One websocket: commands with answers, and every pushed event with its arrival time."""
-
-    def __init__(self, ws: Any) -> None:
-        self.ws = ws
-        self.next_id = 1
-        self.waiting: dict[int, asyncio.Future[dict[str, Any]]] = {}
-        self.events: list[tuple[float, dict[str, Any]]] = []
-        self.on_event: Any = None
-        self.size = 0  # of the frame being handled, in bytes (as text)
-        self.ended = asyncio.Event()  # session_ended arrived
-        self.reader = asyncio.create_task(self._read())
-
-    async def _read(self) -> None:
-        try:
-            async for raw in self.ws:
-                arrived = time.time()
-                self.size = len(raw)
-                message = json.loads(raw)
-                if message.get("type") == "event":
-                    self.events.append((arrived, message))
-                    if message["event"]["type"] == "session_ended":
-                        self.ended.set()
-                    if self.on_event is not None:
-                        self.on_event(arrived, message)
-                elif message.get("id") in self.waiting:
-                    self.waiting.pop(message["id"]).set_result(message)
-        except websockets.ConnectionClosed as closed:
-            # An unanswered command fails now, with the server's reason, not after its wait
-            # (a socket closed for taking more than 10 s to sign in waited 180 s for nothing).
-            for future in self.waiting.values():
-                if not future.done():
-                    future.set_exception(RuntimeError(f"socket closed: {closed}"))
-            self.waiting.clear()
-
-    async def call(self, type_: str, *, wait_s: float = 180.0, **body: Any) -> Any:
-        # 180 s, not 30: at load 20 on two cores, a hundred sockets' auth and session starts
-        # took longer than 30 s (issue 35); a slow answer is a figure, not a crash of the bench.
-        message_id = self.next_id
-        self.next_id += 1
-        future: asyncio.Future[dict[str, Any]] = asyncio.get_running_loop().create_future()
-        self.waiting[message_id] = future
-        await self.ws.send(json.dumps({"id": message_id, "type": type_, **body}))
-        answer = await asyncio.wait_for(future, wait_s)
-        if answer["type"] == "error":
-            raise RuntimeError(f"{type_}: {answer['error']['code']}: {answer['error']['message']}")
-        return answer.get("result")
-
-    async def close(self) -> None:
-        await self.ws.close()
-        await self.reader
 
 
 @dataclass
@@ -112,19 +59,6 @@ class Measured:
     ended_by_server: int = 0  # sessions ended before the bench stopped them
     not_started: int = 0  # session.start not answered within the wait
     sessions: int = 0
-
-
-async def _signed_in(url: str, **auth: Any) -> Socket:
-    """A socket opened and signed in at once."""
-    socket = Socket(await websockets.connect(url, max_size=2**22))
-    await socket.call("auth", **auth)
-    return socket
-
-
-def _said(error: Exception) -> str:
-    """A command's refusal as the server gave it, or that no answer came in time (an overloaded
-    server: issue 35's sweep at 200 sessions on a loaded machine). A figure, not a crash."""
-    return str(error) if isinstance(error, RuntimeError) else "timeout: no answer in 180 s"
 
 
 def _at(event: dict[str, Any]) -> float:
@@ -156,9 +90,9 @@ async def _session(
     # outlasted the deadline (a gym's tablets and kiosks do not all open in the same second).
     async with setting_up:
         tablet, kiosk, device = await asyncio.gather(
-            _signed_in(tablet_url.replace("http", "ws") + "/ws", token=token),
-            _signed_in(ws_url, kiosk=True),
-            _signed_in(ws_url, **device_auth),
+            sockets.signed_in(tablet_url.replace("http", "ws") + "/ws", token=token),
+            sockets.signed_in(ws_url, kiosk=True),
+            sockets.signed_in(ws_url, **device_auth),
         )
     signed_in.put_nowait(None)
     await started.wait()
@@ -167,7 +101,7 @@ async def _session(
     try:
         sid = (await kiosk.call("session.start", participant_id=participant_id))["session_id"]
     except TimeoutError as error:  # an overloaded server: this session never ran
-        measured.errors.append(f"session.start: {_said(error)}")
+        measured.errors.append(f"session.start: {sockets.said(error)}")
         measured.not_started += 1
         for s in (tablet, kiosk, device):
             await s.close()
@@ -197,7 +131,7 @@ async def _session(
         await tablet.call("session.subscribe", session_id=sid, after_seq=0)
         await kiosk.call("session.subscribe", session_id=sid, after_seq=0)
     except TimeoutError as error:  # carried on: its live events may still come
-        measured.errors.append(f"session.subscribe: {_said(error)}")
+        measured.errors.append(f"session.subscribe: {sockets.said(error)}")
     k = rng.randrange(90)
     end = time.monotonic() + seconds
     next_initiative = time.monotonic() + rng.uniform(15, 30)
@@ -215,7 +149,7 @@ async def _session(
                 reading={"kind": "speed", "value": round(rng.uniform(5, 9), 2), "unit": "kmh"},
             )
         except (RuntimeError, TimeoutError) as error:
-            measured.errors.append(_said(error))
+            measured.errors.append(sockets.said(error))
         if time.monotonic() >= next_initiative:
             next_initiative += rng.uniform(15, 30)
             action = rng.choice(
@@ -226,14 +160,14 @@ async def _session(
                     "action.initiate", session_id=sid, action_type=action[0], style=action[1]
                 )
             except (RuntimeError, TimeoutError) as error:
-                measured.errors.append(_said(error))
+                measured.errors.append(sockets.said(error))
         # 2 Hz on average, in no fixed phase with the server's tick, as a real strap or treadmill
         await asyncio.sleep(rng.uniform(0.5 * TICK_S, 1.5 * TICK_S))
     await asyncio.gather(*answers, return_exceptions=True)
     try:  # a refused stop is one command error among the run's, not the end of the bench
         await tablet.call("session.stop", session_id=sid, reason="bench finished")
     except (RuntimeError, TimeoutError) as error:
-        measured.errors.append(_said(error))
+        measured.errors.append(sockets.said(error))
     with contextlib.suppress(TimeoutError):
         await asyncio.wait_for(tablet.ended.wait(), 10)
     ended = [m["event"] for _, m in tablet.events if m["event"]["type"] == "session_ended"]
@@ -247,7 +181,7 @@ async def _session(
         await s.close()
 
 
-async def _answer(tablet: Socket, sid: int, suggestion_id: str, rng: random.Random) -> None:
+async def _answer(tablet: sockets.Socket, sid: int, suggestion_id: str, rng: random.Random) -> None:
     await asyncio.sleep(rng.uniform(0.8, 2.5))  # the instructor's reaction time
     # it timed out first (passive acceptance), or the run ended and the socket with it
     with contextlib.suppress(RuntimeError, TimeoutError, websockets.ConnectionClosed):
