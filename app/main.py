@@ -118,10 +118,10 @@ def create_app(
 ) -> FastAPI:
     """The app; its session engine starts with the app's lifespan and stops every live session.
 
-    `freeze_startup` (the served process, not tests' apps): once started, everything made so
-    far is moved out of the garbage collector's sight, so a full collection scans only what
-    the sessions made since (issue 24: full collections over ~190k startup objects took
-    30-300 ms, holding every session's tick)."""
+    `freeze_startup` (the served process, and the tests and benches that stand for it): once
+    started, everything made so far is moved out of the garbage collector's sight, so a full
+    collection scans only what the sessions made since (issue 24: full collections over ~190k
+    startup objects took 30-300 ms, holding every session's tick); given back at shutdown."""
     settings = settings or get_settings()
     register_commands(registry)
     database = create_engine(settings.database_url)
@@ -230,6 +230,8 @@ def create_app(
             await database.dispose()
             if isinstance(hub, RedisHub):
                 await hub.stop()
+            if freeze_startup:  # what was frozen may be collected again (a test process goes on)
+                gc.unfreeze()
 
     app = FastAPI(
         title="insitu", version=__version__, lifespan=lifespan, docs_url=None, redoc_url=None

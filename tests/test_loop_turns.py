@@ -118,3 +118,70 @@ def test_a_replayed_event_spliced_from_its_stored_text_is_the_pushed_one(
     spliced = wire_logged(session_id=3, seq=7, at=AT, type="state", payload=stored)
     assert json.loads(spliced.text) == json.loads(pushed.text)
     assert (spliced["type"], spliced["seq"]) == ("event", 7)  # what a connection reads of it
+
+
+class _Replaying:
+    """A socket's side of a replay: which turn of the loop each chunk was queued in."""
+
+    def __init__(self, turn: list[int]) -> None:
+        self.turn = turn
+        self.queued: list[tuple[int, list[Any], bool]] = []
+
+    async def replay(self, name: str, messages: list[Any], *, more: bool, shaped: bool) -> None:
+        self.queued.append((self.turn[0], messages, more))
+
+
+async def test_replays_together_queue_at_most_their_chunks_per_turn() -> None:
+    # Issue 31, row 5: 20 replays each queueing 500 events in one go filled every turn of the
+    # loop with their sends. Two replays of 40 events, chunks of 16, 2 chunks a turn between
+    # them: 3 chunks each (16, 16, 8), 6 chunks in all, so at least 3 turns, never 3 in one;
+    # the held live events follow only each replay's last chunk (`more` False there alone).
+    from types import SimpleNamespace
+
+    from app.sessions import commands
+
+    turn = [0]
+
+    async def turning() -> None:
+        while True:
+            await asyncio.sleep(0)
+            turn[0] += 1
+
+    ticking = asyncio.create_task(turning())
+    state = commands.AppState(SimpleNamespace(state=SimpleNamespace()))
+    sockets = [_Replaying(turn), _Replaying(turn)]
+    pages = [
+        [
+            (lambda first=first: list(range(first, min(first + 16, 40))))
+            for first in range(0, 40, commands.REPLAY_CHUNK)
+        ]
+        for _ in sockets
+    ]
+    await asyncio.gather(
+        *(
+            commands._queued(state, socket, "session:1", page, more=False)  # type: ignore[arg-type]
+            for socket, page in zip(sockets, pages, strict=True)
+        )
+    )
+    ticking.cancel()
+    assert commands.REPLAY_CHUNK == 16 and commands.CHUNKS_PER_TURN == 2
+    for socket in sockets:
+        assert [len(m) for _, m, _ in socket.queued] == [16, 16, 8]
+        assert [more for _, _, more in socket.queued] == [True, True, False]
+        assert [x for _, m, _ in socket.queued for x in m] == list(range(40))
+    per_turn: dict[int, int] = {}
+    for socket in sockets:
+        for at, _, _ in socket.queued:
+            per_turn[at] = per_turn.get(at, 0) + 1
+    assert max(per_turn.values()) <= 2 and len(per_turn) >= 3
+
+
+async def test_a_replay_with_nothing_to_send_still_lets_the_held_events_go() -> None:
+    from types import SimpleNamespace
+
+    from app.sessions import commands
+
+    state = commands.AppState(SimpleNamespace(state=SimpleNamespace()))
+    socket = _Replaying([0])
+    await commands._queued(state, socket, "session:1", [], more=False)  # type: ignore[arg-type]
+    assert socket.queued == [(0, [], False)]

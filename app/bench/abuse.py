@@ -301,7 +301,12 @@ async def _bench(rows: list[int], scale: Scale, database: str | None) -> list[Ro
             }
         )
         await prepare(settings)
-        app = create_app(settings, clock=RealClock(), robot_for=lambda _sid: MockRobot())
+        app = create_app(
+            settings,
+            clock=RealClock(),
+            robot_for=lambda _sid: MockRobot(),
+            freeze_startup=True,  # as `insitu serve` runs it
+        )
         accounts = {
             "instructor": ("instructor@insitu.local", "instructor-demo"),
             "researcher": ("researcher@insitu.local", "researcher-demo"),

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable, Sequence
+from functools import partial
 from typing import Any
 
 from pydantic import Field
@@ -16,8 +17,8 @@ from app.kit import workers
 from app.kit.gates import Busy, Gate
 from app.kit.ids import MAX_ID, Id
 from app.kit.roles import KIOSK, ROBOT, STAFF, DeviceRole
-from app.kit.state import Key
-from app.realtime.connection import Encoded
+from app.kit.state import AppState, Key
+from app.realtime.connection import Connection, Encoded
 from app.realtime.keys import HUB
 from app.realtime.protocol import Command, CommandError, Commands, Context, Registry
 from app.sessions import help, kiosks, service
@@ -25,6 +26,7 @@ from app.sessions.desk import ScenarioDesk
 from app.sessions.keys import DESKS
 from app.sessions.log import channel, wire, wire_logged
 from app.sessions.models import Session
+from app.web.turns import Turns
 
 commands = Commands()
 
@@ -91,6 +93,15 @@ REPLAY_PAGE = 500
 REPLAYS: Key[Gate] = Key("replays")
 REPLAYS_AT_ONCE = 4
 REPLAYS_WAITING = 256
+# A page goes to its socket's queue REPLAY_CHUNK messages at a time, and all the replays of the
+# process together queue at most CHUNKS_PER_TURN chunks per turn of the loop (app/web/turns.py):
+# 20 replays each queueing its 500 at once left 20 writers with full queues, whose sends filled
+# every turn while a live session's tick, its write and its publish each waited for one
+# (issue 31, row 5: 0.83-1.31 s between two states). At 2 x 16 a turn a replay still runs at
+# the loop's pace when nothing else does (an idle turn is microseconds).
+REPLAY_CHUNK = 16
+CHUNKS_PER_TURN = 2
+REPLAY_TURNS: Key[Turns] = Key("replay turns")
 
 
 def _encoded(
@@ -144,10 +155,17 @@ async def subscribe(context: Context, command: Subscribe) -> dict[str, Any]:
                         db, session_id=command.session_id, after_seq=after, limit=REPLAY_PAGE
                     )
                 shape_now = connection.shape_of(name)
-                if shape_now is None:
-                    messages = _spliced(command.session_id, rows)
+                if shape_now is None:  # spliced a chunk at a time, as each is queued
+                    chunks = [
+                        partial(_spliced, command.session_id, rows[first : first + REPLAY_CHUNK])
+                        for first in range(0, len(rows), REPLAY_CHUNK)
+                    ]
                 else:
-                    messages = await workers.run(_encoded, command.session_id, rows, shape_now)
+                    encoded = await workers.run(_encoded, command.session_id, rows, shape_now)
+                    chunks = [
+                        partial(list, encoded[first : first + REPLAY_CHUNK])
+                        for first in range(0, len(encoded), REPLAY_CHUNK)
+                    ]
         except Busy:
             state[HUB].unsubscribe(name, connection)
             connection.forget(name)
@@ -155,11 +173,30 @@ async def subscribe(context: Context, command: Subscribe) -> dict[str, Any]:
                 "busy", "too many replays at once: subscribe again shortly"
             ) from None
         more = len(rows) == REPLAY_PAGE
-        await connection.replay(name, messages, more=more, shaped=True)
+        await _queued(state, connection, name, chunks, more=more)
         replayed += len(rows)
         if not more:
             return {"session_id": command.session_id, "replayed": replayed}
         after = rows[-1][0]
+
+
+async def _queued(
+    state: AppState,
+    connection: Connection,
+    name: str,
+    chunks: Sequence[Callable[[], list[dict[str, Any]]]],
+    *,
+    more: bool,
+) -> None:
+    """A page to the socket's queue, each chunk made and queued in a place of its own among
+    the replays' (`CHUNKS_PER_TURN` a turn); the live events held meanwhile follow the last
+    chunk of the last page (`more`: pages follow)."""
+    turns = state.setdefault(REPLAY_TURNS, lambda: Turns(CHUNKS_PER_TURN))
+    if not chunks:
+        await connection.replay(name, [], more=more, shaped=True)
+    for number, chunk in enumerate(chunks, start=1):
+        await turns.take()
+        await connection.replay(name, chunk(), more=more or number < len(chunks), shaped=True)
 
 
 class Unsubscribe(Command):
