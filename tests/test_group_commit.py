@@ -183,17 +183,19 @@ async def test_turns_alternate_the_group_writer_and_the_other_writers() -> None:
 
     turns = Turns()
     order: list[str] = []
+    others_waiting = asyncio.Event()  # group 0 writes until both others wait for their turn
 
     async def group(n: int) -> None:
         async with turns.writer():
             order.append(f"group {n} begins")
-            await asyncio.sleep(0.01)
+            await others_waiting.wait()
+            await asyncio.sleep(0)
             order.append(f"group {n} ends")
 
     async def other(name: str) -> None:
         async with turns.other():
             order.append(f"{name} begins")
-            await asyncio.sleep(0.01)
+            await asyncio.sleep(0)
             order.append(f"{name} ends")
 
     async def writer() -> None:  # a writer that always has work, as under load
@@ -201,8 +203,15 @@ async def test_turns_alternate_the_group_writer_and_the_other_writers() -> None:
             await group(n)
 
     first = asyncio.create_task(writer())
-    await asyncio.sleep(0.002)  # group 0 is writing
-    await asyncio.gather(first, other("start A"), other("start B"))
+    for _ in range(3):  # turns of the loop, no clock: a loaded machine cannot reorder it
+        await asyncio.sleep(0)
+    assert order == ["group 0 begins"]
+    others = [asyncio.create_task(other("start A")), asyncio.create_task(other("start B"))]
+    for _ in range(3):
+        await asyncio.sleep(0)  # each other has asked for its turn and waits
+    assert order == ["group 0 begins"]
+    others_waiting.set()
+    await asyncio.gather(first, *others)
     assert order == [
         "group 0 begins",
         "group 0 ends",
