@@ -210,6 +210,16 @@ async def _attack_5(base: str, scale: Scale, accounts: Accounts, target: int) ->
     slowest = 0.0
 
     async def one() -> None:
+        try:
+            await replayed()
+        except websockets.ConnectionClosed as closed:
+            # past the account's sockets (4029, `sockets_per_principal`: 32, and the tablet
+            # holds one): refused at auth, as it should be; anything else is the row's failure
+            if closed.rcvd is None or closed.rcvd.code != 4029:
+                raise
+            answers["refused 4029"] += 1
+
+    async def replayed() -> None:
         nonlocal slowest
         async with websockets.connect(f"ws://{base}/ws", max_size=2**22) as ws:
             await ws.send(json.dumps({"id": 1, "type": "auth", "token": token}))

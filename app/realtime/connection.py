@@ -184,14 +184,38 @@ class Connection:
         unless `more` pages of the log follow. `shaped`: already as this client may see them."""
         for message in messages:
             fresh = self._fresh(channel, message, shaped=shaped)
-            if fresh is not None:
-                await self.queue.put(fresh)
+            if fresh is not None and not await self._queued_when_room(fresh):
+                return  # the socket is going: nobody will send the rest
         if more:
             return
         for message in self._holding.pop(channel, []):
             live = self._fresh(channel, message)
             if live is not None:
                 self.send(live)
+
+    async def _queued_when_room(self, message: dict[str, Any]) -> bool:
+        """Queue the message once there is room; False if the socket goes first (dropped, or its
+        writer ended: a client that closed mid-replay left a full queue nobody drains, and the
+        replay waited on it for ever, and with it the socket's reader and the server's
+        shutdown)."""
+        if self.dropped:
+            return False
+        try:
+            self.queue.put_nowait(message)
+            return True
+        except asyncio.QueueFull:
+            pass
+        writer = self.writer_task
+        if writer is None:  # no writer yet (a test's connection): wait for room
+            await self.queue.put(message)
+            return True
+        put = asyncio.ensure_future(self.queue.put(message))
+        try:
+            await asyncio.wait((put, writer), return_when=asyncio.FIRST_COMPLETED)
+        finally:
+            if not put.done():
+                put.cancel()
+        return put.done() and not put.cancelled() and not self.dropped
 
     def forget(self, channel: str) -> None:
         self._holding.pop(channel, None)
