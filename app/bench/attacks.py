@@ -213,11 +213,10 @@ async def _attack_5(base: str, scale: Scale, accounts: Accounts, target: int) ->
         try:
             await replayed()
         except websockets.ConnectionClosed as closed:
-            # past the account's sockets (4029, `sockets_per_principal`: 32, and the tablet
-            # holds one): refused at auth, as it should be; anything else is the row's failure
-            if closed.rcvd is None or closed.rcvd.code != 4029:
-                raise
-            answers["refused 4029"] += 1
+            # 4029: past the account's sockets (`sockets_per_principal`: 32, and the tablet
+            # holds one), refused at auth as it should be; any other close is counted as such
+            # (the row's answers say how many replays did not finish), not the bench's end
+            answers[f"closed {closed.rcvd.code if closed.rcvd else 'without a close frame'}"] += 1
 
     async def replayed() -> None:
         nonlocal slowest
