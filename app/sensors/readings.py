@@ -16,6 +16,7 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from app.kit.errors import DomainError
+from app.sensors.simulated import Reading
 
 KMH_PER_MPH = 1.609344
 HEART_RATE_RANGE = (25.0, 250.0)
@@ -71,29 +72,46 @@ def _within(name: str, value: float, bounds: tuple[float, float], unit: str) -> 
         )
 
 
+def _heart_values(bpm: float) -> dict[str, float]:
+    _within("heart rate", bpm, HEART_RATE_RANGE, "bpm")
+    return {"bpm": bpm}
+
+
+def _speed_values(kmh: float) -> dict[str, float]:
+    _within("speed", kmh, SPEED_RANGE_KMH, "km/h")
+    return {"kmh": round(kmh, 3)}
+
+
 def values_of(reading: HeartRateIn | SpeedIn | FaceIn) -> dict[str, float]:
     """The checked values a reading gives, in the units the state uses (km/h, bpm, AU)."""
     if isinstance(reading, HeartRateIn):
-        _within("heart rate", reading.bpm, HEART_RATE_RANGE, "bpm")
+        values = _heart_values(reading.bpm)
         for rr in reading.rr_intervals:
             _within("RR interval", rr, RR_RANGE_S, "s")
-        return {"bpm": reading.bpm}
+        return values
     if isinstance(reading, SpeedIn):
-        kmh = reading.value * (KMH_PER_MPH if reading.unit == "mph" else 1.0)
-        _within("speed", kmh, SPEED_RANGE_KMH, "km/h")
-        return {"kmh": round(kmh, 3)}
-    if not reading.success or reading.confidence < MIN_FACE_CONFIDENCE:
+        return _speed_values(reading.value * (KMH_PER_MPH if reading.unit == "mph" else 1.0))
+    return _face_values(
+        reading.au12, reading.au25, reading.au26, reading.confidence, reading.success
+    )
+
+
+def _face_values(
+    au12: float, au25: float, au26: float, confidence: float, success: bool
+) -> dict[str, float]:
+    if not success or confidence < MIN_FACE_CONFIDENCE:
         raise ReadingRejected(
             "low_confidence",
-            f"face frame with success={reading.success} and confidence {reading.confidence:g} "
+            f"face frame with success={success} and confidence {confidence:g} "
             f"(needs success and {MIN_FACE_CONFIDENCE:g})",
         )
-    for name in ("au12", "au25", "au26"):
-        _within(name.upper(), getattr(reading, name), AU_RANGE, "")
-    return {"au12": reading.au12, "mouth": max(reading.au25, reading.au26)}
+    _within("AU12", au12, AU_RANGE, "")
+    _within("AU25", au25, AU_RANGE, "")
+    _within("AU26", au26, AU_RANGE, "")
+    return {"au12": au12, "mouth": max(au25, au26)}
 
 
-@dataclass
+@dataclass(slots=True)
 class Latest:
     values: dict[str, float]
     at: datetime  # device time if sent, else arrival
@@ -121,19 +139,56 @@ class SensorHub:
                 raise ReadingRejected(
                     "future", f"{reading.kind} reading from {at.isoformat()} is in the future"
                 )
-            previous = self.latest.get(reading.kind)
-            if previous is not None and at < previous.at:
-                raise ReadingRejected(
-                    "out_of_order",
-                    f"{reading.kind} reading from {at.isoformat()} is older than the last one "
-                    f"({previous.at.isoformat()})",
-                )
+            self._keep(reading.kind, values, at, now)
         except ReadingRejected:
             self.rejected[reading.kind] = self.rejected.get(reading.kind, 0) + 1
             raise
-        self.latest[reading.kind] = Latest(values, at, now)
-        self.accepted[reading.kind] = self.accepted.get(reading.kind, 0) + 1
         return values
+
+    def submit_simulated(self, reading: Reading, *, now: float, wall: datetime) -> None:
+        """A simulated source's reading, made in this process (never one from outside: those
+        are `submit`'s): its heart rate, speed and face kept as `submit` keeps a device's, with
+        the same checks in the same order and the same counts, at `wall`, but without a pydantic
+        model per kind (three a tick were a tenth of a headless run's tick, issue 32 item 6).
+        A heart rate or speed out of range raises ReadingRejected; a face frame OpenFace would
+        not trust is counted and dropped (a dropout: the face goes stale)."""
+        kind = "heart_rate"
+        try:
+            values = _heart_values(float(reading.heart_rate_bpm))
+            if wall.tzinfo is None:
+                raise ReadingRejected("bad_time", "a reading's time must carry a time zone")
+            self._keep(kind, values, wall, now)
+            kind = "speed"
+            self._keep(kind, _speed_values(float(reading.speed_kmh)), wall, now)
+        except ReadingRejected:
+            self.rejected[kind] = self.rejected.get(kind, 0) + 1
+            raise
+        face = reading.face
+        if face is None:
+            return
+        try:
+            values = _face_values(
+                float(face.au12),
+                float(face.au25),
+                float(face.au26),
+                float(face.confidence),
+                bool(face.success),
+            )
+            self._keep("face", values, wall, now)
+        except ReadingRejected:
+            self.rejected["face"] = self.rejected.get("face", 0) + 1
+
+    def _keep(self, kind: str, values: dict[str, float], at: datetime, now: float) -> None:
+        """Keep a checked reading as its kind's latest, unless an older one than that."""
+        previous = self.latest.get(kind)
+        if previous is not None and at < previous.at:
+            raise ReadingRejected(
+                "out_of_order",
+                f"{kind} reading from {at.isoformat()} is older than the last one "
+                f"({previous.at.isoformat()})",
+            )
+        self.latest[kind] = Latest(values, at, now)
+        self.accepted[kind] = self.accepted.get(kind, 0) + 1
 
     def fresh(self, kind: str, now: float) -> dict[str, float] | None:
         """The latest values of a kind, or None if none came or they are stale."""

@@ -7,14 +7,13 @@ into the user record when the session ends.
 
 from __future__ import annotations
 
-import contextlib
 from dataclasses import replace
 from datetime import datetime
 
 from app.programme.manager import Position
 from app.scenarios.c25k.records import RunningSpeed
 from app.scenarios.c25k.state import Inputs, UserRecord, build_state, record_traits
-from app.sensors.readings import FaceIn, HeartRateIn, ReadingRejected, SensorHub, SpeedIn
+from app.sensors.readings import FaceIn, HeartRateIn, SensorHub, SpeedIn
 from app.sensors.simulated import SensorSource
 
 
@@ -34,27 +33,13 @@ class StateAnalyser:
         self._traits: tuple[UserRecord, tuple[float | None, ...]] | None = None  # the same
 
     def read(self, now: float, *, wall: datetime, position: Position) -> None:
-        """Take this tick's readings: simulated ones go through the same checks as a device's."""
+        """Take this tick's readings: simulated ones go through the same checks as a device's
+        (`SensorHub.submit_simulated`: the same bounds and counts, without a model per kind)."""
         if self.sensors is not None:
             reading = self.sensors.read(
                 now, kind=position.segment.kind, elapsed_in_segment=position.elapsed_in_segment
             )
-            self.hub.submit(
-                HeartRateIn(kind="heart_rate", bpm=reading.heart_rate_bpm), now=now, wall=wall
-            )
-            self.hub.submit(SpeedIn(kind="speed", value=reading.speed_kmh), now=now, wall=wall)
-            face = getattr(reading, "face", None)
-            if face is not None:
-                frame = FaceIn(
-                    kind="face",
-                    au12=face.au12,
-                    au25=face.au25,
-                    au26=face.au26,
-                    confidence=face.confidence,
-                    success=face.success,
-                )
-                with contextlib.suppress(ReadingRejected):  # a dropout: counted, then stale
-                    self.hub.submit(frame, now=now, wall=wall)
+            self.hub.submit_simulated(reading, now=now, wall=wall)
         heart = self.hub.fresh("heart_rate", now)
         speed = self.hub.fresh("speed", now)
         self.heart_rate = None if heart is None else heart["bpm"]
