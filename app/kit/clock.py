@@ -54,12 +54,19 @@ class SimulatedClock:
         self._awake: set[asyncio.Task[object]] = set()
         self._watched: set[asyncio.Task[object]] = set()
         self._settled: asyncio.Event | None = None
+        # The time of day is read several times a tick (the tick, its commit, the driver): made
+        # once per move of the clock (issue 32 item 6); a datetime cannot change.
+        self._wall = (self._now, start)
 
     def now(self) -> float:
         return self._now
 
     def wall(self) -> datetime:
-        return self._start + timedelta(seconds=self._now)
+        at, wall = self._wall
+        if at != self._now:
+            wall = self._start + timedelta(seconds=self._now)
+            self._wall = (self._now, wall)
+        return wall
 
     async def sleep(self, seconds: float) -> None:
         task = asyncio.current_task()

@@ -15,7 +15,9 @@ from typing import Protocol
 TIME_CONSTANT_S = 30.0  # how fast heart rate follows effort
 
 
-@dataclass(frozen=True, slots=True)
+# Not frozen: two are made every tick of a headless run, and a frozen dataclass's __init__
+# sets each field through object.__setattr__ (issue 32 item 6). Nothing changes one once made.
+@dataclass(slots=True)
 class FaceFrame:
     """One OpenFace frame: action-unit intensities (0-5), its confidence and success flag."""
 
@@ -26,7 +28,7 @@ class FaceFrame:
     success: bool
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class Reading:
     heart_rate_bpm: float
     speed_kmh: float

@@ -28,6 +28,22 @@ class TestSimulatedClock:
         assert clock.now() == 2.5
         assert clock.wall() == SIMULATION_EPOCH.replace(second=2, microsecond=500_000)
 
+    async def test_the_time_of_day_follows_every_move_of_the_clock(self):
+        clock = SimulatedClock()
+        assert clock.wall() == SIMULATION_EPOCH
+        await clock.advance(0.5)
+        assert clock.wall() == clock.wall() == SIMULATION_EPOCH.replace(microsecond=500_000)
+
+        async def sleeper() -> None:
+            await clock.sleep(0.25)
+            woke.append(clock.wall())
+
+        woke: list[object] = []
+        clock.watch(asyncio.create_task(sleeper()))
+        await clock.advance(1.0)
+        assert woke == [SIMULATION_EPOCH.replace(microsecond=750_000)]  # read at its own time
+        assert clock.wall() == SIMULATION_EPOCH.replace(second=1, microsecond=500_000)
+
     async def test_a_woken_task_finishes_its_work_before_time_moves(self):
         clock = SimulatedClock()
         ticks: list[float] = []
