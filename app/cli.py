@@ -145,6 +145,7 @@ def bench(args: argparse.Namespace) -> int:
             simulate_args=args.simulate_args,
             rounds=args.rounds,
             code=args.code,
+            same_as=args.same_as,
         )
         return 0
     if args.target == "export":
@@ -399,6 +400,11 @@ def parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--rounds", type=int, default=2, help="simulate: runs of each, in turn")
     p.add_argument("--code", help="simulate: measure this commit, not the working tree")
+    p.add_argument(
+        "--same-as",
+        help="simulate: the commit whose results this tree's must equal, run once untimed "
+        "(default: the baseline's; needed once a change meant to change them)",
+    )
     p.add_argument("--events", type=int, default=1_000_000, help="export: events to export")
     p.add_argument("--sessions", type=int, default=10, help="server: concurrent sessions")
     p.add_argument("--seconds", type=float, default=60, help="server: how long they run")

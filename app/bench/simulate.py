@@ -9,6 +9,11 @@ least). Both runs must write the same results: each `summary.json` without its w
 paths, and the `session_event`, `training_instance` and `session` rows (the last without its
 real-time `created_at`) hashed in id order; the report says whether they did. Figures, never
 assertions: the medians per session and the ratio baseline / this tree.
+
+`same_as`: a commit whose results this tree's must equal, when the baseline's no longer can (a
+change since the baseline that meant to change what the learner does, such as issue 32's
+tuning of the tree in e37461f): it runs once, untimed, and this tree's hashes are compared with
+its; the baseline's runs are then compared among themselves.
 """
 
 from __future__ import annotations
@@ -137,13 +142,25 @@ def run_once(code: str, where: Path, args: list[str], out: Path) -> Run:
     return Run(code, wall, cpu, sessions, found)
 
 
+def _yes(same: bool) -> str:
+    return "yes" if same else "NO"
+
+
 def _median(runs: list[Run], key: str) -> float:
     return float(statistics.median(getattr(r, key) / max(r.sessions, 1) for r in runs))
 
 
-def main(*, baseline: str, simulate_args: str, rounds: int, code: str | None = None) -> list[Run]:
+def main(
+    *,
+    baseline: str,
+    simulate_args: str,
+    rounds: int,
+    code: str | None = None,
+    same_as: str | None = None,
+) -> list[Run]:
     """Run both, `rounds` times each, print every run and the medians; return the runs.
-    `code`: a commit to measure instead of the working tree (which may change meanwhile)."""
+    `code`: a commit to measure instead of the working tree (which may change meanwhile).
+    `same_as`: the commit whose results this tree's must equal (default: the baseline's)."""
     args = shlex.split(simulate_args)
     runs: list[Run] = []
     with tempfile.TemporaryDirectory(prefix="insitu-bench-simulate-") as tmp:
@@ -151,6 +168,11 @@ def main(*, baseline: str, simulate_args: str, rounds: int, code: str | None = N
         mine = ROOT if code is None else extract(code, Path(tmp) / "code")
         codes = {"baseline": base, "this tree": mine}
         print(f"insitu simulate {simulate_args}: baseline {baseline} against {code or ROOT}")
+        reference: Run | None = None
+        if same_as is not None:
+            where = extract(same_as, Path(tmp) / "same-as")
+            reference = run_once(same_as, where, args, Path(tmp) / "same-as-out")
+            print(f"{same_as} (the results to equal, untimed): {reference.sessions} sessions")
         print(f"{'round':>5}  {'code':<10} {'wall s':>8} {'CPU s':>8} {'sessions':>8}")
         for n in range(rounds):
             order = ["baseline", "this tree"] if n % 2 == 0 else ["this tree", "baseline"]
@@ -165,10 +187,19 @@ def main(*, baseline: str, simulate_args: str, rounds: int, code: str | None = N
                 )
     old = [r for r in runs if r.code == "baseline"]
     new = [r for r in runs if r.code == "this tree"]
-    same = all(r.digest == old[0].digest for r in runs)
-    print(f"results identical (summaries, events, instances, sessions): {'yes' if same else 'NO'}")
+    if reference is None:
+        same = all(r.digest == old[0].digest for r in runs)
+        print(f"results identical (summaries, events, instances, sessions): {_yes(same)}")
+    else:
+        same = all(r.digest == reference.digest for r in new)
+        print(
+            f"this tree's results identical to {same_as}'s (summaries, events, instances, "
+            f"sessions): {_yes(same)}; the baseline's runs among themselves: "
+            f"{_yes(all(r.digest == old[0].digest for r in old))}, to {same_as}'s: "
+            f"{_yes(old[0].digest == reference.digest)}"
+        )
     if not same:
-        for r in runs:
+        for r in runs if reference is None else [reference, *runs]:
             print(f"  {r.code}: {json.dumps(r.digest)}")
     for key, label in (("wall_s", "wall"), ("cpu_s", "CPU")):
         before, after = _median(old, key), _median(new, key)

@@ -91,7 +91,8 @@ class Driver:
                 # traceback, instead of moving a clock nobody ticks on for ever.
                 loop.result()
                 raise RuntimeError(f"session {runner.id}: its loop ended before the session")
-            await self._participant()
+            if self.person.asked_at is not None or self.pre_due is not None:
+                await self._participant()  # (most ticks nobody was asked anything)
             if runner.mode == "supervised":
                 await self._expert(expert)
             else:
