@@ -70,7 +70,7 @@ class UserRecord:
     openness: float | None
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)  # not frozen: one made a tick, 13 fields set through object.__setattr__
 class Inputs:
     """The latest of everything the state analyser hears, at one tick."""
 

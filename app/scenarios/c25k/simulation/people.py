@@ -119,7 +119,9 @@ class SimulatedPerson:
         self, now: float, effects: list[Effect], *, effort: float, speed_kmh: float
     ) -> FaceFrame:
         rng = self._face_rng
-        smile = sum(e.smile * math.exp(-(now - e.start) / SMILE_S) for e in effects)
+        smile = (
+            sum(e.smile * math.exp(-(now - e.start) / SMILE_S) for e in effects) if effects else 0
+        )
         # Dropouts come in bursts; a fast treadmill shakes the camera (1 % a tick standing
         # still, about 6 % at 10 km/h).
         enter = 0.01 + 0.005 * speed_kmh
