@@ -12,8 +12,9 @@ assertions: the medians per session and the ratio baseline / this tree.
 
 `same_as`: a commit whose results this tree's must equal, when the baseline's no longer can (a
 change since the baseline that meant to change what the learner does, such as issue 32's
-tuning of the tree in e37461f): it runs once, untimed, and this tree's hashes are compared with
-its; the baseline's runs are then compared among themselves.
+tuning of the tree in e37461f): it runs once, first, and this tree's hashes are compared with
+its; the baseline's runs are then compared among themselves. Its time is printed, not
+in the medians.
 """
 
 from __future__ import annotations
@@ -172,7 +173,12 @@ def main(
         if same_as is not None:
             where = extract(same_as, Path(tmp) / "same-as")
             reference = run_once(same_as, where, args, Path(tmp) / "same-as-out")
-            print(f"{same_as} (the results to equal, untimed): {reference.sessions} sessions")
+            print(
+                f"{same_as} (the results to equal, not in the medians): wall "
+                f"{reference.wall_s:.1f} s, CPU {reference.cpu_s:.1f} s, "
+                f"{reference.sessions} sessions",
+                flush=True,
+            )
         print(f"{'round':>5}  {'code':<10} {'wall s':>8} {'CPU s':>8} {'sessions':>8}")
         for n in range(rounds):
             order = ["baseline", "this tree"] if n % 2 == 0 else ["this tree", "baseline"]
