@@ -26,6 +26,8 @@ AU_RANGE = (0.0, 5.0)  # OpenFace intensities
 FUTURE_SLACK = timedelta(seconds=5)  # clocks differ; more than this is a wrong clock
 MIN_FACE_CONFIDENCE = 0.8
 STALE_AFTER_S = {"heart_rate": 10.0, "speed": 10.0, "face": 5.0}
+_HR_LOW, _HR_HIGH = HEART_RATE_RANGE
+_KMH_LOW, _KMH_HIGH = SPEED_RANGE_KMH
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 
@@ -154,12 +156,17 @@ class SensorHub:
         not trust is counted and dropped (a dropout: the face goes stale)."""
         kind = "heart_rate"
         try:
-            values = _heart_values(float(reading.heart_rate_bpm))
+            # In bounds (which a NaN or an infinity is not): the values as the check gives them;
+            # else the check itself, for its refusal.
+            bpm = float(reading.heart_rate_bpm)
+            values = {"bpm": bpm} if _HR_LOW <= bpm <= _HR_HIGH else _heart_values(bpm)
             if wall.tzinfo is None:
                 raise ReadingRejected("bad_time", "a reading's time must carry a time zone")
             self._keep(kind, values, wall, now)
             kind = "speed"
-            self._keep(kind, _speed_values(float(reading.speed_kmh)), wall, now)
+            kmh = float(reading.speed_kmh)
+            values = {"kmh": round(kmh, 3)} if _KMH_LOW <= kmh <= _KMH_HIGH else _speed_values(kmh)
+            self._keep(kind, values, wall, now)
         except ReadingRejected:
             self.rejected[kind] = self.rejected.get(kind, 0) + 1
             raise
@@ -200,13 +207,14 @@ class SensorHub:
     def status(self, now: float) -> dict[str, dict[str, object]]:
         """Per kind: age of the last reading, stale or not, counts (for the tablet)."""
         out: dict[str, dict[str, object]] = {}
+        latest, accepted, rejected = self.latest, self.accepted, self.rejected
         for kind, limit in STALE_AFTER_S.items():
-            latest = self.latest.get(kind)
-            age = None if latest is None else round(now - latest.received, 1)
+            last = latest.get(kind)
+            age = None if last is None else round(now - last.received, 1)
             out[kind] = {
                 "age_s": age,
                 "stale": age is None or age > limit,
-                "accepted": self.accepted.get(kind, 0),
-                "rejected": self.rejected.get(kind, 0),
+                "accepted": accepted.get(kind, 0),
+                "rejected": rejected.get(kind, 0),
             }
         return out
