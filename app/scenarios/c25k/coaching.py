@@ -20,7 +20,6 @@ from app.learning.actions import UnknownAction
 from app.learning.answers import RecentAnswers
 from app.learning.dual import DualLearner
 from app.learning.quiet import QuietSampler
-from app.learning.readiness import Readiness
 from app.learning.rewards import TrainingExample
 from app.moderation.moderator import (
     MAX_DOUBLINGS,
@@ -35,7 +34,7 @@ from app.moderation.screens import Screens
 from app.programme.manager import Position, ProgrammeManager
 from app.programme.plan import Segment
 from app.robot.vocabulary import SAY
-from app.scenarios.c25k import decisions, payloads, policy
+from app.scenarios.c25k import asking, decisions, payloads, policy
 from app.scenarios.c25k.actions import NEUTRAL
 from app.scenarios.c25k.analyser import StateAnalyser
 from app.scenarios.c25k.decisions import PRE_ANSWERS
@@ -115,6 +114,8 @@ class Coaching:
         self.heuristic = HeuristicController() if heuristic else None
         self.screens = Screens()  # the tablets showing this run (live: unseen never runs)
         self.rng = random.Random(seed)
+        self.coin = asking.Coin(seed)  # Algorithm 2's, each tick's own (asking.py)
+        self.ticks = 0
         self.analyser = StateAnalyser(record=record, sensors=sensors)
         self.heard = heard  # the last line said of each dialogue, across this person's runs
         self.last_line: str | None = None  # the last line this person was told or offered
@@ -133,7 +134,9 @@ class Coaching:
         self.last_trained: tuple[str, list[TrainingExample], float] | None = None
         self.quiet = QuietSampler()  # supervised ticks where the instructor chose nothing
         self.answers = RecentAnswers()  # what the instructor just turned down for this person
-        self.readiness = Readiness(min_interval_s=settings.min_interval_s, started_at=started_at)
+        self.readiness = asking.Projection(
+            min_interval_s=settings.min_interval_s, started_at=started_at
+        )
 
     # -- where the run is -----------------------------------------------------------------
 
@@ -210,7 +213,10 @@ class Coaching:
         self._sense(now, wall, position)
         batch.add("state", self._shown(now, position))
         self._follow_programme(now, elapsed, batch)
-        candidate = policy.candidate(self, position, now)
+        self.ticks += 1
+        self.coin.at(self.ticks)
+        # Only a tick whose decision the moderator or readiness can take asks the learner.
+        candidate = policy.candidate(self, position, now) if asking.asks(self, now) else None
         if candidate is not None:
             self.moderator.offer(candidate, now)
         self._moderate(now, batch)

@@ -37,14 +37,14 @@ def candidate(run: Coaching, position: Position, now: float) -> Candidate | None
     # Most ticks the action-type learner says "not now", and then no style can make a
     # suggestion (Algorithm 2 needs both): ask it alone first, and the style learner and the
     # explanation only when it acts (issue 35: they were ~20% of the loop at 100 sessions).
-    # The same decisions, and the run's rng drawn at the same ticks (only to compose one).
+    # The same decisions; the coin is the tick's own (asking.py).
     action_why = learner.action_type.explain(learner.schema.project(run.state))
     if action_why.suggestion is None or action_why.suggestion in learner.space.task_types:
         run.readiness.would_act(now, False)
         return None
     held = _held(run, now)
     avoid = {(a.action_type, a.style) for a in held}
-    decision = learner.decide(run.state, rng=run.rng, avoid=avoid, action_why=action_why)
+    decision = learner.decide(run.state, rng=run.coin, avoid=avoid, action_why=action_why)
     run.readiness.would_act(now, decision.action is not None)
     if decision.action is None or any(a.not_now for a in held):
         return None
