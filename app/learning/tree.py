@@ -106,6 +106,10 @@ class TreeLearner(TimingLearner):
         self._fitted = 0  # instances the splits were fitted on (all rows below this one)
         self._next_fit = REFIT_MIN
         self._b: NDArray[np.intp] = np.zeros((0, n_features), dtype=np.intp)
+        # Per row: a still moment (quiet tick, "not now") sooner after the last action than the
+        # learned gap when it was counted. The gap says why nothing was done there, so the tree
+        # leaves it out (finding (b) below `gap`).
+        self._soon: NDArray[np.bool_] = np.zeros(0, dtype=bool)
         # The feature that says how long since the robot last acted, if the state has one (the
         # dual learner sets it): the instructor's own gap between actions is read off it.
         self.gap_feature: int | None = None
@@ -192,6 +196,8 @@ class TreeLearner(TimingLearner):
         """Add (1) or take back (−1) one stored row's weights along its path."""
         label = self._labels[self._label[row]]
         still, acted, refused = self._weights_of(label, float(self._reward[row]))
+        if self._soon[row]:
+            still = 0.0
         tree = self._tree
         width = self._columns()
         if tree.acted.shape[1] < width:
@@ -218,9 +224,15 @@ class TreeLearner(TimingLearner):
             grown = np.zeros((len(self._reward), self.n_features), dtype=np.intp)
             grown[: len(self._b)] = self._b
             self._b = grown
+            soon = np.zeros(len(self._reward), dtype=bool)
+            soon[: len(self._soon)] = self._soon
+            self._soon = soon
         f = self.n_features
         self._b[row] = codes(self._x[row], self._z[row, 2 * f :].astype(bool))
         self._count_gap(row, 1.0)
+        self._soon[row] = self._still[row] and bool(
+            self._within_gap(self._b[row : row + 1], self._still[row : row + 1])[0]
+        )
         acted = not self._still[row] and self._reward[row] >= 0
         if acted:
             self._actions += 1
@@ -231,9 +243,21 @@ class TreeLearner(TimingLearner):
             self._count(row, 1.0)
         self._changed()
 
+    def _moves_gap(self, row: int) -> bool:
+        return self.gap_feature is not None and not self._still[row] and self._reward[row] > 0
+
     def _count_gap(self, row: int, sign: float) -> None:
-        if self.gap_feature is not None and not self._still[row] and self._reward[row] > 0:
+        if self._moves_gap(row):
             self._gap_read = None  # its last actions changed
+
+    def _within_gap(self, b: NDArray[np.intp], still: NDArray[np.bool_]) -> NDArray[np.bool_]:
+        """Which of these rows (bin codes, still or not) are still moments sooner after the
+        last action than the learned gap: below the gap's code, present."""
+        gap, g = self.gap(), self.gap_feature
+        if gap is None or g is None:
+            return np.zeros(len(b), dtype=bool)
+        code = round(gap * BINS) + 1  # the gap is the lower edge of this code
+        return still & (b[:, g] > 0) & (b[:, g] < code)
 
     def gap(self) -> float | None:
         """The instructor's gap between actions: the lower edge of the code below which
@@ -264,16 +288,26 @@ class TreeLearner(TimingLearner):
         quiet = self._quiet[:n]
         vote = self._vote[:n].copy()  # refused instances have no vote: they count at leaves
         b = self._b[:n]
+        # Finding (b) (issue 32): *how soon after the last action* is the learned gap's alone.
+        # A tree that also split on it drew its edge where the quiet ticks thinned out, later
+        # than the gap, and two "too soon"s kept the robot silent past the instructor's moment.
+        # So the still moments within the gap are left out (the gap explains them), and the
+        # tree splits on every feature but the time since the last action.
+        self._soon[:n] = self._within_gap(b, still)
         keep, k = thinned(quiet, FIT_QUIET)
-        fitting = keep & (vote > 0)
+        fitting = keep & (vote > 0) & ~self._soon[:n]
         w = np.where(quiet, vote * k, vote)
         y = np.where(still, 0, labels + 1)
-        tree = fit(b[fitting], y[fitting], w[fitting], self._columns() + 1)
+        split_on = b
+        if self.gap_feature is not None and self.gap() is not None:  # before one: the tree's
+            split_on = b.copy()
+            split_on[:, self.gap_feature] = 0  # one code for all: no split can gain on it
+        tree = fit(split_on[fitting], y[fitting], w[fitting], self._columns() + 1)
         width = self._columns()
         nodes = len(tree.feature)
         acted_w = np.where(~still & (self._reward[:n] >= 0), vote, 0.0)
         refused_w = (~still & (self._reward[:n] < 0)).astype(np.float64)
-        still_w = np.where(still, vote, 0.0)
+        still_w = np.where(still & ~self._soon[:n], vote, 0.0)
         tree.still = np.zeros(nodes)
         tree.acted = np.zeros((nodes, width))
         tree.refused = np.zeros((nodes, width))
@@ -302,11 +336,14 @@ class TreeLearner(TimingLearner):
         row = int(rows.view()[-1])
         if row < self._fitted:
             return False
+        n = self._size
+        if self._moves_gap(row) and self._still[row + 1 : n].any():
+            return False  # the still moments after it were counted with the gap it moved
         self._count(row, -1.0)
         self._count_gap(row, -1.0)
         index = int(self._label[row])
-        n = self._size
         self._b[row : n - 1] = self._b[row + 1 : n]
+        self._soon[row : n - 1] = self._soon[row + 1 : n]
         forgot = super().forget_last(label)
         if forgot and label not in self._counts:  # the label went: its columns go too
             self._tree.acted = np.delete(self._tree.acted, index, axis=1)

@@ -363,8 +363,28 @@ class TestPrecisionAndRecall:
         timing = report["timing"]
         assert timing["expert_moments"] == 2  # onsets at 100 (time) and 130.6 (praise)
         assert timing["precision"] == 1.0  # praise was wanted at 118 itself
-        # At 100 time was wanted, and 118 is 18 s away anyway; 130.6 is 12.6 s away.
-        assert timing["expert_moments_met_within_10_s"] == 0.0 and timing["recall"] == 0.0
+        # At 100 time was wanted, not praise; 118 is 18 s after it, inside its late side (20 s
+        # after the onset, the run still wanting), so the moment was met by *an* action. 130.6
+        # is 12.6 s after 118: neither.
+        assert timing["expert_moments_met_within_10_s"] == 0.5 and timing["recall"] == 0.0
+
+    def test_a_learner_a_second_after_the_instructors_gap_meets_its_moment(self) -> None:
+        # Gap 57 s, read 10 s short: the expert wants praise from 47 s (the onset) to 60 s. A
+        # learner praising at 58 s, 1 s after the instructor's own gap and 11 s after the onset,
+        # met it: the late side reaches 10 + 10 s after the onset, while it is still wanted.
+        marks = {1: [(at(47 + k / 2), "reward/positive") for k in range(27)]}  # 47 to 60 s
+        report = summarise(ALONE, acted((58, "reward/positive")), marks, pair=None, seed=0)
+        assert report["timing"]["recall"] == 1.0
+        assert report["timing"]["expert_moments_met_within_10_s"] == 1.0
+        # 67.5 s is more than 20 s after the onset: missed
+        report = summarise(ALONE, acted((67.5, "reward/positive")), marks, pair=None, seed=0)
+        assert report["timing"]["recall"] == 0.0
+        # A moment wanted for one tick only (47 s): its late side is 10 s after that tick
+        once = {1: [(at(47), "reward/positive")]}
+        report = summarise(ALONE, acted((57, "reward/positive")), once, pair=None, seed=0)
+        assert report["timing"]["recall"] == 1.0
+        report = summarise(ALONE, acted((57.5, "reward/positive")), once, pair=None, seed=0)
+        assert report["timing"]["recall"] == 0.0
 
     def test_nothing_to_measure_is_none_not_zero(self) -> None:
         report = summarise(ALONE, {1: []}, {1: []}, pair=None, seed=0)

@@ -412,3 +412,86 @@ def test_a_leaf_acts_on_two_moments_worth_not_one_and_a_half():
     why = learner.explain([0.9])
     assert (why.leaf_acted, why.leaf_still) == (2.0, 1.0) and why.suggestion == "praise"
     assert learner.acts_anywhere() and learner.explain([0.1]).suggestion is None
+
+
+class TestTheGapAlone:
+    """Issue 32's finding (b): *how soon after the last action* is the learned gap's alone.
+
+    Twelve +1 praises at since = 0.5 (code 21) give a gap of 0.5 (code 21's lower edge, 20/40:
+    the 2nd lowest of 12 at ⌊0.05·12⌋ = 0), so from 12 actions on every still moment with
+    since < 0.5 (code ≤ 20) is one the gap explains."""
+
+    def learner(self) -> TreeLearner:
+        # feature 0: since the last action (the gap's), feature 1: where in the run
+        learner = TreeLearner(2)
+        learner.gap_feature = 0
+        for _ in range(12):
+            learner.add([0.5, 0.5], "praise", 1.0)
+        return learner
+
+    def test_still_moments_within_the_gap_are_left_out_of_the_tree(self):
+        learner = self.learner()
+        for _ in range(30):  # the rest of the run's window, too soon after the praise
+            learner.add([0.2, 0.5], QUIET, 0.0)
+        for _ in range(30):  # long after it, outside the window
+            learner.add([0.9, 0.1], QUIET, 0.0)
+        learner.refit()
+        # The 30 at since 0.2 count nowhere: the leaf of the window holds 12 praises and no
+        # still weight (with them it would be 12 against 30, and the window would never act).
+        why = learner.explain([0.6, 0.5])
+        assert isinstance(why, TreeExplanation)
+        assert (why.leaf_acted, why.leaf_still) == (12.0, 0.0) and why.suggestion == "praise"
+        assert float(learner._tree.still[0]) == 30.0  # the root: the 30 outside the gap only
+        # Within the gap the window waits, the gap says so (not the tree's split)
+        soon = learner.explain([0.2, 0.5])
+        assert isinstance(soon, TreeExplanation)
+        assert soon.within_gap and soon.suggestion is None and soon.leaf_still == 0.0
+
+    def test_a_quiet_tick_within_the_gap_counts_nowhere_between_refits_too(self):
+        learner = self.learner()
+        learner.add([0.9, 0.1], QUIET, 0.0)
+        learner.refit()
+        learner.add([0.2, 0.5], QUIET, 0.0)  # no refit: counted online, and not at all
+        assert learner._fitted == 13
+        assert float(learner._tree.still[0]) == 1.0
+
+    def test_once_there_is_a_gap_the_tree_never_splits_on_the_time_since(self):
+        # Praises at since 0.5 in the window (0.5), quiet at since 0.9 outside it (0.1): both
+        # features part them alike (gain ½ on either, 12 against 30), and a tie goes to the
+        # first feature, the time since. With the gap read, the split is the window's.
+        learner = self.learner()
+        for _ in range(30):
+            learner.add([0.9, 0.1], QUIET, 0.0)
+        learner.refit()
+        assert {c.feature for c in learner.explain([0.9, 0.5]).path} == {1}  # type: ignore[attr-defined]
+        before = TreeLearner(2)  # the same, without a gap feature: the first feature wins
+        for _ in range(12):
+            before.add([0.5, 0.5], "praise", 1.0)
+        for _ in range(30):
+            before.add([0.9, 0.1], QUIET, 0.0)
+        before.refit()
+        assert {c.feature for c in before.explain([0.9, 0.5]).path} == {0}  # type: ignore[attr-defined]
+
+    def test_it_acts_from_the_gap_on(self):
+        # gap 0.5 (code 21's lower edge): 0.5 acts, 0.4875 (code 20) waits
+        learner = self.learner()
+        for _ in range(30):
+            learner.add([0.9, 0.1], QUIET, 0.0)
+        learner.refit()
+        assert learner.explain([0.5, 0.5]).suggestion == "praise"
+        waits = learner.explain([0.4875, 0.5])
+        assert waits.suggestion is None and waits.within_gap  # type: ignore[attr-defined]
+
+    def test_forgetting_an_action_the_gap_was_read_with_asks_for_a_rebuild(self):
+        # A quiet tick, then past the eager refits (32 actions: the last at 33 instances, the
+        # next at 33 + 16 = 49) a praise (row 41) and a quiet tick counted with the gap it set.
+        learner = TreeLearner(2)
+        learner.gap_feature = 0
+        learner.add([0.9, 0.1], QUIET, 0.0)
+        for _ in range(41):
+            learner.add([0.5, 0.5], "praise", 1.0)
+        learner.add([0.9, 0.1], QUIET, 0.0)
+        assert learner._fitted == 33 and learner._size == 43
+        assert not learner.forget_last("praise")
+        learner.add([0.5, 0.5], "praise", 1.0)  # the newest row: nothing came after it
+        assert learner.forget_last("praise")

@@ -10,7 +10,11 @@ half a second before the gap restarts it, so without the slack it could never be
   (of the sessions where it wanted one); `precision`: of every autonomous action, those within
   `WINDOW_S` of a tick where the expert wanted the same action type *and* style.
 - `expert_moments_met_within_10_s`: moments (the onset of a run of wanting ticks) with any robot
-  action within `WINDOW_S`; `recall`: with the action wanted at the onset.
+  action within `WINDOW_S`; `recall`: with the action wanted at the onset. The onset is read the
+  gap's slack early, so the late side of a moment reaches that much further (`WINDOW_S` + the
+  slack after the onset), as long as the expert still wanted it (`WINDOW_S` after its last
+  wanting tick): an instructor whose gap is 57 s wants from 47 s on (read short), and a learner
+  acting at 58 s, a second after the instructor's own gap, met it.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from app.kit.statistics import compare_counts, distribution, jensen_shannon
 TASKS = ("run", "walk")
 OWN = ("initiated", "accepted")  # the expert's own choices: exemplars and what it accepted
 WINDOW_S = 10.0  # "near a moment": the team's window, and the slack on the expert's gap
+GAP_SLACK_S = WINDOW_S  # how much short the driver reads the expert's gap (`slack_s`)
 Mark = tuple[datetime, str]  # a tick where the expert wanted to act, and the label it wanted
 
 
@@ -105,10 +110,11 @@ def summarise(
         did_at: dict[str, list[float]] = {}
         for t, did in done:
             did_at.setdefault(did, []).append(t)
-        for onset, want in _onsets(wanting):
+        for onset, want, last in _onsets(wanting):
             moments += 1
-            caught += _within(times, onset)
-            recalled += _within(did_at.get(want, []), onset)
+            late = min(onset + WINDOW_S + GAP_SLACK_S, last + WINDOW_S)
+            caught += _within(times, onset, late=late)
+            recalled += _within(did_at.get(want, []), onset, late=late)
     learner_rate = round(
         autonomous_actions / _minutes(autonomous_s)
         if autonomous_s
@@ -181,19 +187,23 @@ def _nearest(times: Sequence[float], t: float) -> float | None:
     return min(near) if near else None
 
 
-def _within(times: Sequence[float], t: float) -> bool:
-    """Whether one of the sorted `times` lies within `WINDOW_S` of `t` (either side, inclusive)."""
+def _within(times: Sequence[float], t: float, *, late: float | None = None) -> bool:
+    """Whether one of the sorted `times` lies from `WINDOW_S` before `t` to `late` (default
+    `WINDOW_S` after it), inclusive."""
     i = bisect.bisect_left(times, t - WINDOW_S)
-    return i < len(times) and times[i] <= t + WINDOW_S
+    return i < len(times) and times[i] <= (t + WINDOW_S if late is None else late)
 
 
-def _onsets(wanting: Sequence[tuple[float, str]], *, gap_s: float = 5.0) -> list[tuple[float, str]]:
+def _onsets(
+    wanting: Sequence[tuple[float, str]], *, gap_s: float = 5.0
+) -> list[tuple[float, str, float]]:
     """The starts of runs of ticks where the expert wanted to act (one moment per run), each
-    with the action it wanted at the start."""
-    onsets: list[tuple[float, str]] = []
+    with the action it wanted at the start and the run's last tick."""
+    onsets: list[tuple[float, str, float]] = []
     last: float | None = None
     for m, want in wanting:
         if last is None or m - last > gap_s:
-            onsets.append((m, want))
+            onsets.append((m, want, m))
+        onsets[-1] = (*onsets[-1][:2], m)
         last = m
     return onsets
