@@ -21,6 +21,10 @@ adds the same instances in order refits at the same moments and gives the same t
 is exact while no refit has happened since the instance came (its path's counts go back);
 after one, `forget_last` says so and the caller rebuilds from storage.
 
+The time since the last action is the instructor's learned gap's alone, once there is one (issue
+32, finding (b)): the tree no longer splits on that feature, and the still moments sooner after
+an action than the gap are left out of it. The learner waits for the gap, then asks the tree.
+
 Deciding. At the leaf a state reaches, the instructor acted if the weight of the action types
 acted there (each acted, less refused, where that is positive) is at least `ACT_SUPPORT` and
 above `ACT_ODDS` times the weight of doing nothing. *Which* of them, and which style (the style
@@ -289,10 +293,11 @@ class TreeLearner(TimingLearner):
         vote = self._vote[:n].copy()  # refused instances have no vote: they count at leaves
         b = self._b[:n]
         # Finding (b) (issue 32): *how soon after the last action* is the learned gap's alone.
-        # A tree that also split on it drew its edge where the quiet ticks thinned out, later
-        # than the gap, and two "too soon"s kept the robot silent past the instructor's moment.
-        # So the still moments within the gap are left out (the gap explains them), and the
-        # tree splits on every feature but the time since the last action.
+        # A tree that also split on it kept an edge from its last refit (0.625 where the
+        # instructor's drifting gap was 0.6), and two "too soon"s kept the robot silent past
+        # the instructor's moment. So the still moments within the gap are left out (the gap
+        # explains them), and the tree splits on every feature but the time since the last
+        # action (until a gap is read, after `GAP_MIN` actions, that edge is the tree's to find).
         self._soon[:n] = self._within_gap(b, still)
         keep, k = thinned(quiet, FIT_QUIET)
         fitting = keep & (vote > 0) & ~self._soon[:n]
