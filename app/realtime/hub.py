@@ -43,6 +43,10 @@ class Hub:
                 log.exception("a subscriber of %s failed; it is unsubscribed", channel)
                 self.unsubscribe(channel, subscriber)
 
+    def moved(self, session_id: int) -> None:
+        """A session this process ran is now another process's (several processes, taken
+        over): nothing to do with one process (`RedisHub` relays its commands on)."""
+
     def subscribers(self) -> int:
         """Distinct subscribers of any channel (the metrics' websocket clients)."""
         return len(set().union(*self._subscribers.values()))

@@ -16,7 +16,9 @@ import asyncio
 import contextlib
 import json
 import logging
+import time
 import uuid
+from collections import OrderedDict
 from collections.abc import Awaitable, Callable
 from typing import Any
 
@@ -39,6 +41,11 @@ CLAIM_S = 2.0
 # owner that died mid-command (its sessions are taken over within 15 s), under the bench
 # client's 30 s.
 ANSWER_S = 20.0
+# A claimed command is withdrawn, not answered, by a process that lost the session meanwhile (it
+# stalled past its lease and another process took the session over: the command's write was
+# refused, so it was not applied). The asker asks again until the new owner claims it; each
+# process runs a request once however often it is asked (`_taken`, the last `TAKEN` requests).
+TAKEN = 4096
 
 
 class RedisHub(Hub):
@@ -51,8 +58,10 @@ class RedisHub(Hub):
         self._tasks: list[asyncio.Task[None]] = []
         self._ready = asyncio.Event()
         self.process_id = uuid.uuid4().hex
-        # Per relayed request: its claim and its answer.
-        self._replies: dict[str, tuple[asyncio.Future[None], asyncio.Future[dict[str, Any]]]] = {}
+        # Per relayed request: the claims, withdrawals and answer that come back for it.
+        self._replies: dict[str, asyncio.Queue[dict[str, Any]]] = {}
+        self._taken: OrderedDict[str, None] = OrderedDict()  # requests this process ran
+        self._moved: dict[int, float] = {}  # sessions lost here to a takeover: since when
         # Runs a relayed command here: set by the app (the websocket registry, bound to it);
         # and whether a session is live here (every scenario's desks), to claim its commands.
         self.executor: Callable[..., Awaitable[dict[str, Any]]] | None = None
@@ -115,51 +124,78 @@ class RedisHub(Hub):
         """Whether this process runs the session (then it answers for it, and relays nothing)."""
         return isinstance(session_id, int) and self.runs is not None and self.runs(session_id)
 
+    def moved(self, session_id: int) -> None:
+        """This process lost the session to a takeover: a command for it is relayed to the
+        new owner, which may still be resuming it, so the asker waits for its claim longer."""
+        now = time.monotonic()
+        self._moved = {s: at for s, at in self._moved.items() if now - at < ANSWER_S}
+        self._moved[session_id] = now
+
     async def relay(
         self, command: dict[str, Any], *, role: str | None, staff_id: int | None
     ) -> dict[str, Any]:
         """Ask the other processes to run a session command: the one that runs the session
         claims it and answers when it is done, with its real outcome. No claim in `CLAIM_S`
-        means no process runs it."""
+        means no process runs it. A process that claimed it and then lost the session to a
+        takeover withdraws its claim (it did not apply the command), and the command is asked
+        again, for the new owner, until `ANSWER_S` has passed."""
         request = uuid.uuid4().hex
-        loop = asyncio.get_running_loop()
-        claimed: asyncio.Future[None] = loop.create_future()
-        answered: asyncio.Future[dict[str, Any]] = loop.create_future()
-        self._replies[request] = (claimed, answered)
-        self.publish(
-            RPC,
-            {
-                "request": request,
-                "from": self.process_id,
-                "command": command,
-                "role": role,
-                "staff_id": staff_id,
-            },
-        )
+        replies: asyncio.Queue[dict[str, Any]] = asyncio.Queue()
+        self._replies[request] = replies
+        ask = {
+            "request": request,
+            "from": self.process_id,
+            "command": command,
+            "role": role,
+            "staff_id": staff_id,
+        }
         session = command.get("session_id")
+        started = time.monotonic()
+        ends = started + ANSWER_S
+        moving = isinstance(session, int) and session in self._moved
+        claims: set[str] = set()  # the processes that claimed it and have not withdrawn
+        asked = started
+        self.publish(RPC, ask)
         try:
-            first: set[asyncio.Future[Any]] = {claimed, answered}
-            done, _ = await asyncio.wait(first, timeout=CLAIM_S)
-            if not done:
-                return _error("not_found", f"no live session {session} anywhere")
-            try:
-                return await asyncio.wait_for(answered, ANSWER_S)
-            except TimeoutError:
-                return _error(
-                    "timeout",
-                    f"the process running session {session} did not answer within"
-                    f" {ANSWER_S:g} s: whether the command was applied is unknown",
-                )
+            while True:
+                now = time.monotonic()
+                wait = ends - now if claims else min(asked + CLAIM_S, ends) - now
+                try:
+                    reply = await asyncio.wait_for(replies.get(), max(wait, 0.0))
+                except TimeoutError:
+                    if claims:
+                        return _error(
+                            "timeout",
+                            f"the process running session {session} did not answer within"
+                            f" {ANSWER_S:g} s: whether the command was applied is unknown",
+                        )
+                    if not moving or time.monotonic() >= ends:
+                        return _error("not_found", f"no live session {session} anywhere")
+                    asked = time.monotonic()  # the new owner is still resuming it: again
+                    self.publish(RPC, ask)
+                    continue
+                if "answer" in reply:
+                    return dict(reply["answer"])
+                if reply.get("withdrawn"):
+                    claims.discard(reply["by"])
+                    if not claims:  # nobody has it now: ask whoever took the session over
+                        moving, asked = True, time.monotonic()
+                        self.publish(RPC, ask)
+                else:
+                    claims.add(reply["by"])
         finally:
             self._replies.pop(request, None)
-            claimed.cancel()
-            answered.cancel()
 
     def _request(self, payload: dict[str, Any]) -> None:
         if payload.get("from") == self.process_id or self.executor is None:
             return
         if not self.live_here(payload["command"].get("session_id")):
             return  # another process's, or nobody's: the asker hears nothing from here
+        if payload["request"] in self._taken:
+            return  # asked again after a withdrawal: it is running here already
+        self._taken[payload["request"]] = None
+        while len(self._taken) > TAKEN:
+            self._taken.popitem(last=False)
         self._reply(payload, {"request": payload["request"], "claimed": True})
         task = asyncio.create_task(self._serve(payload))
         self._serving.add(task)
@@ -174,23 +210,23 @@ class RedisHub(Hub):
         except Exception:  # claimed, so answered: a bug costs this answer, never the wait
             log.exception("a relayed command failed")
             answer = _error("internal_error", "the server could not do this")
-        self._reply(payload, {"request": payload["request"], "answer": answer})
+        request = payload["request"]
+        if _code(answer) == "not_found" and not self.live_here(payload["command"]["session_id"]):
+            # Lost here while it ran (taken over: its write was refused) or ended: not applied
+            # here; whoever runs the session now answers it, or nobody does (`not_found`).
+            self._reply(payload, {"request": request, "withdrawn": True})
+            return
+        self._reply(payload, {"request": request, "answer": answer})
 
     def _reply(self, payload: dict[str, Any], message: dict[str, Any]) -> None:
-        self.publish(f"{REPLY}{payload['from']}", message)
+        self.publish(f"{REPLY}{payload['from']}", {**message, "by": self.process_id})
 
     def _replied(self, payload: dict[str, Any]) -> None:
-        """A claim or an answer from the process that runs the session; the first answer is the
-        one (two claims at a takeover's hand-over still give the client one answer)."""
+        """A claim, a withdrawal or an answer; the first answer is the one (two claims at a
+        takeover's hand-over still give the client one answer)."""
         waiting = self._replies.get(payload["request"])
-        if waiting is None:
-            return  # answered already, or given up on
-        claimed, answered = waiting
-        if "answer" in payload:
-            if not answered.done():
-                answered.set_result(payload["answer"])
-        elif not claimed.done():
-            claimed.set_result(None)
+        if waiting is not None:  # else answered already, or given up on
+            waiting.put_nowait(payload)
 
     async def _listen(self, pubsub: Any) -> None:
         start = len(self.prefix) + 1
@@ -213,6 +249,10 @@ class RedisHub(Hub):
                 log.exception("redis hub lost its subscription; retrying")
                 await asyncio.sleep(1.0)
                 await pubsub.psubscribe(f"{self.prefix}:*")
+
+
+def _code(answer: dict[str, Any]) -> str | None:
+    return answer.get("error", {}).get("code") if answer.get("type") == "error" else None
 
 
 def _error(code: str, message: str) -> dict[str, Any]:

@@ -40,8 +40,8 @@ async def close(
     final = summary()
     session_id = log.session_id
     async with writing(engine.sessionmaker) as db:
-        if engine.owner is not None:
-            await leases.release(db, session_id=session_id)
+        if log.lease is not None:  # refused (`LeaseLost`) if another process took it over
+            await leases.release(db, session_id=session_id, lease=log.lease)
         session = await db.get(Session, session_id)
         assert session is not None
         if closing is not None:

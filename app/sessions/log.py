@@ -15,6 +15,11 @@ one transaction (issue 32 item 6: 1832 commits for 8 simulated sessions, most of
 tick's instance, were a fifth of the run's CPU). The same rows go in, in the same order, with
 the same ids; `seq` is still the newest committed, and a flush (the session's end, a handover)
 writes everything first.
+
+With several processes a log carries its session's lease (`lease`): each batch is written only
+if the lease is still this process's at the same epoch, checked in the batch's own transaction
+(app/sessions/leases.py). A batch refused so was not written and is told to nobody; the log
+then refuses everything (`LeaseLost`), and its process lets go of the session.
 """
 
 from __future__ import annotations
@@ -37,6 +42,8 @@ from app.learning.rewards import TrainingExample
 from app.learning.service import instance_rows
 from app.realtime.connection import Encoded
 from app.realtime.hub import Hub
+from app.sessions import leases
+from app.sessions.leases import Lease, LeaseLost
 from app.sessions.models import SessionEvent
 
 
@@ -78,13 +85,22 @@ def wire_logged(*, session_id: int, seq: int, at: datetime, type: str, payload: 
 
 class EventLog:
     def __init__(
-        self, database: AsyncEngine, hub: Hub, session_id: int, *, seq: int, flush_every: int = 1
+        self,
+        database: AsyncEngine,
+        hub: Hub,
+        session_id: int,
+        *,
+        seq: int,
+        flush_every: int = 1,
+        lease: Lease | None = None,
     ) -> None:
         self.database = database
         self.hub = hub
         self.session_id = session_id
         self.seq = seq
         self.flush_every = flush_every
+        self.lease = lease  # several processes: this process's lease on the session
+        self.lost = False  # a write was refused: another process runs the session now
         self._held: list[tuple[str, dict[str, Any], Sequence[TrainingExample]]] = []
         self._held_at: list[datetime] = []  # each held event's own time
         self._held_ticks = 0
@@ -104,8 +120,11 @@ class EventLog:
     ) -> None:
         """Log the events (and the training instances each gave), then publish them.
         `telling=False`: the caller tells nobody of them when this returns (see the module's
-        doc); by default it does, and they are committed first."""
+        doc); by default it does, and they are committed first. `LeaseLost`: another process
+        took the session over, and nothing of this batch is written."""
         await self._settle()  # before anything is numbered
+        if self.lost:
+            raise LeaseLost(self.session_id)
         self._held.extend(events)
         self._held_at.extend(at for _ in events)
         self._held_ticks += 1
@@ -134,6 +153,8 @@ class EventLog:
 
     def _cut_held(self, *, at: datetime, feature_schema_version: int) -> None:
         """Everything held becomes one batch, numbered after those cut before it."""
+        if self.lost:
+            raise LeaseLost(self.session_id)
         events, times = self._held, self._held_at
         self._held, self._held_at, self._held_ticks = [], [], 0
         if not events:
@@ -146,6 +167,7 @@ class EventLog:
                 events=tuple(events),
                 feature_schema_version=feature_schema_version,
                 times=tuple(times),
+                lease=self.lease,
             )
         )
         self._cut_events += len(events)
@@ -154,6 +176,8 @@ class EventLog:
         """Commit the batches cut (in the database's shared group commit: together, in one
         transaction where it can), then publish their events in seq order."""
         await self._settle()
+        if self.lost:
+            raise LeaseLost(self.session_id)
         writes, self._cut, self._unwritten_ticks = self._cut, [], 0
         if not writes:
             return
@@ -182,11 +206,17 @@ class EventLog:
             return
         self._written(writes, answers)
 
-    def _written(self, writes: list[EventWrite], answers: list[list[dict[str, Any]]]) -> None:
+    def _written(
+        self, writes: list[EventWrite], answers: list[list[dict[str, Any]] | None]
+    ) -> None:
         self._cut_events -= sum(len(w.events) for w in writes)
+        if any(rows is None for rows in answers):  # refused: the lease is another's now
+            self.lost = True
+            self._held, self._held_at, self._cut, self._cut_events = [], [], [], 0
+            raise LeaseLost(self.session_id)
         self.seq = max(self.seq, writes[-1].first + len(writes[-1].events) - 1)
         for rows in answers:
-            for row in rows:
+            for row in rows or ():
                 self.hub.publish(channel(self.session_id), wire(**row))
 
     async def flush(self, *, at: datetime, feature_schema_version: int) -> None:
@@ -208,6 +238,7 @@ class EventWrite:
     events: tuple[tuple[str, dict[str, Any], Sequence[TrainingExample]], ...]
     feature_schema_version: int
     times: tuple[datetime, ...] | None = None  # each event's own time; else all at `at`
+    lease: Lease | None = None  # written only while this is still the session's lease
 
     def time(self, index: int) -> datetime:
         return self.at if self.times is None else self.times[index]
@@ -230,13 +261,13 @@ class EventWrite:
         ]
         return [m for m in made if m[1]] + [m for m in made if not m[1]]
 
-    async def __call__(self, connection: AsyncConnection) -> list[dict[str, Any]]:
+    async def __call__(self, connection: AsyncConnection) -> list[dict[str, Any]] | None:
         return (await self.run_merged(connection, [self]))[0]
 
     @classmethod
     async def run_merged(
         cls, connection: AsyncConnection, pieces: Sequence[EventWrite]
-    ) -> list[list[dict[str, Any]]]:
+    ) -> list[list[dict[str, Any]] | None]:
         """`write_merged` on an async connection (the group commit's thread writer, on SQLite
         files, calls it on its own connection in one trip)."""
         return await connection.run_sync(cls.write_merged, pieces)
@@ -244,9 +275,23 @@ class EventWrite:
     @classmethod
     def write_merged(
         cls, connection: Connection, pieces: Sequence[EventWrite]
-    ) -> list[list[dict[str, Any]]]:
+    ) -> list[list[dict[str, Any]] | None]:
         """Every piece's events in one insert and every instance in another; each piece
-        answers with its rows in seq order."""
+        answers with its rows in seq order, or None if its lease was taken over (unwritten)."""
+        held = {p.session_id: p.lease for p in pieces if p.lease is not None}
+        refused: set[int] = set()
+        if held:  # the leases stay theirs until this transaction ends
+            fence = leases.fence(held, dialect=connection.dialect.name)
+            refused = set(held) - set(connection.execute(fence).scalars())
+        written = [p for p in pieces if p.session_id not in refused]
+        answers = cls._insert(connection, written) if written else []
+        by_piece = dict(zip(map(id, written), answers, strict=True))
+        return [by_piece.get(id(p)) for p in pieces]
+
+    @classmethod
+    def _insert(
+        cls, connection: Connection, pieces: Sequence[EventWrite]
+    ) -> list[list[dict[str, Any]]]:
         made = [(piece, piece.rows()) for piece in pieces]
         rows = [row for _, piece_rows in made for row, _ in piece_rows]
         # One executemany; the ids of the events that taught are read back by (session, seq).

@@ -101,7 +101,9 @@ class SessionLease(Base):
     """Which server process runs a live session, until when (several processes: issue 12).
 
     The owner renews it every second; a lease left to expire means its process died, and
-    another process takes the session over (compare-and-set on `expires_at`)."""
+    another process takes the session over (compare-and-set on `expires_at`). `epoch` counts
+    the owners it has had: every write of the session checks it in its own transaction, so a
+    process that lost the lease while it stalled writes nothing more (app/sessions/leases.py)."""
 
     __tablename__ = "session_lease"
 
@@ -110,3 +112,4 @@ class SessionLease(Base):
     )
     owner: Mapped[str] = mapped_column(String(64))
     expires_at: Mapped[datetime] = mapped_column(UTCDateTime())
+    epoch: Mapped[int] = mapped_column(Integer, default=1, server_default=text("1"))

@@ -36,8 +36,11 @@ async def hand_over(engine: Engine) -> list[int]:
     engine.draining = True
     handed = []
     for runner in desk.runners(engine):
-        if await _hand_over(runner):
-            handed.append(runner.id)
+        try:
+            if await _hand_over(runner):
+                handed.append(runner.id)
+        except leases.LeaseLost:  # taken over while this process stalled: not ours to hand on
+            log.warning("session %s was taken over before it could be handed over", runner.id)
     if handed:
         log.warning("handed %d sessions over: %s", len(handed), handed)
     return handed
@@ -63,7 +66,8 @@ async def _hand_over(runner: SessionRunner) -> bool:
                 type=HANDED_OVER,
                 payload=payload,
             )
-            await leases.let_go(db, session_id=runner.id, owner=engine.owner, at=at)
+            assert runner.log.lease is not None
+            await leases.let_go(db, session_id=runner.id, lease=runner.log.lease, at=at)
         engine.live.pop(runner.id, None)
         engine.hub.publish(
             channel(runner.id),

@@ -161,8 +161,9 @@ async def start(
         session.study_id = None if enrolment is None else enrolment.study_id
         session.status = Status.RUNNING.value
         session.started_at = engine.clock.wall()
+        lease = None
         if engine.owner is not None:
-            await leases.claim(
+            lease = await leases.claim(
                 db, session_id=session.id, owner=engine.owner, at=engine.clock.wall()
             )
     runner = SessionRunner(
@@ -174,6 +175,7 @@ async def start(
         segments=segments,
         heard=heard,
     )
+    runner.log.lease = lease
     engine.live[session.id] = runner
     runner.launch()
     return runner
@@ -187,12 +189,14 @@ async def stop_all(engine: Engine, *, reason: str) -> None:
             runner.task.cancel()
 
 
-async def resume(engine: Engine, *, session_id: int) -> SessionRunner:
+async def resume(engine: Engine, *, session_id: int, lease: leases.Lease) -> SessionRunner:
     """Carry on a session whose process died (its lease lapsed and this process took it).
 
     The learner is rebuilt from every stored instance (the dead process's included); the log
-    carries on after its last `seq`; the programme picks up where the elapsed time says, with
-    the cues already past left behind; the first event is `session_resumed`.
+    carries on after its last `seq`, read after the take committed (every later write of the
+    old owner is refused by `lease`'s epoch: app/sessions/leases.py); the programme picks up
+    where the elapsed time says, with the cues already past left behind; the first event is
+    `session_resumed`.
     """
     async with engine.sessionmaker() as db:
         session = await db.get(Session, session_id)
@@ -222,6 +226,7 @@ async def resume(engine: Engine, *, session_id: int) -> SessionRunner:
     elapsed = max((engine.clock.wall() - session.started_at).total_seconds(), 0.0)
     last = None if newest is None else newest.seq
     runner.log.seq = last or 0
+    runner.log.lease = lease
     # A process that died: cues (and countdowns) already past stay past. One that handed the
     # session over said how far it had got; cues that came due since then are late, not lost.
     handed = newest.payload if newest is not None and newest.type == handover.HANDED_OVER else None

@@ -5,11 +5,18 @@ robot did) happens under the session's lock: the machine's method returns a batc
 logged in one transaction, and only then is it published and the robot told (in a task of its
 own, off the lock). The instructor's and kiosk's commands are in `control.py`, the end in
 `ending.py`.
+
+With several processes, a write refused because another process took the session over
+(`LeaseLost`: this one stalled past its lease) makes the runner let go at once (`lose`): it
+leaves the engine, its loop ends, it writes and publishes nothing more, and a command that was
+under way is relayed to the new owner (the refusal is `not_found` here).
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
+import logging
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 from functools import partial
@@ -28,8 +35,11 @@ from app.sensors.readings import FaceIn, HeartRateIn, SpeedIn
 from app.sensors.simulated import SensorSource, SimulatedSensors
 from app.sessions.engine import Engine
 from app.sessions.kinds import Condition, Status
+from app.sessions.leases import LeaseLost
 from app.sessions.log import EventLog
 from app.sessions.models import Session
+
+log = logging.getLogger("insitu.leases")
 
 
 class SessionRunner:
@@ -85,6 +95,7 @@ class SessionRunner:
         self.done = asyncio.Event()
         self.final_summary: dict[str, Any] | None = None  # as logged when the session ended
         self.resumed: dict[str, Any] | None = None  # set when this process took it over
+        self.lost = False  # another process took it over: nothing more is done here
         self.task: asyncio.Task[None] | None = None
         self._performing: set[asyncio.Task[None]] = set()
 
@@ -104,8 +115,17 @@ class SessionRunner:
     # -- the loop ----------------------------------------------------------------------------
 
     async def run_loop(self, *, restarted: dict[str, Any] | None = None) -> None:
-        """Run the session to its end on the engine's clock (`restarted`: by the watchdog)."""
+        """Run the session to its end on the engine's clock (`restarted`: by the watchdog), or
+        until another process takes it over."""
         logs.session_id.set(self.id)  # this task's log lines name the session
+        try:
+            await self._run(restarted)
+        except LeaseLost:
+            return  # `commit` let go of the session
+        if self._performing:
+            await asyncio.gather(*self._performing, return_exceptions=True)
+
+    async def _run(self, restarted: dict[str, Any] | None) -> None:
         clock = self.engine.clock
         async with self.lock:
             intro = Batch()
@@ -133,8 +153,6 @@ class SessionRunner:
                 self._tick_began = clock.now()
                 await self.commit(self._tick())
                 self.last_tick_at = clock.now()
-        if self._performing:
-            await asyncio.gather(*self._performing, return_exceptions=True)
 
     def _tick(self) -> Batch:
         return self.coach.tick(self.engine.clock.now(), self.engine.clock.wall())
@@ -154,6 +172,8 @@ class SessionRunner:
         """The session's lock, for a command that changes it: refused once the session has ended
         (a command that waited for the lock while the session closed logs nothing after its end)."""
         async with self.lock:
+            if self.lost:  # it waited for the lock while another process took the session
+                raise LeaseLost(self.id)
             if self.done.is_set():
                 raise ModerationError("ended", f"session {self.id} has ended")
             yield
@@ -168,23 +188,45 @@ class SessionRunner:
     async def stop(self, reason: str) -> None:
         """End the session early, with the reason recorded."""
         async with self.lock:
+            if self.lost:
+                raise LeaseLost(self.id)
             if not self.done.is_set():
                 await self.finish(Status.ABORTED, reason)
 
     async def abandon(self, reason: str) -> None:
-        """End the session for good (its loop could not be kept going)."""
-        await self.stop(reason)
+        """End the session for good (its loop could not be kept going); one taken over by
+        another process meanwhile is that process's to run, not to end."""
+        if not self.lost:
+            await self.stop(reason)
+
+    def lose(self) -> None:
+        """Another process runs the session now: let go of it here without a word (whatever
+        this runner still wanted to write is refused). Its loop ends at its next wake; nothing
+        is cancelled, so a step under way finishes (and is refused) rather than half-runs."""
+        if self.lost or self.done.is_set():
+            return
+        self.lost = True
+        self.done.set()
+        if self.engine.live.get(self.id) is self:
+            del self.engine.live[self.id]
+        self.engine.hub.moved(self.id)
+        log.warning("session %s: taken over by another process, let go here", self.id)
 
     # -- commit, then tell the robot -----------------------------------------------------------
 
     async def commit(self, batch: Batch) -> None:
-        """Log the batch in one transaction; after it commits, publish it and tell the robot."""
-        await self.log.commit(
-            batch.events,
-            at=self.engine.clock.wall(),
-            feature_schema_version=C25K_SCHEMA.version,
-            telling=bool(batch.commands),
-        )
+        """Log the batch in one transaction; after it commits, publish it and tell the robot.
+        `LeaseLost`: refused, and the session let go (`lose`)."""
+        try:
+            await self.log.commit(
+                batch.events,
+                at=self.engine.clock.wall(),
+                feature_schema_version=C25K_SCHEMA.version,
+                telling=bool(batch.commands),
+            )
+        except LeaseLost:
+            self.lose()
+            raise
         if batch.commands:
             task = asyncio.create_task(self._perform(list(batch.commands)))
             self.engine.clock.watch(task)
@@ -209,10 +251,16 @@ class SessionRunner:
                 return  # nothing is logged after session_ended (the chaos test's find)
             batch = step()
             if batch.events:
-                await self.commit(batch)
+                with contextlib.suppress(LeaseLost):  # let go of: the new owner's robot now
+                    await self.commit(batch)
 
     # -- the end -------------------------------------------------------------------------------
 
     async def finish(self, status: Status, reason: str) -> None:
-        """Close the session, fold the run into the user record, log its summary."""
-        await ending.finish(self, status, reason)
+        """Close the session, fold the run into the user record, log its summary (`LeaseLost`:
+        another process runs it now, and this one lets go of it)."""
+        try:
+            await ending.finish(self, status, reason)
+        except LeaseLost:
+            self.lose()
+            raise
