@@ -148,7 +148,7 @@ async def _session(
                 session_id=sid,
                 reading={"kind": "speed", "value": round(rng.uniform(5, 9), 2), "unit": "kmh"},
             )
-        except (RuntimeError, TimeoutError) as error:
+        except (RuntimeError, TimeoutError, websockets.ConnectionClosed) as error:
             measured.errors.append(sockets.said(error))
         if time.monotonic() >= next_initiative:
             next_initiative += rng.uniform(15, 30)
@@ -159,14 +159,14 @@ async def _session(
                 await tablet.call(
                     "action.initiate", session_id=sid, action_type=action[0], style=action[1]
                 )
-            except (RuntimeError, TimeoutError) as error:
+            except (RuntimeError, TimeoutError, websockets.ConnectionClosed) as error:
                 measured.errors.append(sockets.said(error))
         # 2 Hz on average, in no fixed phase with the server's tick, as a real strap or treadmill
         await asyncio.sleep(rng.uniform(0.5 * TICK_S, 1.5 * TICK_S))
     await asyncio.gather(*answers, return_exceptions=True)
     try:  # a refused stop is one command error among the run's, not the end of the bench
         await tablet.call("session.stop", session_id=sid, reason="bench finished")
-    except (RuntimeError, TimeoutError) as error:
+    except (RuntimeError, TimeoutError, websockets.ConnectionClosed) as error:
         measured.errors.append(sockets.said(error))
     with contextlib.suppress(TimeoutError):
         await asyncio.wait_for(tablet.ended.wait(), 10)

@@ -73,4 +73,6 @@ async def signed_in(url: str, **auth: Any) -> Socket:
 def said(error: Exception) -> str:
     """A command's refusal as the server gave it, or that no answer came in time (an overloaded
     server: issue 35's sweep at 200 sessions on a loaded machine). A figure, not a crash."""
+    if isinstance(error, websockets.ConnectionClosed):  # a server stalled past the keepalive
+        return "closed: the socket closed"
     return str(error) if isinstance(error, RuntimeError) else "timeout: no answer in 180 s"
