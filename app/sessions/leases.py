@@ -120,6 +120,14 @@ async def renew(db: AsyncSession, *, held: dict[int, Lease], at: datetime) -> se
     `held` not among them was taken over (or ended) while this process was not looking."""
     if not held:
         return set()
+    # Locked first in the order every writer's fence locks them: an UPDATE locks in the order it
+    # finds rows, and a stalled process's group commit may hold some of these (FOR SHARE).
+    await db.execute(
+        select(SessionLease.session_id)
+        .where(_mine(held))
+        .order_by(SessionLease.session_id)
+        .with_for_update()
+    )
     renewed = await db.scalars(
         update(SessionLease)
         .where(_mine(held))

@@ -198,12 +198,17 @@ class EventLog:
         if self._pending is None:
             return
         pending, writes = self._pending
-        self._pending = None
         try:
-            answers = await pending
+            # Shielded and kept until settled: a restarted loop stuck again here and cancelled
+            # (the writer still stalled) must neither cancel the write nor forget it. Forgotten,
+            # its seqs stayed counted and every later batch skipped as many (the two-process
+            # bench under load: 21 events lost in 3 sessions).
+            answers = await asyncio.shield(pending)
         except Exception:
+            self._pending = None
             self._cut_events -= sum(len(w.events) for w in writes)
             return
+        self._pending = None
         self._written(writes, answers)
 
     def _written(
