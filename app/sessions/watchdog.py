@@ -22,6 +22,7 @@ from typing import Any, Protocol
 
 from app.db import group_commit
 from app.sessions.engine import Engine
+from app.sessions.leases import LeaseLost
 from app.sessions.log import channel
 
 log = logging.getLogger("insitu.watchdog")
@@ -139,6 +140,10 @@ class Watchdog:
             )
             try:
                 await asyncio.wait_for(runner.abandon(reason), STEP_S)
+            except LeaseLost:  # taken over meanwhile: the new owner runs it, nothing to end here
+                self.stalls.pop(runner.id, None)
+                log.warning("session %s: taken over by another process while stalled", runner.id)
+                return
             except Exception:
                 log.exception("session %s could not be ended; trying again", runner.id)
                 return

@@ -4,7 +4,10 @@ over the coach's sessions whose process has died, next to `live.resume`, which i
 A lease this process could not renew was taken over while it stalled (app/sessions/leases.py):
 its runner lets go of the session before anything else is done in the round, so that a lapsed
 lease this process takes back is resumed afresh from the log, never carried on by the runner
-that lost it."""
+that lost it. A resume runs beside the rounds, its lease renewed meanwhile: under load one took
+3 to 9 s (the learner rebuilt from every instance), and done in the round it held every renewal
+of this process that long, so leases lapsed that nobody had lost, and a session just taken was
+taken back before its first renewal (session 22 changed hands three times in one bench)."""
 
 from __future__ import annotations
 
@@ -24,35 +27,66 @@ async def keep(engine: Engine, stopping: asyncio.Event) -> None:
     """Renew this process's leases and take over lapsed ones until `stopping` is set.
 
     It is stopped by the event, between rounds, never cancelled in the middle of one: a
-    transaction cut off half way would keep its connection from going back to the pool."""
+    transaction cut off half way would keep its connection from going back to the pool. It
+    returns once the resumes it started have ended."""
     owner = engine.owner
     assert owner is not None
-    while not stopping.is_set():
-        if await sleep_unless(engine.clock, leases.RENEW_S, stopping):
-            return
-        try:
-            await keep_once(engine, owner)
-        except asyncio.CancelledError:
-            raise
-        except Exception:  # the next round tries again; the server must not stop over it
-            log.exception("lease keeping failed")
+    resuming: dict[int, leases.Lease] = {}
+    tasks: set[asyncio.Task[None]] = set()
+    try:
+        while not stopping.is_set():
+            if await sleep_unless(engine.clock, leases.RENEW_S, stopping):
+                return
+            try:
+                for session_id, lease in await keep_once(engine, owner, resuming=resuming):
+                    resuming[session_id] = lease
+                    task = asyncio.create_task(_resume(engine, session_id, lease, resuming))
+                    engine.clock.watch(task)
+                    tasks.add(task)
+                    task.add_done_callback(tasks.discard)
+            except asyncio.CancelledError:
+                raise
+            except Exception:  # the next round tries again; the server must not stop over it
+                log.exception("lease keeping failed")
+    finally:
+        if tasks:
+            await asyncio.gather(*tasks, return_exceptions=True)
 
 
-async def keep_once(engine: Engine, owner: str) -> None:
-    """One round: renew, let go of what was lost, take over what lapsed."""
+async def keep_once(
+    engine: Engine, owner: str, *, resuming: dict[int, leases.Lease]
+) -> list[tuple[int, leases.Lease]]:
+    """One round: renew (the sessions being resumed too), let go of what was lost, take what
+    lapsed; the leases won, for their sessions to be resumed."""
     now = engine.clock.wall()
     runners = {r.id: r for r in desk.runners(engine) if r.log.lease is not None}
+    held = {sid: r.log.lease for sid, r in runners.items() if r.log.lease is not None}
     async with writing(engine.sessionmaker) as db:
-        held = {sid: r.log.lease for sid, r in runners.items() if r.log.lease is not None}
-        renewed = await leases.renew(db, held=held, at=now)
+        renewed = await leases.renew(db, held={**resuming, **held}, at=now)
         lapsed = await leases.lapsed(db, at=now)
     for sid, runner in runners.items():
         if sid not in renewed:  # taken over (or ended) meanwhile
             runner.lose()
+    won: list[tuple[int, leases.Lease]] = []
     for session_id in lapsed:
+        if session_id in resuming:
+            continue
         async with writing(engine.sessionmaker) as db:
-            won = await leases.take(db, session_id=session_id, owner=owner, at=now)
-        if won is not None and session_id not in engine.live:
-            await live.resume(engine, session_id=session_id, lease=won)
-            engine.takeovers += 1
-            log.warning("took over session %s", session_id)
+            lease = await leases.take(db, session_id=session_id, owner=owner, at=now)
+        if lease is not None and session_id not in engine.live:
+            won.append((session_id, lease))
+    return won
+
+
+async def _resume(
+    engine: Engine, session_id: int, lease: leases.Lease, resuming: dict[int, leases.Lease]
+) -> None:
+    try:
+        await live.resume(engine, session_id=session_id, lease=lease)
+    except Exception:  # its lease, no longer renewed, lapses and is taken again
+        log.exception("session %s could not be resumed", session_id)
+        return
+    finally:
+        resuming.pop(session_id, None)
+    engine.takeovers += 1
+    log.warning("took over session %s", session_id)
