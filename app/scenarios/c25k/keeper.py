@@ -4,10 +4,13 @@ over the coach's sessions whose process has died, next to `live.resume`, which i
 A lease this process could not renew was taken over while it stalled (app/sessions/leases.py):
 its runner lets go of the session before anything else is done in the round, so that a lapsed
 lease this process takes back is resumed afresh from the log, never carried on by the runner
-that lost it. A resume runs beside the rounds, its lease renewed meanwhile: under load one took
-3 to 9 s (the learner rebuilt from every instance), and done in the round it held every renewal
-of this process that long, so leases lapsed that nobody had lost, and a session just taken was
-taken back before its first renewal (session 22 changed hands three times in one bench)."""
+that lost it. Resumes run one after another beside the rounds, their leases renewed meanwhile:
+under load one took 3 to 9 s (the learner rebuilt from every instance), and done in the round
+it held every renewal of this process that long, so a session just taken lapsed before its
+first renewal and was taken back (session 22 changed hands three times in one bench). Run all
+at once they were worse: 20 rebuilds at a time starved the process's own sessions, whose leases
+lapsed in turn (268 takeovers in one bench). A round takes lapsed leases only when no resume is
+under way."""
 
 from __future__ import annotations
 
@@ -38,9 +41,10 @@ async def keep(engine: Engine, stopping: asyncio.Event) -> None:
             if await sleep_unless(engine.clock, leases.RENEW_S, stopping):
                 return
             try:
-                for session_id, lease in await keep_once(engine, owner, resuming=resuming):
-                    resuming[session_id] = lease
-                    task = asyncio.create_task(_resume(engine, session_id, lease, resuming))
+                won = await keep_once(engine, owner, resuming=resuming)
+                if won:
+                    resuming.update(won)
+                    task = asyncio.create_task(_resume_each(engine, won, resuming))
                     engine.clock.watch(task)
                     tasks.add(task)
                     task.add_done_callback(tasks.discard)
@@ -68,9 +72,7 @@ async def keep_once(
         if sid not in renewed:  # taken over (or ended) meanwhile
             runner.lose()
     won: list[tuple[int, leases.Lease]] = []
-    for session_id in lapsed:
-        if session_id in resuming:
-            continue
+    for session_id in lapsed if not resuming else ():
         async with writing(engine.sessionmaker) as db:
             lease = await leases.take(db, session_id=session_id, owner=owner, at=now)
         if lease is not None and session_id not in engine.live:
@@ -78,15 +80,16 @@ async def keep_once(
     return won
 
 
-async def _resume(
-    engine: Engine, session_id: int, lease: leases.Lease, resuming: dict[int, leases.Lease]
+async def _resume_each(
+    engine: Engine, won: list[tuple[int, leases.Lease]], resuming: dict[int, leases.Lease]
 ) -> None:
-    try:
-        await live.resume(engine, session_id=session_id, lease=lease)
-    except Exception:  # its lease, no longer renewed, lapses and is taken again
-        log.exception("session %s could not be resumed", session_id)
-        return
-    finally:
-        resuming.pop(session_id, None)
-    engine.takeovers += 1
-    log.warning("took over session %s", session_id)
+    for session_id, lease in won:
+        try:
+            await live.resume(engine, session_id=session_id, lease=lease)
+        except Exception:  # its lease, no longer renewed, lapses and is taken again
+            log.exception("session %s could not be resumed", session_id)
+            continue
+        finally:
+            resuming.pop(session_id, None)
+        engine.takeovers += 1
+        log.warning("took over session %s", session_id)
