@@ -50,16 +50,19 @@ async def close(
         session.ended_at = engine.clock.wall()
         session.end_reason = reason
         session.summary = final
-        log.seq += 1
+        # Counted once committed: a close cut off (the watchdog's 5 s) and tried again would
+        # otherwise leave its seq unused, a gap before `session_ended` (issue 31's bench).
+        seq = log.seq + 1
         ended = {"status": status.value, "reason": reason, "summary": final}
         await service.append(
             db,
             session_id=session_id,
-            seq=log.seq,
+            seq=seq,
             at=engine.clock.wall(),
             type="session_ended",
             payload=ended,
         )
+    log.seq = seq
     closed(final)
     engine.hub.publish(
         channel(session_id),

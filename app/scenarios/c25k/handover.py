@@ -57,17 +57,18 @@ async def _hand_over(runner: SessionRunner) -> bool:
         await runner.log.flush(at=at, feature_schema_version=C25K_SCHEMA.version)
         payload = state(runner.coach, owner=engine.owner, now=engine.clock.now())
         async with writing(engine.sessionmaker) as db:
-            runner.log.seq += 1
+            seq = runner.log.seq + 1  # counted once committed, as a session's end is
             await service.append(
                 db,
                 session_id=runner.id,
-                seq=runner.log.seq,
+                seq=seq,
                 at=at,
                 type=HANDED_OVER,
                 payload=payload,
             )
             assert runner.log.lease is not None
             await leases.let_go(db, session_id=runner.id, lease=runner.log.lease, at=at)
+        runner.log.seq = seq
         engine.live.pop(runner.id, None)
         engine.hub.publish(
             channel(runner.id),

@@ -9,8 +9,10 @@ under load one took 3 to 9 s (the learner rebuilt from every instance), and done
 it held every renewal of this process that long, so a session just taken lapsed before its
 first renewal and was taken back (session 22 changed hands three times in one bench). Run all
 at once they were worse: 20 rebuilds at a time starved the process's own sessions, whose leases
-lapsed in turn (268 takeovers in one bench). A round takes lapsed leases only when no resume is
-under way."""
+lapsed in turn (268 takeovers in one bench). A round takes one lapsed lease, and only when no
+resume is under way: 30 taken at once waited minutes for their turn, answering `not_found`
+meanwhile, and a lease left lapsed is renewed by its owner if that owner was only slow (a
+renewal does not look at `expires_at`), which on a loaded machine it nearly always is."""
 
 from __future__ import annotations
 
@@ -72,7 +74,7 @@ async def keep_once(
         if sid not in renewed:  # taken over (or ended) meanwhile
             runner.lose()
     won: list[tuple[int, leases.Lease]] = []
-    for session_id in lapsed if not resuming else ():
+    for session_id in lapsed[:1] if not resuming else ():
         async with writing(engine.sessionmaker) as db:
             lease = await leases.take(db, session_id=session_id, owner=owner, at=now)
         if lease is not None and session_id not in engine.live:
