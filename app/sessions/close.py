@@ -40,8 +40,8 @@ async def close(
     final = summary()
     session_id = log.session_id
     async with writing(engine.sessionmaker) as db:
-        if engine.owner is not None:
-            await leases.release(db, session_id=session_id)
+        if log.lease is not None:  # refused (`LeaseLost`) if another process took it over
+            await leases.release(db, session_id=session_id, lease=log.lease)
         session = await db.get(Session, session_id)
         assert session is not None
         if closing is not None:
@@ -50,16 +50,19 @@ async def close(
         session.ended_at = engine.clock.wall()
         session.end_reason = reason
         session.summary = final
-        log.seq += 1
+        # Counted once committed: a close cut off (the watchdog's 5 s) and tried again would
+        # otherwise leave its seq unused, a gap before `session_ended` (issue 31's bench).
+        seq = log.seq + 1
         ended = {"status": status.value, "reason": reason, "summary": final}
         await service.append(
             db,
             session_id=session_id,
-            seq=log.seq,
+            seq=seq,
             at=engine.clock.wall(),
             type="session_ended",
             payload=ended,
         )
+    log.seq = seq
     closed(final)
     engine.hub.publish(
         channel(session_id),

@@ -1,5 +1,18 @@
 """The lease keeper (issue 12): this process renews the leases of the sessions it runs, and takes
-over the coach's sessions whose process has died, next to `live.resume`, which it calls."""
+over the coach's sessions whose process has died, next to `live.resume`, which it calls.
+
+A lease this process could not renew was taken over while it stalled (app/sessions/leases.py):
+its runner lets go of the session before anything else is done in the round, so that a lapsed
+lease this process takes back is resumed afresh from the log, never carried on by the runner
+that lost it. Resumes run one after another beside the rounds, their leases renewed meanwhile:
+under load one took 3 to 9 s (the learner rebuilt from every instance), and done in the round
+it held every renewal of this process that long, so a session just taken lapsed before its
+first renewal and was taken back (session 22 changed hands three times in one bench). Run all
+at once they were worse: 20 rebuilds at a time starved the process's own sessions, whose leases
+lapsed in turn (268 takeovers in one bench). A round takes one lapsed lease, and only when no
+resume is under way: 30 taken at once waited minutes for their turn, answering `not_found`
+meanwhile, and a lease left lapsed is renewed by its owner if that owner was only slow (a
+renewal does not look at `expires_at`), which on a loaded machine it nearly always is."""
 
 from __future__ import annotations
 
@@ -8,7 +21,7 @@ import logging
 
 from app.db import writing
 from app.kit.clock import sleep_unless
-from app.scenarios.c25k import live
+from app.scenarios.c25k import desk, live
 from app.sessions import leases
 from app.sessions.engine import Engine
 
@@ -19,25 +32,66 @@ async def keep(engine: Engine, stopping: asyncio.Event) -> None:
     """Renew this process's leases and take over lapsed ones until `stopping` is set.
 
     It is stopped by the event, between rounds, never cancelled in the middle of one: a
-    transaction cut off half way would keep its connection from going back to the pool."""
+    transaction cut off half way would keep its connection from going back to the pool. It
+    returns once the resumes it started have ended."""
     owner = engine.owner
     assert owner is not None
-    while not stopping.is_set():
-        if await sleep_unless(engine.clock, leases.RENEW_S, stopping):
-            return
+    resuming: dict[int, leases.Lease] = {}
+    tasks: set[asyncio.Task[None]] = set()
+    try:
+        while not stopping.is_set():
+            if await sleep_unless(engine.clock, leases.RENEW_S, stopping):
+                return
+            try:
+                won = await keep_once(engine, owner, resuming=resuming)
+                if won:
+                    resuming.update(won)
+                    task = asyncio.create_task(_resume_each(engine, won, resuming))
+                    engine.clock.watch(task)
+                    tasks.add(task)
+                    task.add_done_callback(tasks.discard)
+            except asyncio.CancelledError:
+                raise
+            except Exception:  # the next round tries again; the server must not stop over it
+                log.exception("lease keeping failed")
+    finally:
+        if tasks:
+            await asyncio.gather(*tasks, return_exceptions=True)
+
+
+async def keep_once(
+    engine: Engine, owner: str, *, resuming: dict[int, leases.Lease]
+) -> list[tuple[int, leases.Lease]]:
+    """One round: renew (the sessions being resumed too), let go of what was lost, take what
+    lapsed; the leases won, for their sessions to be resumed."""
+    now = engine.clock.wall()
+    runners = {r.id: r for r in desk.runners(engine) if r.log.lease is not None}
+    held = {sid: r.log.lease for sid, r in runners.items() if r.log.lease is not None}
+    async with writing(engine.sessionmaker) as db:
+        renewed = await leases.renew(db, held={**resuming, **held}, at=now)
+        lapsed = await leases.lapsed(db, at=now)
+    for sid, runner in runners.items():
+        if sid not in renewed:  # taken over (or ended) meanwhile
+            runner.lose()
+    won: list[tuple[int, leases.Lease]] = []
+    for session_id in lapsed[:1] if not resuming else ():
+        async with writing(engine.sessionmaker) as db:
+            lease = await leases.take(db, session_id=session_id, owner=owner, at=now)
+        if lease is not None and session_id not in engine.live:
+            won.append((session_id, lease))
+    return won
+
+
+async def _resume_each(
+    engine: Engine, won: list[tuple[int, leases.Lease]], resuming: dict[int, leases.Lease]
+) -> None:
+    for session_id, lease in won:
         try:
-            now = engine.clock.wall()
-            async with writing(engine.sessionmaker) as db:
-                await leases.renew(db, owner=owner, session_ids=list(engine.live), at=now)
-                lapsed = await leases.lapsed(db, at=now)
-            for session_id in lapsed:
-                async with writing(engine.sessionmaker) as db:
-                    won = await leases.take(db, session_id=session_id, owner=owner, at=now)
-                if won and session_id not in engine.live:
-                    await live.resume(engine, session_id=session_id)
-                    engine.takeovers += 1
-                    log.warning("took over session %s", session_id)
-        except asyncio.CancelledError:
-            raise
-        except Exception:  # the next round tries again; the server must not stop over it
-            log.exception("lease keeping failed")
+            await live.resume(engine, session_id=session_id, lease=lease)
+        except Exception:  # its lease, no longer renewed, lapses and is taken again
+            log.exception("session %s could not be resumed", session_id)
+            continue
+        finally:
+            resuming.pop(session_id, None)
+        engine.takeovers += 1
+        log.warning("took over session %s", session_id)
