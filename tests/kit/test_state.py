@@ -15,14 +15,14 @@ from app.research.gates import ANALYSES, EXPORTERS, EXPORTS
 from app.research.offloop import EXPORT_LOOP
 from app.robot.seats import SEATS as ROBOT_SEATS
 from app.sensors.binding import BINDINGS
-from app.sessions.commands import REPLAYS
+from app.sessions.commands import REPLAY_TURNS, REPLAYS
 from app.sessions.help import CALLS
 from app.sessions.kiosks import SEATS
 from tests.sessions.live import running_server
 
 # Made on first use by the part that keeps them (state.setdefault), not at start.
 MADE_ON_USE = {LOGIN_LIMITER, PAIRING_CODES, PRINCIPALS, BINDINGS, SEATS, ANALYSES}
-MADE_ON_USE |= {HASHING, EXPORTS, EXPORTERS, EXPORT_LOOP, REPLAYS}  # issue 31: bounds
+MADE_ON_USE |= {HASHING, EXPORTS, EXPORTERS, EXPORT_LOOP, REPLAYS, REPLAY_TURNS}  # issue 31
 MADE_ON_USE |= {ROBOT_SEATS, CALLS}  # a robot's seat, a kiosk's call for help
 
 
