@@ -445,7 +445,7 @@ def parser() -> argparse.ArgumentParser:
         action="store_true",
         help="issue 31's attacks, each against a live session: its longest gap between states",
     )
-    p.add_argument("--rows", default="1,2,3,4,5", help="--abuse: which rows of the table")
+    p.add_argument("--rows", default="1,2,3,4,5,7", help="--abuse: which rows of the table")
     p.add_argument("--small", action="store_true", help="--abuse: the tests' scale")
     p.add_argument("--sizes", default="1000,10000,100000,1000000", help="learner: store sizes")
     p.add_argument("--queries", type=int, default=200, help="learner: timed calls per figure")

@@ -110,3 +110,13 @@ class TestAttacks:
         row = await attacked(database_url, 5)
         assert row.answers == {"all events": abuse.TEST.replays}
         assert_the_session_held(row)
+
+    async def test_full_downloads_at_once_are_served_two_per_account_off_the_loop(
+        self, database_url: str
+    ) -> None:
+        row = await attacked(database_url, 7)
+        # four links clicked by one researcher: two per account stream the whole log (in the
+        # exports' own thread, loop and connections), the other two are told so at once
+        assert row.answers == {"200": 2, "429": 2}, row.answers
+        assert f"of {abuse.TEST.download_events} events" in row.detail
+        assert_the_session_held(row)

@@ -48,6 +48,8 @@ WHAT = {
     3: "a researcher's CSV of N participants to distributions?by=participant",
     4: "exports that stop reading after the headers",
     5: "sockets re-subscribing with after_seq=0 to a long session",
+    # row 6 is two processes (`insitu bench --servers`); 7 is row 4's other half
+    7: "full downloads at once of a long log (four links clicked)",
 }
 
 
@@ -167,22 +169,22 @@ async def history(app: Any, *, events: int, number: int) -> int:
         await db.flush()
         rng = random.Random(1)
         features = [f"feature_{n:02d}" for n in range(20)]
-        rows = [
-            {
-                "session_id": session.id,
-                "seq": seq + 1,
-                "at": start + timedelta(seconds=seq / 2),
-                "type": "state",
-                "payload": {
-                    "features": {f: round(rng.random(), 6) for f in features},
-                    "segment": "run",
-                    "elapsed_s": seq / 2,
-                },
-            }
-            for seq in range(events)
-        ]
         for first in range(0, events, 2000):  # one executemany per 2,000: no ORM objects
-            await db.execute(insert(SessionEvent), rows[first : first + 2000])
+            rows = [
+                {
+                    "session_id": session.id,
+                    "seq": seq + 1,
+                    "at": start + timedelta(seconds=seq / 2),
+                    "type": "state",
+                    "payload": {
+                        "features": {f: round(rng.random(), 6) for f in features},
+                        "segment": "run",
+                        "elapsed_s": seq / 2,
+                    },
+                }
+                for seq in range(first, min(first + 2000, events))
+            ]
+            await db.execute(insert(SessionEvent), rows)
         return int(session.id)
 
 
@@ -221,6 +223,8 @@ async def _run(
             target = await history(app, events=scale.export_events, number=number)
         elif number == 5:
             target = await history(app, events=scale.replay_events, number=number)
+        elif number == 7:
+            target = await history(app, events=scale.download_events, number=number)
         async with httpx.AsyncClient(base_url=f"http://{base}", timeout=30) as http:
             token = await token_of(http, accounts["instructor"])
             made = await http.post(

@@ -31,10 +31,12 @@ class Scale:
     export_events: int  # row 4: the size of the log they export (past the kernel's buffers)
     replays: int  # row 5: sockets replaying a session's log from seq 0
     replay_events: int
+    downloads: int  # row 7: full exports at once by one researcher (four links clicked)
+    download_events: int  # row 7: the log they download (330,000 states: about 230 MB)
 
 
-FULL = Scale(16, 5, 100, 300, 6000, 16, 8.0, 30_000, 40, 4064)
-TEST = Scale(16, 1, 100, 100, 2000, 16, 3.0, 12_000, 20, 4064)
+FULL = Scale(16, 5, 100, 300, 6000, 16, 8.0, 30_000, 40, 4064, 4, 330_000)
+TEST = Scale(16, 1, 100, 100, 2000, 16, 3.0, 12_000, 20, 4064, 4, 20_000)
 
 
 Accounts = dict[str, tuple[str, str]]  # "instructor", "researcher": (email, password)
@@ -250,12 +252,40 @@ async def _attack_5(base: str, scale: Scale, accounts: Accounts, target: int) ->
     return answers, slowest, f"{scale.replays} x {scale.replay_events} events", 0.0
 
 
+async def _attack_7(base: str, scale: Scale, accounts: Accounts, target: int) -> Outcome:
+    answers: Counter[str] = Counter()
+    slowest = 0.0
+    sizes: list[int] = []
+    async with httpx.AsyncClient(base_url=f"http://{base}", timeout=120) as http:
+        token = await token_of(http, accounts["researcher"])
+
+        async def download() -> None:
+            nonlocal slowest
+            began = time.monotonic()
+            got = 0
+            async with http.stream(
+                "GET", "/api/export/events", headers={"Authorization": f"Bearer {token}"}
+            ) as answer:
+                async for chunk in answer.aiter_raw():
+                    got += len(chunk)
+            answers[str(answer.status_code)] += 1
+            if answer.status_code == 200:
+                sizes.append(got)
+                slowest = max(slowest, time.monotonic() - began)
+
+        await asyncio.gather(*(download() for _ in range(scale.downloads)))
+    mib = max(sizes, default=0) / 2**20
+    detail = f"{scale.downloads} at once of {scale.download_events} events ({mib:.0f} MiB each)"
+    return answers, slowest, detail, 0.0
+
+
 ATTACKS: dict[int, Callable[[str, Scale, Accounts, int], Awaitable[Outcome]]] = {
     1: _attack_1,
     2: _attack_2,
     3: _attack_3,
     4: _attack_4,
     5: _attack_5,
+    7: _attack_7,
 }
 
 
