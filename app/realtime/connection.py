@@ -10,7 +10,7 @@ from __future__ import annotations
 import asyncio
 import json
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -24,12 +24,24 @@ class Encoded(dict[str, Any]):
     each subscriber used to encode the same event again). Never changed after publishing."""
 
     _text: str | None = None
+    # What a client shows of this message, where one message shows what another did (a kiosk's
+    # state: the whole seconds on its clocks): a live message that shows what the last one sent
+    # on its channel showed is not sent (issue 35). None: always sent.
+    shows: Hashable | None = None
 
     @property
     def text(self) -> str:
         if self._text is None:
             self._text = json.dumps(self, separators=(",", ":"))
         return self._text
+
+    def derived(self, key: Hashable, make: Callable[[], Encoded | None]) -> Encoded | None:
+        """A shape of this message (a kiosk's view of it), made and encoded once for every
+        client it goes to, not once a client."""
+        memo: dict[Hashable, Encoded | None] = self.__dict__.setdefault("_derived", {})
+        if key not in memo:
+            memo[key] = make()
+        return memo[key]
 
 
 # A writer with a full queue (a replay: up to 2,048 messages) would send them all in one turn
@@ -98,6 +110,7 @@ class Connection:
         self._last_seq: dict[str, int] = {}
         self._holding: dict[str, list[dict[str, Any]]] = {}
         self._shapes: dict[str, Callable[[dict[str, Any]], dict[str, Any] | None]] = {}
+        self._shown: dict[str, Hashable] = {}  # per channel, what the last message sent shows
 
     @property
     def open(self) -> bool:
@@ -133,7 +146,13 @@ class Connection:
         shape = None if shaped else self._shapes.get(channel)
         if shape is None or message.get("type") != "event":
             return message  # alerts and robot commands carry no one's data: nothing to shape
-        return shape(message)
+        fresh = shape(message)
+        shows = getattr(fresh, "shows", None)
+        if shows is not None:
+            if self._shown.get(channel) == shows:
+                return None  # it would show what the client shows already
+            self._shown[channel] = shows
+        return fresh
 
     def send(self, message: dict[str, Any]) -> None:
         """Queue a message; a full queue drops the client."""
@@ -165,6 +184,7 @@ class Connection:
         """Start buffering a channel's live events while its history is replayed."""
         self._holding[channel] = []
         self._last_seq[channel] = after_seq
+        self._shown.pop(channel, None)  # a new subscription starts from a full view
         if shape is not None:
             self._shapes[channel] = shape
 
@@ -220,6 +240,7 @@ class Connection:
     def forget(self, channel: str) -> None:
         self._holding.pop(channel, None)
         self._shapes.pop(channel, None)
+        self._shown.pop(channel, None)
         self._last_seq.pop(channel, None)
 
     # -- the writer -------------------------------------------------------------------------

@@ -9,12 +9,13 @@ view of its events); only the session's own kiosk may answer its PRE question, m
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Hashable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
 from app.kit.roles import DeviceRole
 from app.kit.state import AppState, HasState, Key
+from app.realtime.connection import Encoded
 from app.realtime.protocol import CommandError, Context
 from app.realtime.seats import Seats
 from app.sessions.desk import Desk
@@ -88,6 +89,8 @@ class KioskView:
     shown: set[str] = field(default_factory=set)
     hidden: dict[str, tuple[str, ...]] = field(default_factory=dict)  # fields left out
     kept: dict[str, tuple[str, ...]] = field(default_factory=dict)  # only these fields
+    # What a kiosk shows of a kept event: a live one that shows what the last did is not sent
+    shows: dict[str, Callable[[dict[str, Any]], Hashable]] = field(default_factory=dict)
 
     def show(
         self,
@@ -95,25 +98,39 @@ class KioskView:
         *,
         hiding: Mapping[str, tuple[str, ...]] | None = None,
         keeping: Mapping[str, tuple[str, ...]] | None = None,
+        showing: Mapping[str, Callable[[dict[str, Any]], Hashable]] | None = None,
     ) -> None:
-        """A scenario's events a kiosk may see (`hiding` some fields, or `keeping` only some)."""
+        """A scenario's events a kiosk may see (`hiding` some fields, or `keeping` only some;
+        `showing`: what the kiosk shows of a kept one, so that one showing the same is not sent:
+        issue 35, the coach's state at 2 Hz where the kiosk's clocks show whole seconds)."""
         self.shown.update(events)
         self.hidden.update(hiding or {})
         self.kept.update(keeping or {})
+        self.shows.update(showing or {})
 
     def __call__(self, message: dict[str, Any]) -> dict[str, Any] | None:
-        """The message as the kiosk may see it, or None."""
+        """The message as the kiosk may see it, or None; a published event's is made once for
+        every kiosk watching it."""
+        if isinstance(message, Encoded):
+            return message.derived(("kiosk", id(self)), lambda: self._shaped(message))
+        return self._shaped(message)
+
+    def _shaped(self, message: dict[str, Any]) -> Encoded | None:
         event = message["event"]
         kind = event["type"]
         if kind in self.shown:
             hidden = self.hidden.get(kind)
             if hidden:
-                return {**message, "event": {k: v for k, v in event.items() if k not in hidden}}
-            return message
+                return Encoded(message, event={k: v for k, v in event.items() if k not in hidden})
+            return message if isinstance(message, Encoded) else Encoded(message)
         kept = self.kept.get(kind)
-        if kept is not None:
-            return {**message, "event": {k: event[k] for k in kept}}
-        return None
+        if kept is None:
+            return None
+        shaped = Encoded(message, event={k: event[k] for k in kept})
+        shows = self.shows.get(kind)
+        if shows is not None:
+            shaped.shows = shows(shaped["event"])
+        return shaped
 
 
 view = KioskView()

@@ -13,7 +13,7 @@ from app.kit.roles import KIOSK, STAFF, TEACHERS
 from app.learning.actions import UnknownAction
 from app.moderation.moderator import Answer
 from app.realtime.protocol import Command, CommandError, Commands, Context, Registry
-from app.scenarios.c25k import control, desk
+from app.scenarios.c25k import control, desk, payloads
 from app.scenarios.c25k.actions import C25K_ACTIONS, PAIRINGS, STYLES
 from app.scenarios.c25k.coach import COACH, CoachDesk
 from app.scenarios.c25k.runner import SessionRunner
@@ -33,6 +33,7 @@ def register(registry: Registry) -> None:
     kiosks.view.show(
         {"session_started", "segment_started", "pre_prompt", "pre_answered"},
         keeping={"state": ("session_id", "type", "at", "segment", "elapsed_s")},
+        showing={"state": payloads.on_kiosk},
     )
 
 

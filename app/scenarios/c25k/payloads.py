@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Hashable
 from typing import Any
 
 from app.behaviour.manager import Performance
@@ -50,6 +52,23 @@ def state(
         "thresholds": thresholds,
         "readiness": readiness,
     }
+
+
+def on_kiosk(state: dict[str, Any]) -> Hashable:
+    """What the kiosk shows of a state (`frontend/kiosk.js`): the segment and its two clocks,
+    in whole seconds as its `clock()` rounds them (`Math.round`: halves up). A state that shows
+    what the last one did is not sent to it (issue 35): the kiosk's frames at 1 Hz, not 2."""
+    segment = state["segment"]
+    return (
+        segment["index"],
+        segment["kind"],
+        _whole(segment["remaining_s"]),
+        _whole(state["elapsed_s"]),
+    )
+
+
+def _whole(seconds: float) -> int:
+    return max(0, math.floor(seconds + 0.5))
 
 
 def suggestion(pending: Pending, *, utterance: str | None, started_at: float) -> dict[str, Any]:
