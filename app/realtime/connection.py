@@ -17,6 +17,8 @@ from typing import Any
 from starlette.websockets import WebSocket, WebSocketState
 
 QUEUE_SIZE = 2048
+# One encoder for every frame: `json.dumps` with `separators` builds a new one each call.
+encode = json.JSONEncoder(separators=(",", ":")).encode
 
 
 class Encoded(dict[str, Any]):
@@ -32,7 +34,7 @@ class Encoded(dict[str, Any]):
     @property
     def text(self) -> str:
         if self._text is None:
-            self._text = json.dumps(self, separators=(",", ":"))
+            self._text = encode(self)
         return self._text
 
     def derived(self, key: Hashable, make: Callable[[], Encoded | None]) -> Encoded | None:
@@ -266,6 +268,6 @@ class Connection:
                 if isinstance(message, Encoded):
                     await self.websocket.send_text(message.text)
                 else:
-                    await self.websocket.send_text(json.dumps(message, separators=(",", ":")))
+                    await self.websocket.send_text(encode(message))
         finally:
             deadline.cancel()

@@ -200,7 +200,8 @@ def _depth(value: Any, level: int = 0) -> int:
 
 
 def _parse(raw: str) -> dict[str, Any]:
-    if len(raw.encode()) > MAX_MESSAGE_BYTES:
+    # A character is at most 4 bytes of UTF-8: most frames need no encoding to be measured.
+    if len(raw) * 4 > MAX_MESSAGE_BYTES and len(raw.encode()) > MAX_MESSAGE_BYTES:
         raise CommandError("too_large", f"messages are limited to {MAX_MESSAGE_BYTES} bytes")
     try:
         data = json.loads(raw)
@@ -208,7 +209,10 @@ def _parse(raw: str) -> dict[str, Any]:
         raise CommandError("invalid_json", f"not JSON: {str(error)[:200]}") from error
     if not isinstance(data, dict):
         raise CommandError("invalid_format", "a command is a JSON object")
-    if _depth(data) > MAX_DEPTH:
+    # JSON nests no deeper than it has brackets: a frame with few (every command the clients
+    # send) needs no walk (issue 35: the walk was 2% of the loop at 100 sessions).
+    brackets = raw.count("{") + raw.count("[")
+    if brackets > MAX_DEPTH and _depth(data) > MAX_DEPTH:
         raise CommandError("invalid_format", f"nested deeper than {MAX_DEPTH} levels")
     return data
 
