@@ -23,6 +23,7 @@ from functools import partial
 from typing import Any
 
 from app.kit import logs
+from app.kit.clock import RealClock
 from app.moderation.moderator import ModerationError
 from app.participants.models import Participant
 from app.programme.plan import Segment
@@ -40,6 +41,23 @@ from app.sessions.log import EventLog
 from app.sessions.models import Session
 
 log = logging.getLogger("insitu.leases")
+# Live sessions tick on a shared grid of 25 ms (20 slots a tick): the sessions of one slot wake
+# in one turn of the loop, and their batches go in one group commit, where sessions ticking at
+# random moments (200 a second at 100 sessions) each woke the loop and, on an idle machine,
+# often made a group of their own: a transaction, a trip to the writer's thread and a wake-up
+# of the loop each (issue 35). A slot's sessions wait for each other's ticks (~0.5 ms each)
+# before the group goes: a few ms at most at 100 sessions.
+GRID_S = 0.025
+
+
+def until_next(now: float, *, began: float, tick_s: float, grid_s: float | None) -> float:
+    """How long to sleep before the next tick. 2 Hz from one tick's start to the next: the
+    tick's own time (and any wait for the lock or the writer) comes off the sleep, and a late
+    tick does not make the rest late. With a grid, the tick falls on its nearest point."""
+    wait = tick_s - min(tick_s, now - began)
+    if grid_s is None:
+        return wait
+    return max(0.0, round((now + wait) / grid_s) * grid_s - now)
 
 
 class SessionRunner:
@@ -140,10 +158,7 @@ class SessionRunner:
             await self.commit(intro)
             self.last_tick_at = clock.now()
         while not self.done.is_set():
-            # 2 Hz from one tick's start to the next: the tick's own time (and any wait for the
-            # lock or the writer) comes off the sleep, and a late tick does not make the rest late
-            tick_s = self.engine.settings.tick_s
-            await clock.sleep(tick_s - min(tick_s, clock.now() - self._tick_began))
+            await clock.sleep(self._until_next(clock.now()))
             async with self.lock:
                 if self.done.is_set():
                     break
@@ -153,6 +168,15 @@ class SessionRunner:
                 self._tick_began = clock.now()
                 await self.commit(self._tick())
                 self.last_tick_at = clock.now()
+
+    def _until_next(self, now: float) -> float:
+        real = isinstance(self.engine.clock, RealClock)  # a simulated run keeps its own times
+        return until_next(
+            now,
+            began=self._tick_began,
+            tick_s=self.engine.settings.tick_s,
+            grid_s=GRID_S if real else None,
+        )
 
     def _tick(self) -> Batch:
         return self.coach.tick(self.engine.clock.now(), self.engine.clock.wall())
