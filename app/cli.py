@@ -34,7 +34,7 @@ def serve(args: argparse.Namespace) -> int:
 
     from app.main import create_app
     from app.realtime.protocol import MAX_MESSAGE_BYTES
-    from app.web import security
+    from app.web import keepalive, security
 
     settings = get_settings()
     host = args.host or settings.host
@@ -80,6 +80,8 @@ def serve(args: argparse.Namespace) -> int:
         # The events are small JSON frames on a LAN: compressing each one cost 6% of the server's
         # CPU under 100 sessions (py-spy, issue 24) and a little latency on every frame.
         ws_per_message_deflate=False,
+        # uvicorn's websockets protocol, whose keepalive waits for a client still taking data
+        ws=keepalive.PatientWebSockets,
         **proxy(settings),
     )
     return 0

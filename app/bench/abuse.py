@@ -37,6 +37,7 @@ from sqlalchemy import insert
 from app.bench import enrol
 from app.bench.attacks import FULL, TEST, Accounts, Scale, attack, ready, token_of
 from app.kit import workers
+from app.web import keepalive
 
 MAX_GAP_S = 1.0  # the bound on a live session's longest gap between two states
 QUIET_S = 4.0  # the same session, unattacked, just before: its longest gap is the baseline
@@ -116,8 +117,11 @@ def _port() -> int:
         return int(s.getsockname()[1])
 
 
+PING_S = (20.0, 20.0)  # uvicorn's keepalive, as `insitu serve` leaves it: interval, timeout
+
+
 @asynccontextmanager
-async def serving(app: Any) -> AsyncIterator[str]:
+async def serving(app: Any, *, ping: tuple[float, float] = PING_S) -> AsyncIterator[str]:
     port = _port()
     server = uvicorn.Server(
         uvicorn.Config(
@@ -125,8 +129,10 @@ async def serving(app: Any) -> AsyncIterator[str]:
             host="127.0.0.1",
             port=port,
             log_level="critical",
-            ws="websockets-sansio",
-            ws_per_message_deflate=False,  # as `insitu serve` runs it (app/cli.py)
+            ws=keepalive.PatientWebSockets,  # as `insitu serve` runs it (app/cli.py)
+            ws_per_message_deflate=False,
+            ws_ping_interval=ping[0],
+            ws_ping_timeout=ping[1],
         )
     )
     task = asyncio.create_task(server.serve())

@@ -203,6 +203,17 @@ async def _attack_4(base: str, scale: Scale, accounts: Accounts, target: int) ->
     return answers, slowest, f"{scale.slow_readers} readers for {scale.stall_s:g} s", probes
 
 
+def closed_how(closed: websockets.ConnectionClosed) -> str:
+    """Who closed a socket and why, as the row's answers count it: the server's close frame,
+    this client's own (its keepalive), or neither (the connection reset under it)."""
+    if closed.rcvd is not None:
+        return f"closed {closed.rcvd.code}"
+    if closed.sent is not None:
+        return f"we closed {closed.sent.code} ({closed.sent.reason or 'no reason'})"
+    cause = closed.__cause__
+    return f"closed without a close frame ({type(cause).__name__ if cause else 'EOF'})"
+
+
 async def _attack_5(base: str, scale: Scale, accounts: Accounts, target: int) -> Outcome:
     async with httpx.AsyncClient(base_url=f"http://{base}", timeout=60) as http:
         token = await token_of(http, accounts["instructor"])
@@ -216,7 +227,7 @@ async def _attack_5(base: str, scale: Scale, accounts: Accounts, target: int) ->
             # 4029: past the account's sockets (`sockets_per_principal`: 32, and the tablet
             # holds one), refused at auth as it should be; any other close is counted as such
             # (the row's answers say how many replays did not finish), not the bench's end
-            answers[f"closed {closed.rcvd.code if closed.rcvd else 'without a close frame'}"] += 1
+            answers[closed_how(closed)] += 1
 
     async def replayed() -> None:
         nonlocal slowest
