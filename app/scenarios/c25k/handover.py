@@ -57,6 +57,11 @@ async def _hand_over(runner: SessionRunner) -> bool:
         await runner.log.flush(at=at, feature_schema_version=C25K_SCHEMA.version)
         payload = state(runner.coach, owner=engine.owner, now=engine.clock.now())
         async with writing(engine.sessionmaker) as db:
+            # The fence first: appended before it, the event was flushed by the fence's query
+            # and met the new owner's seq (UniqueViolation, the shutdown failed) before the
+            # lease could say `LeaseLost` (tests/sessions/test_takeover_many.py, PostgreSQL).
+            assert runner.log.lease is not None
+            await leases.let_go(db, session_id=runner.id, lease=runner.log.lease, at=at)
             seq = runner.log.seq + 1  # counted once committed, as a session's end is
             await service.append(
                 db,
@@ -66,8 +71,6 @@ async def _hand_over(runner: SessionRunner) -> bool:
                 type=HANDED_OVER,
                 payload=payload,
             )
-            assert runner.log.lease is not None
-            await leases.let_go(db, session_id=runner.id, lease=runner.log.lease, at=at)
         runner.log.seq = seq
         engine.live.pop(runner.id, None)
         engine.hub.publish(

@@ -9,10 +9,12 @@ under load one took 3 to 9 s (the learner rebuilt from every instance), and done
 it held every renewal of this process that long, so a session just taken lapsed before its
 first renewal and was taken back (session 22 changed hands three times in one bench). Run all
 at once they were worse: 20 rebuilds at a time starved the process's own sessions, whose leases
-lapsed in turn (268 takeovers in one bench). A round takes one lapsed lease, and only when no
-resume is under way: 30 taken at once waited minutes for their turn, answering `not_found`
-meanwhile, and a lease left lapsed is renewed by its owner if that owner was only slow (a
-renewal does not look at `expires_at`), which on a loaded machine it nearly always is."""
+lapsed in turn (268 takeovers in one bench). The learner is the engine's, shared by every
+session: a round takes up to `TAKES_PER_ROUND` lapsed leases, only when no resume is under way,
+and their sessions are resumed after one rebuild for them all (before, one a round, each with a
+rebuild of its own: minutes for a process that died with 100). A lease left lapsed is renewed
+by its owner if that owner was only slow (a renewal does not look at `expires_at`), so a take
+that loses that race takes nothing."""
 
 from __future__ import annotations
 
@@ -22,10 +24,16 @@ import logging
 from app.db import writing
 from app.kit.clock import sleep_unless
 from app.scenarios.c25k import desk, live
-from app.sessions import leases
+from app.sessions import leases, relearn
 from app.sessions.engine import Engine
 
 log = logging.getLogger("insitu.leases")
+# Lapsed leases one round takes at most. Their sessions share one rebuild of the learner (3-9 s
+# on two loaded cores), then each resume is a few reads: a process that died with 100 sessions
+# is taken over in 7 rounds and 7 rebuilds, where one a round took 100 rounds and 100 rebuilds
+# one after another (minutes for the last person on a treadmill). 20 rebuilds at once, not one,
+# were what starved a process into 268 takeovers (docs/performance.md, "Two processes").
+TAKES_PER_ROUND = 16
 
 
 async def keep(engine: Engine, stopping: asyncio.Event) -> None:
@@ -74,20 +82,30 @@ async def keep_once(
         if sid not in renewed:  # taken over (or ended) meanwhile
             runner.lose()
     won: list[tuple[int, leases.Lease]] = []
-    for session_id in lapsed[:1] if not resuming else ():
-        async with writing(engine.sessionmaker) as db:
-            lease = await leases.take(db, session_id=session_id, owner=owner, at=now)
-        if lease is not None and session_id not in engine.live:
-            won.append((session_id, lease))
+    if lapsed and not resuming:
+        async with writing(engine.sessionmaker) as db:  # one transaction for the round's takes
+            for session_id in lapsed[:TAKES_PER_ROUND]:
+                lease = await leases.take(db, session_id=session_id, owner=owner, at=now)
+                if lease is not None and session_id not in engine.live:
+                    won.append((session_id, lease))
     return won
 
 
 async def _resume_each(
     engine: Engine, won: list[tuple[int, leases.Lease]], resuming: dict[int, leases.Lease]
 ) -> None:
+    """The round's sessions resumed one after another, after one rebuild of the shared learner
+    for all of them (their takes committed: it holds every instance their old owner stored)."""
+    try:
+        await relearn.rebuild_learner(engine)
+    except Exception:  # their leases, no longer renewed, lapse and are taken again
+        log.exception("the learner could not be rebuilt for %d sessions", len(won))
+        for session_id, _ in won:
+            resuming.pop(session_id, None)
+        return
     for session_id, lease in won:
         try:
-            await live.resume(engine, session_id=session_id, lease=lease)
+            await live.resume(engine, session_id=session_id, lease=lease, rebuilt=True)
         except Exception:  # its lease, no longer renewed, lapses and is taken again
             log.exception("session %s could not be resumed", session_id)
             continue

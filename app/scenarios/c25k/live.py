@@ -189,14 +189,17 @@ async def stop_all(engine: Engine, *, reason: str) -> None:
             runner.task.cancel()
 
 
-async def resume(engine: Engine, *, session_id: int, lease: leases.Lease) -> SessionRunner:
+async def resume(
+    engine: Engine, *, session_id: int, lease: leases.Lease, rebuilt: bool = False
+) -> SessionRunner:
     """Carry on a session whose process died (its lease lapsed and this process took it).
 
     The learner is rebuilt from every stored instance (the dead process's included); the log
     carries on after its last `seq`, read after the take committed (every later write of the
     old owner is refused by `lease`'s epoch: app/sessions/leases.py); the programme picks up
     where the elapsed time says, with the cues already past left behind; the first event is
-    `session_resumed`.
+    `session_resumed`. `rebuilt`: the caller rebuilt the learner after this take committed
+    (the keeper does it once for a round's takes).
     """
     async with engine.sessionmaker() as db:
         session = await db.get(Session, session_id)
@@ -213,7 +216,8 @@ async def resume(engine: Engine, *, session_id: int, lease: leases.Lease) -> Ses
             )
         ).first()
         heard = await service.last_utterances(db, participant_id=participant.id)
-    await relearn.rebuild_learner(engine)
+    if not rebuilt:
+        await relearn.rebuild_learner(engine)
     runner = SessionRunner(
         engine,
         session=session,
