@@ -12,9 +12,10 @@ import asyncio
 import logging
 import os
 import tempfile
-from collections.abc import AsyncIterator, Awaitable, Callable
+from collections.abc import Awaitable, Callable
 from contextlib import AsyncExitStack
 from datetime import UTC, datetime
+from functools import partial
 from pathlib import Path
 from typing import Annotated, Any, Literal, TypeVar
 
@@ -31,7 +32,8 @@ from app.kit.ids import PathId, QueryId
 from app.kit.state import AppState
 from app.research import bundling, gates, recording
 from app.research.datapackage import DATASETS
-from app.research.export import Filters, csv_lines, jsonl_lines, rows
+from app.research.export import Filters
+from app.research.exporter import lines
 from app.research.offloop import EXPORT_LOOP, ExportLoop, OnLoop, export_loop
 
 router = APIRouter(prefix="/api/export", tags=["research"])
@@ -233,17 +235,11 @@ async def export(
     if chosen is None:
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no dataset {dataset}")
     filters = Filters(participant, condition, since, until, study)
-
-    def lines(made: async_sessionmaker[AsyncSession]) -> AsyncIterator[str]:
-        records = rows(made, chosen, filters)
-        if format == "csv":
-            return csv_lines(records, list(chosen.columns))
-        return jsonl_lines(records)
-
+    make = partial(lines, dataset=dataset, filters=filters, format=format)  # picklable
     media = "text/csv; charset=utf-8" if format == "csv" else "application/x-ndjson"
     held = await _places(request, staff)
     headers = {"Content-Disposition": f'attachment; filename="insitu-{dataset}.{format}"'}
-    body: Any = _exports(AppState(request.app)).stream(lines)
+    body: Any = _exports(AppState(request.app)).stream(make)
     answer = PacedStream(body, media_type=media, headers=headers)
     answer.release = _releasing(held)
     return answer

@@ -7,11 +7,13 @@ export held a pooled connection for as long as its reader took, so 15 readers th
 after the headers emptied the pool the live sessions write with (`/healthz` and sign-in
 answered 500, the group writer waited 57-84 s, the watchdog ended the session).
 
-So every export runs here: one thread with an event loop of its own and an engine of its own
-(`READERS` connections on PostgreSQL, never the live pool). The request's handler on the main
-loop only passes chunks of at least `CHUNK_BYTES` on to the client through a queue of
-`QUEUED_CHUNKS`, so a reader that stops reading stops the export, not the loop; what the
-export thread computes costs the live loop at most a GIL switch interval (5 ms) at a time.
+So no export runs on the loop or its pool. A streamed export (CSV or JSON Lines) runs in the
+exports' process (app/research/exporter.py), which encodes the rows with a GIL of its own and
+hands the loop finished 64 KiB chunks through a Unix socket: a reader that stops reading stops
+the export there, not the loop. A file made whole before it is sent (the bundle, a session's
+MCAP) is made here, in one thread with an event loop of its own and an engine of its own
+(`READERS` connections on PostgreSQL, never the live pool); what that thread computes costs the
+live loop a GIL switch interval (1 ms, app/kit/workers.py) at a time.
 An in-memory SQLite database has no second connection to the same data: there the exports run
 on the main loop and its engine, as before (tests only).
 """
@@ -22,19 +24,17 @@ import asyncio
 import threading
 from collections.abc import AsyncIterator, Awaitable, Callable
 from contextlib import asynccontextmanager
-from typing import Any, TypeVar
+from typing import TypeVar
 
 from sqlalchemy import event, make_url
 from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
 
 from app.db import create_engine, create_sessionmaker
 from app.kit.state import Key
+from app.research import exporter
 
 T = TypeVar("T")
 READERS = 4  # PostgreSQL connections for exports: as many as run at once (app/research/gates)
-CHUNK_BYTES = 64 * 1024  # what crosses between the loops at a time (a JSON line is ~300 bytes)
-QUEUED_CHUNKS = 4  # per export, waiting for its reader: 256 KiB of memory at most
-_DONE = object()
 
 Make = Callable[[async_sessionmaker[AsyncSession]], AsyncIterator[str]]
 
@@ -79,46 +79,13 @@ class ExportLoop:
 
         return await asyncio.wrap_future(asyncio.run_coroutine_threadsafe(there(), self._loop))
 
-    async def stream(self, make: Make) -> AsyncIterator[str]:
-        """The chunks of `make(sessionmaker)`, produced in the export loop, joined to at least
-        CHUNK_BYTES; closing this iterator (the reader went, or was too slow) stops the export
-        and gives its connection back."""
-        here = asyncio.get_running_loop()
-        queue: asyncio.Queue[Any] = asyncio.Queue(QUEUED_CHUNKS)
-
-        async def hand(item: Any) -> None:  # waits, in the export loop, for room in the queue
-            await asyncio.wrap_future(asyncio.run_coroutine_threadsafe(queue.put(item), here))
-
-        async def produce() -> None:
-            try:
-                pending: list[str] = []
-                size = 0
-                async with _closing(make(self._reading())) as chunks:
-                    async for chunk in chunks:
-                        pending.append(chunk)
-                        size += len(chunk)
-                        if size >= CHUNK_BYTES:
-                            await hand("".join(pending))
-                            pending, size = [], 0
-                if pending:
-                    await hand("".join(pending))
-                await hand(_DONE)
-            except asyncio.CancelledError:
-                raise
-            except BaseException as error:  # the reader learns of it (its stream breaks)
-                await hand(error)
-
-        producing = asyncio.run_coroutine_threadsafe(produce(), self._loop)
-        try:
-            while True:
-                item = await queue.get()
-                if item is _DONE:
-                    return
-                if isinstance(item, BaseException):
-                    raise item
-                yield item
-        finally:
-            producing.cancel()  # a no-op once it has finished
+    async def stream(self, make: Make) -> AsyncIterator[bytes]:
+        """The encoded chunks of `make(sessionmaker)`, produced in the export process
+        (app/research/exporter.py: the rows' encoding holds a GIL of its own, not the loop's),
+        joined to at least CHUNK_BYTES; closing this iterator (the reader went, or was too
+        slow) stops the export and gives its connection back."""
+        async for chunk in exporter.EXPORTER.stream(self.url, make):
+            yield chunk
 
     async def _dispose(self) -> None:
         if self._engine is not None:
