@@ -303,6 +303,11 @@ def parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--population-seed", type=int, default=1, help="which population to draw")
     p.add_argument(
+        "--reuse-seat",
+        action="store_true",
+        help="--population: read back a seat OUT already holds from a run with the same options",
+    )
+    p.add_argument(
         "--jobs", type=int, default=1, help="--population, --compare: runs at once (processes)"
     )
     p.add_argument(

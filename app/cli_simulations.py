@@ -56,6 +56,7 @@ def simulate(args: argparse.Namespace) -> int:
             learner=args.learner,
             out=Path(args.out),
             jobs=args.jobs,
+            reuse_seat=args.reuse_seat,
             condition=Condition(args.condition),
             seed=args.seed,
             min_interval_s=0.0 if args.no_rate_cap else args.min_interval,

@@ -234,9 +234,7 @@ class TreeLearner(TimingLearner):
         f = self.n_features
         self._b[row] = codes(self._x[row], self._z[row, 2 * f :].astype(bool))
         self._count_gap(row, 1.0)
-        self._soon[row] = self._still[row] and bool(
-            self._within_gap(self._b[row : row + 1], self._still[row : row + 1])[0]
-        )
+        self._soon[row] = self._still[row] and bool(self._within_gap(row, row + 1)[0])
         acted = not self._still[row] and self._reward[row] >= 0
         if acted:
             self._actions += 1
@@ -254,21 +252,25 @@ class TreeLearner(TimingLearner):
         if self._moves_gap(row):
             self._gap_read = None  # its last actions changed
 
-    def _within_gap(self, b: NDArray[np.intp], still: NDArray[np.bool_]) -> NDArray[np.bool_]:
-        """Which of these rows (bin codes, still or not) are still moments sooner after the
-        last action than the learned gap: below the gap's code, present."""
+    def _within_gap(self, start: int, stop: int) -> NDArray[np.bool_]:
+        """Which of the stored rows `start:stop` are still moments sooner after the last action
+        than the learned gap: present, and their time since it below the gap's."""
         gap, g = self.gap(), self.gap_feature
+        still = self._still[start:stop]
         if gap is None or g is None:
-            return np.zeros(len(b), dtype=bool)
-        code = round(gap * BINS) + 1  # the gap is the lower edge of this code
-        return still & (b[:, g] > 0) & (b[:, g] < code)
+            return np.zeros(len(still), dtype=bool)
+        return still & (self._b[start:stop, g] > 0) & (self._x[start:stop, g] < gap)
 
     def gap(self) -> float | None:
-        """The instructor's gap between actions: the lower edge of the code below which
-        `GAP_QUANTILE` of its last `GAP_RECENT` own (+1) actions fall; None before `GAP_MIN`
-        of them. The recent ones only: a gap drifts over the weeks (issue 32), and one read off
-        all of them lagged the instructor's, who then always acted first (a learner silent for
-        17 minutes of a supervised session while its instructor acted 10 times)."""
+        """The instructor's gap between actions: the time since the robot's last action (the
+        feature's stored value) that `GAP_QUANTILE` of its last `GAP_RECENT` own (+1) actions
+        fall below; None before `GAP_MIN` of them. The recent ones only: a gap drifts over the
+        weeks (issue 32), and one read off all of them lagged the instructor's, who then always
+        acted first (a learner silent for 17 minutes of a supervised session while its
+        instructor acted 10 times). The value itself, not its bin's lower edge (issue 32, third
+        stop): that edge is up to a bin (1.5 s) sooner than the instructor ever acted, so a
+        suggestion made there reached an instructor with a shorter reaction time before its own
+        gap had passed, and was told "not now"."""
         read = self._gap_read
         if read is not None and read[0] == self.gap_feature:
             return read[1]
@@ -276,11 +278,11 @@ class TreeLearner(TimingLearner):
         g = self.gap_feature
         if g is not None:
             n = self._size
-            own = np.flatnonzero(~self._still[:n] & (self._reward[:n] > 0))
-            recent = self._b[own[-GAP_RECENT:], g]
-            recent = np.sort(recent[recent > 0])  # code 0: missing
-            if len(recent) >= GAP_MIN:
-                gap = (int(recent[int(GAP_QUANTILE * len(recent))]) - 1) / BINS
+            own = np.flatnonzero(~self._still[:n] & (self._reward[:n] > 0))[-GAP_RECENT:]
+            own = own[self._b[own, g] > 0]  # code 0: missing
+            if len(own) >= GAP_MIN:
+                recent = np.sort(self._x[own, g])
+                gap = float(recent[int(GAP_QUANTILE * len(recent))])
         self._gap_read = (g, gap)
         return gap
 
@@ -298,7 +300,7 @@ class TreeLearner(TimingLearner):
         # the instructor's moment. So the still moments within the gap are left out (the gap
         # explains them), and the tree splits on every feature but the time since the last
         # action (until a gap is read, after `GAP_MIN` actions, that edge is the tree's to find).
-        self._soon[:n] = self._within_gap(b, still)
+        self._soon[:n] = self._within_gap(0, n)
         keep, k = thinned(quiet, FIT_QUIET)
         fitting = keep & (vote > 0) & ~self._soon[:n]
         w = np.where(quiet, vote * k, vote)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import ClassVar
 
 import pytest
 
@@ -206,3 +207,54 @@ def test_compare_in_processes_gives_the_rows_it_gives_in_one(tmp_path) -> None:
     assert together == alone and text2 == text
     assert [r["learner"] for r in together] == learners  # in the order asked
     assert [r["rate_vs_seat"] for r in together] == [2.0, 1.2, 1.0]
+
+
+class TestTheSeatReadBack:
+    """`--reuse-seat`: the seat reads no learner, so tuning one need not run its ceiling twice;
+    but a seat run with other options is not this run's and is run again."""
+
+    OPTIONS: ClassVar[dict[str, object]] = {
+        "condition": Condition.SUPERVISED,
+        "seed": 0,
+        "min_interval_s": None,
+        "without": frozenset(),
+        "participants_n": 2,
+        "sessions": 3,
+        "autonomous": 1,
+        "protocol": "default",
+    }
+    SUMMARY: ClassVar[dict[str, object]] = {
+        "learner": "expert",
+        "expert": "p7-03",
+        "seed": 0,
+        "participants": 2,
+        "sessions_per_participant": 3,
+        "autonomous_per_participant": 1,
+        "condition": "supervised",
+        "min_interval_s": 10.0,  # EngineSettings' default, which `None` asks for
+        "features_removed": [],
+    }
+
+    def test_a_seat_run_with_the_same_options_is_read_back(self) -> None:
+        from app.scenarios.c25k.simulation.cohort import reusable
+
+        assert reusable(dict(self.SUMMARY), dict(self.OPTIONS), instructor="p7-03")
+
+    @pytest.mark.parametrize(
+        ("key", "value"),
+        [
+            ("expert", "p7-04"),
+            ("learner", "tree"),
+            ("seed", 1),
+            ("participants", 3),
+            ("sessions_per_participant", 10),
+            ("autonomous_per_participant", 3),
+            ("min_interval_s", 0.0),
+            ("features_removed", ["lip_pull"]),
+            ("protocol", "paper"),
+        ],
+    )
+    def test_any_other_option_runs_it_again(self, key: str, value: object) -> None:
+        from app.scenarios.c25k.simulation.cohort import reusable
+
+        assert not reusable({**self.SUMMARY, key: value}, dict(self.OPTIONS), instructor="p7-03")

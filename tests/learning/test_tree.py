@@ -393,6 +393,30 @@ def test_the_gap_is_read_off_the_instructors_last_twenty_actions():
     assert learner.gap() == 0.25
 
 
+def test_the_gap_is_the_time_the_instructor_acted_at_not_its_bins_lower_edge():
+    # Issue 32, third stop: an instructor whose gap is 47.3 s acts at the first tick after it,
+    # 47.5 s since the robot's last action (since = 47.5 / 60 = 0.7917, code 32 of 40: bin
+    # 0.775-0.8, 46.5-48 s). Its bin's lower edge, 0.775, let the learner suggest at 46.5 s; an
+    # instructor answering 0.7 s later, at 47.2 s, was still within its gap: "not now". The gap
+    # is now the value itself: 47.0 s waits (and a quiet tick there is the gap's), 47.5 s acts.
+    learner = TreeLearner(2)
+    learner.gap_feature = 0
+    for _ in range(12):
+        learner.add([47.5 / 60, 0.5], "praise", 1.0)
+    for _ in range(30):
+        learner.add([0.9, 0.1], QUIET, 0.0)
+    learner.refit()
+    assert learner.gap() == pytest.approx(47.5 / 60, abs=1e-6)  # as the store rounds it
+    assert learner.gap() > 0.775
+    waits = learner.explain([47.0 / 60, 0.5])
+    assert waits.suggestion is None and waits.within_gap  # type: ignore[attr-defined]
+    assert learner.explain([47.5 / 60, 0.5]).suggestion == "praise"
+    learner.add([47.0 / 60, 0.5], QUIET, 0.0)  # sooner than the gap, in its bin: not counted
+    assert learner._soon[learner._size - 1]
+    learner.add([48.0 / 60, 0.5], QUIET, 0.0)  # after it: counted
+    assert not learner._soon[learner._size - 1]
+
+
 def test_a_leaf_acts_on_two_moments_worth_not_one_and_a_half():
     # Three quiet ticks at 0.1 and, at 0.9, one initiated praise (1), one passively accepted
     # (½) and one quiet tick: the split between them leaves 1.5 acted against 1 quiet at 0.9.

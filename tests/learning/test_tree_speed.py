@@ -18,7 +18,7 @@ import pytest
 
 from app.learning.knn import WAIT, as_state
 from app.learning.rewards import QUIET
-from app.learning.splits import BINS, Condition, codes
+from app.learning.splits import Condition, codes
 from app.learning.timing import WHAT_THRESHOLD, TimingLearner
 from app.learning.tree import (
     ACT_ODDS,
@@ -34,16 +34,16 @@ LABELS = ("praise", "humour", "time", "check")
 
 
 def reference_gap(learner: TreeLearner) -> float | None:
-    # Since i32learn: over the last GAP_RECENT (+1) actions only (a histogram of them here)
+    # Since i32learn: over the last GAP_RECENT (+1) actions only; since the third stop of issue
+    # 32 the value itself (the 5 % quantile's order statistic), not its bin's lower edge
     n, g = learner._size, learner.gap_feature
-    own = np.flatnonzero(~learner._still[:n] & (learner._reward[:n] > 0))[-GAP_RECENT:]
-    hist = np.zeros(BINS + 1) if g is None else np.bincount(learner._b[own, g], minlength=BINS + 1)
-    present = hist[1:].astype(np.float64)
-    total = float(present.sum())
-    if learner.gap_feature is None or total < GAP_MIN:
+    if g is None:
         return None
-    code = int(np.searchsorted(np.cumsum(present), GAP_QUANTILE * total, side="right")) + 1
-    return (code - 1) / BINS
+    own = np.flatnonzero(~learner._still[:n] & (learner._reward[:n] > 0))[-GAP_RECENT:]
+    present = [float(learner._x[row, g]) for row in own if learner._b[row, g] > 0]
+    if len(present) < GAP_MIN:
+        return None
+    return sorted(present)[int(GAP_QUANTILE * len(present))]
 
 
 def reference_acts_anywhere(learner: TreeLearner) -> bool:

@@ -23,6 +23,7 @@ from app.scenarios.c25k.simulation.oracle import NAME as ORACLE
 from app.scenarios.c25k.simulation.population import Instructor, population
 from app.scenarios.c25k.simulation.run import plan
 from app.scenarios.c25k.state import SINCE_SCALE_S
+from app.sessions.engine import EngineSettings
 
 RATE_BAND = 0.15  # "rate within ±15 % of the seat"
 RUNS_A_WEEK = 3  # Couch to 5K's: session k of a participant is run k % 3 + 1 of week k // 3 + 1
@@ -32,14 +33,54 @@ FIGURES = (
 )
 
 
+# What a seat's summary must say to stand for this run's seat (`reuse_seat`): its options.
+SAME_RUN = {
+    "seed": "seed",
+    "participants": "participants_n",
+    "sessions_per_participant": "sessions",
+    "autonomous_per_participant": "autonomous",
+    "condition": "condition",
+}
+
+
+def reusable(summary: dict[str, Any], options: dict[str, Any], *, instructor: str) -> bool:
+    """Whether a seat's earlier `summary.json` was run with these options: the same instructor,
+    people, seeds, shape, rate limit, features and protocol (its code is the caller's to vouch
+    for: the seat reads no learner, so a change of learner does not change it)."""
+    condition = options.get("condition")
+    interval = options.get("min_interval_s")
+    interval = EngineSettings().min_interval_s if interval is None else interval
+    wanted = {
+        "seed": options.get("seed"),
+        "participants_n": options.get("participants_n"),
+        "sessions": options.get("sessions"),
+        "autonomous": options.get("autonomous", 0),
+        "condition": getattr(condition, "value", condition),
+    }
+    return (
+        summary.get("learner") == ORACLE
+        and summary.get("expert") == instructor
+        and all(summary.get(key) == wanted[name] for key, name in SAME_RUN.items())
+        and summary.get("protocol", "default") == options.get("protocol", "default")
+        and sorted(summary.get("features_removed", ())) == sorted(options.get("without", ()))
+        and summary.get("min_interval_s") == interval
+    )
+
+
 def _one(job: tuple[int, int, str, dict[str, Any]]) -> tuple[int, str, dict[str, Any]]:
-    """One instructor's run with one learner, in a worker process."""
+    """One instructor's run with one learner, in a worker process (the seat's read back from
+    its earlier summary instead, with `reuse_seat`, when that was run with the same options)."""
     from app.scenarios.c25k.simulation.run import run
 
     n, population_seed, learner, options = job
+    options = dict(options)
     instructor = population(n + 1, seed=population_seed)[n]
     out = Path(options.pop("out")) / instructor.name / learner
-    report = run(classifier=learner, out=out, instructor=instructor, quiet=True, **options)
+    reuse = options.pop("reuse_seat", False) and learner == ORACLE
+    earlier = out / "summary.json"
+    report = json.loads(earlier.read_text()) if reuse and earlier.exists() else None
+    if report is None or not reusable(report, options, instructor=instructor.name):
+        report = run(classifier=learner, out=out, instructor=instructor, quiet=True, **options)
     return n, learner, row(report) | {"last_acceptance": _last(report["acceptance_by_round"])}
 
 
@@ -152,14 +193,23 @@ def table(result: dict[str, Any], *, learner: str, title: str) -> str:
 
 
 def run_population(
-    *, size: int, population_seed: int, learner: str, out: Path, jobs: int = 1, **options: Any
+    *,
+    size: int,
+    population_seed: int,
+    learner: str,
+    out: Path,
+    jobs: int = 1,
+    reuse_seat: bool = False,
+    **options: Any,
 ) -> tuple[dict[str, Any], str]:
-    """Run every instructor with `learner` and the expert in its seat; the spread and a table."""
+    """Run every instructor with `learner` and the expert in its seat; the spread and a table.
+    `reuse_seat`: a seat already in `out` from a run with the same options is read back, not
+    run again (the seat reads no learner: tuning a learner need not run its ceiling twice)."""
     drawn = population(size, seed=population_seed)
     weeks = _weeks(options)
     inert = {n for n, one in enumerate(drawn) if never_acts(one, weeks)}
     jobs_list = [
-        (n, population_seed, name, {**options, "out": str(out)})
+        (n, population_seed, name, {**options, "out": str(out), "reuse_seat": reuse_seat})
         for n in range(size)
         if n not in inert
         for name in (learner, ORACLE)
