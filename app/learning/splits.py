@@ -112,13 +112,33 @@ def _best_split(
     offsets = (np.arange(n_features) * CODES)[None, :]
     flat = ((offsets + b[rows]) * n_classes + y[rows][:, None]).ravel()
     hist = np.bincount(flat, np.repeat(w[rows], n_features), n_features * CODES * n_classes)
-    gain, wl, wr = _gini_gain(hist.astype(np.float64).reshape(n_features, CODES, n_classes))
+    per_code = hist.astype(np.float64).reshape(n_features, CODES, n_classes)
+    gain, wl, wr = _gini_gain(per_code)
     gain[(wl < MIN_LEAF) | (wr < MIN_LEAF)] = 0.0
     best = int(np.argmax(gain))  # first of equals: schema order, lowest threshold
     f, t = divmod(best, CODES)
     if gain[f, t] <= MIN_GAIN:
         return 0.0, -1, 0
-    return float(gain[f, t] * w[rows].sum()), f, t
+    return float(gain[f, t] * w[rows].sum()), f, _tight(per_code[f], t)
+
+
+def _tight(per_code: FloatArray, t: int) -> int:
+    """Where in the stretch of codes no row holds, just above `t` (every threshold in it parts
+    the rows alike, with the same gain), the split goes: next to the side that acts more (the
+    smaller share of class 0, doing nothing), so that side reaches no further than the
+    instructor was seen to act. The lowest threshold alone stretched a side that acts above it
+    down to the last still moment below: after a gap explains the still moments sooner than
+    it (finding (b)) nothing is seen just before a window, and a window that opens at 0.31 of a
+    walk acted from 0.2 when week 2's longer walks first reached there after the gap (issue 32,
+    third stop; precision 0.30, "not now" each time at the tablet)."""
+    weight = per_code.sum(axis=1)
+    above = np.flatnonzero(weight[t + 1 :] > 0)
+    if not len(above):
+        return t
+    last = t + int(above[0])  # the highest code before the next one a row holds
+    left, right = per_code[: t + 1].sum(axis=0), per_code[t + 1 :].sum(axis=0)
+    still_left, still_right = left[0] / left.sum(), right[0] / right.sum()
+    return last if still_right < still_left else t
 
 
 def fit(b: NDArray[np.intp], y: NDArray[np.intp], w: FloatArray, n_classes: int) -> Tree:

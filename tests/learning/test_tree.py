@@ -29,21 +29,49 @@ def test_codes_are_a_fortieth_wide_with_missing_first():
     assert codes(x, present).tolist() == [1, 1, 2, 40, 40, 0]
 
 
-def test_the_split_with_the_most_gini_gain_lowest_threshold_first():
+def test_the_split_with_the_most_gini_gain_goes_next_to_the_side_that_acts():
     # One feature: still at 0.1 and 0.2 (codes 5, 9), class 1 at 0.8 and 0.9 (33, 37).
     # Root Gini 1 − (½² + ½²) = ½; any threshold from 9 to 32 leaves both sides pure: gain ½.
+    # No row lies in codes 10-32: the split goes next to the acting side (issue 32, third stop),
+    # "≤ 32", so it acts from 0.8 (code 33's lower edge), where it was seen to act, not from
+    # 0.225 (the lowest of the equal thresholds, until then).
     b = np.array([[5], [9], [33], [37]])
     tree = fit(b, np.array([0, 0, 1, 1]), np.ones(4), 2)
     assert tree.feature.tolist() == [0, -1, -1]
-    assert tree.threshold[0] == 9  # the lowest of the equal thresholds: "≤ 0.225"
+    assert tree.threshold[0] == 32
+    # The mirror: acting at 0.1 and 0.2, still at 0.8 and 0.9: "≤ 9", next to the acting side
+    mirror = fit(b, np.array([1, 1, 0, 0]), np.ones(4), 2)
+    assert mirror.threshold[0] == 9
+    # Both sides alike in doing nothing (two action types apart, no still weight): the lowest
+    apart = fit(b, np.array([1, 1, 2, 2]), np.ones(4), 3)
+    assert apart.threshold[0] == 9
+
+
+def test_a_window_seen_only_from_inside_acts_only_where_it_was_seen():
+    # Issue 32, third stop: a walk's window opens at 0.31 of the walk (code 13). Still moments
+    # were seen up to 0.1 (code 5) and after 0.6 (code 25); the instructor acted at 0.31-0.5
+    # (codes 13-21); nothing at 0.1-0.3, where the gap explained every quiet tick. At 0.2
+    # (code 9), where week 2's longer walks first reach the gap, the learner does not act.
+    learner = TreeLearner(1)
+    for v in (0.05, 0.1, 0.6, 0.7, 0.8, 0.9):
+        for _ in range(5):
+            learner.add([v], QUIET, 0.0)
+    for v in (0.31, 0.35, 0.4, 0.45, 0.5):
+        learner.add([v], "time", 1.0)
+    learner.refit()
+    assert learner.explain([0.2]).suggestion is None
+    assert learner.explain([0.3]).suggestion == "time"  # code 13: 0.3-0.325, where 0.31 was
+    assert learner.explain([0.31]).suggestion == "time"
+    assert learner.explain([0.55]).suggestion is None  # code 23: from 0.55, the still side
 
 
 def test_a_not_now_weighs_twice_in_the_split():
     # Still: one not-now (weight 2) at code 5; class 1: one at 9 and one at 33. Splitting at 5
     # leaves {2 still} | {1, 1 of class 1}: gain = (1 − (½² + ½²)) − 0 = ½. Splitting at 9:
     # {2 still, 1} (Gini 1 − (2/3)² − (1/3)² = 4/9, weight 3) | {1}: gain ½ − ¾ · 4/9 = 1/6.
+    # (Codes 6-8 hold no row: the split goes next to the acting side, "≤ 8".)
     tree = fit(np.array([[5], [9], [33]]), np.array([0, 1, 1]), np.array([2.0, 1.0, 1.0]), 2)
-    assert tree.threshold[0] == 5
+    assert tree.threshold[0] == 8
 
 
 def window(n: int = 400, seed: int = 0) -> TreeLearner:
