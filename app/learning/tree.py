@@ -23,7 +23,8 @@ after one, `forget_last` says so and the caller rebuilds from storage.
 
 The time since the last action is the instructor's learned gap's alone, once there is one (issue
 32, finding (b)): the tree no longer splits on that feature, and the still moments sooner after
-an action than the gap are left out of it. The learner waits for the gap, then asks the tree.
+an action than the gap weigh a tenth (`SOON_WEIGHT`). The learner waits for the gap, then asks
+the tree.
 
 Deciding. At the leaf a state reaches, the instructor acted if the weight of the action types
 acted there (each acted, less refused, where that is positive) is at least `ACT_SUPPORT` and
@@ -75,6 +76,13 @@ EAGER_ACTIONS = 32
 GAP_QUANTILE = 0.05  # the instructor's gap: this share of its own actions came sooner
 GAP_MIN = 10  # actions needed before a gap is read off them
 GAP_RECENT = 20  # the instructor's last actions it is read off
+# A still moment sooner after the last action than the learned gap: the gap says why nothing
+# was done, so it weighs this share of its weight only (issue 32, third stop). Left out
+# altogether (finding (b)), the tree saw nothing of a moment week 1's rhythm never let the gap
+# pass in (a walk's first quarter) and acted there when week 2's did; counted in full, the
+# ticks between an instructor's actions (gap / 10 s of them) outweighed the actions in the
+# very leaves of its rules. At 0.1 a rule acted on once a 60 s gap keeps 1 against 0.6.
+SOON_WEIGHT = 0.1
 ACT_ODDS = 1.0  # acted weight above the weight of doing nothing at the leaf
 ACT_SUPPORT = 2.0  # and at least two moments' worth: one moment alone is not a rule (MIN_LEAF)
 # *What*'s scale of likeness: d is a mean of weighted squared differences (weights sum to 1);
@@ -201,7 +209,7 @@ class TreeLearner(TimingLearner):
         label = self._labels[self._label[row]]
         still, acted, refused = self._weights_of(label, float(self._reward[row]))
         if self._soon[row]:
-            still = 0.0
+            still *= SOON_WEIGHT
         tree = self._tree
         width = self._columns()
         if tree.acted.shape[1] < width:
@@ -297,13 +305,14 @@ class TreeLearner(TimingLearner):
         # Finding (b) (issue 32): *how soon after the last action* is the learned gap's alone.
         # A tree that also split on it kept an edge from its last refit (0.625 where the
         # instructor's drifting gap was 0.6), and two "too soon"s kept the robot silent past
-        # the instructor's moment. So the still moments within the gap are left out (the gap
-        # explains them), and the tree splits on every feature but the time since the last
-        # action (until a gap is read, after `GAP_MIN` actions, that edge is the tree's to find).
+        # the instructor's moment. So the still moments within the gap weigh `SOON_WEIGHT` only
+        # (the gap explains them), and the tree splits on every feature but the time since the
+        # last action (until a gap is read, after `GAP_MIN` actions, that edge is the tree's).
         self._soon[:n] = self._within_gap(0, n)
         keep, k = thinned(quiet, FIT_QUIET)
-        fitting = keep & (vote > 0) & ~self._soon[:n]
-        w = np.where(quiet, vote * k, vote)
+        fitting = keep & (vote > 0)
+        soon = np.where(self._soon[:n], SOON_WEIGHT, 1.0)
+        w = np.where(quiet, vote * k, vote) * soon
         y = np.where(still, 0, labels + 1)
         split_on = b
         if self.gap_feature is not None and self.gap() is not None:  # before one: the tree's
@@ -314,7 +323,7 @@ class TreeLearner(TimingLearner):
         nodes = len(tree.feature)
         acted_w = np.where(~still & (self._reward[:n] >= 0), vote, 0.0)
         refused_w = (~still & (self._reward[:n] < 0)).astype(np.float64)
-        still_w = np.where(still & ~self._soon[:n], vote, 0.0)
+        still_w = np.where(still, vote * soon, 0.0)
         tree.still = np.zeros(nodes)
         tree.acted = np.zeros((nodes, width))
         tree.refused = np.zeros((nodes, width))

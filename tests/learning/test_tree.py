@@ -469,9 +469,9 @@ def test_a_leaf_acts_on_two_moments_worth_not_one_and_a_half():
 class TestTheGapAlone:
     """Issue 32's finding (b): *how soon after the last action* is the learned gap's alone.
 
-    Twelve +1 praises at since = 0.5 (code 21) give a gap of 0.5 (code 21's lower edge, 20/40:
-    the 2nd lowest of 12 at ⌊0.05·12⌋ = 0), so from 12 actions on every still moment with
-    since < 0.5 (code ≤ 20) is one the gap explains."""
+    Twelve +1 praises at since = 0.5 (code 21) give a gap of 0.5 (the lowest of 12 at
+    ⌊0.05·12⌋ = 0), so from 12 actions on every still moment with since < 0.5 is one the gap
+    explains: it weighs `SOON_WEIGHT` = 0.1 of its weight (third stop; nothing before)."""
 
     def learner(self) -> TreeLearner:
         # feature 0: since the last action (the gap's), feature 1: where in the run
@@ -488,24 +488,39 @@ class TestTheGapAlone:
         for _ in range(30):  # long after it, outside the window
             learner.add([0.9, 0.1], QUIET, 0.0)
         learner.refit()
-        # The 30 at since 0.2 count nowhere: the leaf of the window holds 12 praises and no
-        # still weight (with them it would be 12 against 30, and the window would never act).
+        # The 30 at since 0.2 weigh 0.1 each: the leaf of the window holds 12 praises against
+        # 3 (counted in full it would be 12 against 30, and the window would never act).
         why = learner.explain([0.6, 0.5])
         assert isinstance(why, TreeExplanation)
-        assert (why.leaf_acted, why.leaf_still) == (12.0, 0.0) and why.suggestion == "praise"
-        assert float(learner._tree.still[0]) == 30.0  # the root: the 30 outside the gap only
+        assert why.leaf_acted == 12.0 and why.leaf_still == pytest.approx(3.0)
+        assert why.suggestion == "praise"
+        assert float(learner._tree.still[0]) == pytest.approx(33.0)  # the root: 30 + 30 · 0.1
         # Within the gap the window waits, the gap says so (not the tree's split)
         soon = learner.explain([0.2, 0.5])
         assert isinstance(soon, TreeExplanation)
-        assert soon.within_gap and soon.suggestion is None and soon.leaf_still == 0.0
+        assert soon.within_gap and soon.suggestion is None
 
-    def test_a_quiet_tick_within_the_gap_counts_nowhere_between_refits_too(self):
+    def test_a_quiet_tick_within_the_gap_counts_a_tenth_between_refits_too(self):
         learner = self.learner()
         learner.add([0.9, 0.1], QUIET, 0.0)
         learner.refit()
-        learner.add([0.2, 0.5], QUIET, 0.0)  # no refit: counted online, and not at all
+        learner.add([0.2, 0.5], QUIET, 0.0)  # no refit: counted online, at 0.1
         assert learner._fitted == 13
-        assert float(learner._tree.still[0]) == 1.0
+        assert float(learner._tree.still[0]) == pytest.approx(1.1)
+
+    def test_a_moment_only_ever_seen_within_the_gap_is_not_one_to_act_in(self):
+        # Issue 32, third stop: feature 1 is where in a walk. Week 1's rhythm let the gap pass
+        # only from 0.28 of a walk; the instructor acted at 0.31-0.5 and the ticks at 0.0-0.25
+        # were all sooner than the gap. Left out (finding (b)), nothing told the tree of 0.0-0.25
+        # and it acted at 0.21 when week 2's longer walks first passed the gap there (seed 2's
+        # p2-01: 22 of its 26 actions alone wanted by nobody). At a tenth each, 40 of them
+        # (weight 4) and no action: that moment does not act; the window does.
+        learner = self.learner()  # 12 praises at since 0.5, walk 0.5
+        for k in range(40):
+            learner.add([0.3, 0.025 * (k % 10)], QUIET, 0.0)  # 0.0-0.225, within the gap
+        learner.refit()
+        assert learner.explain([0.7, 0.2]).suggestion is None
+        assert learner.explain([0.7, 0.5]).suggestion == "praise"
 
     def test_once_there_is_a_gap_the_tree_never_splits_on_the_time_since(self):
         # Praises at since 0.5 in the window (0.5), quiet at since 0.9 outside it (0.1): both
