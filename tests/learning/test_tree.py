@@ -29,21 +29,49 @@ def test_codes_are_a_fortieth_wide_with_missing_first():
     assert codes(x, present).tolist() == [1, 1, 2, 40, 40, 0]
 
 
-def test_the_split_with_the_most_gini_gain_lowest_threshold_first():
+def test_the_split_with_the_most_gini_gain_goes_next_to_the_side_that_acts():
     # One feature: still at 0.1 and 0.2 (codes 5, 9), class 1 at 0.8 and 0.9 (33, 37).
     # Root Gini 1 − (½² + ½²) = ½; any threshold from 9 to 32 leaves both sides pure: gain ½.
+    # No row lies in codes 10-32: the split goes next to the acting side (issue 32, third stop),
+    # "≤ 32", so it acts from 0.8 (code 33's lower edge), where it was seen to act, not from
+    # 0.225 (the lowest of the equal thresholds, until then).
     b = np.array([[5], [9], [33], [37]])
     tree = fit(b, np.array([0, 0, 1, 1]), np.ones(4), 2)
     assert tree.feature.tolist() == [0, -1, -1]
-    assert tree.threshold[0] == 9  # the lowest of the equal thresholds: "≤ 0.225"
+    assert tree.threshold[0] == 32
+    # The mirror: acting at 0.1 and 0.2, still at 0.8 and 0.9: "≤ 9", next to the acting side
+    mirror = fit(b, np.array([1, 1, 0, 0]), np.ones(4), 2)
+    assert mirror.threshold[0] == 9
+    # Both sides alike in doing nothing (two action types apart, no still weight): the lowest
+    apart = fit(b, np.array([1, 1, 2, 2]), np.ones(4), 3)
+    assert apart.threshold[0] == 9
+
+
+def test_a_window_seen_only_from_inside_acts_only_where_it_was_seen():
+    # Issue 32, third stop: a walk's window opens at 0.31 of the walk (code 13). Still moments
+    # were seen up to 0.1 (code 5) and after 0.6 (code 25); the instructor acted at 0.31-0.5
+    # (codes 13-21); nothing at 0.1-0.3, where the gap explained every quiet tick. At 0.2
+    # (code 9), where week 2's longer walks first reach the gap, the learner does not act.
+    learner = TreeLearner(1)
+    for v in (0.05, 0.1, 0.6, 0.7, 0.8, 0.9):
+        for _ in range(5):
+            learner.add([v], QUIET, 0.0)
+    for v in (0.31, 0.35, 0.4, 0.45, 0.5):
+        learner.add([v], "time", 1.0)
+    learner.refit()
+    assert learner.explain([0.2]).suggestion is None
+    assert learner.explain([0.3]).suggestion == "time"  # code 13: 0.3-0.325, where 0.31 was
+    assert learner.explain([0.31]).suggestion == "time"
+    assert learner.explain([0.55]).suggestion is None  # code 23: from 0.55, the still side
 
 
 def test_a_not_now_weighs_twice_in_the_split():
     # Still: one not-now (weight 2) at code 5; class 1: one at 9 and one at 33. Splitting at 5
     # leaves {2 still} | {1, 1 of class 1}: gain = (1 − (½² + ½²)) − 0 = ½. Splitting at 9:
     # {2 still, 1} (Gini 1 − (2/3)² − (1/3)² = 4/9, weight 3) | {1}: gain ½ − ¾ · 4/9 = 1/6.
+    # (Codes 6-8 hold no row: the split goes next to the acting side, "≤ 8".)
     tree = fit(np.array([[5], [9], [33]]), np.array([0, 1, 1]), np.array([2.0, 1.0, 1.0]), 2)
-    assert tree.threshold[0] == 5
+    assert tree.threshold[0] == 8
 
 
 def window(n: int = 400, seed: int = 0) -> TreeLearner:
@@ -393,6 +421,30 @@ def test_the_gap_is_read_off_the_instructors_last_twenty_actions():
     assert learner.gap() == 0.25
 
 
+def test_the_gap_is_the_time_the_instructor_acted_at_not_its_bins_lower_edge():
+    # Issue 32, third stop: an instructor whose gap is 47.3 s acts at the first tick after it,
+    # 47.5 s since the robot's last action (since = 47.5 / 60 = 0.7917, code 32 of 40: bin
+    # 0.775-0.8, 46.5-48 s). Its bin's lower edge, 0.775, let the learner suggest at 46.5 s; an
+    # instructor answering 0.7 s later, at 47.2 s, was still within its gap: "not now". The gap
+    # is now the value itself: 47.0 s waits (and a quiet tick there is the gap's), 47.5 s acts.
+    learner = TreeLearner(2)
+    learner.gap_feature = 0
+    for _ in range(12):
+        learner.add([47.5 / 60, 0.5], "praise", 1.0)
+    for _ in range(30):
+        learner.add([0.9, 0.1], QUIET, 0.0)
+    learner.refit()
+    assert learner.gap() == pytest.approx(47.5 / 60, abs=1e-6)  # as the store rounds it
+    assert learner.gap() > 0.775
+    waits = learner.explain([47.0 / 60, 0.5])
+    assert waits.suggestion is None and waits.within_gap  # type: ignore[attr-defined]
+    assert learner.explain([47.5 / 60, 0.5]).suggestion == "praise"
+    learner.add([47.0 / 60, 0.5], QUIET, 0.0)  # sooner than the gap, in its bin: not counted
+    assert learner._soon[learner._size - 1]
+    learner.add([48.0 / 60, 0.5], QUIET, 0.0)  # after it: counted
+    assert not learner._soon[learner._size - 1]
+
+
 def test_a_leaf_acts_on_two_moments_worth_not_one_and_a_half():
     # Three quiet ticks at 0.1 and, at 0.9, one initiated praise (1), one passively accepted
     # (½) and one quiet tick: the split between them leaves 1.5 acted against 1 quiet at 0.9.
@@ -417,9 +469,9 @@ def test_a_leaf_acts_on_two_moments_worth_not_one_and_a_half():
 class TestTheGapAlone:
     """Issue 32's finding (b): *how soon after the last action* is the learned gap's alone.
 
-    Twelve +1 praises at since = 0.5 (code 21) give a gap of 0.5 (code 21's lower edge, 20/40:
-    the 2nd lowest of 12 at ⌊0.05·12⌋ = 0), so from 12 actions on every still moment with
-    since < 0.5 (code ≤ 20) is one the gap explains."""
+    Twelve +1 praises at since = 0.5 (code 21) give a gap of 0.5 (the lowest of 12 at
+    ⌊0.05·12⌋ = 0), so from 12 actions on every still moment with since < 0.5 is one the gap
+    explains: it weighs `SOON_WEIGHT` = 0.1 of its weight (third stop; nothing before)."""
 
     def learner(self) -> TreeLearner:
         # feature 0: since the last action (the gap's), feature 1: where in the run
@@ -436,24 +488,39 @@ class TestTheGapAlone:
         for _ in range(30):  # long after it, outside the window
             learner.add([0.9, 0.1], QUIET, 0.0)
         learner.refit()
-        # The 30 at since 0.2 count nowhere: the leaf of the window holds 12 praises and no
-        # still weight (with them it would be 12 against 30, and the window would never act).
+        # The 30 at since 0.2 weigh 0.1 each: the leaf of the window holds 12 praises against
+        # 3 (counted in full it would be 12 against 30, and the window would never act).
         why = learner.explain([0.6, 0.5])
         assert isinstance(why, TreeExplanation)
-        assert (why.leaf_acted, why.leaf_still) == (12.0, 0.0) and why.suggestion == "praise"
-        assert float(learner._tree.still[0]) == 30.0  # the root: the 30 outside the gap only
+        assert why.leaf_acted == 12.0 and why.leaf_still == pytest.approx(3.0)
+        assert why.suggestion == "praise"
+        assert float(learner._tree.still[0]) == pytest.approx(33.0)  # the root: 30 + 30 · 0.1
         # Within the gap the window waits, the gap says so (not the tree's split)
         soon = learner.explain([0.2, 0.5])
         assert isinstance(soon, TreeExplanation)
-        assert soon.within_gap and soon.suggestion is None and soon.leaf_still == 0.0
+        assert soon.within_gap and soon.suggestion is None
 
-    def test_a_quiet_tick_within_the_gap_counts_nowhere_between_refits_too(self):
+    def test_a_quiet_tick_within_the_gap_counts_a_tenth_between_refits_too(self):
         learner = self.learner()
         learner.add([0.9, 0.1], QUIET, 0.0)
         learner.refit()
-        learner.add([0.2, 0.5], QUIET, 0.0)  # no refit: counted online, and not at all
+        learner.add([0.2, 0.5], QUIET, 0.0)  # no refit: counted online, at 0.1
         assert learner._fitted == 13
-        assert float(learner._tree.still[0]) == 1.0
+        assert float(learner._tree.still[0]) == pytest.approx(1.1)
+
+    def test_a_moment_only_ever_seen_within_the_gap_is_not_one_to_act_in(self):
+        # Issue 32, third stop: feature 1 is where in a walk. Week 1's rhythm let the gap pass
+        # only from 0.28 of a walk; the instructor acted at 0.31-0.5 and the ticks at 0.0-0.25
+        # were all sooner than the gap. Left out (finding (b)), nothing told the tree of 0.0-0.25
+        # and it acted at 0.21 when week 2's longer walks first passed the gap there (seed 2's
+        # p2-01: 22 of its 26 actions alone wanted by nobody). At a tenth each, 40 of them
+        # (weight 4) and no action: that moment does not act; the window does.
+        learner = self.learner()  # 12 praises at since 0.5, walk 0.5
+        for k in range(40):
+            learner.add([0.3, 0.025 * (k % 10)], QUIET, 0.0)  # 0.0-0.225, within the gap
+        learner.refit()
+        assert learner.explain([0.7, 0.2]).suggestion is None
+        assert learner.explain([0.7, 0.5]).suggestion == "praise"
 
     def test_once_there_is_a_gap_the_tree_never_splits_on_the_time_since(self):
         # Praises at since 0.5 in the window (0.5), quiet at since 0.9 outside it (0.1): both
