@@ -45,22 +45,32 @@ def comparable(report: dict) -> dict:
     return {k: v for k, v in report.items() if k not in ("wall_s", "database")}
 
 
+@pytest.fixture(scope="module")
+def seed_one(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path]:
+    """A supervised run of seed 1, made once: the run the schema test reads and the one the
+    same-seed test runs again. Its summary and its folder."""
+    out = tmp_path_factory.mktemp("seed-1")
+    return simulate(out, seed=1), out
+
+
 class TestSimulate:
-    def test_the_same_seed_gives_the_same_run(self, tmp_path: Path):
-        first = simulate(tmp_path / "a", seed=3)
-        again = simulate(tmp_path / "b", seed=3)
+    def test_the_same_seed_gives_the_same_run(self, seed_one: tuple[dict, Path], tmp_path: Path):
+        first, _ = seed_one
+        again = simulate(tmp_path / "b", seed=1)
         other = simulate(tmp_path / "c", seed=4)
         assert comparable(first) == comparable(again)
         assert comparable(first) != comparable(other)
 
-    def test_a_supervised_run_teaches_and_writes_the_servers_schema(self, tmp_path: Path):
-        report = simulate(tmp_path, seed=1)
+    def test_a_supervised_run_teaches_and_writes_the_servers_schema(
+        self, seed_one: tuple[dict, Path]
+    ):
+        report, out = seed_one
         assert [s["elapsed_s"] for s in report["sessions"]] == [1800.0, 1800.0]
         assert report["training_instances"] > 0
         first = report["sessions"][0]
         assert first["outcomes"]["initiated"] > 0
         assert first["user_record"]["runs_completed"] == 1
-        database = tmp_path / "insitu.db"
+        database = out / "insitu.db"
         migrate.check(f"sqlite+aiosqlite:///{database}")  # the schema the server uses
         with sqlite3.connect(database) as db:
             events = db.execute("select count(*) from session_event").fetchone()[0]
