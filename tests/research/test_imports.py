@@ -16,6 +16,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from app import cli
 from app.auth.models import Role
 from app.research import imports
 from tests.companion.test_evaluation import PHOTOS
@@ -30,6 +31,14 @@ def _cli(*args: str) -> dict:
     return dict(json.loads(done.stdout))
 
 
+def _command(capsys: pytest.CaptureFixture[str], *args: str) -> dict:
+    """The command run in this process (`_cli` runs it as its own: ~2.5 s of imports a call),
+    what it printed read as the JSON it must be."""
+    capsys.readouterr()
+    assert cli.main(list(args)) == 0
+    return dict(json.loads(capsys.readouterr().out))
+
+
 async def _post(server, path: str, token: str, body: bytes, **params) -> httpx.Response:
     headers = {"Authorization": f"Bearer {token}", "Content-Type": "text/csv"}
     async with httpx.AsyncClient(base_url=server.url, timeout=60) as http:
@@ -37,7 +46,7 @@ async def _post(server, path: str, token: str, body: bytes, **params) -> httpx.R
 
 
 async def test_an_events_export_imported_gives_the_servers_own_figures(
-    study_url: str, tmp_path: Path
+    study_url: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     async with running_server(study_url) as server:
         researcher = await server.token(Role.RESEARCHER)
@@ -59,10 +68,11 @@ async def test_an_events_export_imported_gives_the_servers_own_figures(
     assert all(g["total"] > 0 for g in own["condition"]["groups"].values())
     for fmt in ("csv", "jsonl"):
         events = str(tmp_path / f"events.{fmt}")
-        assert _cli("research", "distributions", "--events", events) == own["condition"]
-        both = _cli("research", "distributions", "--events", events, "--by", "both")
-        assert both == own
-    compared = _cli(
+        command = ("research", "distributions", "--events", events)
+        assert _command(capsys, *command) == own["condition"]
+        assert _command(capsys, *command, "--by", "both") == own
+    compared = _command(
+        capsys,
         "research",
         "distributions",
         "--events",
