@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from app import cli
 from app.kit.exact import SPEARMAN_EXACT, SPEARMAN_T, spearman
 from app.research.imports import Refused, read_ratings
 from app.scenarios.companion.evaluation import Rated, evaluate, rmse, user_scores
@@ -178,18 +179,16 @@ class TestPaperAppendix:
     def test_without_times_there_is_no_engagement_test(self, report: dict) -> None:
         assert report["tests"]["engagement_anova"] is None
 
-    def test_the_appendix_as_published_gives_the_same(self, report: dict, tmp_path: Path) -> None:
+    def test_the_appendix_as_published_gives_the_same(
+        self, report: dict, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    ) -> None:
         """Issue 34, item 9: Table 4 in its wide form (a row per user, tab separated, `Id`,
-        `Cond` 1-3, `Photos_<Cat>_Real|Pred`, decimal commas) through the same command."""
+        `Cond` 1-3, `Photos_<Cat>_Real|Pred`, decimal commas) through the same command, run in
+        this process (the `report` fixture runs it as its own)."""
         out = tmp_path / "wide.json"
-        subprocess.run(
-            [*COMMAND, "--ratings", str(PHOTOS_WIDE), "--json", str(out)],
-            capture_output=True,
-            text=True,
-            timeout=120,
-            check=True,
-        )
+        assert cli.main([*COMMAND[3:], "--ratings", str(PHOTOS_WIDE), "--json", str(out)]) == 0
         assert json.loads(out.read_text()) == report
+        assert json.loads(capsys.readouterr().out) == report
 
 
 class TestRatingsFile:
@@ -213,16 +212,13 @@ class TestRatingsFile:
             read_ratings(["user,condition,activity,survey\n", "1,C1,animals,3\n"])
         assert refused.value.problems == [(1, "missing columns: q")]
 
-    def test_the_command_refuses_with_the_lines(self, tmp_path: Path) -> None:
+    def test_the_command_refuses_with_the_lines(
+        self, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    ) -> None:
         bad = tmp_path / "bad.csv"
         bad.write_text("user,condition,activity,survey,q\n1,C1,animals,six,4\n")
-        done = subprocess.run(
-            [*COMMAND, "--ratings", str(bad)],
-            capture_output=True,
-            text=True,
-            timeout=60,
-        )
-        assert done.returncode == 2 and "line 2:" in done.stderr
+        assert cli.main([*COMMAND[3:], "--ratings", str(bad)]) == 2  # in this process
+        assert "line 2:" in capsys.readouterr().err
 
 
 class TestSimulation:
