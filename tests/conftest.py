@@ -54,6 +54,11 @@ async def _create_postgres_database(*, template: str | None = None) -> str:
         pytest.skip(f"no PostgreSQL at {POSTGRES_ADMIN_DSN}: {error}")
     suffix = f' TEMPLATE "{template}"' if template else ""
     await admin.execute(f'CREATE DATABASE "{name}"{suffix}')
+    # A commit waits for no WAL flush (a setting of the database, not copied from a template):
+    # what one connection committed is seen by every other at once as before; only a crash of
+    # the PostgreSQL server itself could lose the newest commits, and no test makes one. Each
+    # tick of a live session commits: a week-1 session's 3,600 flushes waited on the disk.
+    await admin.execute(f'ALTER DATABASE "{name}" SET synchronous_commit = off')
     await admin.close()
     return name
 
