@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import os
 import shutil
+import tempfile
 import uuid
 from collections.abc import AsyncIterator, Awaitable, Iterator
 from pathlib import Path
@@ -32,6 +33,11 @@ POSTGRES_ADMIN_DSN = os.environ.get(
 TEST_SECRET = "test-secret-that-is-long-enough-for-hs256-0123456789"
 TEST_HOSTS = ("testserver", "insitu.test")
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+# The SQLite test databases live in memory-backed files where the machine has them: the app
+# still runs them in WAL mode with synchronous=FULL (tests/test_settings.py pins that on a
+# disk), but an fsync there costs nothing, and a live session commits every tick (a week-1
+# session end to end waited on 3,600 of them).
+MEMORY = "/dev/shm" if os.access("/dev/shm", os.W_OK) else None
 
 
 def _admin_connect() -> Awaitable[asyncpg.Connection]:
@@ -164,12 +170,17 @@ async def database_url(
     """A migrated database holding the programme and one staff account per role."""
     production = request.node.get_closest_marker("production_hashes") is not None
     if backend == "sqlite":
-        copy = tmp_path / "insitu.db"
+        folder = Path(tempfile.mkdtemp(prefix="insitu-test-", dir=MEMORY)) if MEMORY else tmp_path
+        copy = folder / "insitu.db"
         shutil.copyfile(templates["sqlite"], copy)
         url = f"sqlite+aiosqlite:///{copy}"
-        if production:
-            await _production_hashes(url)
-        yield url
+        try:
+            if production:
+                await _production_hashes(url)
+            yield url
+        finally:
+            if MEMORY:
+                shutil.rmtree(folder, ignore_errors=True)
         return
     if "postgres" not in templates:
         name = await _create_postgres_database()
