@@ -7,12 +7,14 @@ import asyncio
 import os
 import time
 import uuid
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
 
 import pytest
 
 from app.auth.models import Role
 from app.realtime import redis_hub
-from tests.sessions.live import CommandFailed, running_server
+from tests.sessions.live import CommandFailed, Server, running_server
 from tests.sessions.test_session_protocol import make_participant
 
 REDIS = "redis://127.0.0.1:6379/0"
@@ -33,14 +35,22 @@ async def redis_or_skip() -> None:
         await client.aclose()
 
 
-@pytest.mark.parametrize("backend", ["postgres"], indirect=True)
-async def test_a_tablet_on_another_process_sees_the_session(database_url: str) -> None:
+@asynccontextmanager
+async def two_servers(database_url: str) -> AsyncIterator[tuple[Server, Server]]:
+    """Two server processes' worth of apps on one database and one Redis, under a key prefix
+    of their own (Redis is shared by every test)."""
     await redis_or_skip()
     shared = {"redis_url": REDIS, "redis_prefix": f"insitu-test-{uuid.uuid4().hex[:8]}"}
     async with (
         running_server(database_url, **shared) as a,
         running_server(database_url, **shared) as b,
     ):
+        yield a, b
+
+
+@pytest.mark.parametrize("backend", ["postgres"], indirect=True)
+async def test_a_tablet_on_another_process_sees_the_session(database_url: str) -> None:
+    async with two_servers(database_url) as (a, b):
         token = await a.token(Role.INSTRUCTOR)
         pid = await make_participant(a, token)
         async with (
@@ -87,12 +97,7 @@ async def test_a_relayed_command_is_answered_once_with_its_outcome_however_long(
 ) -> None:
     """Issue 31, row 6: a stop relayed to a busy owner was applied but answered `not_found`
     (its answer came after the asker's 2 s and was dropped)."""
-    await redis_or_skip()
-    shared = {"redis_url": REDIS, "redis_prefix": f"insitu-test-{uuid.uuid4().hex[:8]}"}
-    async with (
-        running_server(database_url, **shared) as a,
-        running_server(database_url, **shared) as b,
-    ):
+    async with two_servers(database_url) as (a, b):
         token = await a.token(Role.INSTRUCTOR)
         pid = await make_participant(a, token)
         async with a.client(kiosk=True) as kiosk, b.client(token=token) as far:

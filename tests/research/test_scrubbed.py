@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import re
 import zipfile
 from collections.abc import Iterator
 from typing import Any
@@ -26,6 +27,13 @@ NAME = "Zebedee Quattlebaum"  # S001, renamed before the export
 FORMULA = '=HYPERLINK("http://evil.example","help") ' + NAME + " asked for water"
 FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")  # what a spreadsheet runs as a formula
 CODE = "-S002"  # a code may start with "-": it must read back as it was
+NUMBER = re.compile(r"-?[0-9]+(\.[0-9]+)?([eE][-+]?[0-9]+)?")  # a reward of -1: a number
+
+
+def is_formula(cell: str) -> bool:
+    """A cell a spreadsheet would run: a formula start, and not a number (app/kit/cells.py
+    leaves numbers alone: a refusal's reward of -1 stays -1)."""
+    return cell.startswith(FORMULA_STARTS) and NUMBER.fullmatch(cell) is None
 
 
 def _strings(value: Any, key: str) -> Iterator[tuple[str, str]]:
@@ -144,7 +152,7 @@ async def test_no_export_carries_a_typed_name_and_every_text_field_is_classified
     for where, text in texts.items():
         if where.endswith(".csv"):
             for row in csv.reader(io.StringIO(text)):
-                assert not any(cell.startswith(FORMULA_STARTS) for cell in row), where
+                assert not [cell for cell in row if is_formula(cell)], where
     assert f"'{CODE}," in texts["sessions.csv"] and f"'{CODE}," in texts["fig5.csv"]
     folder = load_bundle(_unzipped(bundle))
     sessions = folder["sessions"]

@@ -8,6 +8,7 @@ every later batch skipped its seqs (a gap each tablet read as lost events: issue
 from __future__ import annotations
 
 import asyncio
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
 
@@ -48,8 +49,31 @@ def state(t: int) -> list[tuple[str, dict[str, Any], tuple[()]]]:
     return [("state", {"t": t}, ()), ("subtitle", {"t": t}, ())]
 
 
-@pytest.mark.parametrize("backend", ["sqlite", "postgres"], indirect=True)
-async def test_a_cancelled_write_that_lands_is_counted_and_published(database_url: str) -> None:
+@dataclass
+class Stalled:
+    """A session's log whose batch (1001, 1002) waits behind a stalled group writer, and whose
+    caller the watchdog has cancelled: `release` lets the writer go on."""
+
+    sid: int
+    database: Any
+    tablet: Tablet
+    log: EventLog
+    gate: asyncio.Event
+    ahead: asyncio.Task[Any]
+
+    async def release(self) -> None:
+        self.gate.set()
+        await self.ahead
+
+    async def write_on(self) -> None:
+        """The restarted loop: settle, two batches more, and the database let go."""
+        await self.log.resync()
+        for t in (1, 2):
+            await self.log.commit(state(t), at=AT, feature_schema_version=1)
+        await self.database.dispose()
+
+
+async def cancelled_behind_a_stalled_writer(database_url: str) -> Stalled:
     sid = await ended_session(database_url)
     database = create_engine(database_url)
     hub, tablet = Hub(), Tablet()
@@ -67,16 +91,19 @@ async def test_a_cancelled_write_that_lands_is_counted_and_published(database_ur
     stuck.cancel()  # the watchdog ends the stuck loop: its batch (1001, 1002) is still queued
     with pytest.raises(asyncio.CancelledError):
         await stuck
-    gate.set()
-    await ahead
-    await log.resync()  # the restarted loop
-    for t in (1, 2):
-        await log.commit(state(t), at=AT, feature_schema_version=1)
-    await database.dispose()
+    return Stalled(sid, database, tablet, log, gate, ahead)
+
+
+@pytest.mark.parametrize("backend", ["sqlite", "postgres"], indirect=True)
+async def test_a_cancelled_write_that_lands_is_counted_and_published(database_url: str) -> None:
+    stalled = await cancelled_behind_a_stalled_writer(database_url)
+    await stalled.release()
+    await stalled.write_on()
     # 43614ac stored 1001, 1002, 1005, 1006, 1009, 1010: the cancelled batch counted twice
-    assert await stored_seqs(database_url, sid) == [1001, 1002, 1003, 1004, 1005, 1006]
-    assert tablet.seqs == [1001, 1002, 1003, 1004, 1005, 1006]  # 43614ac: [1005, 1006, 1009, 1010]
-    assert log.seq == 1006
+    assert await stored_seqs(database_url, stalled.sid) == [1001, 1002, 1003, 1004, 1005, 1006]
+    # 43614ac published [1005, 1006, 1009, 1010]
+    assert stalled.tablet.seqs == [1001, 1002, 1003, 1004, 1005, 1006]
+    assert stalled.log.seq == 1006
 
 
 @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)

@@ -10,48 +10,23 @@ events lost in 3 sessions, `loop_restarted` after `loop_restarted`)."""
 from __future__ import annotations
 
 import asyncio
-from typing import Any
 
 import pytest
 
-from app.db import create_engine, group_commit
-from app.realtime.hub import Hub
-from app.sessions.log import EventLog, channel
-from tests.sessions.test_event_log_cancelled import AT, Tablet, state, stored_seqs
-from tests.sessions.test_event_log_times import ended_session
+from tests.sessions.test_event_log_cancelled import cancelled_behind_a_stalled_writer, stored_seqs
 
 
 @pytest.mark.parametrize("backend", ["sqlite", "postgres"], indirect=True)
 async def test_a_restarted_loop_cancelled_while_it_settles_leaves_no_gap(database_url: str) -> None:
-    sid = await ended_session(database_url)
-    database = create_engine(database_url)
-    hub, tablet = Hub(), Tablet()
-    hub.subscribe(channel(sid), tablet)
-    log = EventLog(database, hub, sid, seq=1000)
-    writer, gate = group_commit(database), asyncio.Event()
-
-    async def busy(connection: Any) -> None:  # the shared writer stalled on others' work
-        await gate.wait()
-
-    ahead = asyncio.create_task(writer.run(busy))
-    await asyncio.sleep(0.05)
-    stuck = asyncio.create_task(log.commit(state(0), at=AT, feature_schema_version=1))
-    await asyncio.sleep(0.05)
-    stuck.cancel()  # the first restart: the batch (1001, 1002) still queued
-    with pytest.raises(asyncio.CancelledError):
-        await stuck
-    settling = asyncio.create_task(log.resync())  # the restarted loop waits for that batch
+    stalled = await cancelled_behind_a_stalled_writer(database_url)  # the first restart
+    settling = asyncio.create_task(stalled.log.resync())  # the restarted loop waits for 1001-2
     await asyncio.sleep(0.05)
     settling.cancel()  # the second restart, the writer still stalled
     with pytest.raises(asyncio.CancelledError):
         await settling
-    gate.set()
-    await ahead
-    await log.resync()  # the third loop
-    for t in (1, 2):
-        await log.commit(state(t), at=AT, feature_schema_version=1)
-    await database.dispose()
+    await stalled.release()
+    await stalled.write_on()  # the third loop
     # 8171963 stored 1001, 1002, 1005, 1006, 1009, 1010 and published only the last four
-    assert await stored_seqs(database_url, sid) == [1001, 1002, 1003, 1004, 1005, 1006]
-    assert tablet.seqs == [1001, 1002, 1003, 1004, 1005, 1006]
-    assert log.seq == 1006
+    assert await stored_seqs(database_url, stalled.sid) == [1001, 1002, 1003, 1004, 1005, 1006]
+    assert stalled.tablet.seqs == [1001, 1002, 1003, 1004, 1005, 1006]
+    assert stalled.log.seq == 1006

@@ -11,7 +11,6 @@ go of the session, and the command is relayed to B, which applies it once."""
 from __future__ import annotations
 
 import asyncio
-import uuid
 from typing import Any
 
 import pytest
@@ -21,9 +20,9 @@ from app.auth.models import Role
 from app.db import create_engine, group_commit
 from app.sessions import leases
 from app.sessions.models import SessionEvent, SessionLease
-from tests.sessions.live import Server, running_server
+from tests.sessions.live import Server
 from tests.sessions.test_session_protocol import make_participant
-from tests.test_redis_hub import REDIS, redis_or_skip
+from tests.test_redis_hub import two_servers
 
 
 async def stored(database_url: str, sid: int) -> tuple[list[tuple[int, str, Any]], Any]:
@@ -60,12 +59,7 @@ def stall_writer(server: Server) -> tuple[asyncio.Event, asyncio.Task[Any]]:
 async def test_a_stalled_owner_whose_session_was_taken_over_writes_nothing_more(
     database_url: str,
 ) -> None:
-    await redis_or_skip()
-    shared = {"redis_url": REDIS, "redis_prefix": f"insitu-test-{uuid.uuid4().hex[:8]}"}
-    async with (
-        running_server(database_url, **shared) as a,
-        running_server(database_url, **shared) as b,
-    ):
+    async with two_servers(database_url) as (a, b):
         token = await a.token(Role.INSTRUCTOR)
         pid = await make_participant(a, token)
         async with a.client(kiosk=True) as kiosk, a.client(token=token) as tablet:

@@ -9,17 +9,14 @@ a rebuild of the shared learner of its own, so the last of 100 sessions waited 1
 
 from __future__ import annotations
 
-import uuid
-
 import pytest
 
 from app.auth.models import Role
 from app.scenarios.c25k import keeper
 from app.sessions import leases
-from tests.sessions.live import running_server
 from tests.sessions.test_session_protocol import make_participant
 from tests.test_participants import participant
-from tests.test_redis_hub import REDIS, redis_or_skip
+from tests.test_redis_hub import two_servers
 
 SESSIONS = 6
 
@@ -29,12 +26,7 @@ async def test_the_sessions_of_a_dead_process_are_taken_in_one_round_and_one_reb
     database_url: str,
 ) -> None:
     assert SESSIONS <= keeper.TAKES_PER_ROUND
-    await redis_or_skip()
-    shared = {"redis_url": REDIS, "redis_prefix": f"insitu-test-{uuid.uuid4().hex[:8]}"}
-    async with (
-        running_server(database_url, **shared) as a,
-        running_server(database_url, **shared) as b,
-    ):
+    async with two_servers(database_url) as (a, b):
         token = await a.token(Role.INSTRUCTOR)
         async with a.client(token=token) as tablet:
             started = []
