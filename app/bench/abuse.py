@@ -41,6 +41,7 @@ from app.web import keepalive
 
 MAX_GAP_S = 1.0  # the bound on a live session's longest gap between two states
 QUIET_S = 4.0  # the same session, unattacked, just before: its longest gap is the baseline
+WATCH_S = 1.6  # the least a row watches the attacked session: three states, due every 0.5 s
 
 
 WHAT = {
@@ -256,7 +257,9 @@ async def _run(
             answers, slowest, detail, probes = await loop.run_in_executor(
                 attacker, attack, number, base, scale, accounts, target
             )
-            await asyncio.sleep(0.6)  # a state due at the attack's end has arrived
+            # a state due at the attack's end has arrived, and the row has watched the session
+            # for at least WATCH_S (a row 1 refused in 0.1 s saw a single state)
+            await asyncio.sleep(max(0.6, begin + WATCH_S - time.monotonic()))
             row.gap_s, row.states = tablet.gap_since(begin, time.monotonic())
             row.answers, row.slowest_s, row.detail, row.probes_s = (
                 dict(answers),
