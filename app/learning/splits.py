@@ -86,6 +86,75 @@ class Tree:
         parent[self.right[inner]] = inner
         return parent
 
+    def count(
+        self,
+        b: NDArray[np.intp],
+        labels: NDArray[np.intp],
+        width: int,
+        still: FloatArray,
+        acted: FloatArray,
+        refused: FloatArray,
+    ) -> None:
+        """Count every row of `b` at each node of its path, leaf to root: its `still` weight,
+        and its `acted` and `refused` weights in its label's column (of `width`)."""
+        nodes = len(self.feature)
+        self.still = np.zeros(nodes)
+        self.acted = np.zeros((nodes, width))
+        self.refused = np.zeros((nodes, width))
+        node = self.leaves(b)
+        parent = self.ancestors()
+        rows = np.arange(len(b))
+        while len(rows):
+            at = node[rows]
+            self.still += np.bincount(at, still[rows], nodes)
+            cell = at * width + labels[rows]
+            self.acted += np.bincount(cell, acted[rows], nodes * width).reshape(nodes, width)
+            self.refused += np.bincount(cell, refused[rows], nodes * width).reshape(nodes, width)
+            node[rows] = parent[at]
+            rows = rows[node[rows] >= 0]
+
+
+class Walk:
+    """A tree's splits as lists, for one state at a time in plain Python (no numpy scalars),
+    with each leaf's path read once: one leaf, one path, while the splits stay."""
+
+    def __init__(self, tree: Tree, n_features: int) -> None:
+        self._lists = (
+            tree.feature.tolist(),
+            tree.threshold.tolist(),
+            tree.left.tolist(),
+            tree.right.tolist(),
+        )
+        self._n_features = n_features
+        self._paths: dict[int, tuple[tuple[Condition, ...], tuple[float, ...]]] = {}
+
+    def leaf(self, b: Sequence[int]) -> int:
+        """The leaf bin codes `b` reach (`Tree.path`'s last node)."""
+        feature, threshold, left, right = self._lists
+        node = 0
+        while (f := feature[node]) >= 0:
+            node = left[node] if b[f] <= threshold[node] else right[node]
+        return node
+
+    def path(self, b: Sequence[int]) -> tuple[int, tuple[Condition, ...], tuple[float, ...]]:
+        """The leaf `b` reaches, the conditions on the way and the share of them on each
+        feature (the explanation's *when* weights)."""
+        leaf = self.leaf(b)
+        known = self._paths.get(leaf)
+        if known is None:
+            feature, threshold, left, right = self._lists
+            steps: list[Condition] = []
+            node = 0
+            while (f := feature[node]) >= 0:
+                below = b[f] <= threshold[node]
+                steps.append(Condition(f, threshold[node], below))
+                node = left[node] if below else right[node]
+            features = np.array([c.feature for c in steps], dtype=np.intp)
+            used = np.bincount(features, minlength=self._n_features).astype(np.float64)
+            known = tuple(steps), tuple((used / max(float(used.sum()), 1.0)).tolist())
+            self._paths[leaf] = known
+        return leaf, *known
+
 
 def _gini_gain(hist: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     """For class weights per (feature, code, class): the Gini gain of every threshold, and the

@@ -30,13 +30,10 @@ Deciding. At the leaf a state reaches, the instructor acted if the weight of the
 acted there (each acted, less refused, where that is positive) is at least `ACT_SUPPORT` and
 above `ACT_ODDS` times the weight of doing nothing. *Which* of them, and which style (the style
 learner, among the styles learned for that action type), is Algorithm 3's reading per label
-over its `NEAR` nearest instances, not a head count: each label scores the mean of its
-likeness times r over its three nearest (likeness s / (d + s) in the learned *what* metric),
-so where two labels share a leaf the one whose own moments are nearest wins, and the
-suggestions follow the mix of what the instructor did rather than its most common label
-(issue 32: ten suggestions of praise in a row from an instructor who had initiated humour,
-time and "keep it up" four times each). A refusal is the nearest instance of its label in the
-moment it was given, so it turns that label down there at once.
+over its nearest instances (`per_label`, app/learning/vote.py), so the suggestions follow the
+mix of what the instructor did (issue 32: ten suggestions of praise in a row from an instructor
+who had initiated humour, time and "keep it up" four times each), and a refusal turns its
+label down in that moment at once.
 """
 
 from __future__ import annotations
@@ -49,20 +46,32 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from app.learning.gap import GAP_MIN, GAP_QUANTILE, GAP_RECENT, SOON_WEIGHT, learned_gap, within_gap
 from app.learning.knn import Evidence, as_state
-from app.learning.splits import BINS, Condition, Tree, codes, edge, fit, ranges, thinned
+from app.learning.splits import BINS, Condition, Tree, Walk, codes, edge, fit, ranges, thinned
 from app.learning.timing import (
     ACT_WEIGHT,
-    NEAR,
     WHAT_THRESHOLD,
-    WHAT_VOTE,
     WHEN_WEIGHT,
     FloatArray,
     TimingExplanation,
     TimingLearner,
 )
+from app.learning.vote import per_label
 
-__all__ = ["Condition", "TreeExplanation", "TreeLearner", "codes", "edge", "fit", "ranges"]
+__all__ = [
+    "GAP_MIN",
+    "GAP_QUANTILE",
+    "GAP_RECENT",
+    "SOON_WEIGHT",
+    "Condition",
+    "TreeExplanation",
+    "TreeLearner",
+    "codes",
+    "edge",
+    "fit",
+    "ranges",
+]
 
 FIT_QUIET = 8000  # quiet ticks a fit uses at most (thinned evenly, each then weighing more)
 REFIT_MIN = 16  # refit after this many new instances at least...
@@ -73,22 +82,8 @@ REFIT_GROWTH = 0.1  # ...or 10 % of the memory, whichever is more
 # 15-25 ms at that size (a coach session's 166-490 instances, 5-12 leaves), after that the
 # growth schedule's one in 10 % holds.
 EAGER_ACTIONS = 32
-GAP_QUANTILE = 0.05  # the instructor's gap: this share of its own actions came sooner
-GAP_MIN = 10  # actions needed before a gap is read off them
-GAP_RECENT = 20  # the instructor's last actions it is read off
-# A still moment sooner after the last action than the learned gap: the gap says why nothing
-# was done, so it weighs this share of its weight only (issue 32, third stop). Left out
-# altogether (finding (b)), the tree saw nothing of a moment week 1's rhythm never let the gap
-# pass in (a walk's first quarter) and acted there when week 2's did; counted in full, the
-# ticks between an instructor's actions (gap / 10 s of them) outweighed the actions in the
-# very leaves of its rules. At 0.1 a rule acted on once a 60 s gap keeps 1 against 0.6.
-SOON_WEIGHT = 0.1
 ACT_ODDS = 1.0  # acted weight above the weight of doing nothing at the leaf
 ACT_SUPPORT = 2.0  # and at least two moments' worth: one moment alone is not a rule (MIN_LEAF)
-# *What*'s scale of likeness: d is a mean of weighted squared differences (weights sum to 1);
-# another kind of segment (walk against run) or another person's traits is about 0.02 away, the
-# same person later in the same kind of moment about 0.001: so 0.01, between the two.
-WHAT_SCALE = 0.01
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,19 +141,8 @@ class TreeLearner(TimingLearner):
         self._changes += 1
 
     def _splits(self) -> None:
-        """After the splits change: the tree as lists (a path in plain Python, no numpy scalars)
-        and no leaf's path read yet."""
-        t = self._tree
-        self._walk = (t.feature.tolist(), t.threshold.tolist(), t.left.tolist(), t.right.tolist())
-        self._leaf_paths: dict[int, tuple[tuple[Condition, ...], tuple[float, ...]]] = {}
-
-    def _leaf_of(self, b: list[int]) -> int:
-        """The leaf bin codes `b` reach (`Tree.path`'s last node)."""
-        feature, threshold, left, right = self._walk
-        node = 0
-        while (f := feature[node]) >= 0:
-            node = left[node] if b[f] <= threshold[node] else right[node]
-        return node
+        """After the splits change: walk them afresh (`Walk`)."""
+        self._walk = Walk(self._tree, self.n_features)
 
     def _read(self, state: Sequence[float] | FloatArray) -> tuple[tuple[float, ...], list[int]]:
         """`as_state` and `codes` for one state in plain Python (a dozen numpy calls on 20 values
@@ -171,25 +155,6 @@ class TreeLearner(TimingLearner):
             values = np.where(present, x, math.nan).tolist()
         stored = self._float32.unpack(self._float32.pack(*values))
         return stored, [0 if v != v else min(int(v * BINS), BINS - 1) + 1 for v in stored]
-
-    def _leaf_path(self, b: list[int]) -> tuple[int, tuple[Condition, ...], tuple[float, ...]]:
-        """The leaf bin codes `b` reach, the conditions on the way and the share of them on each
-        feature (the explanation's *when* weights): one leaf, one path, so read once a fit."""
-        leaf = self._leaf_of(b)
-        known = self._leaf_paths.get(leaf)
-        if known is None:
-            feature, threshold, left, right = self._walk
-            steps: list[Condition] = []
-            node = 0
-            while (f := feature[node]) >= 0:
-                below = b[f] <= threshold[node]
-                steps.append(Condition(f, threshold[node], below))
-                node = left[node] if below else right[node]
-            features = np.array([c.feature for c in steps], dtype=np.intp)
-            used = np.bincount(features, minlength=self.n_features).astype(np.float64)
-            known = tuple(steps), tuple((used / max(float(used.sum()), 1.0)).tolist())
-            self._leaf_paths[leaf] = known
-        return leaf, *known
 
     # -- memory ---------------------------------------------------------------------------------
 
@@ -262,23 +227,16 @@ class TreeLearner(TimingLearner):
 
     def _within_gap(self, start: int, stop: int) -> NDArray[np.bool_]:
         """Which of the stored rows `start:stop` are still moments sooner after the last action
-        than the learned gap: present, and their time since it below the gap's."""
-        gap, g = self.gap(), self.gap_feature
-        still = self._still[start:stop]
-        if gap is None or g is None:
-            return np.zeros(len(still), dtype=bool)
-        return still & (self._b[start:stop, g] > 0) & (self._x[start:stop, g] < gap)
+        than the learned gap (`within_gap`)."""
+        g = self.gap_feature
+        if g is None:
+            return np.zeros(stop - start, dtype=bool)
+        return within_gap(
+            self._still[start:stop], self._b[start:stop, g], self._x[start:stop, g], self.gap()
+        )
 
     def gap(self) -> float | None:
-        """The instructor's gap between actions: the time since the robot's last action (the
-        feature's stored value) that `GAP_QUANTILE` of its last `GAP_RECENT` own (+1) actions
-        fall below; None before `GAP_MIN` of them. The recent ones only: a gap drifts over the
-        weeks (issue 32), and one read off all of them lagged the instructor's, who then always
-        acted first (a learner silent for 17 minutes of a supervised session while its
-        instructor acted 10 times). The value itself, not its bin's lower edge (issue 32, third
-        stop): that edge is up to a bin (1.5 s) sooner than the instructor ever acted, so a
-        suggestion made there reached an instructor with a shorter reaction time before its own
-        gap had passed, and was told "not now"."""
+        """The instructor's gap between actions (`learned_gap`), kept until its actions change."""
         read = self._gap_read
         if read is not None and read[0] == self.gap_feature:
             return read[1]
@@ -286,11 +244,8 @@ class TreeLearner(TimingLearner):
         g = self.gap_feature
         if g is not None:
             n = self._size
-            own = np.flatnonzero(~self._still[:n] & (self._reward[:n] > 0))[-GAP_RECENT:]
-            own = own[self._b[own, g] > 0]  # code 0: missing
-            if len(own) >= GAP_MIN:
-                recent = np.sort(self._x[own, g])
-                gap = float(recent[int(GAP_QUANTILE * len(recent))])
+            own = ~self._still[:n] & (self._reward[:n] > 0)
+            gap = learned_gap(own, self._b[:n, g], self._x[:n, g])
         self._gap_read = (g, gap)
         return gap
 
@@ -320,24 +275,10 @@ class TreeLearner(TimingLearner):
             split_on[:, self.gap_feature] = 0  # one code for all: no split can gain on it
         tree = fit(split_on[fitting], y[fitting], w[fitting], self._columns() + 1)
         width = self._columns()
-        nodes = len(tree.feature)
         acted_w = np.where(~still & (self._reward[:n] >= 0), vote, 0.0)
         refused_w = (~still & (self._reward[:n] < 0)).astype(np.float64)
         still_w = np.where(still, vote * soon, 0.0)
-        tree.still = np.zeros(nodes)
-        tree.acted = np.zeros((nodes, width))
-        tree.refused = np.zeros((nodes, width))
-        node = tree.leaves(b)
-        parent = tree.ancestors()
-        rows = np.arange(n)
-        while len(rows):  # every node on each row's path, leaf to root
-            at = node[rows]
-            tree.still += np.bincount(at, still_w[rows], nodes)
-            cell = at * width + labels[rows]
-            tree.acted += np.bincount(cell, acted_w[rows], nodes * width).reshape(nodes, width)
-            tree.refused += np.bincount(cell, refused_w[rows], nodes * width).reshape(nodes, width)
-            node[rows] = parent[at]
-            rows = rows[node[rows] >= 0]
+        tree.count(b, labels, width, still_w, acted_w, refused_w)
         self._tree = tree
         self._splits()
         self._changed()
@@ -386,7 +327,7 @@ class TreeLearner(TimingLearner):
 
     def leaf(self, state: Sequence[float] | FloatArray) -> int:
         """The leaf of the current splits this state reaches: the moment it is to the tree."""
-        return self._leaf_of(self._read(state)[1])
+        return self._walk.leaf(self._read(state)[1])
 
     def _what_vote(
         self, d: NDArray[np.float32], context: str | None
@@ -401,36 +342,10 @@ class TreeLearner(TimingLearner):
     def _per_label(
         self, d: NDArray[np.floating], rows: NDArray[np.intp]
     ) -> tuple[dict[str, float], list[Evidence]]:
-        """Algorithm 3's reading over the `NEAR` nearest of each label among `rows` (d aligned
-        with them): the mean of K(d)·r, a label with fewer instances counting 0 for the ones it
-        lacks (one moment is not yet a habit). Ties: the instance stored first. K(d) =
-        s / (d + s), 1 at the same state, ½ at d = s: Algorithm 3's Δ = 1 − d hardly tells
-        people apart (another person's moment 0.98 alike, the same person's 1.00, on a coach
-        run), so the nearer instances must weigh more than 2 % more."""
-        scores = dict.fromkeys(self._what_labels(), 0.0)
-        if not len(rows):
-            return scores, []
-        of = self._label[rows]
-        # float32 products: a state's distance to itself can come out a hair below 0
-        near = np.maximum(np.asarray(d, dtype=np.float64), 0.0)
-        order = np.lexsort((rows, near, of))  # by label, then distance, then storage
-        grouped = of[order]
-        starts = np.flatnonzero(np.concatenate([[True], grouped[1:] != grouped[:-1]]))
-        ends = np.concatenate([starts[1:], [len(order)]])
-        rank = np.arange(len(order)) - np.repeat(starts, ends - starts)
-        take = order[rank < NEAR]
-        r = self._reward[rows[take]]
-        vote = np.where(r > 0, WHAT_VOTE[1.0], np.where(r < 0, WHAT_VOTE[-1.0], WHAT_VOTE[0.0]))
-        weight = WHAT_SCALE / (near[take] + WHAT_SCALE) * vote
-        sums = np.bincount(of[take], weight, minlength=len(self._labels)) / NEAR
-        evidence: list[Evidence] = []
-        for at in order[starts].tolist():  # the nearest of each label
-            label = self._labels[int(of[at])]
-            if label in scores:
-                scores[label] = float(sums[of[at]])
-                sim, reward = 1.0 - float(near[at]), float(self._reward[rows[at]])
-                evidence.append(Evidence(label, int(rows[at]), sim, reward, sim * reward))
-        return scores, evidence
+        """`per_label` over the stored `rows` (d aligned with them), for the *what* labels."""
+        return per_label(
+            d, rows, self._label[rows], self._reward[rows], self._labels, self._what_labels()
+        )
 
     def _nearest_label(
         self, x: FloatArray, present: NDArray[np.bool_], labels: Sequence[str]
@@ -453,7 +368,7 @@ class TreeLearner(TimingLearner):
             pad = self._columns() - tree.acted.shape[1]
             tree.acted = np.pad(tree.acted, ((0, 0), (0, pad)))
             tree.refused = np.pad(tree.refused, ((0, 0), (0, pad)))
-        leaf, path, when_weights = self._leaf_path(b)
+        leaf, path, when_weights = self._walk.path(b)
         gap = self.gap()
         g = self.gap_feature
         soon = gap is not None and g is not None and x[g] == x[g] and x[g] < gap
