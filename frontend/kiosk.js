@@ -9,12 +9,21 @@ import { offerHelp } from "/static/help.js";
 const $ = (id) => document.getElementById(id);
 const PRE_OPEN_S = 30; // the faces close this long after the question if nobody answers (item 10)
 const HOME_AFTER_MS = 15000; // after the end, back to the pictures by itself
+// A line leaves the screen this long into the run after it came: "only 4 minutes and 24
+// seconds of this warm-up to go!" stood for 70 s under a countdown reading 3:14.
+const SUBTITLE_S = 10;
 let sessionId = Number(sessionStorage.getItem("session")) || null;
 let name = sessionStorage.getItem("name") ?? "";
 let duration = null; // the whole run's length, from session_started
 let preAskedAt = null; // elapsed_s when the PRE question came
 let elapsed = 0; // the run's clock, from its 2 Hz state
 let homeTimer = null;
+let saidAt = null; // elapsed_s when the robot's line on screen came
+
+function say(text) {
+  $("subtitle").textContent = text;
+  saidAt = elapsed;
+}
 
 const socket = new Socket(deviceAuth("kiosk"), {
   onEvent: receive,
@@ -76,6 +85,7 @@ const restarted = () => `Sorry${name ? `, ${name}` : ""}: the run stopped becaus
 
 function ended(text) {
   $("subtitle").textContent = text;
+  saidAt = null; // the last word stays
   $("now").style.visibility = "hidden"; // no part's clock after the end (its row stays, so
   // nothing below moves); the whole run's bar stays where the run stopped
   closePre();
@@ -109,14 +119,18 @@ function receive(event) {
       $("overall-text").textContent = `${clock(event.elapsed_s)} of ${clock(duration)}`;
     }
     if (event.type === "state" && preAskedAt != null && event.elapsed_s - preAskedAt > PRE_OPEN_S) closePre();
+    if (event.type === "state" && saidAt != null && event.elapsed_s - saidAt >= SUBTITLE_S) {
+      $("subtitle").textContent = "";
+      saidAt = null;
+    }
   } else if (event.type === "subtitle") {
-    $("subtitle").textContent = event.text;
+    say(event.text);
   } else if (event.type === "pre_prompt") {
     $("pre").classList.remove("hidden");
     preAskedAt = elapsed;
   } else if (event.type === "pre_answered") {
     closePre();
-    $("subtitle").textContent = (REPLY[event.answer] ?? REPLY.ok)(name || "friend");
+    say((REPLY[event.answer] ?? REPLY.ok)(name || "friend"));
   } else if (event.type === "session_ended") {
     ended(event.status === "completed" ? `Well done, ${name}: that's the run complete!`
       : event.reason?.startsWith("interrupted") ? restarted()

@@ -12,7 +12,9 @@ const $ = (id) => document.getElementById(id);
 // new runner's robot may suggest within seconds (issue 33, item 8: it said "has not been taught
 // yet"). While the server says the learner would act in no moment yet (`readiness.needs_examples`,
 // docs/protocol.md) the card asks for an example, as the cold start needs (issue 32, item 4);
-// from an older server, until it has suggested something in this session.
+// from an older server, until it has suggested something in this session. Once it has suggested
+// here it does not ask again: a refusal can leave it acting nowhere, and "Show me" then read as
+// if it had forgotten everything.
 function idle(s) {
   const who = s.info?.display_name ?? s.summary?.display_name ?? "this runner";
   if (s.ended) {
@@ -21,7 +23,7 @@ function idle(s) {
   }
   if (s.mode === "heuristic") return "Heuristic session: the robot follows its fixed rules.";
   if (s.mode !== "supervised") return `Running ${s.mode}: the robot acts on its own.`;
-  if (s.state?.readiness?.needs_examples ?? !s.suggested) {
+  if (!s.suggested && (s.state?.readiness?.needs_examples ?? true)) {
     return "Show me: initiate what you would do. The robot learns from every action you " +
       "initiate or answer, and suggests once it has seen moments like this one.";
   }

@@ -32,7 +32,9 @@ function paint(parts) {
     setText($("segment"), LABEL(st.segment.kind));
     $("segment").className = `chip ${st.segment.kind}`;
     setText($("segment-left"), clock(st.segment.remaining_s));
-    $("progress").value = s.info ? st.elapsed_s / s.info.duration_s : 0;
+    // this part's, under its clock: the whole run's read "15 % full" with 0:15 of the warm-up left
+    const part = st.segment.seconds;
+    $("progress").value = part ? 1 - st.segment.remaining_s / part : 0;
     setText($("hr"), st.heart_rate_bpm == null ? "–" : Math.round(st.heart_rate_bpm));
     setText($("speed"), st.speed_mph == null ? "–" : st.speed_mph.toFixed(1));
     setText($("pre"), st.pre ? LABEL(st.pre) : "–");

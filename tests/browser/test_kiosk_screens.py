@@ -106,6 +106,10 @@ async def test_the_kiosks_for_a_nervous_beginner(database_url: str) -> None:
             await expect(kiosk.locator("#subtitle")).to_contain_text(
                 "Thank you for telling me, Jo."
             )
+            # A line leaves the screen 10 s into the run after it came (one with the time to go
+            # stood 70 s under a countdown that said otherwise).
+            await server.advance(11)
+            await expect(kiosk.locator("#subtitle")).not_to_contain_text("Thank you for telling")
 
             # "Three, two, one, run!" a word a second, "run" as the run begins (item 3): the
             # warm-up is 0-300 s.

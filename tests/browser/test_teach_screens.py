@@ -83,9 +83,17 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         # sympathet" at 1280 px), and no action of the grid is cut off at any tablet width
         # ("Sympathise / Challenge" was, in three columns from 1101 to 1269 px).
         await expect(tablet.locator("#restyle button")).to_have_count(3)
-        for width, height in ((1280, 800), (1279, 800), (1200, 800), (1101, 800), (1024, 600)):
+        # Upright too: at 800x1280 three columns of 280 px cut "Not now" to "Not no" and ten
+        # of the grid's words.
+        for width, height in (
+            *((1280, 800), (1279, 800), (1200, 800), (1101, 800), (1024, 600)),
+            *((800, 1280), (768, 1024), (834, 1194)),
+        ):
             await tablet.set_viewport_size({"width": width, "height": height})
             assert await tablet.evaluate(CUT_OFF) == [], width
+            assert await tablet.evaluate("document.documentElement.scrollWidth - innerWidth") <= 0
+        await tablet.set_viewport_size({"width": 800, "height": 1280})
+        await tablet.screenshot(path=SHOTS / "teach-walk-800x1280.png")
         await tablet.set_viewport_size({"width": 1280, "height": 800})
         # Nothing suggested yet: the card asks for an example (item 4; issue 33, item 8).
         await tablet.click("#accept")  # the warm-up walk's style
@@ -133,6 +141,19 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         await tablet.screenshot(path=SHOTS / "teach-suggestion-360x740.png")
         await tablet.set_viewport_size({"width": 1280, "height": 800})
         assert wider <= 0
+
+        # Refused, and the learner would act nowhere again (as one refusal of the only moment it
+        # had learned leaves it: the server says `needs_examples`): the card does not ask to be
+        # shown from scratch after it has suggested here (it flipped back to "Show me", as if
+        # the robot had forgotten everything).
+        await tablet.click("#refuse")
+        engine = server.app.state.engine
+        engine.needs_examples = lambda: True  # what the learner says after such a refusal
+        await server.advance(1)
+        await expect(tablet.locator("#card-empty")).to_have_text(
+            "No suggestion right now. Initiate an action when you want one."
+        )
+        del engine.needs_examples
 
         # Keyboard focus on a tab survives five seconds of 2 Hz updates (item 18).
         await tablet.locator("#tabs button").first.focus()
