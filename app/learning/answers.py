@@ -7,6 +7,11 @@ it!" came back word for word 21 s later; "Brilliant effort, Alex!" 18 s after a 
 So the session also remembers the answer itself, for the instructor's own gap between actions:
 in the same moment (the learner's `same_moment`: for `tree`, the same leaf), a refused
 {action type, style} is not suggested again, and after a "not now" nothing is.
+
+What the robot has just done holds too, in any moment: an action the instructor initiated or
+let run is not suggested again to that person within the gap (a person at the tablet tapped
+"keep the pace" and was offered "keep the pace" 5 s later, spoken 11 s after the first; told to
+speed up 7 times in 5½ minutes, the learner echoing each one the instructor had made).
 """
 
 from __future__ import annotations
@@ -14,11 +19,12 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from itertools import pairwise
 
 # Until the learner has read the instructor's gap off its actions (`tree`: 10 of them): the
 # 30 s the paper's phase 3 left between suggestions, inside the shipped experts' 20-45 s.
 DEFAULT_GAP_S = 30.0
-KEPT = 8  # answers remembered: more than a gap's worth at the moderator's 10 s between them
+KEPT = 16  # answers and actions remembered: more than a 90 s gap's worth at 10 s between them
 
 State = tuple[float | None, ...]
 
@@ -30,6 +36,7 @@ class TurnedDown:
     style: str
     state: State
     not_now: bool  # "not now": nothing was right here; else this action was wrong
+    done: bool = False  # not turned down but just done: not again so soon, in any moment
 
 
 @dataclass
@@ -42,8 +49,34 @@ class RecentAnswers:
         """A learner suggestion the instructor refused (or said "not now" to)."""
         self._kept.append(TurnedDown(now, action_type, style, state, not_now))
 
+    def done(self, now: float, *, action_type: str, style: str) -> None:
+        """An action the robot performed for this person (initiated, accepted or let run)."""
+        self._kept.append(TurnedDown(now, action_type, style, (), not_now=False, done=True))
+
+    def spacing(self) -> float | None:
+        """The shortest time between two actions done one after the other that are still
+        remembered: the instructor's rhythm, before a gap is learned. None before two."""
+        done = [a.at for a in self._kept if a.done]
+        return min((b - a for a, b in pairwise(done)), default=None)
+
     def holding(
-        self, now: float, state: State, *, gap_s: float, same: Callable[[State, State], bool]
+        self,
+        now: float,
+        state: State,
+        *,
+        gap_s: float,
+        same: Callable[[State, State], bool],
+        done_s: float | None = None,
     ) -> list[TurnedDown]:
-        """The answers that still hold in this state: within `gap_s`, in the same moment."""
-        return [a for a in self._kept if now - a.at < gap_s and a.state and same(a.state, state)]
+        """The answers that still hold in this state: within `gap_s`, in the same moment; and
+        the actions just done, within `done_s` (default `gap_s`), in any moment."""
+        done_s = gap_s if done_s is None else done_s
+        return [
+            a
+            for a in self._kept
+            if (
+                now - a.at < done_s
+                if a.done
+                else now - a.at < gap_s and a.state and same(a.state, state)
+            )
+        ]

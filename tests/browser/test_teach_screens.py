@@ -110,7 +110,14 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         grid_empty = await tablet.locator("#grid").bounding_box()
         assert await at_every_size(tablet, "teach-live") == {}
 
-        # A suggestion arrives: the card keeps its size and the grid stays put (item 5).
+        # A suggestion arrives: the card keeps its size and the grid stays put (item 5). Shown
+        # the time left three times, 25 s apart, the robot offers it at that rhythm, not as an
+        # echo of the last tap (after a single tap it offered it 5 s later, then every 12.5 s,
+        # each timeout teaching it more of the same).
+        for _ in range(2):
+            await tablet.click('[data-action="time/positive"]')
+            await server.advance(25)
+            await expect(tablet.locator("#card-body")).to_be_hidden()
         await tablet.click('[data-action="time/positive"]')
         for _ in range(120):
             await server.advance(1)
@@ -125,7 +132,7 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         back_off = await tablet.locator('[data-action="back_off/neutral"]').bounding_box()
         assert back_off and back_off["y"] + back_off["height"] <= 800  # the last row is on screen
         # Why, in the instructor's words; the learner's figures one tap away (item 4).
-        await expect(tablet.locator("#card-why")).to_contain_text("You chose the time left in a")
+        await expect(tablet.locator("#card-why")).to_contain_text("You chose a cue about time")
         await expect(tablet.locator("#card-why")).to_contain_text("Now Jo: ")
         await expect(tablet.locator("#card-why")).not_to_contain_text("threshold")
         await expect(tablet.locator("#card-numbers-text")).to_be_hidden()
@@ -194,7 +201,7 @@ async def test_the_tablet_through_a_session(database_url: str) -> None:
         for figure in ("segment-left", "hr", "speed", "robot", "sensors"):
             await expect(tablet.locator(f"#{figure}")).to_have_text("–")
         # Its counts stay; no Undo, and no readiness advice for a session that is over.
-        await expect(tablet.locator('[data-stat="you initiated"]')).to_have_text("1")
+        await expect(tablet.locator('[data-stat="you initiated"]')).to_have_text("3")
         await expect(tablet.locator("#undo")).to_be_hidden()
         await expect(tablet.locator("#readiness")).to_be_empty()
         assert await at_every_size(tablet, "teach-ended") == {}

@@ -13,6 +13,7 @@ from __future__ import annotations
 from datetime import timedelta
 from typing import Any
 
+from app.learning.answers import DEFAULT_GAP_S, RecentAnswers
 from app.learning.dual import DualLearner
 from app.learning.quiet import QuietSampler
 from app.learning.rewards import Validation
@@ -20,6 +21,7 @@ from app.moderation.moderator import Answer
 from app.programme.plan import Segment
 from app.scenarios.c25k.actions import C25K_ACTIONS
 from app.scenarios.c25k.coaching import Coaching
+from app.scenarios.c25k.policy import EARLY_S
 from app.scenarios.c25k.state import C25K_SCHEMA
 from tests.c25k.conftest import START, WALL, Shared
 from tests.c25k.conftest import coaching as base_coaching
@@ -122,3 +124,50 @@ def test_the_tablet_is_told_the_learner_needs_examples_until_it_has_a_moment():
     run.shared.learner = praising()
     tablet.until(START + 1.5)
     assert tablet.states[-1]["readiness"]["needs_examples"] is False
+
+
+def test_what_the_instructor_initiated_is_not_echoed_before_a_gap_is_learned():
+    # Six praises: fewer than GAP_MIN, so no gap yet, and no quiet tick: it would praise anywhere.
+    learner = DualLearner(C25K_ACTIONS, C25K_SCHEMA, classifier="tree")
+    since = C25K_SCHEMA.active.index("time_since_last_action")
+    for i in range(6):
+        state = [0.3 + 0.02 * i] * len(C25K_SCHEMA.active)
+        state[since] = 0.5
+        learner.learn(
+            action_type="reward",
+            style="positive",
+            state=tuple(state),
+            validation=Validation.EXPERT_INITIATED,
+        )
+    run = base_coaching(shared=Shared(learner=learner), segments=(Segment("warmup", 600),))
+    run.quiet = QuietSampler(every=10**9)
+    tablet = Tablet(run)
+    tablet.until(START + 40)  # past the warm-up's cue and the moderator's interval
+    assert learner.gap() is None
+    tablet.at += 0.2
+    initiated_at = tablet.at
+    run.initiate(initiated_at, "reward", "positive")
+    before = len(tablet.suggested)
+    # The praises that ran by themselves so far set the spacing (two 21.7 s apart here)
+    spacing = run.answers.spacing() or DEFAULT_GAP_S
+    hold = max(min(spacing, DEFAULT_GAP_S) - EARLY_S, run.moderator.min_interval_s)
+    assert hold > 10.0
+    tablet.until(initiated_at + hold - 0.5)
+    # Before: praise again 3.5 s later (a person tapped "keep the pace" and
+    # was offered "keep the pace" 5 s later, spoken 11 s after the first).
+    assert [s for s in tablet.suggested[before:] if s[1] == ("reward", "positive")] == []
+    tablet.until(initiated_at + hold + 20)
+    again = [s for s in tablet.suggested[before:] if s[1] == ("reward", "positive")]
+    assert again and again[0][0] >= initiated_at + hold
+
+
+def test_the_instructors_spacing_sets_the_hold_before_a_gap():
+    answers = RecentAnswers()
+    assert answers.spacing() is None
+    answers.done(10.0, action_type="reward", style="positive")
+    assert answers.spacing() is None
+    answers.done(35.0, action_type="performance", style="positive")
+    answers.done(51.0, action_type="reward", style="positive")
+    assert answers.spacing() == 16.0
+    held = answers.holding(60.0, (0.1,), gap_s=30.0, same=lambda a, b: False, done_s=10.0)
+    assert [(a.at, a.action_type) for a in held] == [(51.0, "reward")]  # in any moment

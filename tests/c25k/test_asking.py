@@ -90,8 +90,10 @@ class TestAskingOnlyWhenItMatters:
         # Once a tick against far fewer: after each suggestion the gap closes the gate for
         # 16 ticks (10 s less the 2 s a candidate lives), where readiness counts nothing either
         # (when written: knn 152 and tree 195 of 360, with 15 and 13 learner suggestions).
+        # Since what was just done holds (issue 32, answers.py), tree asks more: a held
+        # suggestion is not made, so the gap does not close the gate (tree 267 of 360).
         assert every.asked == 360
-        assert gated.asked <= 0.6 * every.asked
+        assert gated.asked <= 0.8 * every.asked
 
     def test_a_learner_suggestion_tosses_the_coin_of_its_own_tick(
         self, monkeypatch: pytest.MonkeyPatch

@@ -65,6 +65,9 @@ def resolve(run: Coaching, resolution: Resolution, batch: Batch, now: float) -> 
     )
     if resolution.execute:
         _execute(run, c, validation, batch, now)
+        own = c.origin in (Origin.LEARNER, Origin.INSTRUCTOR)
+        if own and c.action_type not in run.shared.learner.space.task_types:
+            run.answers.done(now, action_type=c.action_type, style=c.style)  # not again so soon
 
 
 def _learning(run: Coaching) -> bool:

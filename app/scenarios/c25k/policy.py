@@ -16,6 +16,11 @@ from app.scenarios.c25k.state import SINCE_SCALE_S
 if TYPE_CHECKING:
     from app.scenarios.c25k.coaching import Coaching
 
+# Before the instructor's gap is learned, an action just done may be suggested again this much
+# sooner than the instructor's own spacing: the simulated expert's window (`WINDOW_S`) and the
+# tablet's reaction time both say an action a few seconds early is one the instructor accepts.
+EARLY_S = 10.0
+
 
 def candidate(run: Coaching, position: Position, now: float) -> Candidate | None:
     """This tick's candidate action, or None; the learner's would-act counts for readiness."""
@@ -64,11 +69,25 @@ def candidate(run: Coaching, position: Position, now: float) -> Candidate | None
 
 def _held(run: Coaching, now: float) -> list[TurnedDown]:
     """This person's answers that still hold here (issue 32): for the instructor's gap (never
-    less than the moderator's), in the same moment to the learner."""
+    less than the moderator's), in the same moment to the learner; and what was just done, in
+    any moment."""
     learner = run.shared.learner
     if not learner.answers_at_once:
         return []
     gap = learner.gap()
     gap_s = DEFAULT_GAP_S if gap is None else gap * SINCE_SCALE_S
-    gap_s = max(gap_s, run.moderator.min_interval_s)
-    return run.answers.holding(now, run.state, gap_s=gap_s, same=learner.same_moment)
+    # What was just done holds for the gap too. Before one is learned, for the instructor's
+    # shortest spacing of actions yet (at most the default), less `EARLY_S`: a learner that saw
+    # four "keep the pace" 25 s apart may suggest the fifth 24 s after the fourth, which the
+    # instructor would accept, but not 5 s after it (an echo, spoken before the first sank in).
+    spacing = run.answers.spacing()
+    cold = DEFAULT_GAP_S if spacing is None else min(spacing, DEFAULT_GAP_S)
+    done_s = gap_s if gap is not None else cold - EARLY_S
+    floor = run.moderator.min_interval_s
+    return run.answers.holding(
+        now,
+        run.state,
+        gap_s=max(gap_s, floor),
+        same=learner.same_moment,
+        done_s=max(done_s, floor),
+    )
