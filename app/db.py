@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import sqlite3
 import time
 import weakref
 from collections.abc import AsyncIterator, Awaitable, Callable, Sequence
@@ -79,6 +80,19 @@ def _sqlite_pragmas(dbapi_connection: Any, _record: Any, *, durable: bool = True
     cursor.close()
 
 
+def _rollback_if_open(rollback: Callable[[Any], None], dbapi_connection: Any) -> None:
+    """SQLite: roll back only a transaction that is open. The driver begins one only before a
+    write, so a session that only read ends with nothing to roll back, and through aiosqlite
+    that nothing was a trip to its thread and back for every read session (issue 35: 7 % of
+    the loop's samples at 100 sessions, session starts and subscriptions). The flag is read
+    between statements: the connection is back from its one user, no statement in flight."""
+    driver = getattr(dbapi_connection, "_connection", None)  # aiosqlite's, around sqlite3's
+    inner = getattr(driver, "_connection", None)
+    if isinstance(inner, sqlite3.Connection) and not inner.in_transaction:
+        return
+    rollback(dbapi_connection)
+
+
 # Engines made with durable=False (a weak map: an engine is not ours to add attributes to).
 _NOT_DURABLE: weakref.WeakSet[AsyncEngine] = weakref.WeakSet()
 
@@ -102,6 +116,8 @@ def create_engine(url: str, *, pool_size: int | None = None, durable: bool = Tru
             Path(parsed.database).parent.mkdir(parents=True, exist_ok=True)
         engine = create_async_engine(url, hide_parameters=True, **bounded)
         event.listen(engine.sync_engine, "connect", partial(_sqlite_pragmas, durable=durable))
+        dialect = engine.sync_engine.dialect
+        dialect.do_rollback = partial(_rollback_if_open, dialect.do_rollback)  # type: ignore[method-assign]
         if not durable:
             _NOT_DURABLE.add(engine)
         return engine

@@ -136,11 +136,14 @@ async def subscribe(context: Context, command: Subscribe) -> dict[str, Any]:
     connection, state = context.connection, context.state
     name = channel(command.session_id)
     shape = kiosks.view if connection.role == DeviceRole.KIOSK else None
-    async with state[SESSIONMAKER]() as db:
-        # A session that never existed has no events to wait for: say so, rather than
-        # `replayed: 0` and a client waiting for ever (issue 34). An ended one replays its log.
-        if await db.scalar(select(Session.id).where(Session.id == command.session_id)) is None:
-            raise CommandError("not_found", f"no session {command.session_id}")
+    # A session that never existed has no events to wait for: say so, rather than
+    # `replayed: 0` and a client waiting for ever (issue 34). An ended one replays its log. One
+    # live here exists: no read (issue 35: each read session is trips to aiosqlite's thread).
+    desks = state.get(DESKS)
+    if desks is None or not desks.runs(command.session_id):
+        async with state[SESSIONMAKER]() as db:
+            if await db.scalar(select(Session.id).where(Session.id == command.session_id)) is None:
+                raise CommandError("not_found", f"no session {command.session_id}")
     kiosks.subscribed(context, command.session_id)
     # Hold live events before reading the log: nothing falls between the two.
     connection.hold(name, after_seq=command.after_seq, shape=shape)

@@ -13,6 +13,7 @@ from app.behaviour.manager import BehaviourManager
 from app.kit.clock import Clock
 from app.learning.dual import DualLearner
 from app.learning.registry import DEFAULT as DEFAULT_CLASSIFIER
+from app.programme.plan import PlannedRun
 from app.realtime.hub import Hub
 from app.robot.base import Robot
 from app.sensors.simulated import SensorSource
@@ -60,6 +61,10 @@ class Engine:
     settings: EngineSettings = field(default_factory=EngineSettings)
     include_cooldown: bool = True
     programme_duration_s: float = 0.0  # the whole programme, for Table III's programme progress
+    # The programme's runs by id, each with the segments a session goes through (cool-down as
+    # set), read once with the learner: the programme is seed data, and a session's start read
+    # it again in three statements (issue 35). A run not here is read from the database.
+    programme: dict[int, PlannedRun] = field(default_factory=dict)
     live: dict[int, LiveSession] = field(default_factory=dict)  # the coach's sessions
     # Headless runs: a simulated person per participant id, in place of the simulated sensors.
     sensors_for: Callable[[int], SensorSource] | None = None

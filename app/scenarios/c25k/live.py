@@ -19,7 +19,7 @@ from app.learning.models import TrainingInstance
 from app.learning.registry import DEFAULT as DEFAULT_CLASSIFIER
 from app.participants.models import Participant
 from app.programme.models import ProgrammeRun
-from app.programme.plan import Segment
+from app.programme.plan import PlannedRun, Segment
 from app.realtime.hub import Hub
 from app.robot.base import Robot
 from app.scenarios.c25k import control, desk, handover
@@ -56,12 +56,20 @@ async def build_engine(
             db, space=C25K_ACTIONS, schema=schema, classifier=classifier
         )
         runs = await db.scalars(select(ProgrammeRun).options(selectinload(ProgrammeRun.segments)))
-        total = sum(
-            s.seconds
-            for run in runs
-            for s in run.segments
-            if include_cooldown or s.kind != "cooldown"
-        )
+        programme = {
+            r.id: PlannedRun(
+                r.week,
+                r.run,
+                r.position,
+                tuple(
+                    Segment(s.kind, s.seconds)
+                    for s in r.segments
+                    if include_cooldown or s.kind != "cooldown"
+                ),
+            )
+            for r in runs
+        }
+        total = sum(s.seconds for run in programme.values() for s in run.segments)
     bind = sessionmaker.kw["bind"]
     return Engine(
         classifier=classifier,
@@ -75,26 +83,51 @@ async def build_engine(
         settings=settings or EngineSettings(),
         include_cooldown=include_cooldown,
         programme_duration_s=float(total),
+        programme=programme,
         instances_seen=seen or 0,
     )
 
 
-async def _programme(
-    db: AsyncSession, engine: Engine, *, run_id: int
-) -> tuple[ProgrammeRun, list[Segment]]:
-    """A programme run and the segments a session of it goes through (cool-down as set)."""
+async def _programme(db: AsyncSession, engine: Engine, *, run_id: int) -> PlannedRun:
+    """A programme run with the segments a session of it goes through (cool-down as set):
+    the engine's, read at start-up, or the database's for a run it does not hold."""
+    held = engine.programme.get(run_id)
+    if held is not None:
+        return held
     programme_run = await db.scalar(
         select(ProgrammeRun)
         .options(selectinload(ProgrammeRun.segments))
         .where(ProgrammeRun.id == run_id)
     )
     assert programme_run is not None
-    segments = [
+    segments = tuple(
         Segment(s.kind, s.seconds)
         for s in programme_run.segments
         if engine.include_cooldown or s.kind != "cooldown"
-    ]
-    return programme_run, segments
+    )
+    return PlannedRun(programme_run.week, programme_run.run, programme_run.position, segments)
+
+
+async def _chosen(
+    db: AsyncSession, engine: Engine, *, runs_completed: int, week: int | None, run: int | None
+) -> tuple[int, PlannedRun]:
+    """The run a session starts on, by id: the one chosen, else the one after those completed
+    (`service.next_run`'s rule), from the engine's programme where it holds it."""
+    by_hand = week is not None and run is not None
+    position = min(runs_completed + 1, service.LAST_POSITION)
+    for run_id, planned in engine.programme.items():
+        if (planned.week, planned.run) == (week, run) if by_hand else planned.position == position:
+            return run_id, planned
+    if not by_hand:
+        chosen = await service.next_run(db, runs_completed=runs_completed)
+    else:
+        found = await db.scalar(
+            select(ProgrammeRun).where(ProgrammeRun.week == week, ProgrammeRun.run == run)
+        )
+        if found is None:
+            raise SessionError("unknown_run", f"no run {run} in week {week}")
+        chosen = found
+    return chosen.id, await _programme(db, engine, run_id=chosen.id)
 
 
 async def start(
@@ -134,24 +167,17 @@ async def start(
                         "schedule_complete", f"participant {participant_id}'s schedule is done"
                     )
                 condition = Condition(enrolment.schedule[index])
-        if week is None or run is None:
-            chosen = await service.next_run(db, runs_completed=participant.runs_completed)
-        else:
-            found = await db.scalar(
-                select(ProgrammeRun).where(ProgrammeRun.week == week, ProgrammeRun.run == run)
-            )
-            if found is None:
-                raise SessionError("unknown_run", f"no run {run} in week {week}")
-            chosen = found
-        programme_run, segments = await _programme(db, engine, run_id=chosen.id)
+        run_id, planned = await _chosen(
+            db, engine, runs_completed=participant.runs_completed, week=week, run=run
+        )
         heard = await service.last_utterances(db, participant_id=participant.id)
-        week, run = programme_run.week, programme_run.run
+        week, run = planned.week, planned.run
     async with writing(engine.sessionmaker) as db:
         try:
             session = await service.create(
                 db,
                 participant_id=participant.id,
-                programme_run_id=programme_run.id,
+                programme_run_id=run_id,
                 condition=condition,
             )
         except IntegrityError as error:  # another socket or process started one first
@@ -172,7 +198,7 @@ async def start(
         participant=participant,
         week=week,
         run=run,
-        segments=segments,
+        segments=list(planned.segments),
         heard=heard,
     )
     runner.log.lease = lease
@@ -206,7 +232,7 @@ async def resume(
         assert session is not None and session.started_at is not None
         participant = await db.get(Participant, session.participant_id)
         assert participant is not None and session.programme_run_id is not None
-        programme_run, segments = await _programme(db, engine, run_id=session.programme_run_id)
+        planned = await _programme(db, engine, run_id=session.programme_run_id)
         newest = (
             await db.execute(
                 select(SessionEvent.seq, SessionEvent.type, SessionEvent.payload)
@@ -222,9 +248,9 @@ async def resume(
         engine,
         session=session,
         participant=participant,
-        week=programme_run.week,
-        run=programme_run.run,
-        segments=segments,
+        week=planned.week,
+        run=planned.run,
+        segments=list(planned.segments),
         heard=heard,
     )
     elapsed = max((engine.clock.wall() - session.started_at).total_seconds(), 0.0)
