@@ -22,10 +22,10 @@ async def finish(runner: SessionRunner, status: Status, reason: str) -> None:
     coach, engine = runner.coach, runner.engine
 
     async def fold_the_run(db: AsyncSession, summary: dict[str, Any]) -> None:
-        participant = await db.get(Participant, runner.participant_id)
-        assert participant is not None
         running = coach.analyser.running
-        if status is Status.COMPLETED and running.count:
+        if status is Status.COMPLETED and running.count:  # else the record is not read at all
+            participant = await db.get(Participant, runner.participant_id)
+            assert participant is not None
             await participants.record_run(
                 db,
                 participant=participant,
