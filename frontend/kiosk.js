@@ -18,11 +18,11 @@ let duration = null; // the whole run's length, from session_started
 let preAskedAt = null; // elapsed_s when the PRE question came
 let elapsed = 0; // the run's clock, from its 2 Hz state
 let homeTimer = null;
-let saidAt = null; // elapsed_s when the robot's line on screen came
+let saidAt = null; // elapsed_s of the first state after the robot's line on screen came
 
 function say(text) {
   $("subtitle").textContent = text;
-  saidAt = elapsed;
+  saidAt = NaN; // the next state's clock: the last one may be seconds old (a line went in 4.8 s)
 }
 
 const socket = new Socket(deviceAuth("kiosk"), {
@@ -119,6 +119,7 @@ function receive(event) {
       $("overall-text").textContent = `${clock(event.elapsed_s)} of ${clock(duration)}`;
     }
     if (event.type === "state" && preAskedAt != null && event.elapsed_s - preAskedAt > PRE_OPEN_S) closePre();
+    if (event.type === "state" && Number.isNaN(saidAt)) saidAt = event.elapsed_s;
     if (event.type === "state" && saidAt != null && event.elapsed_s - saidAt >= SUBTITLE_S) {
       $("subtitle").textContent = "";
       saidAt = null;
