@@ -47,7 +47,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.learning.gap import GAP_MIN, GAP_QUANTILE, GAP_RECENT, SOON_WEIGHT, learned_gap, within_gap
-from app.learning.knn import WAIT, Evidence, as_state
+from app.learning.knn import Evidence, as_state
 from app.learning.splits import BINS, Condition, Tree, Walk, codes, edge, fit, ranges, thinned
 from app.learning.timing import (
     ACT_WEIGHT,
@@ -83,14 +83,6 @@ REFIT_GROWTH = 0.1  # ...or 10 % of the memory, whichever is more
 # growth schedule's one in 10 % holds.
 EAGER_ACTIONS = 32
 ACT_ODDS = 1.0  # acted weight above the weight of doing nothing at the leaf
-# A "not now" weighs half a quiet tick in the tree (issue 32, fourth stop), not twice one. It is
-# stored with the suggestion's state but answered a reaction time later: where a rule reads a
-# feature that moves from tick to tick (a face's AU, a heart rate near its threshold), the same
-# moment draws actions and "not now"s alike (on seed 2, 42 of one instructor's 60 "not now"s
-# were given in states its rule held in). Twice a quiet tick, three of them outweighed every
-# action of the moment (2.5 acted against 14 still), and the robot stayed quiet where the
-# instructor acts. Half: what a passive acceptance weighs on the other side.
-NOT_NOW_WEIGHT = 0.5
 ACT_SUPPORT = 2.0  # and at least two moments' worth: one moment alone is not a rule (MIN_LEAF)
 
 
@@ -171,8 +163,6 @@ class TreeLearner(TimingLearner):
 
     def _weights_of(self, label: str, reward: float) -> tuple[float, float, float]:
         """(still, acted, refused) weight of one instance."""
-        if label == WAIT:
-            return NOT_NOW_WEIGHT, 0.0, 0.0
         if label in WHEN_WEIGHT:
             return WHEN_WEIGHT[label], 0.0, 0.0
         if reward < 0:
@@ -266,7 +256,6 @@ class TreeLearner(TimingLearner):
         still = self._still[:n]
         quiet = self._quiet[:n]
         vote = self._vote[:n].copy()  # refused instances have no vote: they count at leaves
-        vote[still & ~quiet] = NOT_NOW_WEIGHT
         b = self._b[:n]
         # Finding (b) (issue 32): *how soon after the last action* is the learned gap's alone.
         # A tree that also split on it kept an edge from its last refit (0.625 where the

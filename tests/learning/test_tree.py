@@ -132,20 +132,15 @@ class TestWhen:
 
 class TestContract:
     def test_an_answer_counts_at_once_the_next_decision_knows(self):
-        learner = TreeLearner(1)
-        for _ in range(20):
-            learner.add([0.1], QUIET, 0.0)
-        for _ in range(4):  # each refits at once (a cold start): the last at 24, the next at 40
-            learner.add([0.9], "social", 1.0)
+        learner = window(n=320)  # refitted at 320; the next fit is at 336
         fits = learner._next_fit
-        why = learner.explain([0.9])
+        why = learner.explain([0.5, 0.7, 0.3])
         assert isinstance(why, TreeExplanation) and why.suggestion == "social"
-        assert (why.leaf_acted, why.leaf_still) == (4.0, 0.0)
-        not_nows = 9  # each weighs ½ (NOT_NOW_WEIGHT): 4.5 still, now more than the 4 acted
+        not_nows = int(why.leaf_acted // 2) + 1  # each weighs 2: now more still than acted
         assert learner._size + not_nows < fits  # no refit on the way: the counts alone
         for _ in range(not_nows):
-            learner.add([0.9], WAIT, 1)
-        assert learner.suggest([0.9]) is None
+            learner.add([0.5, 0.7, 0.3], WAIT, 1)
+        assert learner.suggest([0.5, 0.7, 0.3]) is None
 
     def test_the_refit_schedule_is_set_by_the_count(self):
         learner = TreeLearner(1)
@@ -469,35 +464,6 @@ def test_a_leaf_acts_on_two_moments_worth_not_one_and_a_half():
     why = learner.explain([0.9])
     assert (why.leaf_acted, why.leaf_still) == (2.0, 1.0) and why.suggestion == "praise"
     assert learner.acts_anywhere() and learner.explain([0.1]).suggestion is None
-
-
-def test_a_not_now_weighs_half_a_quiet_tick():
-    # Issue 32, fourth stop: a "not now" is answered a reaction time after the state it is
-    # stored with, so where a rule reads a feature that moves tick to tick the same moment
-    # draws actions and "not now"s alike. Two initiated actions (2 × 1) against three "not
-    # now"s (3 × ½ = 1.5) in one leaf: 2 ≥ ACT_SUPPORT and 2 > 1.5, so it acts (at twice a
-    # quiet tick, as before, the three weighed 6 and it stayed quiet).
-    learner = TreeLearner(1)
-    for _ in range(3):
-        learner.add([0.5], WAIT, 1.0)
-    learner.add([0.5], "time", 1.0)
-    learner.add([0.5], "time", 1.0)
-    for refit in (False, True):  # counted online, and again from every instance by a fit
-        if refit:
-            learner.refit()
-        why = learner.explain([0.5])
-        assert isinstance(why, TreeExplanation)
-        assert (why.leaf_acted, why.leaf_still) == (2.0, 1.5) and why.suggestion == "time"
-    learner.add([0.5], WAIT, 1.0)  # a fourth: 2 against 2, no longer more than the still
-    why = learner.explain([0.5])
-    assert (why.leaf_acted, why.leaf_still) == (2.0, 2.0) and why.suggestion is None
-    # ... and a quiet tick still weighs one: 2 acted against one quiet tick and two not-nows
-    other = TreeLearner(1)
-    for label in (QUIET, WAIT, WAIT):
-        other.add([0.5], label, 0.0 if label == QUIET else 1.0)
-    other.add([0.5], "time", 1.0)
-    other.add([0.5], "time", 1.0)
-    assert other.explain([0.5]).leaf_still == 2.0  # type: ignore[attr-defined]
 
 
 class TestTheGapAlone:
