@@ -44,12 +44,34 @@ format: $(VENV)/.test-installed
 	$(BIN)/ruff format app tests migrations
 	$(BIN)/ruff check --fix app tests migrations
 
+# The suite runs in two phases (CONTRIBUTING.md): everything but the tests marked `alone` on
+# $(WORKERS) pytest-xdist workers, a file to a worker at a time (a module's fixtures are made
+# once), then the `alone` ones, which time something on the real clock, in a pytest of their
+# own with no worker beside them. Both always run; either failing fails the target, and
+# tests/tally.py adds their counts up in the last line.
+WORKERS ?= 2
+RESULTS := var/test-results
+
+# $(call phases,SELECTION): both phases of the tests a -m SELECTION chooses (empty: all).
+define phases
+	@rm -rf $(RESULTS) && mkdir -p $(RESULTS)
+	@status=0; \
+	workers="$(if $(1),$(1) and )not alone"; alone="$(if $(1),$(1) and )alone"; \
+	echo "== 1/2: pytest -n $(WORKERS) --dist loadfile -m '$$workers'"; \
+	$(BIN)/pytest -n $(WORKERS) --dist loadfile -m "$$workers" \
+	  --junitxml=$(RESULTS)/workers.xml || status=1; \
+	echo "== 2/2: pytest -m '$$alone' (one at a time, nothing beside them)"; \
+	$(BIN)/pytest -p no:xdist -m "$$alone" --junitxml=$(RESULTS)/alone.xml || status=1; \
+	$(BIN)/python -m tests.tally $(RESULTS)/workers.xml $(RESULTS)/alone.xml || status=1; \
+	exit $$status
+endef
+
 test: $(VENV)/.test-installed chromium nginx lint
-	$(BIN)/pytest
+	$(call phases,)
 
 # The inner loop: everything but the tests marked slow (browsers, processes, long runs).
 test-fast: $(VENV)/.test-installed
-	$(BIN)/pytest -m 'not slow'
+	$(call phases,not slow)
 
 bench: $(VENV)/.run-installed
 	$(BIN)/insitu bench learner

@@ -232,11 +232,65 @@ async def sign_in(client: httpx.AsyncClient, role: Role) -> dict[str, str]:
     return {"Authorization": f"Bearer {answer.json()['access_token']}"}
 
 
+ROOT = Path(__file__).resolve().parent.parent
+# The tests that hold something to the real clock: a gap between 2 Hz states, a latency, a count
+# of beats in a wall-clock window, a deadline of a second or two. `make test` runs the rest on
+# two workers, then these in a second pytest with no worker beside them (`alone`), so that the
+# other worker's CPU is never in what they time. A file, or one test of a file by name.
+ALONE = {
+    "tests/test_abuse.py": "issue 31's rows: no gap over HELD_S between states under attack",
+    "tests/test_abuse_replay.py": "replays read slowly on the real clock, within bounds",
+    "tests/test_abuse_bounds.py": "a 16 MiB body ruled out within 2 s of wall time",
+    "tests/test_chaos.py": "20 s of chaos per database: no gap over 1.5 s in the 2 Hz beat",
+    "tests/test_takeover.py": "kill -9 to session_resumed, and a bench's beats on two processes",
+    "tests/test_handover.py": "SIGTERM to session_resumed on the other process within 3 s",
+    "tests/test_redis_relay_takeover.py": "a relayed command answered within CLAIM_S + 1 s",
+    "tests/test_redis_hub.py": "a busy owner held for CLAIM_S + 1 s, answered once",
+    "tests/test_socket_authority.py": "a 4 s token must still be valid when `auth` is answered",
+    "tests/robot/test_ros.py": "the robot's answers within 0.5-1 s, not its 5 s timeout",
+    "tests/research/test_compare_budget.py": "exact tests within 1 s; the loop's lag under 0.25 s",
+    "tests/test_bench_floor.py::test_the_bare_push_reaches_its_sockets": "2-8 pushes in 1 s",
+    "tests/test_cli.py::test_bench_server_measures_real_sessions_over_websockets": "4 s at 2 Hz",
+    "tests/test_cli.py::test_bench_sweep_on_two_processes_relays_every_tablet_and_loses_nothing": (
+        "3 s at 2 Hz per size, relayed between two processes"
+    ),
+}
+
+
+def _check_alone() -> None:
+    """Every `ALONE` entry names a file and a test that exist: a rename must not quietly put a
+    timed test back beside another worker."""
+    for entry in ALONE:
+        file, _, name = entry.partition("::")
+        path = ROOT / file
+        if not path.is_file() or (name and f"def {name}(" not in path.read_text()):
+            raise pytest.UsageError(f"tests/conftest.py ALONE names {entry}, which is not there")
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """A browser test is a slow one: `make test-fast` leaves both out. The abuse rows time real
-    sign-ins (wrong passwords at once for a known email): their accounts cost what a gym's do."""
+    sign-ins (wrong passwords at once for a known email): their accounts cost what a gym's do.
+    The tests of `ALONE` are marked `alone`."""
+    _check_alone()
     for item in items:
         if item.get_closest_marker("browser") is not None:
             item.add_marker(pytest.mark.slow)
         if item.path.name.startswith("test_abuse"):
             item.add_marker(pytest.mark.production_hashes)
+        file = item.path.relative_to(ROOT).as_posix()
+        name = getattr(item, "originalname", item.name)  # without its parameters
+        if file in ALONE or f"{file}::{name}" in ALONE:
+            item.add_marker(pytest.mark.alone)
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    """A test marked `alone` never runs beside another xdist worker: `pytest -n 2` must leave
+    them out (`-m 'not alone'`), as `make test` does, and run them after with no `-n`."""
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    alone = [item.nodeid for item in session.items if item.get_closest_marker("alone")]
+    if workers > 1 and alone:
+        raise pytest.UsageError(
+            f"{len(alone)} tests marked alone (tests/conftest.py ALONE) were chosen to run on"
+            f" {workers} workers, {alone[0]} first: add -m 'not alone', and run -m alone"
+            " without -n (make test runs both)"
+        )
