@@ -55,6 +55,7 @@ def serving(database_url: str) -> Iterator[tuple[str, list[str]]]:
         text=True,
     )
     base = f"http://127.0.0.1:{port}"
+    lines: list[str] = []
     try:
         deadline = time.monotonic() + 30
         while True:
@@ -64,9 +65,12 @@ def serving(database_url: str) -> Iterator[tuple[str, list[str]]]:
             except httpx.TransportError:
                 pass
             if process.poll() is not None or time.monotonic() > deadline:
-                raise AssertionError(f"insitu serve did not come up:\n{process.communicate()[0]}")
+                # One still starting is killed first: reading its output waited for ever (a
+                # server stuck after seeding, never listening, held a CI run for 27 minutes).
+                process.kill()
+                said = process.communicate(timeout=20)[0]
+                raise AssertionError(f"insitu serve did not come up:\n{said}")
             time.sleep(0.2)
-        lines: list[str] = []
         yield base, lines
     finally:
         process.send_signal(signal.SIGINT)
