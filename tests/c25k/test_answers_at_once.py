@@ -29,10 +29,10 @@ from tests.c25k.conftest import coaching as base_coaching
 GAP_S = 30.0  # the learned gap: time_since_last_action 0.5 of its 60 s
 
 
-def praising() -> DualLearner:
+def praising(praises: int = 12) -> DualLearner:
     learner = DualLearner(C25K_ACTIONS, C25K_SCHEMA, classifier="tree")
     since = C25K_SCHEMA.active.index("time_since_last_action")
-    for i in range(12):
+    for i in range(praises):
         state = [0.3 + 0.02 * i] * len(C25K_SCHEMA.active)
         state[since] = 0.5
         learner.learn(
@@ -128,17 +128,7 @@ def test_the_tablet_is_told_the_learner_needs_examples_until_it_has_a_moment():
 
 def test_what_the_instructor_initiated_is_not_echoed_before_a_gap_is_learned():
     # Six praises: fewer than GAP_MIN, so no gap yet, and no quiet tick: it would praise anywhere.
-    learner = DualLearner(C25K_ACTIONS, C25K_SCHEMA, classifier="tree")
-    since = C25K_SCHEMA.active.index("time_since_last_action")
-    for i in range(6):
-        state = [0.3 + 0.02 * i] * len(C25K_SCHEMA.active)
-        state[since] = 0.5
-        learner.learn(
-            action_type="reward",
-            style="positive",
-            state=tuple(state),
-            validation=Validation.EXPERT_INITIATED,
-        )
+    learner = praising(6)
     run = base_coaching(shared=Shared(learner=learner), segments=(Segment("warmup", 600),))
     run.quiet = QuietSampler(every=10**9)
     tablet = Tablet(run)
