@@ -28,6 +28,8 @@ from sqlalchemy.ext.asyncio import (
 from sqlalchemy.orm import DeclarativeBase
 from sqlalchemy.pool import StaticPool
 
+from app.kit import jsontext
+
 # Named constraints so that Alembic can alter them on SQLite and PostgreSQL alike.
 NAMING_CONVENTION = {
     "ix": "ix_%(column_0_label)s",
@@ -114,14 +116,18 @@ def create_engine(url: str, *, pool_size: int | None = None, durable: bool = Tru
     if parsed.get_backend_name() == "sqlite":
         if parsed.database and parsed.database != ":memory:":
             Path(parsed.database).parent.mkdir(parents=True, exist_ok=True)
-        engine = create_async_engine(url, hide_parameters=True, **bounded)
+        engine = create_async_engine(
+            url, hide_parameters=True, json_serializer=jsontext.dumps, **bounded
+        )
         event.listen(engine.sync_engine, "connect", partial(_sqlite_pragmas, durable=durable))
         dialect = engine.sync_engine.dialect
         dialect.do_rollback = partial(_rollback_if_open, dialect.do_rollback)  # type: ignore[method-assign]
         if not durable:
             _NOT_DURABLE.add(engine)
         return engine
-    return create_async_engine(url, pool_pre_ping=True, hide_parameters=True, **bounded)
+    return create_async_engine(
+        url, pool_pre_ping=True, hide_parameters=True, json_serializer=jsontext.dumps, **bounded
+    )
 
 
 def create_sessionmaker(engine: AsyncEngine) -> async_sessionmaker[AsyncSession]:
@@ -152,7 +158,10 @@ class ThreadWriter:
         # One connection, used and closed in the thread only (sqlite3 ties it to its thread):
         # the writer's, or (not durable: a headless run's file) the loop's own.
         self.engine = create_sync_engine(
-            url.set(drivername="sqlite"), hide_parameters=True, poolclass=StaticPool
+            url.set(drivername="sqlite"),
+            hide_parameters=True,
+            poolclass=StaticPool,
+            json_serializer=jsontext.dumps,
         )
         event.listen(self.engine, "connect", partial(_sqlite_pragmas, durable=durable))
         self.inline = not durable

@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
-from app.realtime.connection import encode
+from app.realtime.connection import Encoded, encode
 from app.realtime.protocol import MAX_DEPTH, MAX_MESSAGE_BYTES, CommandError, _parse
 
 
@@ -40,6 +41,17 @@ class TestFrameChecks:
         frame = '{"id": 3, "type": "reading.submit", "session_id": 1, "reading": {"kind": "speed"}}'
         assert _parse(frame)["reading"] == {"kind": "speed"}
 
-    def test_the_shared_encoder_writes_what_json_dumps_writes(self):
+    def test_the_shared_encoder_writes_compact_json_that_reads_back(self):
         message = {"id": 2, "type": "result", "success": True, "result": {"a": [1.5, None, "é"]}}
-        assert encode(message) == json.dumps(message, separators=(",", ":"))
+        text = encode(message)
+        assert json.loads(text) == message
+        assert text == '{"id":2,"type":"result","success":true,"result":{"a":[1.5,null,"é"]}}'
+
+    def test_the_shared_encoder_writes_what_a_browser_can_parse(self):
+        # json.dumps wrote NaN and Infinity, which JSON.parse refuses; keys that are not strings
+        # and numpy's numbers are written as json.dumps wrote them, or as their values
+        odd = {"x": float("nan"), "y": float("inf"), 3: np.float64(0.25), "z": np.arange(2)}
+        text = encode(odd)
+        assert text == '{"x":null,"y":null,"3":0.25,"z":[0,1]}'
+        assert encode(Encoded(type="event", seq=4)) == '{"type":"event","seq":4}'
+        assert Encoded(type="event", seq=4).text == '{"type":"event","seq":4}'

@@ -8,7 +8,6 @@ cannot keep up) is dropped rather than allowed to stall anyone.
 from __future__ import annotations
 
 import asyncio
-import json
 import time
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
@@ -16,9 +15,11 @@ from typing import Any
 
 from starlette.websockets import WebSocket, WebSocketState
 
+from app.kit import jsontext
+
 QUEUE_SIZE = 2048
-# One encoder for every frame: `json.dumps` with `separators` builds a new one each call.
-encode = json.JSONEncoder(separators=(",", ":")).encode
+# Every frame's encoder (orjson: a state event in ~7 µs where `json` took ~95, issue 35).
+encode = jsontext.dumps
 
 
 class Encoded(dict[str, Any]):
