@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import asyncio
-import gc
 import logging
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
@@ -23,6 +22,7 @@ from app.deps import CLOCK, DATABASE, SESSIONMAKER, SETTINGS
 from app.errors import domain_error, validation_error
 from app.kit import workers
 from app.kit.clock import Clock, RealClock
+from app.kit.collector import Collector
 from app.kit.errors import DomainError
 from app.kit.state import AppState
 from app.kit.tasks import never_silent
@@ -69,7 +69,7 @@ from app.settings import Settings, get_settings
 from app.studies.endpoints import router as studies_router
 from app.web import security
 from app.web.docs import router as docs_router
-from app.web.health import LISTENERS, WATCHDOG
+from app.web.health import COLLECTOR, LISTENERS, WATCHDOG
 from app.web.health import router as health_router
 from app.web.pages import FRONTEND
 from app.web.pages import router as pages_router
@@ -121,7 +121,9 @@ def create_app(
     `freeze_startup` (the served process, and the tests and benches that stand for it): once
     started, everything made so far is moved out of the garbage collector's sight, so a full
     collection scans only what the sessions made since (issue 24: full collections over ~190k
-    startup objects took 30-300 ms, holding every session's tick); given back at shutdown."""
+    startup objects took 30-300 ms, holding every session's tick), full collections come less
+    often, and every pause is timed for `/metrics` (`app/kit/collector.py`, issue 35); all given
+    back at shutdown."""
     settings = settings or get_settings()
     register_commands(registry)
     database = create_engine(settings.database_url)
@@ -195,8 +197,8 @@ def create_app(
             if task is not None:
                 task.add_done_callback(never_silent)
         if freeze_startup:
-            gc.collect()
-            gc.freeze()
+            collector = state[COLLECTOR] = Collector()
+            collector.start()
         try:
             yield
         finally:
@@ -230,8 +232,8 @@ def create_app(
             await database.dispose()
             if isinstance(hub, RedisHub):
                 await hub.stop()
-            if freeze_startup:  # what was frozen may be collected again (a test process goes on)
-                gc.unfreeze()
+            if freeze_startup:  # thresholds back, and what was frozen may be collected again
+                state[COLLECTOR].stop()
 
     app = FastAPI(
         title="insitu", version=__version__, lifespan=lifespan, docs_url=None, redoc_url=None

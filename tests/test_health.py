@@ -33,7 +33,7 @@ async def test_readyz_says_which_check_fails(database_url: str):
 
 @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
 async def test_metrics_are_served_to_the_token_only(database_url: str):
-    async with running_server(database_url, metrics_token="m" * 32) as server:
+    async with running_server(database_url, metrics_token="m" * 32, freeze_startup=True) as server:
         token = await server.token(Role.INSTRUCTOR)
         pid = await make_participant(server, token)
         async with server.client(token=token) as tablet:
@@ -53,6 +53,18 @@ async def test_metrics_are_served_to_the_token_only(database_url: str):
         assert figures["insitu_websocket_clients"] == "1"
         assert float(figures["insitu_events_written_total"]) > 0
         assert float(figures["insitu_tick_lag_seconds"]) <= 0.5
+        # the collector's pauses, by generation, each family under one HELP and one TYPE
+        assert float(figures['insitu_gc_collections_total{generation="0"}']) > 0
+        assert set(figures) >= {
+            f'insitu_gc_{name}{{generation="{g}"}}'
+            for name in ("collections_total", "pause_seconds_total", "pause_seconds_max")
+            for g in range(3)
+        }
+        helps = [
+            line.split(" ")[2] for line in shown.text.splitlines() if line.startswith("# HELP")
+        ]
+        assert len(helps) == len(set(helps))
+        assert all("{" not in name for name in helps)
 
 
 @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)

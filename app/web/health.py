@@ -22,6 +22,7 @@ from sqlalchemy import text
 from app import __version__
 from app.db import group_commit
 from app.deps import CLOCK, DATABASE, SETTINGS, DatabaseDep, DbDep, StateDep
+from app.kit.collector import Collector
 from app.kit.state import Key
 from app.migrate import alembic_config
 
@@ -58,6 +59,7 @@ class Listeners(Protocol):
 
 
 WATCHDOG: Key[Watch] = Key("watchdog")  # set once the engine has started
+COLLECTOR: Key[Collector] = Key("collector")  # the served process's (`freeze_startup`)
 LISTENERS: Key[Listeners] = Key("listeners")  # the hub
 
 
@@ -137,7 +139,24 @@ async def metrics(state: StateDep, authorization: str | None = Header(default=No
             watchdog.engine.takeovers,
         ),
     ]
+    collector = state.get(COLLECTOR)
+    if collector is not None:  # each family's generations together, under one HELP
+        gc_families = (
+            ("insitu_gc_collections_total", "counter", "garbage collections (each holds the loop)"),
+            ("insitu_gc_pause_seconds_total", "counter", "the loop's time in garbage collections"),
+            ("insitu_gc_pause_seconds_max", "gauge", "the longest garbage collection"),
+        )
+        fields = ("count", "seconds", "longest_s")
+        for (gc_family, kind, about), field in zip(gc_families, fields, strict=True):
+            lines += [
+                (f'{gc_family}{{generation="{g}"}}', kind, about, getattr(pauses, field))
+                for g, pauses in enumerate(collector.pauses)
+            ]
     out = []
+    family: str | None = None
     for name, kind, about, value in lines:
-        out += [f"# HELP {name} {about}", f"# TYPE {name} {kind}", f"{name} {float(value):g}"]
+        if name.split("{")[0] != family:  # a family's samples share its HELP and TYPE
+            family = name.split("{")[0]
+            out += [f"# HELP {family} {about}", f"# TYPE {family} {kind}"]
+        out.append(f"{name} {float(value):g}")
     return "\n".join(out) + "\n"

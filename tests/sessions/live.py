@@ -132,15 +132,21 @@ def _free_port() -> int:
 
 @asynccontextmanager
 async def running_server(
-    database_url: str, *, virtual_robot: bool = False, **settings: Any
+    database_url: str,
+    *,
+    virtual_robot: bool = False,
+    freeze_startup: bool = False,
+    **settings: Any,
 ) -> AsyncIterator[Server]:
-    """The server; its robot is a MockRobot, or the virtual robot page's channel."""
+    """The server; its robot is a MockRobot, or the virtual robot page's channel.
+    `freeze_startup`: its garbage collector as `insitu serve`'s (app/kit/collector.py)."""
     clock = SimulatedClock()
     robot = MockRobot()
     app = create_app(
         make_settings(database_url, **settings),
         clock=clock,
         robot_for=None if virtual_robot else (lambda _: robot),
+        freeze_startup=freeze_startup,
     )
     port = _free_port()
     server = uvicorn.Server(
