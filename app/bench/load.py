@@ -27,6 +27,7 @@ import gc
 import json
 import os
 import random
+import secrets
 import statistics
 import subprocess
 import sys
@@ -37,6 +38,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+import httpx
 import websockets
 
 from app.bench import enrol, floor, process, sockets
@@ -229,6 +231,7 @@ async def _drive(
     seconds: float,
     seed: int,
     pids: list[int],
+    metrics_token: str | None = None,
 ) -> dict[str, Any]:
     measured = Measured(sessions=len(people))
     started = asyncio.Event()
@@ -276,6 +279,7 @@ async def _drive(
     def cpu_now() -> float:
         return sum(process.cpu_s(pid) for pid in pids)
 
+    collected_before = await _collections(urls, metrics_token)
     rss_before, cpu_before, wall_before = rss(), cpu_now(), time.monotonic()
     started.set()
     rss_peak = rss_before
@@ -286,6 +290,7 @@ async def _drive(
         t.result()
     cpu = cpu_now() - cpu_before
     wall = time.monotonic() - wall_before
+    collected = _collected(collected_before, await _collections(urls, metrics_token))
     n = len(people)
     return {
         "sessions": n,
@@ -319,13 +324,69 @@ async def _drive(
         "cpu_ms_per_state": round(cpu * 1e3 / len(measured.tick_ms), 3)
         if pids and measured.tick_ms
         else None,
+        # The server's garbage collections in the run, by generation (young, middle, full):
+        # how many, the loop's time in them, and the longest since it started (its /metrics).
+        "collections": collected,
     }
 
 
-def server_env(database_url: str) -> dict[str, str]:
+GENERATIONS = ("young", "middle", "full")
+
+
+async def _collections(urls: list[str], token: str | None) -> dict[str, float] | None:
+    """The garbage collector's figures from each server's /metrics, summed (longest: the
+    most), or None without a token (servers this bench did not start)."""
+    if token is None:
+        return None
+    figures: dict[str, float] = {}
+    async with httpx.AsyncClient(timeout=10) as http:
+        for url in urls:
+            shown = await http.get(f"{url}/metrics", headers={"Authorization": f"Bearer {token}"})
+            shown.raise_for_status()
+            for line in shown.text.splitlines():
+                if not line.startswith("insitu_gc_"):
+                    continue
+                name, value = line.rsplit(" ", 1)
+                longest = name.startswith("insitu_gc_pause_seconds_max")
+                figures[name] = (
+                    max(figures.get(name, 0.0), float(value))
+                    if longest
+                    else (figures.get(name, 0.0) + float(value))
+                )
+    return figures
+
+
+def _collected(
+    before: dict[str, float] | None, after: dict[str, float] | None
+) -> dict[str, dict[str, float]] | None:
+    if before is None or after is None:
+        return None
+
+    def of(family: str, g: int) -> tuple[float, float]:
+        name = f'insitu_gc_{family}{{generation="{g}"}}'
+        return before.get(name, 0.0), after.get(name, 0.0)
+
+    report = {}
+    for g, generation in enumerate(GENERATIONS):
+        count, seconds, longest = (
+            of("collections_total", g),
+            of("pause_seconds_total", g),
+            of("pause_seconds_max", g),
+        )
+        report[generation] = {
+            "count": round(count[1] - count[0]),
+            "ms": round((seconds[1] - seconds[0]) * 1e3, 1),
+            "longest_ms": round(longest[1] * 1e3, 2),
+        }
+    return report
+
+
+def server_env(database_url: str, *, metrics_token: str | None = None) -> dict[str, str]:
     """The variables of a bench's `insitu serve`: this database, the demo accounts, the mock
-    robot, no simulated sensors (the bench's devices post the readings)."""
-    return {
+    robot, no simulated sensors (the bench's devices post the readings); `metrics_token`: its
+    /metrics for the bench (the garbage collector's figures)."""
+    metrics = {} if metrics_token is None else {"APP_METRICS_TOKEN": metrics_token}
+    return metrics | {
         "APP_DATABASE_URL": database_url,
         "APP_ENVIRONMENT": "development",
         "APP_SEED_DEMO_DATA": "true",
@@ -381,7 +442,8 @@ def run(
         floors.append(floor.run(sockets=sessions, seconds=floor_seconds, pin=pin))
     folder = Path(tempfile.mkdtemp(prefix="insitu-bench-"))
     database = folder / "bench.db"
-    env = server_env(f"sqlite+aiosqlite:///{database}")
+    metrics_token = secrets.token_urlsafe(32)
+    env = server_env(f"sqlite+aiosqlite:///{database}", metrics_token=metrics_token)
     made = subprocess.run(
         [sys.executable, "-m", "app.cli", "device", "add", "--name", "bench"],
         env={**os.environ, **env},
@@ -412,6 +474,7 @@ def run(
                 seconds=seconds,
                 seed=seed,
                 pids=[server.pid],
+                metrics_token=metrics_token,
             )
         )
     finally:
