@@ -196,8 +196,8 @@ def create_app(
         for task in (keeper, follower, watching, watcher):
             if task is not None:
                 task.add_done_callback(never_silent)
+        collector = state[COLLECTOR] = Collector()  # timing nothing unless started
         if freeze_startup:
-            collector = state[COLLECTOR] = Collector()
             collector.start()
         try:
             yield
@@ -233,7 +233,7 @@ def create_app(
             if isinstance(hub, RedisHub):
                 await hub.stop()
             if freeze_startup:  # thresholds back, and what was frozen may be collected again
-                state[COLLECTOR].stop()
+                collector.stop()
 
     app = FastAPI(
         title="insitu", version=__version__, lifespan=lifespan, docs_url=None, redoc_url=None
