@@ -8,6 +8,7 @@ import { need } from "/static/teach/scenarios.js";
 import "/static/teach/tabs.js";
 import "/static/teach/overview.js";
 import "/static/teach/live.js";
+import "/static/teach/acted.js";
 import { watchStalls } from "/static/teach/live.js";
 import { answer, wireCard } from "/static/teach/card.js";
 import { wireGrid } from "/static/teach/grid.js";
@@ -19,6 +20,7 @@ import { tickTabs } from "/static/teach/tabs.js";
 const $ = (id) => document.getElementById(id);
 const UNDO_MS = 15000; // the server's undo window (the server has the last word)
 const EVENTS_KEPT = 200; // a watched session's feed: its last events
+const ACTED_KEPT = 60; // what the robot did, as the decision list keeps 60
 const stalls = new StallWatch();
 let socket = null;
 
@@ -112,7 +114,7 @@ function counted(s, d) {
   if (key) s.counts[key] = (s.counts[key] ?? 0) + 1;
 }
 
-function receive(event) {
+function receive(event, seq) {
   if (store.closed.has(event.session_id)) return;
   const s = view(event.session_id);
   if (event.type === "session_started") {
@@ -159,7 +161,11 @@ function receive(event) {
       touch(s.id, "side", "card");
       break;
     }
-    case "action_executed": s.style = event.style; touch(s.id, "live"); break;
+    case "action_executed":
+      s.style = event.style;
+      s.acted = [...s.acted, { ...event, seq }].slice(-ACTED_KEPT);
+      touch(s.id, "live", "acted");
+      break;
     case "mode_changed": s.mode = event.mode; touch(s.id, "side", "card", "list"); break;
     case "session_ended": s.ended = true; s.endReason = event.reason; s.suggestion = null; touch(s.id, "all"); break;
   }

@@ -47,13 +47,21 @@ function paint(parts) {
     ["not now", n("not_now")], ["timed out, ran", n("passive_accepted")],
     ["unseen, not run", n("unseen")], ["withdrawn", n("withdrawn")]];
   const t = s.state?.thresholds;
-  const rows = [["suggested", ends.reduce((sum, [, v]) => sum + v, 0)],
-    ...ends.filter(([k, v]) => v > 0 || ["accepted", "refused", "not now", "timed out, ran"].includes(k)).map(([k, v]) => [`· ${k}`, v]),
-    ["you initiated", n("initiated")], ["undone", n("undone")],
-    ["threshold (style)", t ? t.style.toFixed(2) : "–"], ["threshold (action)", t ? t.action_type.toFixed(2) : "–"]];
-  setText($("stats-note"), "Its own suggestions this session, by how each ended (not the programme's runs and walks).");
-  keyed($("stats"), rows, ([k]) => k, ([k]) => el("div", { class: "stat" }, el("span", { class: "muted", text: k }), el("span")),
-    (row, [k, v]) => { const b = row.lastElementChild; b.dataset.stat = k.replace(/^· /, ""); setText(b, v); });
+  // In three short groups that wrap to the panel's width, so that the panel is whole on the
+  // screen at every tablet size (a row a figure scrolled inside it at 1280x800 and 768x1024):
+  // what it suggested and how each ended, what you did, and its two thresholds.
+  const groups = [
+    [["suggested", ends.reduce((sum, [, v]) => sum + v, 0)],
+      ...ends.filter(([k, v]) => v > 0 || ["accepted", "refused", "not now", "timed out, ran"].includes(k))],
+    [["you initiated", n("initiated")], ["undone", n("undone")]],
+    [["threshold (style)", t ? t.style.toFixed(2) : "–", "threshold: style"],
+      ["threshold (action)", t ? t.action_type.toFixed(2) : "–", "action"]],
+  ];
+  setText($("stats-note"), "Its suggestions (not runs and walks):");
+  keyed($("stats"), groups, ([[k]]) => k, () => el("div", { class: "stat-group" }), (group, rows) => {
+    keyed(group, rows, ([k]) => k, ([k, , shown]) => el("span", { class: "stat" }, el("span", { class: "muted", text: shown ?? k }), el("span")),
+      (row, [k, v]) => { const b = row.lastElementChild; b.dataset.stat = k; setText(b, v); });
+  });
   keyed($("history"), s.decisions, (d) => `${d.id}/${d.at ?? ""}/${d.outcome}`, () => el("div"), (div, d) => {
     div.className = d.undone ? `${d.outcome} undone` : d.outcome;
     setText(div, `${LABEL(d.outcome)} · ${LABEL(d.action)} (${d.style})${d.undone ? " · undone" : ""}`);

@@ -11,7 +11,8 @@ export const store = {
   closed: new Set(), // ended sessions the instructor closed: their events are not wanted
 };
 
-// The parts a panel may paint: "list" (tabs, overview), "live", "card", "side", "watch", "all".
+// The parts a panel may paint: "list" (tabs, overview), "live", "card", "side", "acted",
+// "watch", "all".
 const dirty = new Set();
 const painters = [];
 let scheduled = false;
@@ -19,7 +20,7 @@ let scheduled = false;
 export function view(id) {
   if (!store.sessions.has(id)) {
     store.sessions.set(id, { id, scenario: null, info: null, summary: null, state: null,
-      suggestion: null, decisions: [], counts: {}, suggested: false, style: null, hr: [],
+      suggestion: null, decisions: [], acted: [], counts: {}, suggested: false, style: null, hr: [],
       mode: "supervised", ended: false, events: [] });
   }
   return store.sessions.get(id);
@@ -42,7 +43,7 @@ export function touch(sessionId, ...parts) {
     scheduled = false;
     const parts = new Set(dirty);
     dirty.clear();
-    if (parts.has("all")) for (const p of ["list", "live", "card", "side", "watch"]) parts.add(p);
+    if (parts.has("all")) for (const p of ["list", "live", "card", "side", "acted", "watch"]) parts.add(p);
     for (const painter of painters) painter(parts);
   });
 }

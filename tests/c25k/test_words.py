@@ -30,7 +30,8 @@ def test_what_was_chosen_how_alike_and_this_moment() -> None:
         decision(similarity=0.92, reward=1), name="Jo", kind="run", into_s=40, heart_rate=151.6
     )
     assert said == (
-        "You chose speed down in a moment 92 % like this one. Now Jo: 0:40 into a run, 152 bpm."
+        "Speed down. You chose a cue about pace of any kind in a moment 92 % like this one. "
+        "Now Jo: 0:40 into a run, 152 bpm."
     )
 
 
@@ -75,9 +76,9 @@ def test_a_run_halfway_in_after_the_gap() -> None:
         Condition(F["action_progress"], 24, below=True),  # < 0.6
     ]
     assert say(tree(path, gap=0.5)) == (
-        "You chose a social remark 14 times and never let one pass in moments like this: in a "
-        "run; 30 s or more since the robot last acted; 45-60% into the segment. Now Jo: 0:40 "
-        "into a run, 152 bpm. You leave about 30 s between actions."
+        "A challenge. You chose a social remark of any kind 14 times and never let one pass in "
+        "moments like this: in a run; 30 s or more since the robot last acted; 45-60% into the "
+        "segment. Now Jo: 0:40 into a run, 152 bpm. You leave about 30 s between actions."
     )
 
 
@@ -101,8 +102,8 @@ def test_a_walk_or_the_warm_up_and_a_trait() -> None:
     text = say(tree(path, acted=5, still=3))
     assert text is not None
     assert text.startswith(
-        "You chose a social remark 5 times and let it pass 3 times in moments like this: in the "
-        "warm-up or a walk; extroversion 0.60 or more."
+        "A challenge. You chose a social remark of any kind 5 times and let it pass 3 times in "
+        "moments like this: in the warm-up or a walk; extroversion 0.60 or more."
     )
 
 
@@ -112,4 +113,43 @@ def test_the_card_names_the_first_three_conditions() -> None:
     assert text is not None
     assert (
         "50% or more through the session; 50% or more through the programme (and 3 more)." in text
+    )
+
+
+class TestTheWhyNamesWhatTheRobotWillDo:
+    """A cue about pace is keep the pace, speed up or speed down (Table II): the learner counts
+    the type, so the card said "You chose a cue about pace 5 times" for all three, and the
+    instructor could not tell a "speed up" from a "keep the pace" by its why."""
+
+    PATH = (Condition(F["task_action_type"], 30, below=False),)  # a run
+
+    def pace(self, action: str, style: str) -> str | None:
+        d = tree(self.PATH, acted=5, still=1, action_type="performance")
+        chosen = Action(action, "performance", style)
+        return say(Decision(style, "performance", chosen, "", d.style_why, d.action_why))
+
+    def test_speed_up_and_keep_the_pace_say_which(self) -> None:
+        up, keep = self.pace("speed_up", "challenging"), self.pace("maintain", "positive")
+        assert up is not None and up.startswith(
+            "Speed up. You chose a cue about pace of any kind 5 times and let it pass once in "
+            "moments like this: in a run."
+        )
+        assert keep is not None and keep.startswith("Keep the pace. You chose a cue about pace")
+        down = self.pace("speed_down", "sympathetic")
+        assert down is not None and down.startswith("Speed down. You chose a cue about pace")
+
+    def test_a_type_of_one_action_is_not_said_twice(self) -> None:
+        d = tree(self.PATH, acted=3, action_type="time")
+        chosen = Action("time", "time", "positive")
+        text = say(Decision("positive", "time", chosen, "", d.style_why, d.action_why))
+        assert text is not None and text.startswith("You chose a cue about time 3 times")
+
+
+def test_a_moment_only_let_pass_is_not_chosen_0_times() -> None:
+    """A passive acceptance weighs less than a choice at the leaf: where only they made it act,
+    the card said "You chose a cue about pace of any kind 0 times and let it pass once"."""
+    path = [Condition(F["task_action_type"], 30, below=False)]
+    text = say(tree(path, acted=0.4, still=1, action_type="time"))
+    assert text is not None and text.startswith(
+        "You never chose a cue about time but let it pass once in moments like this: in a run."
     )

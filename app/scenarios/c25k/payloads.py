@@ -104,6 +104,7 @@ def decision(
         "validation": None if validation is None else validation.value,
         "reward": None if validation is None else reward(validation),
         "trained": trained,
+        "words": c.words,  # the card's why, kept with what became of it
     }
 
 
@@ -115,7 +116,8 @@ def executed(
     eye_colour: str,
     dialogue: str,
 ) -> dict[str, Any]:
-    """An action the robot performs: what it says (from which dialogue) and its commands."""
+    """An action the robot performs: what it says (from which dialogue), why in the
+    instructor's words (the card's, also when nobody saw a card: autonomous), its commands."""
     return {
         "action_type": c.action_type,
         "style": c.style,
@@ -125,6 +127,7 @@ def executed(
         "validation": None if validation is None else validation.value,
         "utterance": None if plan.utterance is None else plan.utterance.text,
         "utterance_index": None if plan.utterance is None else plan.utterance.index,
+        "words": c.words,
         "eye_colour": eye_colour,
         "commands": [list(command) for command in plan.commands],
     }

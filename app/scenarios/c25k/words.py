@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 from app.learning.dual import Decision
 from app.learning.timing import TimingExplanation
 from app.learning.tree import Condition, TreeExplanation, edge
+from app.scenarios.c25k.actions import PAIRINGS
 from app.scenarios.c25k.state import C25K_SCHEMA
 
 KINDS = {"warmup": "the warm-up", "cooldown": "the cool-down", "run": "a run", "walk": "a walk"}
@@ -137,6 +138,20 @@ ACTION_TYPES = {
     "back_off": "backing off",
 }
 SHOWN = 3  # conditions the card names, the tree's first (its most telling) first
+# Action types whose styles give different actions (Table II): "a cue about pace" is keep the
+# pace, speed up or speed down. The learner counts the type, so the words name the action the
+# robot will do first and say the count is of the type (the card said "You chose a cue about
+# pace" for a "speed up", and the instructor had chosen only "keep the pace").
+
+
+def _lumped() -> frozenset[str]:
+    actions: dict[str, set[str]] = {}
+    for (action_type, _), acts in PAIRINGS.items():
+        actions.setdefault(action_type, set()).update(acts)
+    return frozenset(t for t, acts in actions.items() if len(acts) > 1)
+
+
+LUMPED = _lumped()  # social and performance
 
 
 def ranges(path: Sequence[Condition]) -> dict[int, Range]:
@@ -183,28 +198,48 @@ def why(
         return None
     action = decision.action.name
     chosen = NAMES.get(action, action.replace("_", " "))
+    action_type = decision.action_type or decision.action.action_type
+    kind_of = ACTION_TYPES.get(action_type, chosen)
+    # A type of several actions: what the robot will do first, then what the instructor chose,
+    # the type of any kind (the learner's evidence is the type's, not the action's).
+    lead = ""
+    if action_type in LUMPED:
+        lead, chosen = f"{chosen_action(action)}. ", f"{kind_of} of any kind"
+        kind_of = chosen
     now = moment(name, kind=kind, into_s=into_s, heart_rate=heart_rate)
     why_action = decision.action_why
     if isinstance(why_action, TreeExplanation) and why_action.path:
-        kind_of = ACTION_TYPES.get(decision.action_type or "", chosen)
         waited = round(why_action.leaf_still)
         passed = " and never let one pass" if waited == 0 else f" and let it pass {_times(waited)}"
-        # What was chosen comes first: the card shows two lines and the rest is one tap away.
-        text = f"You chose {kind_of} {_times(why_action.leaf_acted)}{passed} in moments like"
-        text += f" this: {conditions(why_action, features)}. Now {now}."
+        # What it will do and what was chosen come first: the card shows two lines and the
+        # rest is one tap away.
+        acted = round(why_action.leaf_acted)
+        # Where it was only let pass (a passive acceptance weighs less than a choice), "You
+        # chose it 0 times" read as nonsense beside "let it pass once".
+        chose = f"You chose {kind_of} {_times(acted)}" if acted else f"You never chose {kind_of}"
+        if not acted and waited:
+            passed = f" but let it pass {_times(waited)}"
+        text = f"{lead}{chose}{passed} in moments like this: {conditions(why_action, features)}."
+        text += f" Now {now}."
         if why_action.gap is not None and why_action.gap > 0:
             text += f" You leave about {_seconds(why_action.gap)} s between actions."
         return text
     closest = next((e for e in why_action.evidence if e.label == why_action.best), None)
     if closest is not None and closest.reward > 0:
         alike = round(closest.similarity * 100)
-        text = f"You chose {chosen} in a moment {alike} % like this one. Now {now}."
+        text = f"{lead}You chose {chosen} in a moment {alike} % like this one. Now {now}."
     else:
-        text = f"You chose {chosen} in moments like this one. Now {now}."
+        text = f"{lead}You chose {chosen} in moments like this one. Now {now}."
     if isinstance(why_action, TimingExplanation) and why_action.has_when:
         acted, quiet, not_now = why_action.moments
         text += f" In {acted} of the {acted + quiet + not_now} most alike moments, you acted."
     return text
+
+
+def chosen_action(action: str) -> str:
+    """The action the robot will do, as a sentence's start: "Speed up", "A joke"."""
+    words = NAMES.get(action, action.replace("_", " "))
+    return words[:1].upper() + words[1:]
 
 
 def _times(weight: float) -> str:
