@@ -3,21 +3,21 @@ rest, and how long the loop waited for it (issues 24 and 35).
 
 Every collection holds the event loop, and with it every live session's tick, for as long as
 it takes. Measured in `insitu bench --sessions 100` on the 2-core AMD EPYC (issue 35, a
-collector's own CPU time): CPython's defaults (700, 10, 10) made ~25 young collections a
-second (0.5-1 ms each), a middle one every ~0.6 s (5-12 ms) and a full one every ~20 s
-(75-90 ms, 130-170 ms of the loop's time on a loaded machine): the full ones alone held about
-40 ticks each, and a tick -> tablet p99 is 60 of 6,000 ticks.
+collection's own CPU time), in the steady state: CPython's defaults (700, 10, 10) made about 5
+young collections a second (0.5-1 ms each), a middle one every ~2 s (5-12 ms) and a full one
+every ~20 s (61-90 ms, 130-170 ms of the loop's time on a loaded machine): each full one held
+about 40 ticks, where a tick -> tablet p99 is 60 of 6,000 ticks.
 
 - **What is held still.** At start everything made so far (the imports, the seeded programme,
   the app: ~190k objects) is collected once and then frozen out of the collector's sight, so a
   full collection scans only what the sessions made since (issue 24). Given back at the end.
 - **How often.** The middle generation is collected every 5 young collections, not 10: half
-  the objects each time, so a pause of about half (5-8 ms against 10-15 ms on the loaded
-  machine). A full collection comes after 200 middle ones (1,000 young ones, about a minute at
-  100 sessions) and, as CPython also requires, only once the objects that lived that long
+  the objects each time, so a pause of about half (6-8 ms against 8-15 ms on the loaded
+  machine). A full collection comes after 200 middle ones (1,000 young ones, some 3 minutes
+  at 100 sessions) and, as CPython also requires, only once the objects that lived that long
   are a quarter of those it holds. What a full collection frees is the cyclic garbage that
-  outlived two collections: a few hundred objects in 20 s there, so waiting longer for it
-  keeps well under a megabyte more.
+  outlived two collections: 405-644 objects each there, so waiting longer for it keeps well
+  under a megabyte more.
 - **How long the loop waited.** Each collection's duration, by generation, for `/metrics`.
 """
 
