@@ -37,6 +37,7 @@ class TurnedDown:
     state: State
     not_now: bool  # "not now": nothing was right here; else this action was wrong
     done: bool = False  # not turned down but just done: not again so soon, in any moment
+    chosen: bool = False  # done, and the instructor's own choice (initiated or accepted)
 
 
 @dataclass
@@ -49,15 +50,20 @@ class RecentAnswers:
         """A learner suggestion the instructor refused (or said "not now" to)."""
         self._kept.append(TurnedDown(now, action_type, style, state, not_now))
 
-    def done(self, now: float, *, action_type: str, style: str) -> None:
-        """An action the robot performed for this person (initiated, accepted or let run)."""
-        self._kept.append(TurnedDown(now, action_type, style, (), not_now=False, done=True))
+    def done(self, now: float, *, action_type: str, style: str, chosen: bool = True) -> None:
+        """An action the robot performed for this person: `chosen` by the instructor
+        (initiated, accepted), or not (a suggestion let run, the robot's own alone)."""
+        self._kept.append(
+            TurnedDown(now, action_type, style, (), not_now=False, done=True, chosen=chosen)
+        )
 
     def spacing(self) -> float | None:
-        """The shortest time between two actions done one after the other that are still
-        remembered: the instructor's rhythm, before a gap is learned. None before two."""
-        done = [a.at for a in self._kept if a.done]
-        return min((b - a for a, b in pairwise(done)), default=None)
+        """The shortest time between two actions the instructor chose one after the other that
+        are still remembered: their rhythm, before a gap is learned. None before two. What
+        ran without their choice does not count: a suggestion let run 9 s before their next
+        initiative made the learner echo that one 11 s later (a tester's session, issue 32)."""
+        chosen = [a.at for a in self._kept if a.done and a.chosen]
+        return min((b - a for a, b in pairwise(chosen)), default=None)
 
     def holding(
         self,

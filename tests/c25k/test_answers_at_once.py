@@ -161,3 +161,18 @@ def test_the_instructors_spacing_sets_the_hold_before_a_gap():
     assert answers.spacing() == 16.0
     held = answers.holding(60.0, (0.1,), gap_s=30.0, same=lambda a, b: False, done_s=10.0)
     assert [(a.at, a.action_type) for a in held] == [(51.0, "reward")]  # in any moment
+
+
+def test_what_ran_without_the_instructors_choice_sets_no_spacing():
+    # A tester tapped at 61 s and 89 s; a suggestion let run at 109 s; a tap at 118 s. Their
+    # rhythm is 28-29 s, not the 9 s between what ran and their tap (before: 9 s, so the
+    # hold fell to the moderator's 10 s and the praise came back 11 s after it was tapped).
+    answers = RecentAnswers()
+    answers.done(61.0, action_type="performance", style="positive")
+    answers.done(89.0, action_type="performance", style="positive")
+    answers.done(109.0, action_type="performance", style="positive", chosen=False)
+    answers.done(118.0, action_type="reward", style="positive")
+    assert answers.spacing() == 28.0
+    # what ran still holds, in any moment, as what was chosen does
+    held = answers.holding(120.0, (0.1,), gap_s=30.0, same=lambda a, b: False, done_s=18.0)
+    assert [a.at for a in held] == [109.0, 118.0]

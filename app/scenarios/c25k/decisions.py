@@ -67,7 +67,8 @@ def resolve(run: Coaching, resolution: Resolution, batch: Batch, now: float) -> 
         _execute(run, c, validation, batch, now)
         own = c.origin in (Origin.LEARNER, Origin.INSTRUCTOR)
         if own and c.action_type not in run.shared.learner.space.task_types:
-            run.answers.done(now, action_type=c.action_type, style=c.style)  # not again so soon
+            chosen = resolution.outcome in OWN  # else let run, or the robot's own alone
+            run.answers.done(now, action_type=c.action_type, style=c.style, chosen=chosen)
 
 
 def _learning(run: Coaching) -> bool:
