@@ -43,6 +43,19 @@ WHOLE = """() => {
     page: document.documentElement.scrollHeight - innerHeight };
 }"""
 MAINTAIN = '[data-action="performance/positive"]'  # "keep the pace"
+# A speech and a why as long as the card shows (two lines each), as a tester saw them.
+LONGEST_WORDS = """() => {
+  document.getElementById('card-say').textContent =
+    '“You\\'re nearly there, Jo, just 48 seconds of this walk to go, keep it going now!”';
+  document.getElementById('card-why').textContent = 'You chose a cue about time once and '
+    + 'never let one pass in moments like this: 32% or more through the session; 2% or more '
+    + 'into the segment; 27 s or more since the robot last acted. Now Jo: 0:48 into the walk.';
+}"""
+# How far the card's words and figures' line reach past their box (which scrolls), in px.
+CARD_TEXT_CUT = """() => {
+  const text = document.getElementById('card-text');
+  return text.scrollHeight - text.clientHeight;
+}"""
 
 
 async def learner_whole(tablet: Page, shot: str) -> dict[str, dict[str, float]]:
@@ -129,6 +142,21 @@ async def test_the_card_says_what_the_robot_will_do_and_what_letting_it_pass_mea
         await expect(passing).to_be_visible()
         await expect(passing).to_have_text("No answer lets it pass: it runs when the bar runs out.")
         assert await at_every_size(tablet, "teach-card-pass") == {}
+        # The speech and the why at their longest (each clamped to two lines) and "The
+        # learner's figures" whole above the answers on the upright tablets (at 768x1024 the
+        # figures' line was cut by Accept under a two-line speech: a tester's find). Not yet
+        # at 1280x800, whose card has no more height to give: there a two-line speech still
+        # hides the figures' line (21 px), which then scrolls into view inside the card.
+        await tablet.evaluate(LONGEST_WORDS)
+        hidden = {}
+        for width, height in TABLETS[1:]:
+            await tablet.set_viewport_size({"width": width, "height": height})
+            await tablet.wait_for_timeout(100)
+            below = await tablet.evaluate(CARD_TEXT_CUT)
+            if below > 0:
+                hidden[f"{width}x{height}"] = below
+        await tablet.set_viewport_size({"width": 1280, "height": 800})
+        assert hidden == {}
 
 
 @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)
