@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from playwright.async_api import Page, async_playwright, expect
+from playwright.async_api import Browser, Page, Playwright, async_playwright, expect
 
 from app.auth.models import Role
 from tests.browser.chromium import ARGS, CHROMIUM, SHOTS
@@ -17,6 +17,18 @@ pytestmark = pytest.mark.browser
 def local_only(page: Page, base: str, outside: list[str]) -> None:
     host = base.split("//")[1]
     page.on("request", lambda r: None if host in r.url.split("/")[2] else outside.append(r.url))
+
+
+async def landscape_tablet(
+    playwright: Playwright, base: str, outside: list[str]
+) -> tuple[Browser, Page]:
+    """Chromium and its page at a landscape tablet's size (1280x800), which may reach only
+    `base` (what it asked of anyone else goes in `outside`); the screenshots' folder made."""
+    browser = await playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+    page = await browser.new_page(viewport={"width": 1280, "height": 800})
+    local_only(page, base, outside)
+    SHOTS.mkdir(exist_ok=True)
+    return browser, page
 
 
 @pytest.mark.parametrize("backend", ["sqlite"], indirect=True)

@@ -25,8 +25,8 @@ from playwright.async_api import Page, async_playwright, expect
 
 from app.auth.models import Role
 from tests.browser.axe import at_every_size
-from tests.browser.chromium import ARGS, CHROMIUM, SHOTS
-from tests.browser.test_pages import local_only
+from tests.browser.chromium import SHOTS
+from tests.browser.test_pages import landscape_tablet
 from tests.browser.test_teach_screens import sign_in
 from tests.sessions.live import Client, Server, running_server
 from tests.sessions.test_session_protocol import make_participant
@@ -91,11 +91,8 @@ async def jo_on_the_tablet(database_url: str) -> AsyncIterator[tuple[Server, Pag
     async with running_server(database_url) as server, async_playwright() as playwright:
         token = await server.token(Role.INSTRUCTOR)
         jo = await make_participant(server, token, code="T01", display_name="Jo")
-        browser = await playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        tablet = await browser.new_page(viewport={"width": 1280, "height": 800})
         outside: list[str] = []
-        local_only(tablet, server.url, outside)
-        SHOTS.mkdir(exist_ok=True)
+        browser, tablet = await landscape_tablet(playwright, server.url, outside)
         await sign_in(tablet, server.url)
         async with server.client(token=token) as control:
             started = await control.call("session.start", participant_id=jo)
