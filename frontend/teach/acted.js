@@ -1,7 +1,9 @@
 // What the robot did, for the instructor watching it run on its own (autonomous or heuristic):
 // each action with when it happened, the line it spoke and why, in the words the supervised
 // card gives (`action_executed.words`, docs/protocol.md). The initiate grid has nothing to do
-// then, so this takes its place; newest first.
+// then, so this takes its place; newest first. Once the session has ended too: the grid can
+// initiate nothing, and the instructor may want to look back at what was said (a tester's
+// find: after Stop, the log was gone).
 import { el, keyed, setText } from "/static/dom.js";
 import { clock, LABEL } from "/static/socket.js";
 import { actionWords } from "/static/words.js";
@@ -42,7 +44,7 @@ function wall(a) {
 function paint(parts) {
   const s = shown();
   if (!s || declared(s.scenario)?.panel !== "coach" || !(parts.has("side") || parts.has("acted"))) return;
-  const watching = s.mode !== "supervised";
+  const watching = s.mode !== "supervised" || !!s.ended;
   $("acted").classList.toggle("hidden", !watching);
   $("initiate").classList.toggle("hidden", watching);
   if (!watching) return;

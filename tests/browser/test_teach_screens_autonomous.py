@@ -214,3 +214,18 @@ async def test_on_its_own_each_action_says_when_what_it_said_and_why(database_ur
         # The figures whole beside it at every tablet size; nothing cut, WCAG AA.
         assert await learner_whole(tablet, "teach-autonomous") == {}
         assert await at_every_size(tablet, "teach-autonomous-axe") == {}
+        # Back to supervised and stopped: the log stays to look back at, in the grid's place
+        # (before, the ended screen showed only the decisions).
+        await tablet.click("#switch")
+        await tablet.click("#switch")
+        await server.advance(1)
+        await expect(tablet.locator("#initiate")).to_be_visible()
+        await tablet.click("#stop")
+        await tablet.click("#stop")
+        await server.advance(1)
+        await expect(tablet.locator("#mode-now")).to_contain_text("ended")
+        await expect(tablet.locator("#initiate")).to_be_hidden()
+        await expect(tablet.locator("#acted")).to_be_visible()
+        await expect(
+            tablet.locator("#acted-list .acted-say", has_text=acted["utterance"])
+        ).to_have_count(1)
