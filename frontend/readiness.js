@@ -34,7 +34,7 @@ export function drawReadiness(root, readiness, mode) {
   const over = minutes < 1 ? "this first minute" : `the last ${minutes === 1 ? "minute" : `${minutes} minutes`}`;
   // One definition, said where the figure is: the server's (app/learning/readiness.py).
   const answered = r.answers === 0 ? "accepted: no answers yet"
-    : `accepted, of its last ${r.answers === 1 ? "suggestion" : `${r.answers} suggestions`} you answered or let run (a timeout counts half)`;
+    : `accepted, of its last ${r.answers === 1 ? "suggestion" : `${r.answers} suggestions`} you answered or let pass (one let pass counts half)`;
   const rows = [
     [answered, pct(r.acceptance)],
     [`your actions a minute (${over})`, r.instructor_per_min.toFixed(2)],

@@ -85,7 +85,7 @@ export function clock(seconds) {
 
 export const COLOURS = { green: "#2fbf71", yellow: "#f2c230", blue: "#3b82f6", white: "#e5e7eb" };
 export const STYLE_COLOUR = { positive: "green", challenging: "yellow", sympathetic: "blue", neutral: "white" };
-const NAMES = { warmup: "warm-up", cooldown: "cool-down", passive_accepted: "timed out, ran",
+const NAMES = { warmup: "warm-up", cooldown: "cool-down", passive_accepted: "let pass",
   unseen: "unseen, not run",
   not_now: "not now", check_pre: "check PRE", not_great: "not great",
   check_user: "check in" }; // the research page's word too: one name for one action type

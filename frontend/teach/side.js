@@ -44,7 +44,7 @@ function paint(parts) {
   const c = s.counts;
   const n = (k) => c[k] ?? 0;
   const ends = [["accepted", n("accepted") + n("restyled")], ["refused", n("refused")],
-    ["not now", n("not_now")], ["timed out, ran", n("passive_accepted")],
+    ["not now", n("not_now")], ["let pass", n("passive_accepted")],
     ["unseen, not run", n("unseen")], ["withdrawn", n("withdrawn")]];
   const t = s.state?.thresholds;
   // In three short groups that wrap to the panel's width, so that the panel is whole on the
@@ -52,7 +52,7 @@ function paint(parts) {
   // what it suggested and how each ended, what you did, and its two thresholds.
   const groups = [
     [["suggested", ends.reduce((sum, [, v]) => sum + v, 0)],
-      ...ends.filter(([k, v]) => v > 0 || ["accepted", "refused", "not now", "timed out, ran"].includes(k))],
+      ...ends.filter(([k, v]) => v > 0 || ["accepted", "refused", "not now", "let pass"].includes(k))],
     [["you initiated", n("initiated")], ["undone", n("undone")]],
     [["threshold (style)", t ? t.style.toFixed(2) : "–", "threshold: style"],
       ["threshold (action)", t ? t.action_type.toFixed(2) : "–", "action"]],

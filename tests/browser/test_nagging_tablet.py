@@ -75,7 +75,7 @@ async def test_the_card_rests_a_check_in_and_backs_off_unanswered(database_url: 
         # though the learner holds it at +1 and the 20 s gap after one timeout had room.
         assert [what for _, what in first] == ["time · positive"]
         assert first[0][0] - asked <= GAP_S + SLACK_S
-        await expect(tablet.locator("#history")).to_contain_text("timed out, ran · time")
+        await expect(tablet.locator("#history")).to_contain_text("let pass · time")
         # Two minutes in, one timeout answered by nobody: readiness says so in words.
         readiness = tablet.locator("#readiness")
         await expect(readiness).to_contain_text("accepted, of its last suggestion")
@@ -98,5 +98,5 @@ async def test_the_card_rests_a_check_in_and_backs_off_unanswered(database_url: 
         gaps = [b - a for a, b in itertools.pairwise(times)]
         assert gaps[0] == pytest.approx(2 * GAP_S, abs=SLACK_S)  # after one timeout
         assert gaps[1] == pytest.approx(4 * GAP_S, abs=SLACK_S)  # after two in a row
-        await expect(tablet.locator("#history")).to_contain_text("timed out, ran")
+        await expect(tablet.locator("#history")).to_contain_text("let pass")
         assert not any("check PRE" in what for _, what in unanswered)

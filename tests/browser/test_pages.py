@@ -104,7 +104,7 @@ async def test_teaching_a_session_from_the_tablet_and_the_kiosk(database_url: st
             if await tablet.locator("#card-body").is_visible():
                 break
         await server.advance(7)
-        await expect(tablet.locator("#history div").first).to_contain_text("timed out, ran")
+        await expect(tablet.locator("#history div").first).to_contain_text("let pass")
 
         # A PRE check: the kiosk asks, the participant answers, the tablet shows it.
         await tablet.click('[data-action="check_user/sympathetic"]')
@@ -115,7 +115,7 @@ async def test_teaching_a_session_from_the_tablet_and_the_kiosk(database_url: st
         await expect(tablet.locator("#pre")).to_have_text("good")
         # Readiness beside the learner figures: the refusal and the timeout so far.
         await expect(tablet.locator("#readiness")).to_contain_text(
-            "accepted, of its last 2 suggestions you answered or let run"
+            "accepted, of its last 2 suggestions you answered or let pass"
         )
         await expect(tablet.locator("#readiness")).to_contain_text("25 %")
         await expect(tablet.locator("[data-readiness]")).to_have_text(

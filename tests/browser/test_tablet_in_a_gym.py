@@ -100,12 +100,12 @@ async def test_the_tablet_in_a_gym(database_url: str) -> None:
             await tablet.click("#refuse")
             await server.advance(1)
             stat = lambda k: tablet.locator(f'[data-stat="{k}"]').inner_text()  # noqa: E731
-            rows = ("accepted", "refused", "not now", "timed out, ran")
+            rows = ("accepted", "refused", "not now", "let pass")
             parts = [int(await stat(k)) for k in rows]
             assert int(await stat("suggested")) == sum(parts) >= 1
             assert int(await stat("refused")) == 1
             await expect(tablet.locator("#stats-note")).to_contain_text("runs and walks")
-            await expect(tablet.locator("#readiness")).to_contain_text("a timeout counts half")
+            await expect(tablet.locator("#readiness")).to_contain_text("one let pass counts half")
             await expect(tablet.locator("#readiness")).not_to_contain_text(
                 "too many suggestions refused"
             )
