@@ -209,8 +209,12 @@ async def test_on_its_own_each_action_says_when_what_it_said_and_why(database_ur
         await expect(walk.locator(".acted-how")).to_contain_text("from the programme")
         await expect(walk.locator(".acted-when")).to_have_text(into_the_run(control, warmup))
         await expect(walk.locator(".acted-say")).to_have_text(f"“{warmup['utterance']}”")
+        # Each suggestion the instructor accepted (the maintain, and any other the robot
+        # offered first, which `a_suggestion_of` accepted: how many depends on the run).
+        accepted_n = sum(e["validation"] == "accepted" for e in executed(control, "learner"))
+        assert accepted_n >= 1
         accepted = tablet.locator("#acted-list > div", has_text="you accepted")
-        await expect(accepted).to_have_count(1)
+        await expect(accepted).to_have_count(accepted_n)
         # The figures whole beside it at every tablet size; nothing cut, WCAG AA.
         assert await learner_whole(tablet, "teach-autonomous") == {}
         assert await at_every_size(tablet, "teach-autonomous-axe") == {}
