@@ -12,6 +12,8 @@ action (item 4), and the learner's figures never cover Accept, Refuse or Not now
 
 from __future__ import annotations
 
+import itertools
+from collections.abc import Iterator
 from typing import Any
 
 import pytest
@@ -102,7 +104,10 @@ async def test_an_instructors_day_with_two_runners(database_url: str) -> None:
             chimed_for_chris = False
             # A refusal or a "not now" silences "time" near that state (Algorithm 3: the closest
             # instance's reward), so the instructor shows it again now and then, as one would.
-            answers = iter(["accept", "grid", "figures", "notnow", "accept", "refuse"] * 40)
+            answers: Iterator[str] = iter(
+                ["accept", "grid", "figures", "notnow", "accept", "refuse"] * 40
+            )
+            figures_opened = 0
             shown_again = server.clock.now()
             looked = 0
             begin = server.clock.now()
@@ -147,7 +152,16 @@ async def test_an_instructors_day_with_two_runners(database_url: str) -> None:
                 how = next(answers)
                 if how == "figures":
                     # The learner's figures open in the card's flow: the answers stay uncovered.
-                    await tablet.click("#card-numbers summary")
+                    # (Its line may not be drawn yet, or any more: the card is repainted as the
+                    # suggestion comes and goes; then the next suggestion is looked at.)
+                    summary = tablet.locator("#card-numbers summary")
+                    try:
+                        await expect(summary).to_be_visible(timeout=5000)
+                    except AssertionError:
+                        answers = itertools.chain(["figures"], answers)
+                        continue
+                    await summary.click()
+                    figures_opened += 1
                     await expect(tablet.locator("#card-numbers-text")).to_be_visible()
                     assert await tablet.evaluate(UNCOVERED) == [True, True, True]
                     assert (await tablet.evaluate(LOOK))["offScreen"] == []
@@ -183,4 +197,5 @@ async def test_an_instructors_day_with_two_runners(database_url: str) -> None:
             if d["outcome"] == "passive_accepted":
                 assert shown_when[d_id] == d["session_id"], d
         assert chimed_for_chris
+        assert figures_opened >= 1  # the figures were opened over a suggestion, answers clear
         assert looked >= DAY_S / STEP_S - 20

@@ -114,7 +114,12 @@ async def a_suggestion_of(server: Server, tablet: Page, what: str) -> bool:
             if await card.is_visible():
                 if what in (await tablet.locator("#card-what").inner_text()):
                     return True
-                await tablet.click("#accept")
+                accept = tablet.locator("#accept")
+                try:  # the card may be repainted away meanwhile: then the next one
+                    await expect(accept).to_be_visible(timeout=3000)
+                except AssertionError:
+                    continue
+                await accept.click()
     return False
 
 
@@ -230,6 +235,7 @@ async def test_on_its_own_each_action_says_when_what_it_said_and_why(database_ur
         await expect(tablet.locator("#mode-now")).to_contain_text("ended")
         await expect(tablet.locator("#initiate")).to_be_hidden()
         await expect(tablet.locator("#acted")).to_be_visible()
+        # the robot's own maintain among them (its line may have been said more than once)
         await expect(
-            tablet.locator("#acted-list .acted-say", has_text=acted["utterance"])
-        ).to_have_count(1)
+            tablet.locator("#acted-list .acted-say", has_text=acted["utterance"]).first
+        ).to_be_visible()
