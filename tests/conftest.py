@@ -254,6 +254,13 @@ ALONE = {
     "tests/test_cli.py::test_bench_sweep_on_two_processes_relays_every_tablet_and_loses_nothing": (
         "3 s at 2 Hz per size, relayed between two processes"
     ),
+    # The tablet reads a session quiet for 3 s of the real clock as stalled, and its banner
+    # moves the grid; beside another worker's browser these walk-throughs failed so (issue 35's
+    # sixth stop: the grid off screen at 1024x600, a card not yet drawn).
+    "tests/browser/test_instructors_day.py": "a stall banner after 3 s of real time moves the grid",
+    "tests/browser/test_teach_screens.py": "the card drawn within 5 s of real time",
+    "tests/browser/test_teach_screens_autonomous.py": "the card drawn within 3-5 s of real time",
+    "tests/browser/test_tablet_in_a_gym.py": "the counts drawn before they are read",
 }
 
 
