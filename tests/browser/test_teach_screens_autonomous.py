@@ -180,8 +180,14 @@ async def test_the_learner_figures_are_whole_at_every_tablet_size(database_url: 
 async def test_on_its_own_each_action_says_when_what_it_said_and_why(database_url: str) -> None:
     async with jo_on_the_tablet(database_url) as (server, tablet, control):
         await tablet.click("#accept")  # the warm-up's walk
-        assert await a_suggestion_of(server, tablet, "maintain")
-        await tablet.click("#accept")
+        for _ in range(3):  # a maintain suggested, and accepted while its card is still drawn
+            assert await a_suggestion_of(server, tablet, "maintain")
+            try:
+                await expect(tablet.locator("#accept")).to_be_visible(timeout=3000)
+            except AssertionError:
+                continue
+            await tablet.click("#accept")
+            break
         await server.advance(1)
         await tablet.click("#switch")
         await tablet.click("#switch")
