@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import asyncio
 
-from app.bench.load import _collected, _collections
+from app.bench.collections import collected as _collected
+from app.bench.collections import collections as _collections
 
 
 def _figures(counts: tuple[int, int, int], seconds: tuple[float, float, float], longest: float):

@@ -38,10 +38,10 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-import httpx
 import websockets
 
 from app.bench import enrol, floor, process, sockets
+from app.bench.collections import collected, collections
 from app.bench.process import percentiles
 
 TICK_S = 0.5
@@ -279,7 +279,7 @@ async def _drive(
     def cpu_now() -> float:
         return sum(process.cpu_s(pid) for pid in pids)
 
-    collected_before = await _collections(urls, metrics_token)
+    collected_before = await collections(urls, metrics_token)
     rss_before, cpu_before, wall_before = rss(), cpu_now(), time.monotonic()
     started.set()
     rss_peak = rss_before
@@ -290,7 +290,7 @@ async def _drive(
         t.result()
     cpu = cpu_now() - cpu_before
     wall = time.monotonic() - wall_before
-    collected = _collected(collected_before, await _collections(urls, metrics_token))
+    in_run = collected(collected_before, await collections(urls, metrics_token))
     n = len(people)
     return {
         "sessions": n,
@@ -326,59 +326,8 @@ async def _drive(
         else None,
         # The server's garbage collections in the run, by generation (young, middle, full):
         # how many, the loop's time in them, and the longest since it started (its /metrics).
-        "collections": collected,
+        "collections": in_run,
     }
-
-
-GENERATIONS = ("young", "middle", "full")
-
-
-async def _collections(urls: list[str], token: str | None) -> dict[str, float] | None:
-    """The garbage collector's figures from each server's /metrics, summed (longest: the
-    most), or None without a token (servers this bench did not start)."""
-    if token is None:
-        return None
-    figures: dict[str, float] = {}
-    async with httpx.AsyncClient(timeout=10) as http:
-        for url in urls:
-            shown = await http.get(f"{url}/metrics", headers={"Authorization": f"Bearer {token}"})
-            shown.raise_for_status()
-            for line in shown.text.splitlines():
-                if not line.startswith("insitu_gc_"):
-                    continue
-                name, value = line.rsplit(" ", 1)
-                longest = name.startswith("insitu_gc_pause_seconds_max")
-                figures[name] = (
-                    max(figures.get(name, 0.0), float(value))
-                    if longest
-                    else (figures.get(name, 0.0) + float(value))
-                )
-    return figures
-
-
-def _collected(
-    before: dict[str, float] | None, after: dict[str, float] | None
-) -> dict[str, dict[str, float]] | None:
-    if before is None or after is None:
-        return None
-
-    def of(family: str, g: int) -> tuple[float, float]:
-        name = f'insitu_gc_{family}{{generation="{g}"}}'
-        return before.get(name, 0.0), after.get(name, 0.0)
-
-    report = {}
-    for g, generation in enumerate(GENERATIONS):
-        count, seconds, longest = (
-            of("collections_total", g),
-            of("pause_seconds_total", g),
-            of("pause_seconds_max", g),
-        )
-        report[generation] = {
-            "count": round(count[1] - count[0]),
-            "ms": round((seconds[1] - seconds[0]) * 1e3, 1),
-            "longest_ms": round(longest[1] * 1e3, 2),
-        }
-    return report
 
 
 def server_env(database_url: str, *, metrics_token: str | None = None) -> dict[str, str]:
